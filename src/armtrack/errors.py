@@ -1,0 +1,36 @@
+"""Exception types shared by every layer.
+
+Every error a user can cause is a ``ValueError`` or ``TypeError`` subclass so that
+callers who do not know armtrack can still catch it; the CLI turns any
+:class:`ArmtrackError` into one readable line and exit status 2.
+"""
+
+from __future__ import annotations
+
+
+class ArmtrackError(Exception):
+    """Base class of every error armtrack raises on purpose."""
+
+
+class InputError(ArmtrackError, ValueError):
+    """A value given by the caller is invalid (names the argument, index and value)."""
+
+
+class InputTypeError(ArmtrackError, TypeError):
+    """A value given by the caller has the wrong type."""
+
+
+class IKError(InputError):
+    """Inverse kinematics did not reach its target (names the target and the residual)."""
+
+
+class LimitError(InputError):
+    """A trajectory or waypoint exceeds a robot's joint limits (names joint and time)."""
+
+
+class SimulationError(ArmtrackError, RuntimeError):
+    """A simulation stopped early; ``partial`` holds what was logged until then."""
+
+    def __init__(self, message: str, partial=None):
+        super().__init__(message)
+        self.partial = partial
