@@ -1,0 +1,223 @@
+"""Joint-space planners: cubic, quintic and the quintic non-uniform B-spline (SPEC §2).
+
+All three build on scipy's piecewise-polynomial machinery instead of hand-written
+algebra: ``CubicHermiteSpline`` (cubic), ``BPoly.from_derivatives`` (quintic Hermite
+segments) and ``make_interp_spline`` (the paper's B-spline, Eq. 4–8).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.interpolate import BPoly, CubicHermiteSpline, make_interp_spline
+
+from armtrack.errors import InputError, InputTypeError
+from armtrack.planning.trajectory import Trajectory
+
+__all__ = ["plan", "allocate_times", "heuristic_via_slopes", "METHODS"]
+
+METHODS = ("cubic", "quintic", "bspline5")
+
+
+# --------------------------------------------------------------------------- validation
+def _as_waypoints(waypoints) -> np.ndarray:
+    try:
+        Q = np.asarray(waypoints, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise InputTypeError(f"waypoints: expected a numeric array, got {type(waypoints).__name__}") from exc
+    if Q.ndim == 1:
+        Q = Q[:, None]
+    if Q.ndim != 2:
+        raise InputError(f"waypoints: expected shape (m+1, n_joints), got {Q.shape}")
+    if Q.shape[0] < 2:
+        raise InputError(f"waypoints: need at least two waypoints, got {Q.shape[0]}")
+    if Q.shape[1] < 1:
+        raise InputError(f"waypoints: need at least one joint, got shape {Q.shape}")
+    bad = np.argwhere(~np.isfinite(Q))
+    if bad.size:
+        i, j = bad[0]
+        raise InputError(f"waypoints[{i}, {j}] (joint {j + 1}): must be finite, got {Q[i, j]}")
+    return Q
+
+
+def _as_times(times, m1: int) -> np.ndarray:
+    try:
+        t = np.asarray(times, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise InputTypeError(f"times: expected a numeric array, got {type(times).__name__}") from exc
+    if t.shape != (m1,):
+        raise InputError(f"times: expected shape ({m1},) to match the waypoints, got {t.shape}")
+    bad = np.flatnonzero(~np.isfinite(t))
+    if bad.size:
+        raise InputError(f"times[{bad[0]}]: must be finite, got {t[bad[0]]}")
+    step = np.diff(t)
+    bad = np.flatnonzero(step <= 0)
+    if bad.size:
+        i = bad[0] + 1
+        raise InputError(
+            f"times[{i}]: must be strictly increasing, got {t[i]!r} after times[{i - 1}] = {t[i - 1]!r}"
+        )
+    return t
+
+
+def _as_vector(value, name: str, n: int) -> np.ndarray:
+    if value is None:
+        return np.zeros(n)
+    v = np.asarray(value, dtype=float)
+    if v.ndim == 0:
+        v = np.full(n, float(v))
+    if v.shape != (n,):
+        raise InputError(f"{name}: expected shape ({n},) (one value per joint), got {v.shape}")
+    bad = np.flatnonzero(~np.isfinite(v))
+    if bad.size:
+        raise InputError(f"{name}[{bad[0]}] (joint {bad[0] + 1}): must be finite, got {v[bad[0]]}")
+    return v
+
+
+def _as_via(value, name: str, m1: int, n: int) -> np.ndarray | None:
+    if value is None:
+        return None
+    v = np.asarray(value, dtype=float)
+    if v.shape != (m1, n):
+        raise InputError(f"{name}: expected shape ({m1}, {n}) (one row per waypoint), got {v.shape}")
+    bad = np.argwhere(~np.isfinite(v))
+    if bad.size:
+        i, j = bad[0]
+        raise InputError(f"{name}[{i}, {j}]: must be finite, got {v[i, j]}")
+    return v
+
+
+# --------------------------------------------------------------------------- heuristics
+def heuristic_via_slopes(t: np.ndarray, y: np.ndarray, start, end) -> np.ndarray:
+    """Via-point derivatives by the textbook heuristic (Craig, *Introduction to Robotics*, §7.3).
+
+    At an interior point the derivative is the mean of the two adjacent segment slopes,
+    or zero where the slope changes sign (or either is zero); the ends take ``start`` and
+    ``end``.
+
+    Parameters
+    ----------
+    t : ndarray, shape (m+1,)
+    y : ndarray, shape (m+1, n)
+    start, end : ndarray, shape (n,)
+
+    Returns
+    -------
+    ndarray, shape (m+1, n)
+    """
+    slope = np.diff(y, axis=0) / np.diff(t)[:, None]
+    d = np.empty_like(y)
+    d[0], d[-1] = start, end
+    left, right = slope[:-1], slope[1:]
+    same_sign = np.sign(left) * np.sign(right) > 0
+    d[1:-1] = np.where(same_sign, 0.5 * (left + right), 0.0)
+    return d
+
+
+def allocate_times(waypoints, max_velocity, *, min_segment_s: float = 0.1, t0: float = 0.0) -> np.ndarray:
+    """Waypoint times from a maximum joint speed.
+
+    Each segment lasts the largest joint displacement over that joint's maximum speed,
+    and at least ``min_segment_s``.
+
+    Parameters
+    ----------
+    waypoints : array_like, shape (m+1, n) [rad]
+    max_velocity : float or array_like, shape (n,) [rad/s], > 0
+    min_segment_s : float [s], > 0
+    t0 : float [s]
+
+    Returns
+    -------
+    ndarray, shape (m+1,)
+    """
+    Q = _as_waypoints(waypoints)
+    vmax = _as_vector(max_velocity, "max_velocity", Q.shape[1])
+    bad = np.flatnonzero(vmax <= 0)
+    if bad.size:
+        raise InputError(f"max_velocity[{bad[0]}] (joint {bad[0] + 1}): must be > 0, got {vmax[bad[0]]}")
+    if not (np.isfinite(min_segment_s) and min_segment_s > 0):
+        raise InputError(f"min_segment_s: must be > 0, got {min_segment_s!r}")
+    if not np.isfinite(t0):
+        raise InputError(f"t0: must be finite, got {t0!r}")
+    seg = np.max(np.abs(np.diff(Q, axis=0)) / vmax, axis=1)
+    seg = np.maximum(seg, min_segment_s)
+    return t0 + np.concatenate([[0.0], np.cumsum(seg)])
+
+
+# --------------------------------------------------------------------------- the planner
+def plan(
+    times,
+    waypoints,
+    method: str = "bspline5",
+    *,
+    v0=None,
+    vf=None,
+    a0=None,
+    af=None,
+    via_velocities=None,
+    via_accelerations=None,
+    max_velocity=None,
+    min_segment_s: float = 0.1,
+) -> Trajectory:
+    """Plan a smooth joint trajectory through waypoints.
+
+    Parameters
+    ----------
+    times : array_like, shape (m+1,) or None
+        Strictly increasing waypoint times [s]. ``None``: allocate them with
+        :func:`allocate_times` from ``max_velocity``.
+    waypoints : array_like, shape (m+1, n)
+        Joint positions [rad], at least two.
+    method : {"cubic", "quintic", "bspline5"}
+        ``cubic``: C¹ per-segment cubics; ``quintic``: C² per-segment quintics (paper
+        Eq. 1–3); ``bspline5``: the paper's C⁴ quintic non-uniform B-spline (Eq. 4–8).
+    v0, vf : array_like, shape (n,), optional
+        End velocities [rad/s], default zero.
+    a0, af : array_like, shape (n,), optional
+        End accelerations [rad/s²], default zero (``quintic`` and ``bspline5``).
+    via_velocities, via_accelerations : array_like, shape (m+1, n), optional
+        Explicit velocities / accelerations at every waypoint (``cubic``/``quintic``),
+        replacing the heuristic; their first and last rows override ``v0, vf`` / ``a0, af``.
+    max_velocity : float or array_like, shape (n,), optional
+        Used only when ``times`` is None [rad/s].
+    min_segment_s : float
+        Shortest segment of the time allocation [s].
+
+    Returns
+    -------
+    Trajectory
+    """
+    if not isinstance(method, str) or method not in METHODS:
+        raise InputError(f"method: unknown planner {method!r}; valid: {', '.join(METHODS)}")
+    Q = _as_waypoints(waypoints)
+    m1, n = Q.shape
+    if times is None:
+        if max_velocity is None:
+            raise InputError("times: not given, so max_velocity is required to allocate them")
+        t = allocate_times(Q, max_velocity, min_segment_s=min_segment_s)
+    else:
+        t = _as_times(times, m1)
+    v0, vf = _as_vector(v0, "v0", n), _as_vector(vf, "vf", n)
+    a0, af = _as_vector(a0, "a0", n), _as_vector(af, "af", n)
+    V = _as_via(via_velocities, "via_velocities", m1, n)
+    A = _as_via(via_accelerations, "via_accelerations", m1, n)
+    if method == "bspline5" and (V is not None or A is not None):
+        raise InputError("via_velocities/via_accelerations: not supported by method 'bspline5' (C⁴ fixes them)")
+    if method == "cubic" and A is not None:
+        raise InputError("via_accelerations: not supported by method 'cubic' (C¹ only)")
+
+    if method == "bspline5":
+        # Eq. 6 knots (ends repeated k+1 = 6 times, interior knots at the waypoint times)
+        # are make_interp_spline's default for k = 5; Eq. 8 is the bc_type.
+        curve = make_interp_spline(t, Q, k=5, bc_type=([(1, v0), (2, a0)], [(1, vf), (2, af)]))
+    else:
+        if V is None:
+            V = heuristic_via_slopes(t, Q, v0, vf)
+        if method == "cubic":
+            curve = CubicHermiteSpline(t, Q, V, axis=0)
+        else:
+            if A is None:
+                A = heuristic_via_slopes(t, V, a0, af)
+            # yi[i] = [q_i, v_i, a_i] (each (n,)): one quintic Hermite segment per interval.
+            curve = BPoly.from_derivatives(t, np.stack([Q, V, A], axis=1))
+    return Trajectory(method=method, times=t, waypoints=Q, curve=curve)
