@@ -149,7 +149,7 @@ class Trajectory:
                 i = int(np.flatnonzero(out)[0])
                 where = f"t[{i}]" if t_arr.ndim else "t"
                 raise InputError(
-                    f"{where}: {flat[i]!r} is outside the trajectory's time range "
+                    f"{where}: {float(flat[i])!r} is outside the trajectory's time range "
                     f"[{self.t0}, {self.tf}] s (pass clamp=True to clamp)"
                 )
             t_arr = np.clip(t_arr, self.t0, self.tf)
