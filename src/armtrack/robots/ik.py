@@ -1,0 +1,175 @@
+"""Damped-least-squares inverse kinematics (Levenberg–Marquardt).
+
+Targets are either a tool position (3-vector [m], position-only IK: 3 of n
+DoF are constrained, the remaining redundancy is resolved by the minimum-norm
+damped least-squares step from the seed, i.e. least joint motion) or a full
+tool pose (4×4 homogeneous matrix; 6-D error ``log6(T(q)⁻¹ T_target)``).
+
+Algorithm: Levenberg–Marquardt on ``½‖r(q)‖²`` with the minimum-norm step
+``Δq = −Jᵀ (J Jᵀ + λ I)⁻¹ r``; a step is accepted only if it lowers the cost
+after projection onto the joint position limits (clipping), in which case λ is
+decreased, otherwise λ is increased and the step retried. Once the residual is
+small, undamped Gauss–Newton steps (pseudo-inverse, minimum norm) polish the
+solution to the requested tolerance.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+import pinocchio as pin
+
+from armtrack.errors import IKError, InputError
+
+from ._validate import as_array, as_scalar
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .model import Robot
+
+__all__ = ["ik"]
+
+_LAMBDA0 = 1e-2
+_LAMBDA_MIN = 1e-12
+_LAMBDA_MAX = 1e10
+_POLISH_BELOW = 1e-5
+
+
+def _parse_target(target):
+    a = as_array(target, "target", ndim=None)
+    if a.shape == (3,):
+        return a, None
+    if a.shape == (4, 4):
+        R = a[:3, :3]
+        if not np.allclose(a[3], [0.0, 0.0, 0.0, 1.0], atol=1e-9):
+            raise InputError(f"target: last row of a 4x4 pose must be [0, 0, 0, 1], got {a[3].tolist()}")
+        err = np.abs(R.T @ R - np.eye(3)).max()
+        if err > 1e-6 or np.linalg.det(R) <= 0.0:
+            raise InputError(
+                f"target: rotation block is not a proper rotation (|RᵀR − I|max = {err:.3g}, det = {np.linalg.det(R):.6g})"
+            )
+        # re-orthonormalise so that log3 is well defined to machine precision
+        U, _, Vt = np.linalg.svd(R)
+        return a, pin.SE3(U @ Vt, a[:3, 3].copy())
+    raise InputError(f"target: expected shape (3,) (position) or (4, 4) (pose), got {a.shape}")
+
+
+def _fmt_target(p, pose) -> str:
+    pos = p[:3, 3] if pose is not None else p
+    s = "(" + ", ".join(f"{v:.6g}" for v in pos) + ") m"
+    return ("pose at " + s) if pose is not None else s
+
+
+def ik(robot: "Robot", target, q0=None, *, tol: float = 1e-9, max_iter: int = 300) -> np.ndarray:
+    """Solve inverse kinematics for the tool frame.
+
+    Parameters
+    ----------
+    robot : Robot
+        The robot.
+    target : array_like, shape (3,) or (4, 4)
+        Tool position [m] in the base frame (position-only IK) or tool pose
+        (homogeneous matrix, metres) in the base frame.
+    q0 : array_like, shape (n,), optional
+        Seed [rad]; default zeros projected onto the position limits. The
+        solution is the one reached by least joint motion from the seed.
+    tol : float
+        Convergence tolerance: position error [m] and, for poses, rotation
+        error angle [rad] must both be ``<= tol``.
+    max_iter : int
+        Maximum number of Levenberg–Marquardt iterations (each may include
+        several damping retries).
+
+    Returns
+    -------
+    numpy.ndarray, shape (n,)
+        Joint positions [rad] within the position limits.
+
+    Raises
+    ------
+    IKError
+        If the target is not reached; names the target and the residual norm.
+    InputError
+        For malformed inputs.
+    """
+    p_target, pose = _parse_target(target)
+    tol = as_scalar(tol, "tol", minimum=0.0)
+    if tol <= 0.0:
+        raise InputError(f"tol: expected a positive number, got {tol}")
+    if isinstance(max_iter, bool) or not isinstance(max_iter, (int, np.integer)) or max_iter < 1:
+        raise InputError(f"max_iter: expected a positive integer, got {max_iter!r}")
+    n = robot.dof
+    lo = np.asarray(robot.position_lower)
+    hi = np.asarray(robot.position_upper)
+    if q0 is None:
+        q = np.clip(np.zeros(n), lo, hi)
+    else:
+        q = np.clip(as_array(q0, "q0", (n,)), lo, hi)
+
+    model, data, fid = robot.model, robot._data, robot._tool_frame_id
+
+    def residual(qv):
+        pin.forwardKinematics(model, data, qv)
+        T = pin.updateFramePlacement(model, data, fid)
+        if pose is None:
+            r = T.translation - p_target
+            return r, T, (float(np.linalg.norm(r)), 0.0)
+        iMd = T.actInv(pose)
+        r = pin.log6(iMd).vector
+        pos_err = float(np.linalg.norm(T.translation - pose.translation))
+        rot_err = float(np.linalg.norm(pin.log3(T.rotation.T @ pose.rotation)))
+        return r, iMd, (pos_err, rot_err)
+
+    def jac(qv, aux):
+        if pose is None:
+            J = pin.computeFrameJacobian(model, data, qv, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+            return J[:3]
+        J = pin.computeFrameJacobian(model, data, qv, fid, pin.ReferenceFrame.LOCAL)
+        return -pin.Jlog6(aux.inverse()) @ J
+
+    def done(errs):
+        return errs[0] <= tol and errs[1] <= tol
+
+    r, aux, errs = residual(q)
+    cost = float(r @ r)
+    lam = _LAMBDA0
+    it = 0
+    while not done(errs) and it < max_iter:
+        it += 1
+        J = jac(q, aux)
+        m = J.shape[0]
+        JJt = J @ J.T
+        accepted = False
+        polish = np.sqrt(cost) < _POLISH_BELOW
+        # undamped Gauss–Newton (minimum-norm) step once close to the solution
+        if polish:
+            dq = -np.linalg.pinv(J, rcond=1e-12) @ r
+            q_try = np.clip(q + dq, lo, hi)
+            r_t, aux_t, errs_t = residual(q_try)
+            c_t = float(r_t @ r_t)
+            if c_t < cost:
+                q, r, aux, errs, cost, accepted = q_try, r_t, aux_t, errs_t, c_t, True
+        while not accepted:
+            try:
+                dq = -J.T @ np.linalg.solve(JJt + lam * np.eye(m), r)
+            except np.linalg.LinAlgError:
+                dq = np.zeros(n)
+            q_try = np.clip(q + dq, lo, hi)
+            r_t, aux_t, errs_t = residual(q_try)
+            c_t = float(r_t @ r_t)
+            if c_t < cost:
+                q, r, aux, errs, cost, accepted = q_try, r_t, aux_t, errs_t, c_t, True
+                lam = max(lam * 0.3, _LAMBDA_MIN)
+            else:
+                lam *= 10.0
+                if lam > _LAMBDA_MAX:
+                    break
+        if not accepted:
+            break  # stalled: no damping gives a decrease
+    if not done(errs):
+        what = f"position error {errs[0]:.3g} m" + (f", rotation error {errs[1]:.3g} rad" if pose is not None else "")
+        raise IKError(
+            f"target: {_fmt_target(p_target, pose)} not reached by robot {robot.name!r} "
+            f"(residual norm {np.sqrt(cost):.3g}; {what}; tol {tol:g}; {it} iterations)"
+        )
+    return q.copy()

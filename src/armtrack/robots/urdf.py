@@ -1,0 +1,78 @@
+"""Load any other robot from a URDF file with Pinocchio."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from armtrack.errors import InputError, InputTypeError
+
+from .model import Robot
+
+__all__ = ["from_urdf"]
+
+
+def from_urdf(path, *, name: str | None = None, payload_mass_kg: float = 0.0) -> Robot:
+    """Build a :class:`Robot` from a URDF file (``pinocchio.buildModelFromUrdf``).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        URDF file.
+    name : str, optional
+        Robot name; default the URDF ``<robot name=...>``.
+    payload_mass_kg : float
+        Tool-point payload [kg], default 0.
+
+    Returns
+    -------
+    Robot
+        Fixed base; limits as read by Pinocchio (URDF ``<limit>``); gravity
+        ``(0, 0, −9.81)`` m/s². The tool frame is the last frame of the model
+        attached to the last joint (typically the tip link), and the payload
+        sits at its origin.
+
+    Raises
+    ------
+    InputError
+        If the file is missing or cannot be parsed, or the model has joints
+        with more than one DoF / nq != nv (e.g. continuous joints).
+    """
+    if not isinstance(path, (str, os.PathLike)):
+        raise InputTypeError(f"path: expected a file path, got {type(path).__name__}")
+    p = Path(path)
+    if not p.is_file():
+        raise InputError(f"path: URDF file '{p}' does not exist")
+    try:
+        model = pin.buildModelFromUrdf(str(p))
+    except Exception as exc:  # pinocchio raises ValueError/RuntimeError
+        raise InputError(f"path: cannot parse URDF '{p}': {str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__}") from None
+    if model.nv == 0:
+        raise InputError(f"path: URDF '{p}' has no movable joints")
+    if model.nq != model.nv:
+        raise InputError(
+            f"path: URDF '{p}' has joints with nq != nv (continuous/floating joints are unsupported): "
+            f"nq={model.nq}, nv={model.nv}"
+        )
+    last = model.njoints - 1
+    tool_fid = max(i for i, f in enumerate(model.frames) if f.parentJoint == last)
+    tool = pin.SE3(model.frames[tool_fid].placement)
+    model.gravity = pin.Motion(np.array([0.0, 0.0, -9.81]), np.zeros(3))
+    return Robot(
+        name=name or model.name or p.stem,
+        base_model=model,
+        joint_names=tuple(model.names[1:]),
+        position_lower=np.array(model.lowerPositionLimit),
+        position_upper=np.array(model.upperPositionLimit),
+        velocity_limit=np.array(model.upperVelocityLimit),
+        effort_limit=np.array(model.upperEffortLimit),
+        source=f"URDF {p}",
+        payload_mass_kg=payload_mass_kg,
+        payload_joint_id=last,
+        payload_point=np.array(tool.translation),
+        tool_placement=tool,
+        gravity_vector=np.array(model.gravity.linear),
+    )
