@@ -31,7 +31,7 @@ __all__ = ["ik"]
 
 _LAMBDA0 = 1e-2
 _LAMBDA_MIN = 1e-12
-_LAMBDA_MAX = 1e10
+_LAMBDA_MAX = 1e8
 _POLISH_BELOW = 1e-5
 
 
@@ -60,7 +60,16 @@ def _fmt_target(p, pose) -> str:
     return ("pose at " + s) if pose is not None else s
 
 
-def ik(robot: "Robot", target, q0=None, *, tol: float = 1e-9, max_iter: int = 300) -> np.ndarray:
+def ik(
+    robot: "Robot",
+    target,
+    q0=None,
+    *,
+    tol: float = 1e-9,
+    max_iter: int = 300,
+    restarts: int = 0,
+    rng: "np.random.Generator | int | None" = 0,
+) -> np.ndarray:
     """Solve inverse kinematics for the tool frame.
 
     Parameters
@@ -79,6 +88,12 @@ def ik(robot: "Robot", target, q0=None, *, tol: float = 1e-9, max_iter: int = 30
     max_iter : int
         Maximum number of Levenberg–Marquardt iterations (each may include
         several damping retries).
+    restarts : int
+        If the solve from ``q0`` fails, retry from this many random seeds drawn
+        uniformly within the position limits (default 0: the result then
+        always comes from ``q0``). The best attempt is kept.
+    rng : numpy.random.Generator or int or None
+        Generator or seed for the restart seeds (default seed 0, deterministic).
 
     Returns
     -------
@@ -98,6 +113,8 @@ def ik(robot: "Robot", target, q0=None, *, tol: float = 1e-9, max_iter: int = 30
         raise InputError(f"tol: expected a positive number, got {tol}")
     if isinstance(max_iter, bool) or not isinstance(max_iter, (int, np.integer)) or max_iter < 1:
         raise InputError(f"max_iter: expected a positive integer, got {max_iter!r}")
+    if isinstance(restarts, bool) or not isinstance(restarts, (int, np.integer)) or restarts < 0:
+        raise InputError(f"restarts: expected a non-negative integer, got {restarts!r}")
     n = robot.dof
     lo = np.asarray(robot.position_lower)
     hi = np.asarray(robot.position_upper)
@@ -130,42 +147,72 @@ def ik(robot: "Robot", target, q0=None, *, tol: float = 1e-9, max_iter: int = 30
     def done(errs):
         return errs[0] <= tol and errs[1] <= tol
 
-    r, aux, errs = residual(q)
-    cost = float(r @ r)
-    lam = _LAMBDA0
-    it = 0
-    while not done(errs) and it < max_iter:
-        it += 1
-        J = jac(q, aux)
-        m = J.shape[0]
-        JJt = J @ J.T
-        accepted = False
-        polish = np.sqrt(cost) < _POLISH_BELOW
-        # undamped Gauss–Newton (minimum-norm) step once close to the solution
-        if polish:
-            dq = -np.linalg.pinv(J, rcond=1e-12) @ r
-            q_try = np.clip(q + dq, lo, hi)
-            r_t, aux_t, errs_t = residual(q_try)
-            c_t = float(r_t @ r_t)
-            if c_t < cost:
-                q, r, aux, errs, cost, accepted = q_try, r_t, aux_t, errs_t, c_t, True
-        while not accepted:
+    def dls(J, r, lam, qv):
+        """Minimum-norm damped step, with joints pinned at a limit (and pushed
+        outward) removed from the Jacobian (active-set projection)."""
+        free = np.ones(n, dtype=bool)
+        for _ in range(n):
+            Jf = J[:, free]
+            A = Jf @ Jf.T + lam * np.eye(J.shape[0])
             try:
-                dq = -J.T @ np.linalg.solve(JJt + lam * np.eye(m), r)
+                step = -Jf.T @ np.linalg.solve(A, r)
             except np.linalg.LinAlgError:
-                dq = np.zeros(n)
-            q_try = np.clip(q + dq, lo, hi)
-            r_t, aux_t, errs_t = residual(q_try)
-            c_t = float(r_t @ r_t)
-            if c_t < cost:
-                q, r, aux, errs, cost, accepted = q_try, r_t, aux_t, errs_t, c_t, True
-                lam = max(lam * 0.3, _LAMBDA_MIN)
-            else:
-                lam *= 10.0
-                if lam > _LAMBDA_MAX:
-                    break
-        if not accepted:
-            break  # stalled: no damping gives a decrease
+                step = -np.linalg.pinv(Jf, rcond=1e-12) @ r
+            dq = np.zeros(n)
+            dq[free] = step
+            blocked = free & (((qv <= lo) & (dq < 0.0)) | ((qv >= hi) & (dq > 0.0)))
+            if not blocked.any():
+                return dq
+            free &= ~blocked
+            if not free.any():
+                return np.zeros(n)
+        return dq
+
+    def solve_from(qstart):
+        q = qstart.copy()
+        r, aux, errs = residual(q)
+        cost = float(r @ r)
+        lam = _LAMBDA0
+        it = 0
+        while not done(errs) and it < max_iter:
+            it += 1
+            J = jac(q, aux)
+            accepted = False
+            # undamped Gauss–Newton (minimum-norm) steps once close to the solution
+            if np.sqrt(cost) < _POLISH_BELOW:
+                q_try = np.clip(q + dls(J, r, 0.0, q), lo, hi)
+                r_t, aux_t, errs_t = residual(q_try)
+                c_t = float(r_t @ r_t)
+                if c_t < cost:
+                    q, r, aux, errs, cost, accepted = q_try, r_t, aux_t, errs_t, c_t, True
+            while not accepted:
+                q_try = np.clip(q + dls(J, r, lam, q), lo, hi)
+                r_t, aux_t, errs_t = residual(q_try)
+                c_t = float(r_t @ r_t)
+                if c_t < cost:
+                    q, r, aux, errs, cost, accepted = q_try, r_t, aux_t, errs_t, c_t, True
+                    lam = max(lam * 0.3, _LAMBDA_MIN)
+                else:
+                    lam *= 10.0
+                    if lam > _LAMBDA_MAX:
+                        break
+            if not accepted:
+                break  # stalled: no damping gives a decrease
+        return q, cost, errs, it
+
+    q, cost, errs, it = solve_from(q)
+    best = (q, cost, errs, it)
+    if not done(errs) and restarts:
+        gen = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
+        lo_s = np.where(np.isfinite(lo), lo, -np.pi)
+        hi_s = np.where(np.isfinite(hi), hi, np.pi)
+        for _ in range(restarts):
+            res = solve_from(gen.uniform(lo_s, hi_s))
+            if res[1] < best[1]:
+                best = res
+            if done(res[2]):
+                break
+    q, cost, errs, it = best
     if not done(errs):
         what = f"position error {errs[0]:.3g} m" + (f", rotation error {errs[1]:.3g} rad" if pose is not None else "")
         raise IKError(

@@ -252,11 +252,16 @@ class Robot:
         )
 
     # ------------------------------------------------------------------- IK
-    def ik(self, target, q0=None, *, tol: float = 1e-9, max_iter: int = 300) -> np.ndarray:
-        """Inverse kinematics; see :func:`armtrack.robots.ik.ik`."""
+    def ik(self, target, q0=None, *, tol: float = 1e-9, max_iter: int = 300, restarts: int = 0, rng=0) -> np.ndarray:
+        """Inverse kinematics to a tool position ``(3,)`` or pose ``(4, 4)``.
+
+        See :func:`armtrack.robots.ik.ik` for the parameters; returns joint
+        positions ``(n,)`` [rad] and raises :class:`~armtrack.errors.IKError`
+        when the target is not reached.
+        """
         from .ik import ik as _ik
 
-        return _ik(self, target, q0, tol=tol, max_iter=max_iter)
+        return _ik(self, target, q0, tol=tol, max_iter=max_iter, restarts=restarts, rng=rng)
 
 
 def as_array_inf(x, name: str, n: int) -> np.ndarray:

@@ -1,0 +1,510 @@
+"""Numba-compiled rigid-body dynamics for serial chains of revolute joints.
+
+Why this exists
+---------------
+The closed-loop simulator runs tens of thousands of 1 kHz control steps, each
+needing several forward-dynamics evaluations (RK4) plus M, C, g for the
+controller and for logging.  A Python -> Pinocchio call costs 1-2 us of
+overhead, which alone blows the time budget, so the whole loop is an ``@njit``
+function and needs dynamics it can call without leaving machine code.  This
+module provides them.  **Pinocchio stays the source of truth**: a
+:class:`Chain` is extracted once from a ``pin.Model`` and every kernel is
+tested against Pinocchio (``crba``, ``computeGeneralizedGravity``, ``rnea``,
+``computeCoriolisMatrix``, ``aba``) to ~1e-10 relative
+(``tests/robots/test_kernels.py``).
+
+Conventions
+-----------
+* Model: ``n`` revolute joints in a serial chain (joint ``k`` -> dof ``k-1``,
+  parent ``k-1``), each ``JointModelRX/RY/RZ`` or ``JointModelRevoluteUnaligned``.
+* Spatial vectors follow Pinocchio: motion = (linear, angular), force =
+  (linear, angular).  Internally every quantity is expressed in the world frame
+  at the world origin (Featherstone's "fixed-frame" formulation, the same
+  frame Pinocchio uses in ``computeCoriolisMatrix``), so composite inertias are
+  plain sums and the backward passes need no frame transforms.
+* Payload: a point mass at ``chain.payload_point`` (expressed in the frame of
+  dof ``chain.payload_idx``).  Its mass is a **runtime** argument of every
+  kernel (``payload_mass``), so changing the payload rebuilds nothing.
+* ``C`` is the Christoffel-consistent Coriolis matrix, identical to
+  ``pin.computeCoriolisMatrix`` (Echeandia & Wensing factorisation, with
+  ``C dq = rnea(q, dq, 0) - g`` and ``dM/dt - 2C`` skew-symmetric).
+* ``forward_dynamics`` = CRBA mass matrix + RNEA bias (ddq = 0) from one shared
+  kinematics pass, then an in-place Cholesky solve.
+
+Calling convention
+------------------
+Every kernel takes the chain as its **first argument, the Chain NamedTuple
+itself** (numba types it as a heterogeneous named tuple; attribute access is
+free), writes into preallocated outputs and takes a preallocated workspace
+``work`` (``make_workspace(chain)``, shape ``(n, WORK_BASE + n)``) as its last
+argument.  Nothing is allocated per call.  From another ``@njit`` function::
+
+    @njit(cache=True)
+    def step(chain, q, dq, tau, m_payload, ddq, work):
+        forward_dynamics(chain, q, dq, tau, m_payload, ddq, work)
+
+    chain = chain_from_model(model, payload_joint_id, point)
+    step(chain, q, dq, tau, 2.5, np.empty(chain.n), make_workspace(chain))
+
+Kernels (all ``@njit(cache=True, fastmath=False)``)::
+
+    mass_matrix(chain, q, payload_mass, M_out, work)
+    gravity(chain, q, payload_mass, g_out, work)
+    rnea(chain, q, dq, ddq, payload_mass, tau_out, work)
+    coriolis_matrix(chain, q, dq, payload_mass, C_out, work)
+    forward_dynamics(chain, q, dq, tau, payload_mass, ddq_out, work)
+    dynamics_terms(chain, q, dq, payload_mass, M_out, C_out, g_out, work)  # M, C, g in one pass
+
+:class:`ChainDynamics` is an allocating Python convenience wrapper (tests,
+notebooks); do not use it inside hot loops.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+from numba import njit
+
+from armtrack.errors import InputError
+
+__all__ = [
+    "Chain",
+    "ChainDynamics",
+    "WORK_BASE",
+    "chain_from_model",
+    "coriolis_matrix",
+    "dynamics_terms",
+    "forward_dynamics",
+    "gravity",
+    "make_workspace",
+    "mass_matrix",
+    "rnea",
+]
+
+
+class Chain(NamedTuple):
+    """Constant data of a serial revolute chain (all float64, C-contiguous).
+
+    ``R[i]``, ``p[i]``: placement of joint ``i`` in its parent joint frame
+    (``model.jointPlacements[i+1]``); ``axis[i]``: unit rotation axis in joint
+    frame ``i``; ``mass[i]``, ``com[i]``, ``inertia[i]``: link mass, centre of
+    mass (joint frame) and rotational inertia about the com (joint-frame axes);
+    ``gravity``: gravity acceleration (world, e.g. ``[0, 0, -9.81]``);
+    ``payload_idx``: 0-based dof index of the link carrying the payload;
+    ``payload_point``: payload position in that joint frame.
+    """
+
+    R: np.ndarray  # (n, 3, 3)
+    p: np.ndarray  # (n, 3)
+    axis: np.ndarray  # (n, 3)
+    mass: np.ndarray  # (n,)
+    com: np.ndarray  # (n, 3)
+    inertia: np.ndarray  # (n, 3, 3)
+    gravity: np.ndarray  # (3,)
+    payload_idx: int
+    payload_point: np.ndarray  # (3,)
+
+    @property
+    def n(self) -> int:
+        return int(self.mass.shape[0])
+
+
+_REVOLUTE = ("JointModelRX", "JointModelRY", "JointModelRZ", "JointModelRevoluteUnaligned")
+
+
+def chain_from_model(model, payload_joint_id: int, payload_point, gravity=None) -> Chain:
+    """Extract a :class:`Chain` from a Pinocchio model of a serial revolute chain.
+
+    ``payload_joint_id`` is the Pinocchio joint id (1..n) of the link carrying
+    the payload; ``payload_point`` (3,) is the payload position in that joint
+    frame.  ``gravity`` (3,) overrides ``model.gravity.linear``.  Raises
+    :class:`armtrack.errors.InputError` (a ``ValueError``) naming the offending
+    joint if the model is not a serial chain of 1-DoF revolute joints.
+    """
+    n = model.njoints - 1
+    if n < 1:
+        raise InputError("model has no joints")
+    if model.nq != n or model.nv != n:
+        bad = next(
+            (model.names[k] for k in range(1, model.njoints) if model.joints[k].nq != 1 or model.joints[k].nv != 1),
+            "?",
+        )
+        raise InputError(
+            f"model must have nq == nv == njoints-1 (got nq={model.nq}, nv={model.nv}, "
+            f"njoints={model.njoints}); joint {bad!r} is not 1-DoF"
+        )
+    R = np.empty((n, 3, 3))
+    p = np.empty((n, 3))
+    axis = np.empty((n, 3))
+    mass = np.empty(n)
+    com = np.empty((n, 3))
+    inertia = np.empty((n, 3, 3))
+    for k in range(1, n + 1):
+        jm = model.joints[k]
+        name = model.names[k]
+        kind = jm.shortname()
+        if kind not in _REVOLUTE:
+            raise InputError(f"joint {name!r} (id {k}) is {kind}; only revolute joints {_REVOLUTE} are supported")
+        if model.parents[k] != k - 1:
+            raise InputError(f"joint {name!r} (id {k}) has parent {model.parents[k]}, expected {k - 1} (serial chain)")
+        if jm.nq != 1 or jm.nv != 1 or jm.idx_q != k - 1 or jm.idx_v != k - 1:
+            raise InputError(f"joint {name!r} (id {k}) must be 1-DoF with idx_q == idx_v == {k - 1}")
+        jd = jm.createData()
+        jm.calc(jd, np.zeros(1))
+        S = np.asarray(jd.S, dtype=float).reshape(6)
+        if np.linalg.norm(S[:3]) > 1e-12 or abs(np.linalg.norm(S[3:]) - 1.0) > 1e-9:
+            raise InputError(f"joint {name!r} (id {k}) motion subspace {S} is not a unit rotation")
+        axis[k - 1] = S[3:] / np.linalg.norm(S[3:])
+        M = model.jointPlacements[k]
+        R[k - 1] = np.asarray(M.rotation, dtype=float)
+        p[k - 1] = np.asarray(M.translation, dtype=float)
+        Y = model.inertias[k]
+        mass[k - 1] = float(Y.mass)
+        com[k - 1] = np.asarray(Y.lever, dtype=float)
+        inertia[k - 1] = np.asarray(Y.inertia, dtype=float)
+    if not 1 <= int(payload_joint_id) <= n:
+        raise InputError(f"payload_joint_id must be in 1..{n}, got {payload_joint_id}")
+    g = np.asarray(model.gravity.linear if gravity is None else gravity, dtype=float).reshape(3)
+    pt = np.asarray(payload_point, dtype=float).reshape(3)
+    return Chain(
+        np.ascontiguousarray(R),
+        np.ascontiguousarray(p),
+        np.ascontiguousarray(axis),
+        np.ascontiguousarray(mass),
+        np.ascontiguousarray(com),
+        np.ascontiguousarray(inertia),
+        np.ascontiguousarray(g.copy()),
+        int(payload_joint_id) - 1,
+        np.ascontiguousarray(pt.copy()),
+    )
+
+
+# --------------------------------------------------------------------------
+# Workspace layout: one row per link, columns below (all world frame).
+_R = 0  # 9: world rotation of joint frame (row-major)
+_P = 9  # 3: world position of joint origin
+_SU = 12  # 3: motion subspace S, linear part (at world origin)
+_SW = 15  # 3: S angular part (= world axis)
+_MS = 18  # 1: link mass (+ payload)
+_H = 19  # 3: first moment m*c (world)
+_IO = 22  # 9: rotational inertia about the world origin
+_VU = 31  # 3: spatial velocity, linear
+_VW = 34  # 3: spatial velocity, angular
+_DSU = 37  # 3: dS/dt = v x S, linear
+_DSW = 40  # 3: dS/dt angular
+_FL = 43  # 3: force (accumulated), linear
+_FA = 46  # 3: force angular
+_CM = 49  # 1: composite mass
+_CH = 50  # 3: composite first moment
+_CI = 53  # 9: composite rotational inertia about origin
+_BL = 62  # 3: composite B, lin-ang block is -[BL]x
+_BA = 65  # 9: composite B, ang-ang block
+_DFU = 74  # 3: dF/dv column, linear
+_DFW = 77  # 3: dF/dv column, angular
+_TMP = 80  # 9: scratch
+WORK_BASE = 89  # then n columns: Cholesky factor / mass matrix scratch
+
+
+def make_workspace(chain: Chain) -> np.ndarray:
+    """Allocate the kernel workspace for ``chain`` (shape ``(n, WORK_BASE + n)``)."""
+    n = chain.mass.shape[0]
+    return np.zeros((n, WORK_BASE + n))
+
+
+@njit(cache=True, fastmath=False)
+def _cross(ax, ay, az, bx, by, bz):
+    return ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
+
+
+@njit(cache=True, fastmath=False)
+def _kinematics(ch, q, dq, payload_mass, work, need_rot, need_vel):
+    """Forward pass: world placements, S, link inertias (+payload) and (optionally) v, dS/dt."""
+    n = ch.mass.shape[0]
+    R = ch.R
+    pj = ch.p
+    ax = ch.axis
+    for i in range(n):
+        w = work[i]
+        # Rp = Rprev @ Rj, pw = pprev + Rprev @ pj
+        if i == 0:
+            for a in range(3):
+                w[_P + a] = pj[i, a]
+                for b in range(3):
+                    w[_TMP + 3 * a + b] = R[i, a, b]
+        else:
+            wp = work[i - 1]
+            for a in range(3):
+                s = wp[_P + a]
+                for k in range(3):
+                    s += wp[_R + 3 * a + k] * pj[i, k]
+                w[_P + a] = s
+                for b in range(3):
+                    s = 0.0
+                    for k in range(3):
+                        s += wp[_R + 3 * a + k] * R[i, k, b]
+                    w[_TMP + 3 * a + b] = s
+        ux = ax[i, 0]
+        uy = ax[i, 1]
+        uz = ax[i, 2]
+        # world axis (independent of q_i)
+        ox = w[_TMP + 0] * ux + w[_TMP + 1] * uy + w[_TMP + 2] * uz
+        oy = w[_TMP + 3] * ux + w[_TMP + 4] * uy + w[_TMP + 5] * uz
+        oz = w[_TMP + 6] * ux + w[_TMP + 7] * uy + w[_TMP + 8] * uz
+        px = w[_P + 0]
+        py = w[_P + 1]
+        pz = w[_P + 2]
+        w[_SW + 0] = ox
+        w[_SW + 1] = oy
+        w[_SW + 2] = oz
+        sx, sy, sz = _cross(px, py, pz, ox, oy, oz)
+        w[_SU + 0] = sx
+        w[_SU + 1] = sy
+        w[_SU + 2] = sz
+        # Rodrigues rotation about the local axis, then R_w = Rp @ Rq
+        c = np.cos(q[i])
+        sn = np.sin(q[i])
+        t = 1.0 - c
+        q00 = c + t * ux * ux
+        q01 = t * ux * uy - sn * uz
+        q02 = t * ux * uz + sn * uy
+        q10 = t * uy * ux + sn * uz
+        q11 = c + t * uy * uy
+        q12 = t * uy * uz - sn * ux
+        q20 = t * uz * ux - sn * uy
+        q21 = t * uz * uy + sn * ux
+        q22 = c + t * uz * uz
+        for a in range(3):
+            r0 = w[_TMP + 3 * a + 0]
+            r1 = w[_TMP + 3 * a + 1]
+            r2 = w[_TMP + 3 * a + 2]
+            w[_R + 3 * a + 0] = r0 * q00 + r1 * q10 + r2 * q20
+            w[_R + 3 * a + 1] = r0 * q01 + r1 * q11 + r2 * q21
+            w[_R + 3 * a + 2] = r0 * q02 + r1 * q12 + r2 * q22
+        # link inertia in world frame about the world origin
+        m = ch.mass[i]
+        cx = px
+        cy = py
+        cz = pz
+        for k in range(3):
+            cx += w[_R + k] * ch.com[i, k]
+            cy += w[_R + 3 + k] * ch.com[i, k]
+            cz += w[_R + 6 + k] * ch.com[i, k]
+        hx = m * cx
+        hy = m * cy
+        hz = m * cz
+        if need_rot:
+            # T = Rw @ Ic  (into TMP), IO = T @ Rw^T + m (|c|^2 E - c c^T)
+            for a in range(3):
+                for b in range(3):
+                    s = 0.0
+                    for k in range(3):
+                        s += w[_R + 3 * a + k] * ch.inertia[i, k, b]
+                    w[_TMP + 3 * a + b] = s
+            for a in range(3):
+                for b in range(a, 3):
+                    s = 0.0
+                    for k in range(3):
+                        s += w[_TMP + 3 * a + k] * w[_R + 3 * b + k]
+                    w[_IO + 3 * a + b] = s
+            cc = cx * cx + cy * cy + cz * cz
+            w[_IO + 0] += m * (cc - cx * cx)
+            w[_IO + 1] -= m * cx * cy
+            w[_IO + 2] -= m * cx * cz
+            w[_IO + 4] += m * (cc - cy * cy)
+            w[_IO + 5] -= m * cy * cz
+            w[_IO + 8] += m * (cc - cz * cz)
+        if i == ch.payload_idx:
+            mp = payload_mass
+            rx = px
+            ry = py
+            rz = pz
+            for k in range(3):
+                rx += w[_R + k] * ch.payload_point[k]
+                ry += w[_R + 3 + k] * ch.payload_point[k]
+                rz += w[_R + 6 + k] * ch.payload_point[k]
+            m += mp
+            hx += mp * rx
+            hy += mp * ry
+            hz += mp * rz
+            if need_rot:
+                rr = rx * rx + ry * ry + rz * rz
+                w[_IO + 0] += mp * (rr - rx * rx)
+                w[_IO + 1] -= mp * rx * ry
+                w[_IO + 2] -= mp * rx * rz
+                w[_IO + 4] += mp * (rr - ry * ry)
+                w[_IO + 5] -= mp * ry * rz
+                w[_IO + 8] += mp * (rr - rz * rz)
+        if need_rot:
+            w[_IO + 3] = w[_IO + 1]
+            w[_IO + 6] = w[_IO + 2]
+            w[_IO + 7] = w[_IO + 5]
+        w[_MS] = m
+        w[_H + 0] = hx
+        w[_H + 1] = hy
+        w[_H + 2] = hz
+        if need_vel:
+            d = dq[i]
+            if i == 0:
+                vux = sx * d
+                vuy = sy * d
+                vuz = sz * d
+                vwx = ox * d
+                vwy = oy * d
+                vwz = oz * d
+            else:
+                wp = work[i - 1]
+                vux = wp[_VU + 0] + sx * d
+                vuy = wp[_VU + 1] + sy * d
+                vuz = wp[_VU + 2] + sz * d
+                vwx = wp[_VW + 0] + ox * d
+                vwy = wp[_VW + 1] + oy * d
+                vwz = wp[_VW + 2] + oz * d
+            w[_VU + 0] = vux
+            w[_VU + 1] = vuy
+            w[_VU + 2] = vuz
+            w[_VW + 0] = vwx
+            w[_VW + 1] = vwy
+            w[_VW + 2] = vwz
+            # dS/dt = v x S = (vw x su + vu x sw, vw x sw)
+            a1, a2, a3 = _cross(vwx, vwy, vwz, sx, sy, sz)
+            b1, b2, b3 = _cross(vux, vuy, vuz, ox, oy, oz)
+            w[_DSU + 0] = a1 + b1
+            w[_DSU + 1] = a2 + b2
+            w[_DSU + 2] = a3 + b3
+            e1, e2, e3 = _cross(vwx, vwy, vwz, ox, oy, oz)
+            w[_DSW + 0] = e1
+            w[_DSW + 1] = e2
+            w[_DSW + 2] = e3
+
+
+@njit(cache=True, fastmath=False)
+def _crba(work, M_out):
+    """Composite inertias (backward sums) and the mass matrix (needs _kinematics(need_rot))."""
+    n = work.shape[0]
+    for i in range(n - 1, -1, -1):
+        w = work[i]
+        if i == n - 1:
+            w[_CM] = w[_MS]
+            for k in range(3):
+                w[_CH + k] = w[_H + k]
+            for k in range(9):
+                w[_CI + k] = w[_IO + k]
+        else:
+            wn = work[i + 1]
+            w[_CM] = w[_MS] + wn[_CM]
+            for k in range(3):
+                w[_CH + k] = w[_H + k] + wn[_CH + k]
+            for k in range(9):
+                w[_CI + k] = w[_IO + k] + wn[_CI + k]
+        # F = Ic S : lin = m su - h x sw ; ang = I_O sw + h x su
+        m = w[_CM]
+        hx = w[_CH + 0]
+        hy = w[_CH + 1]
+        hz = w[_CH + 2]
+        sux = w[_SU + 0]
+        suy = w[_SU + 1]
+        suz = w[_SU + 2]
+        swx = w[_SW + 0]
+        swy = w[_SW + 1]
+        swz = w[_SW + 2]
+        c1, c2, c3 = _cross(hx, hy, hz, swx, swy, swz)
+        fl0 = m * sux - c1
+        fl1 = m * suy - c2
+        fl2 = m * suz - c3
+        d1, d2, d3 = _cross(hx, hy, hz, sux, suy, suz)
+        fa0 = w[_CI + 0] * swx + w[_CI + 1] * swy + w[_CI + 2] * swz + d1
+        fa1 = w[_CI + 3] * swx + w[_CI + 4] * swy + w[_CI + 5] * swz + d2
+        fa2 = w[_CI + 6] * swx + w[_CI + 7] * swy + w[_CI + 8] * swz + d3
+        for j in range(i + 1):
+            wj = work[j]
+            v = (
+                wj[_SU + 0] * fl0
+                + wj[_SU + 1] * fl1
+                + wj[_SU + 2] * fl2
+                + wj[_SW + 0] * fa0
+                + wj[_SW + 1] * fa1
+                + wj[_SW + 2] * fa2
+            )
+            M_out[i, j] = v
+            M_out[j, i] = v
+
+
+@njit(cache=True, fastmath=False)
+def _rnea_pass(ch, ddq, use_ddq, work, tau_out):
+    """RNEA on top of _kinematics(need_rot, need_vel); ddq ignored if not use_ddq."""
+    n = work.shape[0]
+    g = ch.gravity
+    # forward: a_i = a_{i-1} + S ddq + dS dq ; a_0 = (-g, 0); f_i = I a + v x* (I v)
+    aux = -g[0]
+    auy = -g[1]
+    auz = -g[2]
+    awx = 0.0
+    awy = 0.0
+    awz = 0.0
+    for i in range(n):
+        w = work[i]
+        d = 0.0
+        if use_ddq:
+            d = ddq[i]
+        aux += w[_SU + 0] * d + w[_DSU + 0]
+        auy += w[_SU + 1] * d + w[_DSU + 1]
+        auz += w[_SU + 2] * d + w[_DSU + 2]
+        awx += w[_SW + 0] * d + w[_DSW + 0]
+        awy += w[_SW + 1] * d + w[_DSW + 1]
+        awz += w[_SW + 2] * d + w[_DSW + 2]
+        # DS stores v x S (per unit dq); scale by dq: undo above and redo properly
+        m = w[_MS]
+        hx = w[_H + 0]
+        hy = w[_H + 1]
+        hz = w[_H + 2]
+        # I a
+        c1, c2, c3 = _cross(hx, hy, hz, awx, awy, awz)
+        fl0 = m * aux - c1
+        fl1 = m * auy - c2
+        fl2 = m * auz - c3
+        d1, d2, d3 = _cross(hx, hy, hz, aux, auy, auz)
+        fa0 = w[_IO + 0] * awx + w[_IO + 1] * awy + w[_IO + 2] * awz + d1
+        fa1 = w[_IO + 3] * awx + w[_IO + 4] * awy + w[_IO + 5] * awz + d2
+        fa2 = w[_IO + 6] * awx + w[_IO + 7] * awy + w[_IO + 8] * awz + d3
+        # I v
+        vux = w[_VU + 0]
+        vuy = w[_VU + 1]
+        vuz = w[_VU + 2]
+        vwx = w[_VW + 0]
+        vwy = w[_VW + 1]
+        vwz = w[_VW + 2]
+        c1, c2, c3 = _cross(hx, hy, hz, vwx, vwy, vwz)
+        pl0 = m * vux - c1
+        pl1 = m * vuy - c2
+        pl2 = m * vuz - c3
+        d1, d2, d3 = _cross(hx, hy, hz, vux, vuy, vuz)
+        pa0 = w[_IO + 0] * vwx + w[_IO + 1] * vwy + w[_IO + 2] * vwz + d1
+        pa1 = w[_IO + 3] * vwx + w[_IO + 4] * vwy + w[_IO + 5] * vwz + d2
+        pa2 = w[_IO + 6] * vwx + w[_IO + 7] * vwy + w[_IO + 8] * vwz + d3
+        # v x* p = (vw x pl, vu x pl + vw x pa)
+        e1, e2, e3 = _cross(vwx, vwy, vwz, pl0, pl1, pl2)
+        w[_FL + 0] = fl0 + e1
+        w[_FL + 1] = fl1 + e2
+        w[_FL + 2] = fl2 + e3
+        e1, e2, e3 = _cross(vux, vuy, vuz, pl0, pl1, pl2)
+        k1, k2, k3 = _cross(vwx, vwy, vwz, pa0, pa1, pa2)
+        w[_FA + 0] = fa0 + e1 + k1
+        w[_FA + 1] = fa1 + e2 + k2
+        w[_FA + 2] = fa2 + e3 + k3
+    # backward
+    for i in range(n - 1, -1, -1):
+        w = work[i]
+        if i < n - 1:
+            wn = work[i + 1]
+            for k in range(3):
+                w[_FL + k] += wn[_FL + k]
+                w[_FA + k] += wn[_FA + k]
+        tau_out[i] = (
+            w[_SU + 0] * w[_FL + 0]
+            + w[_SU + 1] * w[_FL + 1]
+            + w[_SU + 2] * w[_FL + 2]
+            + w[_SW + 0] * w[_FA + 0]
+            + w[_SW + 1] * w[_FA + 1]
+            + w[_SW + 2] * w[_FA + 2]
+        )
