@@ -431,7 +431,7 @@ def _crba(work, M_out):
 
 
 @njit(cache=True, fastmath=False)
-def _rnea_pass(ch, ddq, use_ddq, work, tau_out):
+def _rnea_pass(ch, dq, ddq, use_ddq, work, tau_out):
     """RNEA on top of _kinematics(need_rot, need_vel); ddq ignored if not use_ddq."""
     n = work.shape[0]
     g = ch.gravity
@@ -447,13 +447,13 @@ def _rnea_pass(ch, ddq, use_ddq, work, tau_out):
         d = 0.0
         if use_ddq:
             d = ddq[i]
-        aux += w[_SU + 0] * d + w[_DSU + 0]
-        auy += w[_SU + 1] * d + w[_DSU + 1]
-        auz += w[_SU + 2] * d + w[_DSU + 2]
-        awx += w[_SW + 0] * d + w[_DSW + 0]
-        awy += w[_SW + 1] * d + w[_DSW + 1]
-        awz += w[_SW + 2] * d + w[_DSW + 2]
-        # DS stores v x S (per unit dq); scale by dq: undo above and redo properly
+        e = dq[i]  # dS/dt stored per unit dq: a += S ddq + (v x S) dq
+        aux += w[_SU + 0] * d + w[_DSU + 0] * e
+        auy += w[_SU + 1] * d + w[_DSU + 1] * e
+        auz += w[_SU + 2] * d + w[_DSU + 2] * e
+        awx += w[_SW + 0] * d + w[_DSW + 0] * e
+        awy += w[_SW + 1] * d + w[_DSW + 1] * e
+        awz += w[_SW + 2] * d + w[_DSW + 2] * e
         m = w[_MS]
         hx = w[_H + 0]
         hy = w[_H + 1]
@@ -508,3 +508,317 @@ def _rnea_pass(ch, ddq, use_ddq, work, tau_out):
             + w[_SW + 1] * w[_FA + 1]
             + w[_SW + 2] * w[_FA + 2]
         )
+
+
+@njit(cache=True, fastmath=False)
+def _gravity_pass(ch, work, g_out):
+    """g_i = S_i . (Ic_i a0), a0 = (-gravity, 0); needs only composite mass and first moment."""
+    n = work.shape[0]
+    gx = ch.gravity[0]
+    gy = ch.gravity[1]
+    gz = ch.gravity[2]
+    m = 0.0
+    hx = 0.0
+    hy = 0.0
+    hz = 0.0
+    for i in range(n - 1, -1, -1):
+        w = work[i]
+        m += w[_MS]
+        hx += w[_H + 0]
+        hy += w[_H + 1]
+        hz += w[_H + 2]
+        c1, c2, c3 = _cross(hx, hy, hz, gx, gy, gz)
+        g_out[i] = -(
+            m * (w[_SU + 0] * gx + w[_SU + 1] * gy + w[_SU + 2] * gz)
+            + w[_SW + 0] * c1
+            + w[_SW + 1] * c2
+            + w[_SW + 2] * c3
+        )
+
+
+@njit(cache=True, fastmath=False)
+def _coriolis_pass(work, C_out):
+    """Pinocchio's computeCoriolisMatrix (Echeandia & Wensing) for a serial chain.
+
+    Needs _kinematics(need_rot, need_vel) and _crba (composite inertias).
+    Per link B_k = [[0, -[p_l]x], [0, B_aa]] with p = I_k v_k and
+    B_aa = 1/2 (W I_O - I_O W - (h u^T + u h^T) + 2 (u.h) E - [p_a]x),
+    u, w = linear/angular velocity, h = first moment (this is Pinocchio's
+    ``I.variation(v/2)`` plus ``addForceCrossMatrix(I v / 2)`` written out).
+    C[i, j>=i] = S_i . (Ic_j dS_j + Bc_j S_j);  C[i, j<i] = (Ic_i S_i) . dS_j + (S_i^T Bc_i) S_j.
+    """
+    n = work.shape[0]
+    for i in range(n - 1, -1, -1):
+        w = work[i]
+        m = w[_MS]
+        hx = w[_H + 0]
+        hy = w[_H + 1]
+        hz = w[_H + 2]
+        ux = w[_VU + 0]
+        uy = w[_VU + 1]
+        uz = w[_VU + 2]
+        vx = w[_VW + 0]
+        vy = w[_VW + 1]
+        vz = w[_VW + 2]
+        # p = I v
+        c1, c2, c3 = _cross(hx, hy, hz, vx, vy, vz)
+        pl0 = m * ux - c1
+        pl1 = m * uy - c2
+        pl2 = m * uz - c3
+        d1, d2, d3 = _cross(hx, hy, hz, ux, uy, uz)
+        pa0 = w[_IO + 0] * vx + w[_IO + 1] * vy + w[_IO + 2] * vz + d1
+        pa1 = w[_IO + 3] * vx + w[_IO + 4] * vy + w[_IO + 5] * vz + d2
+        pa2 = w[_IO + 6] * vx + w[_IO + 7] * vy + w[_IO + 8] * vz + d3
+        # X = W I_O (rows: (w x col_b)), then B_aa = 1/2 (X + X^T - h u^T - u h^T + 2(u.h)E - [pa]x)
+        for b in range(3):
+            e1, e2, e3 = _cross(vx, vy, vz, w[_IO + b], w[_IO + 3 + b], w[_IO + 6 + b])
+            w[_TMP + b] = e1
+            w[_TMP + 3 + b] = e2
+            w[_TMP + 6 + b] = e3
+        uh = ux * hx + uy * hy + uz * hz
+        hv0 = hx
+        hv1 = hy
+        hv2 = hz
+        uv0 = ux
+        uv1 = uy
+        uv2 = uz
+        if i == n - 1:
+            for k in range(3):
+                w[_BL + k] = 0.0
+            for k in range(9):
+                w[_BA + k] = 0.0
+        else:
+            wn = work[i + 1]
+            for k in range(3):
+                w[_BL + k] = wn[_BL + k]
+            for k in range(9):
+                w[_BA + k] = wn[_BA + k]
+        w[_BL + 0] += pl0
+        w[_BL + 1] += pl1
+        w[_BL + 2] += pl2
+        hvec = (hv0, hv1, hv2)
+        uvec = (uv0, uv1, uv2)
+        for a in range(3):
+            for b in range(3):
+                val = w[_TMP + 3 * a + b] + w[_TMP + 3 * b + a] - hvec[a] * uvec[b] - uvec[a] * hvec[b]
+                if a == b:
+                    val += 2.0 * uh
+                w[_BA + 3 * a + b] += 0.5 * val
+        # -[pa]x / 2
+        w[_BA + 1] += 0.5 * pa2
+        w[_BA + 2] -= 0.5 * pa1
+        w[_BA + 3] -= 0.5 * pa2
+        w[_BA + 5] += 0.5 * pa0
+        w[_BA + 6] += 0.5 * pa1
+        w[_BA + 7] -= 0.5 * pa0
+        # dFdv_i = Ic_i dS_i + Bc_i S_i
+        cm = w[_CM]
+        chx = w[_CH + 0]
+        chy = w[_CH + 1]
+        chz = w[_CH + 2]
+        dux = w[_DSU + 0]
+        duy = w[_DSU + 1]
+        duz = w[_DSU + 2]
+        dwx = w[_DSW + 0]
+        dwy = w[_DSW + 1]
+        dwz = w[_DSW + 2]
+        sux = w[_SU + 0]
+        suy = w[_SU + 1]
+        suz = w[_SU + 2]
+        swx = w[_SW + 0]
+        swy = w[_SW + 1]
+        swz = w[_SW + 2]
+        c1, c2, c3 = _cross(chx, chy, chz, dwx, dwy, dwz)
+        d1, d2, d3 = _cross(w[_BL + 0], w[_BL + 1], w[_BL + 2], swx, swy, swz)
+        w[_DFU + 0] = cm * dux - c1 - d1
+        w[_DFU + 1] = cm * duy - c2 - d2
+        w[_DFU + 2] = cm * duz - c3 - d3
+        c1, c2, c3 = _cross(chx, chy, chz, dux, duy, duz)
+        for a in range(3):
+            w[_DFW + a] = (
+                w[_CI + 3 * a + 0] * dwx
+                + w[_CI + 3 * a + 1] * dwy
+                + w[_CI + 3 * a + 2] * dwz
+                + w[_BA + 3 * a + 0] * swx
+                + w[_BA + 3 * a + 1] * swy
+                + w[_BA + 3 * a + 2] * swz
+            )
+        w[_DFW + 0] += c1
+        w[_DFW + 1] += c2
+        w[_DFW + 2] += c3
+        # row i, columns j >= i
+        for j in range(i, n):
+            wj = work[j]
+            C_out[i, j] = (
+                sux * wj[_DFU + 0]
+                + suy * wj[_DFU + 1]
+                + suz * wj[_DFU + 2]
+                + swx * wj[_DFW + 0]
+                + swy * wj[_DFW + 1]
+                + swz * wj[_DFW + 2]
+            )
+        if i == 0:
+            continue
+        # F = Ic_i S_i
+        c1, c2, c3 = _cross(chx, chy, chz, swx, swy, swz)
+        fl0 = cm * sux - c1
+        fl1 = cm * suy - c2
+        fl2 = cm * suz - c3
+        d1, d2, d3 = _cross(chx, chy, chz, sux, suy, suz)
+        fa0 = w[_CI + 0] * swx + w[_CI + 1] * swy + w[_CI + 2] * swz + d1
+        fa1 = w[_CI + 3] * swx + w[_CI + 4] * swy + w[_CI + 5] * swz + d2
+        fa2 = w[_CI + 6] * swx + w[_CI + 7] * swy + w[_CI + 8] * swz + d3
+        # r = S_i^T Bc_i : angular part only = BL x su + BA^T sw
+        e1, e2, e3 = _cross(w[_BL + 0], w[_BL + 1], w[_BL + 2], sux, suy, suz)
+        r0 = e1 + w[_BA + 0] * swx + w[_BA + 3] * swy + w[_BA + 6] * swz
+        r1 = e2 + w[_BA + 1] * swx + w[_BA + 4] * swy + w[_BA + 7] * swz
+        r2 = e3 + w[_BA + 2] * swx + w[_BA + 5] * swy + w[_BA + 8] * swz
+        for j in range(i):
+            wj = work[j]
+            C_out[i, j] = (
+                fl0 * wj[_DSU + 0]
+                + fl1 * wj[_DSU + 1]
+                + fl2 * wj[_DSU + 2]
+                + fa0 * wj[_DSW + 0]
+                + fa1 * wj[_DSW + 1]
+                + fa2 * wj[_DSW + 2]
+                + r0 * wj[_SW + 0]
+                + r1 * wj[_SW + 1]
+                + r2 * wj[_SW + 2]
+            )
+
+
+@njit(cache=True, fastmath=False)
+def _cholesky_solve(A, b, x):
+    """Solve A x = b for SPD A (n x n), factorising A in place (lower triangle). b and x may alias."""
+    n = A.shape[0]
+    for j in range(n):
+        s = A[j, j]
+        for k in range(j):
+            s -= A[j, k] * A[j, k]
+        d = np.sqrt(s)
+        A[j, j] = d
+        for i in range(j + 1, n):
+            s = A[i, j]
+            for k in range(j):
+                s -= A[i, k] * A[j, k]
+            A[i, j] = s / d
+    for i in range(n):
+        s = b[i]
+        for k in range(i):
+            s -= A[i, k] * x[k]
+        x[i] = s / A[i, i]
+    for i in range(n - 1, -1, -1):
+        s = x[i]
+        for k in range(i + 1, n):
+            s -= A[k, i] * x[k]
+        x[i] = s / A[i, i]
+
+
+# --------------------------------------------------------------------------
+# Public kernels
+
+
+@njit(cache=True, fastmath=False)
+def mass_matrix(ch, q, payload_mass, M_out, work):
+    """Joint-space inertia matrix M(q) (CRBA, full symmetric) into ``M_out`` (n, n)."""
+    _kinematics(ch, q, q, payload_mass, work, True, False)
+    _crba(work, M_out)
+
+
+@njit(cache=True, fastmath=False)
+def gravity(ch, q, payload_mass, g_out, work):
+    """Generalised gravity g(q) into ``g_out`` (n,)."""
+    _kinematics(ch, q, q, payload_mass, work, False, False)
+    _gravity_pass(ch, work, g_out)
+
+
+@njit(cache=True, fastmath=False)
+def rnea(ch, q, dq, ddq, payload_mass, tau_out, work):
+    """Inverse dynamics tau = M ddq + C dq + g (RNEA) into ``tau_out`` (n,)."""
+    _kinematics(ch, q, dq, payload_mass, work, True, True)
+    _rnea_pass(ch, dq, ddq, True, work, tau_out)
+
+
+@njit(cache=True, fastmath=False)
+def coriolis_matrix(ch, q, dq, payload_mass, C_out, work):
+    """Coriolis matrix C(q, dq) equal to ``pin.computeCoriolisMatrix`` into ``C_out`` (n, n)."""
+    n = ch.mass.shape[0]
+    _kinematics(ch, q, dq, payload_mass, work, True, True)
+    _crba(work, work[:, WORK_BASE : WORK_BASE + n])
+    _coriolis_pass(work, C_out)
+
+
+@njit(cache=True, fastmath=False)
+def dynamics_terms(ch, q, dq, payload_mass, M_out, C_out, g_out, work):
+    """M(q), C(q, dq) and g(q) from one shared kinematics pass."""
+    _kinematics(ch, q, dq, payload_mass, work, True, True)
+    _crba(work, M_out)
+    _coriolis_pass(work, C_out)
+    _gravity_pass(ch, work, g_out)
+
+
+@njit(cache=True, fastmath=False)
+def forward_dynamics(ch, q, dq, tau, payload_mass, ddq_out, work):
+    """ddq = M^-1 (tau - rnea(q, dq, 0)) into ``ddq_out`` (n,) (CRBA + RNEA bias + Cholesky)."""
+    n = ch.mass.shape[0]
+    _kinematics(ch, q, dq, payload_mass, work, True, True)
+    A = work[:, WORK_BASE : WORK_BASE + n]
+    _crba(work, A)
+    _rnea_pass(ch, dq, dq, False, work, ddq_out)
+    for i in range(n):
+        ddq_out[i] = tau[i] - ddq_out[i]
+    _cholesky_solve(A, ddq_out, ddq_out)
+
+
+# --------------------------------------------------------------------------
+# Python convenience wrapper (allocates; for tests and interactive use)
+
+
+class ChainDynamics:
+    """Allocating wrapper around the kernels for one :class:`Chain`.
+
+    >>> dyn = ChainDynamics(chain_from_model(model, model.njoints - 1, np.zeros(3)))
+    >>> M = dyn.mass_matrix(q, payload_mass=2.5)
+    """
+
+    def __init__(self, chain: Chain):
+        self.chain = chain
+        self.n = chain.n
+        self.work = make_workspace(chain)
+
+    @staticmethod
+    def _v(x):
+        return np.ascontiguousarray(x, dtype=np.float64)
+
+    def mass_matrix(self, q, payload_mass=0.0):
+        out = np.empty((self.n, self.n))
+        mass_matrix(self.chain, self._v(q), float(payload_mass), out, self.work)
+        return out
+
+    def gravity(self, q, payload_mass=0.0):
+        out = np.empty(self.n)
+        gravity(self.chain, self._v(q), float(payload_mass), out, self.work)
+        return out
+
+    def rnea(self, q, dq, ddq, payload_mass=0.0):
+        out = np.empty(self.n)
+        rnea(self.chain, self._v(q), self._v(dq), self._v(ddq), float(payload_mass), out, self.work)
+        return out
+
+    def coriolis_matrix(self, q, dq, payload_mass=0.0):
+        out = np.empty((self.n, self.n))
+        coriolis_matrix(self.chain, self._v(q), self._v(dq), float(payload_mass), out, self.work)
+        return out
+
+    def forward_dynamics(self, q, dq, tau, payload_mass=0.0):
+        out = np.empty(self.n)
+        forward_dynamics(self.chain, self._v(q), self._v(dq), self._v(tau), float(payload_mass), out, self.work)
+        return out
+
+    def dynamics_terms(self, q, dq, payload_mass=0.0):
+        M = np.empty((self.n, self.n))
+        C = np.empty((self.n, self.n))
+        g = np.empty(self.n)
+        dynamics_terms(self.chain, self._v(q), self._v(dq), float(payload_mass), M, C, g, self.work)
+        return M, C, g
