@@ -1,0 +1,322 @@
+"""Shared pieces of every tracking controller.
+
+Design (frozen parameters, explicit state, in the style of MuJoCo / Drake):
+
+* A controller is a frozen dataclass of *parameters* only, validated once in
+  ``__post_init__``.  It knows neither the robot nor the simulator: every call receives
+  the nominal model terms ``Mh = M̂(q)``, ``Ch = Ĉ(q, dq)``, ``Gh = Ĝ(q)`` as arrays.
+* Everything that changes during a run (adaptive parameters Ŵ, ĉ, κ̂) lives in a flat
+  float64 *state* vector that the caller owns: ``init_state()`` returns a fresh one, and
+  ``step`` / the compiled kernel advance it in place.  A run therefore repeats bit for
+  bit after re-initialising the state.
+* ``step`` is the readable numpy reference; ``kernel()`` returns a numba ``@njit``
+  function doing exactly the same thing (to ~1e-12) without allocating, meant to be
+  called inside the simulator's own ``@njit`` loop with ``params_vector()`` as ``p``.
+
+Common definitions (SPEC §5), all element-wise per joint, with ``e = q − q_d``:
+
+    de    = dq − dq_d
+    s     = de + Λ e                  sliding variable           [rad/s]
+    dq_r  = dq_d − Λ e                reference velocity         [rad/s]
+    ddq_r = ddq_d − Λ de              reference acceleration     [rad/s²]
+    u_s   = K_s sat(s / φ)            robust term, boundary layer φ [N·m]
+
+Shared gains (the same in every controller of one experiment, for a fair comparison):
+``lam`` = Λ [1/s], ``kd`` = K_D [N·m·s/rad], ``ks`` = K_s [N·m], ``phi`` = φ [rad/s];
+each is a scalar (broadcast to every joint) or an array of shape ``(n_dof,)``.
+Defaults: Λ = 50, K_D = 200, K_s = 2, φ = 0.01.
+
+Parameter-vector layout common to all kernels (``n = n_dof``)::
+
+    p[0:n] = Λ,  p[n:2n] = K_D,  p[2n:3n] = K_s,  p[3n:4n] = φ,  p[4n:] = controller's own
+"""
+
+from __future__ import annotations
+
+import numbers
+from dataclasses import dataclass, fields
+from typing import Any, Callable, ClassVar, Protocol, runtime_checkable
+
+import numpy as np
+
+from armtrack.errors import InputError, InputTypeError
+
+__all__ = [
+    "Controller",
+    "ControllerBase",
+    "lumped_reference",
+    "sat",
+    "sig",
+    "smooth_sig",
+]
+
+
+@runtime_checkable
+class Controller(Protocol):
+    """What the simulator needs from a tracking controller.
+
+    Attributes
+    ----------
+    name : str
+        Registry name (class attribute).
+    n_dof : int
+        Number of joints ``n``.
+    has_estimate : bool
+        True if the controller produces an estimate F̂ of the lumped unknown torque.
+    """
+
+    name: ClassVar[str]
+    n_dof: int
+
+    @property
+    def has_estimate(self) -> bool: ...
+
+    def init_state(self) -> np.ndarray: ...
+
+    def step(self, t: float, dt: float, q: np.ndarray, dq: np.ndarray, qd: np.ndarray,
+             dqd: np.ndarray, ddqd: np.ndarray, Mh: np.ndarray, Ch: np.ndarray,
+             Gh: np.ndarray, state: np.ndarray, tau_out: np.ndarray,
+             fhat_out: np.ndarray) -> None: ...
+
+    def params_vector(self) -> np.ndarray: ...
+
+    def kernel(self) -> Callable[..., None]: ...
+
+
+# ----------------------------------------------------------------------------- helpers
+
+
+def sat(x: np.ndarray) -> np.ndarray:
+    """Saturation ``clip(x, −1, 1)``, element-wise."""
+    return np.clip(x, -1.0, 1.0)
+
+
+def sig(x: np.ndarray, a: float) -> np.ndarray:
+    """``sig(x)^a = |x|^a sign(x)``; the power is only ever taken of ``|x| ≥ 0``."""
+    x = np.asarray(x, dtype=np.float64)
+    return np.copysign(np.abs(x) ** a, x)
+
+
+def smooth_sig(x: np.ndarray, a: float, width: np.ndarray | float) -> np.ndarray:
+    """``sig(x)^a`` outside ``|x| < width``, the linear ``width^(a−1) x`` inside.
+
+    Continuous at ``|x| = width``, globally Lipschitz (slope ``width^(a−1)`` at 0), odd,
+    so that ``sig(x)^a`` with ``a < 1`` does not chatter in a discrete-time loop.
+    """
+    x = np.asarray(x, dtype=np.float64)
+    w = np.broadcast_to(np.asarray(width, dtype=np.float64), x.shape)
+    ax = np.abs(x)
+    inside = ax < w
+    # np.where evaluates both branches; both are well defined for ax >= 0, w > 0
+    mag = np.where(inside, w ** (a - 1.0) * ax, ax ** a)
+    return np.copysign(mag, x)
+
+
+def lumped_reference(lam, q, dq, qd, dqd, ddqd):
+    """Reference velocity, reference acceleration and sliding variable.
+
+    Parameters
+    ----------
+    lam : float or ndarray, shape (n,)
+        Λ diagonal [1/s].
+    q, dq : ndarray, shape (n,)
+        Measured joint position [rad] and velocity [rad/s].
+    qd, dqd, ddqd : ndarray, shape (n,)
+        Desired position [rad], velocity [rad/s], acceleration [rad/s²].
+
+    Returns
+    -------
+    dq_r : ndarray, shape (n,)
+        ``dq_d − Λ e`` [rad/s].
+    ddq_r : ndarray, shape (n,)
+        ``ddq_d − Λ de`` [rad/s²].
+    s : ndarray, shape (n,)
+        ``de + Λ e`` [rad/s].
+    """
+    lam = np.asarray(lam, dtype=np.float64)
+    e = np.asarray(q, dtype=np.float64) - qd
+    de = np.asarray(dq, dtype=np.float64) - dqd
+    return dqd - lam * e, ddqd - lam * de, de + lam * e
+
+
+# -------------------------------------------------------------------------- validation
+
+
+def _is_real(x: Any) -> bool:
+    return isinstance(x, numbers.Real) and not isinstance(x, bool)
+
+
+def check_scalar(name: str, value: Any, *, gt: float | None = None, ge: float | None = None,
+                 lt: float | None = None) -> float:
+    """Validate a finite real scalar and return it as float."""
+    if isinstance(value, np.ndarray) and value.ndim == 0:
+        value = value.item()
+    if not _is_real(value):
+        raise InputTypeError(f"{name}: must be a real number, got {value!r}")
+    v = float(value)
+    if not np.isfinite(v):
+        raise InputError(f"{name}: must be finite, got {value!r}")
+    if gt is not None and not v > gt:
+        raise InputError(f"{name}: must be > {gt:g}, got {value!r}")
+    if ge is not None and not v >= ge:
+        raise InputError(f"{name}: must be >= {ge:g}, got {value!r}")
+    if lt is not None and not v < lt:
+        raise InputError(f"{name}: must be < {lt:g}, got {value!r}")
+    return v
+
+
+def check_int(name: str, value: Any, *, ge: int | None = None) -> int:
+    """Validate an integer (not bool)."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+        raise InputTypeError(f"{name}: must be an integer, got {value!r}")
+    v = int(value)
+    if ge is not None and v < ge:
+        raise InputError(f"{name}: must be >= {ge}, got {value!r}")
+    return v
+
+
+def check_vector(name: str, value: Any, n: int, *, gt: float | None = None,
+                 ge: float | None = None) -> np.ndarray:
+    """Validate a scalar or length-``n`` vector; return a read-only float64 ``(n,)`` array."""
+    if _is_real(value) or (isinstance(value, np.ndarray) and value.ndim == 0):
+        arr = np.full(n, check_scalar(name, value))
+    else:
+        try:
+            arr = np.array(value, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise InputTypeError(f"{name}: must be a number or a sequence of {n} numbers, "
+                                 f"got {value!r}") from None
+        if arr.ndim != 1 or arr.shape[0] != n:
+            raise InputError(f"{name}: must be a scalar or have shape ({n},), "
+                             f"got shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise InputError(f"{name}: must be finite, got {arr.tolist()}")
+    if gt is not None and not np.all(arr > gt):
+        i = int(np.argmin(arr > gt))
+        raise InputError(f"{name}: must be > {gt:g}, got {name}[{i}] = {arr[i]!r}")
+    if ge is not None and not np.all(arr >= ge):
+        i = int(np.argmin(arr >= ge))
+        raise InputError(f"{name}: must be >= {ge:g}, got {name}[{i}] = {arr[i]!r}")
+    arr.setflags(write=False)
+    return arr
+
+
+def check_choice(name: str, value: Any, choices: tuple[str, ...]) -> str:
+    """Validate a string option."""
+    if not isinstance(value, str):
+        raise InputTypeError(f"{name}: must be one of {list(choices)}, got {value!r}")
+    if value not in choices:
+        raise InputError(f"{name}: must be one of {list(choices)}, got {value!r}")
+    return value
+
+
+# -------------------------------------------------------------------------- base class
+
+
+@dataclass(frozen=True, eq=False)
+class ControllerBase:
+    """Shared parameters and plumbing; subclasses add their own fields.
+
+    Parameters
+    ----------
+    n_dof : int
+        Number of joints ``n`` (≥ 1).
+    lam : float or array_like, shape (n,)
+        Λ > 0 [1/s]. Default 50.
+    kd : float or array_like, shape (n,)
+        K_D ≥ 0 [N·m·s/rad]. Default 200.
+    ks : float or array_like, shape (n,)
+        K_s ≥ 0 [N·m]. Default 2.
+    phi : float or array_like, shape (n,)
+        Boundary layer φ > 0 [rad/s]. Default 0.01.
+    """
+
+    name: ClassVar[str] = ""
+    n_dof: int
+    lam: Any = 50.0
+    kd: Any = 200.0
+    ks: Any = 2.0
+    phi: Any = 0.01
+
+    def __post_init__(self) -> None:
+        n = check_int("n_dof", self.n_dof, ge=1)
+        self._set("n_dof", n)
+        self._set("lam", check_vector("lam", self.lam, n, gt=0.0))
+        self._set("kd", check_vector("kd", self.kd, n, ge=0.0))
+        self._set("ks", check_vector("ks", self.ks, n, ge=0.0))
+        self._set("phi", check_vector("phi", self.phi, n, gt=0.0))
+
+    def _set(self, field: str, value: Any) -> None:
+        object.__setattr__(self, field, value)
+
+    # --- interface -------------------------------------------------------------------
+
+    @property
+    def has_estimate(self) -> bool:
+        """Whether ``fhat_out`` receives an estimate (otherwise it is NaN-filled)."""
+        return False
+
+    @property
+    def n_state(self) -> int:
+        """Length of the state vector."""
+        return 0
+
+    def init_state(self) -> np.ndarray:
+        """Fresh state vector (float64, shape ``(n_state,)``); never shared between calls."""
+        return np.zeros(0, dtype=np.float64)
+
+    def params_vector(self) -> np.ndarray:
+        """Flat float64 parameter pack ``p`` for :meth:`kernel` (see module docstring)."""
+        return np.concatenate([self._header(), self._own_params()]).astype(np.float64)
+
+    def _header(self) -> np.ndarray:
+        return np.concatenate([self.lam, self.kd, self.ks, self.phi])
+
+    def _own_params(self) -> np.ndarray:
+        return np.zeros(0)
+
+    def kernel(self) -> Callable[..., None]:  # pragma: no cover - overridden
+        raise NotImplementedError
+
+    def step(self, t, dt, q, dq, qd, dqd, ddqd, Mh, Ch, Gh, state, tau_out,
+             fhat_out) -> None:  # pragma: no cover - overridden
+        """Compute τ and F̂, then advance ``state`` in place by one Euler step ``dt``.
+
+        Parameters
+        ----------
+        t : float
+            Time [s].
+        dt : float
+            Control period [s] (the Euler step of the adaptive laws).
+        q, dq : ndarray, shape (n,)
+            Measured position [rad] and velocity [rad/s].
+        qd, dqd, ddqd : ndarray, shape (n,)
+            Desired position, velocity, acceleration.
+        Mh, Ch : ndarray, shape (n, n)
+            Nominal M̂(q) [kg·m²] and Ĉ(q, dq) [N·m·s/rad].
+        Gh : ndarray, shape (n,)
+            Nominal Ĝ(q) [N·m].
+        state : ndarray, shape (n_state,)
+            Controller state, advanced in place.
+        tau_out : ndarray, shape (n,)
+            Receives τ [N·m].
+        fhat_out : ndarray, shape (n,)
+            Receives F̂ [N·m] (NaN if the controller has no estimate).
+        """
+        raise NotImplementedError
+
+    # --- misc ------------------------------------------------------------------------
+
+    @classmethod
+    def param_names(cls) -> tuple[str, ...]:
+        """Names of the constructor parameters other than ``n_dof``."""
+        return tuple(f.name for f in fields(cls) if f.name != "n_dof")
+
+    def __repr__(self) -> str:
+        parts = []
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if isinstance(v, np.ndarray):
+                v = v.tolist()
+            parts.append(f"{f.name}={v!r}")
+        return f"{type(self).__name__}({', '.join(parts)})"
