@@ -148,3 +148,26 @@ def test_names_and_table():
     assert all(isinstance(s, str) and s for _, _, s in table)
     for n in robots.names():
         assert robots.load(n).source
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_payload_is_tool_point_mass(name, all_robots, random_q):
+    """G(q; m) - G(q; 0) = J_p(q)ᵀ (0, 0, m g) and M(q; m) - M(q; 0) = m J_pᵀ J_p."""
+    rob = all_robots[name]
+    empty, loaded = rob.with_payload(0.0), rob.with_payload(1.7)
+    rng = np.random.default_rng(7)
+    for _ in range(5):
+        q = random_q(rob, rng)
+        Jp = rob.jacobian(q)[:3]
+        np.testing.assert_allclose(loaded.gravity(q) - empty.gravity(q), Jp.T @ np.array([0, 0, 1.7 * 9.81]), atol=1e-10)
+        np.testing.assert_allclose(loaded.mass_matrix(q) - empty.mass_matrix(q), 1.7 * Jp.T @ Jp, atol=1e-10)
+
+
+def test_pickle_round_trip(all_robots):
+    import pickle
+
+    rob = all_robots["puma560"].with_payload(0.5)
+    clone = pickle.loads(pickle.dumps(rob))
+    q = np.linspace(-0.5, 0.5, 6)
+    np.testing.assert_array_equal(clone.mass_matrix(q), rob.mass_matrix(q))
+    assert clone.payload_mass_kg == 0.5 and clone.source == rob.source
