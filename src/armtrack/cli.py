@@ -1,0 +1,255 @@
+"""The ``armtrack`` command line.
+
+User mistakes (bad arguments, bad files, unreachable targets, …) print one line
+``armtrack: error: …`` on stderr and exit with status 2, never a traceback. Outputs are
+computed first and written last, so a failed command leaves nothing half-written.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from armtrack.errors import ArmtrackError, InputError
+
+EXIT_USAGE = 2
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # one line, status 2 (argparse prints usage + message)
+        raise InputError(f"{self.prog}: {message}")
+
+
+# ----------------------------------------------------------------------------- helpers
+def _write_atomic(path: Path, writer) -> None:
+    """Write through a temporary file in the same folder, then rename."""
+    path = Path(path)
+    if path.parent and not path.parent.exists():
+        raise InputError(f"--out: folder {str(path.parent)!r} does not exist")
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=path.suffix)
+    os.close(fd)
+    try:
+        writer(Path(tmp))
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+
+
+def _prepare_out_dir(out: str) -> Path:
+    path = Path(out)
+    if path.exists() and not path.is_dir():
+        raise InputError(f"--out: {out!r} exists and is not a folder")
+    path.mkdir(parents=True, exist_ok=True)
+    return path
+
+
+def _read_csv_matrix(path: str, name: str) -> np.ndarray:
+    p = Path(path)
+    if not p.is_file():
+        raise InputError(f"{name}: file {path!r} does not exist")
+    rows = []
+    for lineno, line in enumerate(p.read_text().splitlines(), start=1):
+        line = line.strip()
+        if not line or line.startswith("#"):
+            continue
+        cells = [c.strip() for c in line.split(",")]
+        try:
+            rows.append([float(c) for c in cells])
+        except ValueError:
+            if not rows:  # a header line
+                continue
+            raise InputError(f"{name}: {path}:{lineno}: not a number in {line!r}") from None
+    if not rows:
+        raise InputError(f"{name}: {path!r} holds no numeric rows")
+    widths = {len(r) for r in rows}
+    if len(widths) != 1:
+        raise InputError(f"{name}: {path!r} rows have different numbers of columns {sorted(widths)}")
+    return np.array(rows)
+
+
+def _load_robot(name_or_path: str):
+    from armtrack import robots
+
+    if name_or_path.endswith(".urdf") or os.sep in name_or_path:
+        return robots.from_urdf(name_or_path)
+    return robots.load(name_or_path)
+
+
+def _float_list(text: str, name: str) -> np.ndarray:
+    try:
+        return np.array([float(x) for x in text.split(",") if x.strip()])
+    except ValueError:
+        raise InputError(f"{name}: expected comma-separated numbers, got {text!r}") from None
+
+
+# ----------------------------------------------------------------------------- commands
+def cmd_robots(args) -> int:
+    from armtrack import robots
+
+    rows = robots.builtin_table()
+    w = max(len(r[0]) for r in rows)
+    print(f"{'name':<{w}}  dof  source")
+    for name, dof, source in rows:
+        print(f"{name:<{w}}  {dof:>3}  {source}")
+    return 0
+
+
+def cmd_plan(args) -> int:
+    from armtrack.planning import plan
+    from armtrack.report.figures import plot_trajectory
+
+    robot = _load_robot(args.robot)
+    data = _read_csv_matrix(args.waypoints, "--waypoints")
+    if args.cartesian:
+        if data.shape[1] != 3:
+            raise InputError(f"--waypoints: with --cartesian each row is a tool position x,y,z [m]; got {data.shape[1]} columns")
+        q = np.zeros(robot.dof) if args.q0 is None else _float_list(args.q0, "--q0")
+        Q = []
+        for i, p in enumerate(data):
+            try:
+                q = robot.ik(p, q0=q)
+            except ArmtrackError as exc:
+                raise InputError(f"--waypoints row {i + 1}: {exc}") from None
+            Q.append(q)
+        Q = np.array(Q)
+    else:
+        Q = data
+        if Q.shape[1] != robot.dof:
+            raise InputError(
+                f"--waypoints: {Q.shape[1]} columns, but robot {robot.name} has {robot.dof} joints"
+            )
+    robot.check_joint_positions(Q, name="--waypoints")
+    times = None if args.times is None else _float_list(args.times, "--times")
+    vmax = robot.velocity_limit * args.speed_fraction if args.max_velocity is None else _float_list(args.max_velocity, "--max-velocity")
+    if times is None and not np.all(np.isfinite(vmax)):
+        raise InputError("--times: not given and the robot has no finite velocity limits; pass --max-velocity")
+    traj = plan(times, Q, args.method, max_velocity=vmax if times is None else None)
+    _write_atomic(Path(args.out), lambda p: traj.to_csv(p, dt=args.dt))
+    if args.plot:
+        _write_atomic(Path(args.plot), lambda p: plot_trajectory(traj, p))
+    m = traj.measures()
+    print(f"{args.method}: {len(traj.times)} waypoints, {traj.duration:.6g} s, {robot.dof} joints -> {args.out}")
+    print("joint  max|v| [rad/s]  max|a| [rad/s²]  max|jerk| [rad/s³]  ∫jerk² [rad²/s⁵]")
+    for j in range(robot.dof):
+        print(f"{j + 1:>5}  {m.max_velocity[j]:14.6g}  {m.max_acceleration[j]:15.6g}  {m.max_jerk[j]:18.6g}  {m.jerk_squared_integral[j]:16.6g}")
+    try:
+        traj.check_limits(robot.velocity_limit)
+    except ArmtrackError as exc:
+        print(f"warning: {exc}")
+    return 0
+
+
+def cmd_rectangle(args) -> int:
+    from armtrack.experiments import rectangle
+    from armtrack.report.figures import plot_rectangle_cartesian_error, plot_rectangle_joint1
+
+    robot = _load_robot(args.robot)
+    res = rectangle.run(robot, spacing_cm=args.spacing_cm)
+    out = _prepare_out_dir(args.out)
+    text = json.dumps(res.as_dict(), indent=1, sort_keys=True)
+    _write_atomic(out / "rectangle.json", lambda p: p.write_text(text + "\n"))
+    _write_atomic(out / "fig4_joint1.png", lambda p: plot_rectangle_joint1(res, p))
+    _write_atomic(out / "fig5_cartesian_error.png", lambda p: plot_rectangle_cartesian_error(res, p))
+    print(rectangle_table(res))
+    print(f"wrote {out / 'rectangle.json'}, {out / 'fig4_joint1.png'}, {out / 'fig5_cartesian_error.png'}")
+    return 0
+
+
+def rectangle_table(res) -> str:
+    from armtrack.experiments.rectangle import PAPER
+
+    lines = [
+        f"Rectangle benchmark on {res.robot}: {len(res.waypoint_times)} waypoints, "
+        f"{res.spacing_cm:g} cm spacing, largest joint step between waypoints {res.max_waypoint_step_rad:.3g} rad",
+        "",
+        "max Cartesian error [cm]          ours      paper",
+    ]
+    for m, r in res.methods.items():
+        lines.append(f"  {m:<10}                 {r.max_cartesian_error_cm:9.4g}  {PAPER['max_cartesian_error_cm'].get(m, float('nan')):9.3g}")
+    lines += ["", "joint-1 over [2, 3] s            change [rad] (paper)   max|dq1| [rad/s] (paper)"]
+    for m, r in res.methods.items():
+        pc = PAPER["joint1_displacement_change_rad"].get(m)
+        pv = PAPER["joint1_velocity_band_rad_s"].get(m)
+        lines.append(
+            f"  {m:<10}                     {r.joint1_displacement_change_rad:8.4g} ({pc if pc is not None else '-'})"
+            f"          {r.joint1_velocity_band_rad_s:8.4g} ({pv if pv is not None else '-'})"
+        )
+    n = len(next(iter(res.methods.values())).mean_position_error_rad)
+    head = "".join(f"{'j' + str(j + 1):>10}" for j in range(n))
+    lines += ["", f"Table 1: mean signed error per joint{'':4}{head}"]
+    for key, label in (("mean_position_error_rad", "pos [rad]"), ("mean_velocity_error_rad_s", "vel [rad/s]")):
+        for m, r in res.methods.items():
+            ours = getattr(r, key)
+            lines.append(f"  {m:<9}{label:<12} ours      " + "".join(f"{x:10.3g}" for x in ours))
+            paper = PAPER[key].get(m)
+            if paper is not None and len(paper) == n:
+                lines.append(f"  {m:<9}{label:<12} paper     " + "".join(f"{x:10.3g}" for x in paper))
+    lines += ["", "max |jerk| per joint [rad/s³]"]
+    for m, r in res.methods.items():
+        lines.append(f"  {m:<10} " + "".join(f"{x:10.3g}" for x in r.max_jerk))
+    return "\n".join(lines)
+
+
+# ----------------------------------------------------------------------------- parser
+def build_parser() -> argparse.ArgumentParser:
+    from armtrack import __version__
+
+    p = _Parser(prog="armtrack", description="Plan, simulate and track manipulator trajectories.")
+    p.add_argument("--version", action="version", version=f"armtrack {__version__}")
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    s = sub.add_parser("robots", help="list the built-in robots")
+    s.set_defaults(func=cmd_robots)
+
+    s = sub.add_parser("plan", help="plan a joint trajectory through waypoints from a CSV file")
+    s.add_argument("--robot", required=True, help="built-in robot name or URDF path")
+    s.add_argument("--waypoints", required=True, help="CSV: one waypoint per row (joint angles [rad], or x,y,z [m] with --cartesian)")
+    s.add_argument("--method", default="bspline5", help="cubic, quintic or bspline5 (default)")
+    s.add_argument("--times", help="comma-separated waypoint times [s]; default: from --max-velocity")
+    s.add_argument("--max-velocity", help="comma-separated max joint speeds [rad/s] for time allocation")
+    s.add_argument("--speed-fraction", type=float, default=0.5, help="fraction of the robot's velocity limits used when --max-velocity is not given (default 0.5)")
+    s.add_argument("--cartesian", action="store_true", help="waypoints are tool positions [m], mapped through IK")
+    s.add_argument("--q0", help="comma-separated IK seed for the first Cartesian waypoint (default zeros)")
+    s.add_argument("--dt", type=float, default=0.001, help="sampling step of the output CSV [s]")
+    s.add_argument("--out", required=True, help="output CSV (t, q, dq, ddq, dddq)")
+    s.add_argument("--plot", help="optional PNG of position, velocity, acceleration and jerk")
+    s.set_defaults(func=cmd_plan)
+
+    s = sub.add_parser("rectangle", help="the paper's rectangle benchmark (Fig. 4, Fig. 5, Table 1)")
+    s.add_argument("--robot", default="ur5")
+    s.add_argument("--spacing-cm", type=float, default=5.0, help="waypoint spacing along the edges [cm]")
+    s.add_argument("--out", required=True, help="output folder")
+    s.set_defaults(func=cmd_rectangle)
+
+    return p
+
+
+def main(argv=None) -> int:
+    try:
+        parser = build_parser()
+        args = parser.parse_args(argv)
+        return args.func(args)
+    except ArmtrackError as exc:
+        print(f"armtrack: error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except (OSError, ValueError, TypeError) as exc:
+        # Files the user named, numbers the user typed: still a user mistake, one line.
+        # ARMTRACK_DEBUG=1 shows the traceback instead.
+        if os.environ.get("ARMTRACK_DEBUG"):
+            raise
+        print(f"armtrack: error: {type(exc).__name__}: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        print("armtrack: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,244 @@
+"""The rectangle benchmark (paper Sec. 3.1, Fig. 4, Fig. 5, Table 1; SPEC §2).
+
+The tool centre traces the rectangle p1→p2→p3→p4→p1 (corners in cm, base frame) at
+constant speed along each edge: it reaches p1 at ``t_start_s`` (2 s) from ``q0 = 0``,
+then spends ``edge_s`` (2 s) on each edge. Joint waypoints come from position-only IK
+seeded with the previous solution (least joint motion, so the branch never flips);
+each method plans through them; the result compares each plan with the ideal.
+
+Choices where the paper is silent (written down here and in the README):
+
+* **The ideal joint trajectory** is the IK of the path itself, solved sequentially on one
+  dense grid of path instants that contains every waypoint instant and every sample
+  instant, so waypoints and ideal come from one continuous redundancy resolution (the
+  UR5 has 3 redundant DoF for a position-only task, and a coarser chain of IK solves
+  would drift in the null space). Its joint velocity is the least-norm one realising the
+  path velocity, ``J_p⁺ ṗ``.
+* Edges are divided into equal parts no longer than ``spacing_cm``.
+* Errors are ``plan − ideal`` (signed mean, as Table 1), over ``n_samples`` instants
+  evenly spaced over the rectangle part ``[t_start_s, t_start_s + 4 edge_s]``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from armtrack.errors import InputError
+from armtrack.planning import METHODS, Trajectory, plan
+
+__all__ = ["CORNERS_CM", "PAPER", "RectangleResult", "MethodResult", "run", "rectangle_path"]
+
+#: Tool-centre corners p1…p4 [cm] in the base frame (paper Sec. 3.1).
+CORNERS_CM = np.array([[40.0, -4.0, 40.1], [40.0, 25.0, 40.1], [10.0, 25.0, 40.1], [10.0, -4.0, 40.1]])
+
+#: The paper's published figures (SPEC §8).
+PAPER = {
+    "max_cartesian_error_cm": {"cubic": 0.037, "quintic": 0.028, "bspline5": 0.026},
+    "joint1_displacement_change_rad": {"cubic": 0.26, "quintic": 0.24, "bspline5": 0.22},
+    "joint1_velocity_band_rad_s": {"cubic": 0.3, "bspline5": 0.2},
+    "mean_position_error_rad": {
+        "cubic": [-0.18, 0.13, -0.19, 0.15, -0.20, 0.16],
+        "quintic": [-0.07, 0.08, -0.13, 0.09, -0.14, 0.08],
+        "bspline5": [-0.04, 0.05, -0.08, 0.04, -0.09, 0.06],
+    },
+    "mean_velocity_error_rad_s": {
+        "cubic": [-0.23, -0.11, 0.22, -0.14, 0.17, 0.18],
+        "quintic": [-0.14, -0.05, 0.15, -0.07, 0.09, 0.11],
+        "bspline5": [-0.08, -0.02, 0.09, -0.03, 0.05, 0.07],
+    },
+}
+
+
+def rectangle_path(corners_m: np.ndarray, t_start_s: float, edge_s: float):
+    """Position and velocity of the closed path at times ``t`` (vectorised).
+
+    Returns a function ``p(t) -> (positions (k, 3), velocities (k, 3))`` on
+    ``[t_start_s, t_start_s + 4 edge_s]``.
+    """
+    ends = np.vstack([corners_m, corners_m[:1]])
+
+    def path(t):
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        s = (t - t_start_s) / edge_s
+        edge = np.clip(np.floor(s).astype(int), 0, 3)
+        frac = (s - edge)[:, None]
+        a, b = ends[edge], ends[edge + 1]
+        return a + frac * (b - a), (b - a) / edge_s
+
+    return path
+
+
+@dataclass(frozen=True)
+class MethodResult:
+    """One planner's figures on the rectangle (arrays over the sample instants / joints)."""
+
+    trajectory: Trajectory = field(repr=False)
+    cartesian_error_cm: np.ndarray  # (k,)
+    max_cartesian_error_cm: float
+    mean_position_error_rad: np.ndarray  # (n,), signed
+    max_abs_position_error_rad: np.ndarray
+    mean_velocity_error_rad_s: np.ndarray
+    max_abs_velocity_error_rad_s: np.ndarray
+    joint1_t: np.ndarray  # over [t_start, t_start + 1] s (Fig. 4)
+    joint1_q: np.ndarray
+    joint1_dq: np.ndarray
+    joint1_ddq: np.ndarray
+    joint1_displacement_change_rad: float  # max − min of q1 over that window
+    joint1_velocity_band_rad_s: float  # max |dq1| over that window
+    max_jerk: np.ndarray
+    jerk_squared_integral: np.ndarray
+
+    def as_dict(self) -> dict:
+        out = {}
+        for k, v in self.__dict__.items():
+            if k == "trajectory":
+                continue
+            out[k] = v.tolist() if isinstance(v, np.ndarray) else v
+        return out
+
+
+@dataclass(frozen=True)
+class RectangleResult:
+    robot: str
+    spacing_cm: float
+    t_start_s: float
+    edge_s: float
+    waypoint_times: np.ndarray
+    joint_waypoints: np.ndarray
+    sample_times: np.ndarray
+    ideal_q: np.ndarray
+    ideal_dq: np.ndarray
+    methods: dict[str, MethodResult]
+
+    @property
+    def max_waypoint_step_rad(self) -> float:
+        """Largest joint change between neighbouring rectangle waypoints (branch check)."""
+        rect = self.waypoint_times >= self.t_start_s - 1e-12
+        return float(np.max(np.abs(np.diff(self.joint_waypoints[rect], axis=0))))
+
+    def as_dict(self) -> dict:
+        return {
+            "robot": self.robot,
+            "spacing_cm": self.spacing_cm,
+            "t_start_s": self.t_start_s,
+            "edge_s": self.edge_s,
+            "corners_cm": CORNERS_CM.tolist(),
+            "waypoint_times_s": self.waypoint_times.tolist(),
+            "joint_waypoints_rad": self.joint_waypoints.tolist(),
+            "max_waypoint_step_rad": self.max_waypoint_step_rad,
+            "sample_times_s": self.sample_times.tolist(),
+            "ideal_q_rad": self.ideal_q.tolist(),
+            "ideal_dq_rad_s": self.ideal_dq.tolist(),
+            "methods": {m: r.as_dict() for m, r in self.methods.items()},
+            "paper": PAPER,
+        }
+
+
+def _edge_instants(t_start_s, edge_s, spacing_cm, corners_cm):
+    """Waypoint instants: each edge split into equal parts no longer than spacing_cm."""
+    ends = np.vstack([corners_cm, corners_cm[:1]])
+    times = [t_start_s]
+    for i in range(4):
+        length = float(np.linalg.norm(ends[i + 1] - ends[i]))
+        parts = max(1, math.ceil(length / spacing_cm - 1e-9))
+        times.extend(t_start_s + edge_s * (i + np.arange(1, parts + 1) / parts))
+    return np.array(times)
+
+
+def run(
+    robot,
+    *,
+    spacing_cm: float = 5.0,
+    t_start_s: float = 2.0,
+    edge_s: float = 2.0,
+    n_samples: int = 200,
+    methods=METHODS,
+    ik_grid_cm: float = 0.1,
+) -> RectangleResult:
+    """Run the rectangle benchmark on ``robot`` (any robot with ≥ 3 joints).
+
+    Parameters
+    ----------
+    robot : armtrack.robots.Robot
+    spacing_cm : largest distance between neighbouring waypoints along an edge [cm]
+    t_start_s : time the tool reaches p1 [s]; edge_s : time per edge [s]
+    n_samples : evaluation instants over the rectangle part
+    methods : planners to compare
+    ik_grid_cm : step of the dense IK grid defining the ideal trajectory [cm]
+    """
+    for name, v in (("spacing_cm", spacing_cm), ("t_start_s", t_start_s), ("edge_s", edge_s), ("ik_grid_cm", ik_grid_cm)):
+        if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+            raise InputError(f"{name}: must be > 0, got {v!r}")
+    if not (isinstance(n_samples, int) and n_samples >= 2):
+        raise InputError(f"n_samples: must be an integer >= 2, got {n_samples!r}")
+    for m in methods:
+        if m not in METHODS:
+            raise InputError(f"methods: unknown planner {m!r}; valid: {', '.join(METHODS)}")
+    if robot.dof < 3:
+        raise InputError(f"robot: the rectangle needs at least 3 joints, {robot.name} has {robot.dof}")
+    corners_m = CORNERS_CM / 100.0
+    path = rectangle_path(corners_m, t_start_s, edge_s)
+    t_end = t_start_s + 4 * edge_s
+    t_way = _edge_instants(t_start_s, edge_s, spacing_cm, CORNERS_CM)
+    t_samp = np.linspace(t_start_s, t_end, n_samples)
+    perimeter_cm = float(np.sum(np.linalg.norm(np.diff(np.vstack([CORNERS_CM, CORNERS_CM[:1]]), axis=0), axis=1)))
+    grid = np.linspace(t_start_s, t_end, max(2, math.ceil(perimeter_cm / ik_grid_cm)) + 1)
+    all_t = np.unique(np.concatenate([grid, t_way, t_samp]))
+    positions, velocities = path(all_t)
+    q = np.zeros(robot.dof)  # q0 = 0 seeds p1 (paper: "initial joint coordinate p0 = 0")
+    q_path = np.empty((len(all_t), robot.dof))
+    for i, p in enumerate(positions):
+        q = robot.ik(p, q0=q)
+        q_path[i] = q
+    index = {float(tt): i for i, tt in enumerate(all_t)}
+    q_way = np.vstack([np.zeros(robot.dof), q_path[[index[float(tt)] for tt in t_way]]])
+    t_way_all = np.concatenate([[0.0], t_way])
+    sample_idx = [index[float(tt)] for tt in t_samp]
+    ideal_q = q_path[sample_idx]
+    ideal_dq = np.array(
+        [np.linalg.pinv(robot.jacobian(qq)[:3]) @ v for qq, v in zip(ideal_q, velocities[sample_idx])]
+    )
+    p_ideal = positions[sample_idx]
+
+    results = {}
+    w = np.linspace(t_start_s, min(t_start_s + 1.0, t_end), 201)
+    for m in methods:
+        traj = plan(t_way_all, q_way, m)
+        q_plan, dq_plan = traj(t_samp), traj(t_samp, 1)
+        cart = np.array([np.linalg.norm(robot.tool_position(qq) - p) for qq, p in zip(q_plan, p_ideal)]) * 100.0
+        epos, evel = q_plan - ideal_q, dq_plan - ideal_dq
+        meas = traj.measures()
+        q1 = traj(w)[:, 0]
+        dq1 = traj(w, 1)[:, 0]
+        results[m] = MethodResult(
+            trajectory=traj,
+            cartesian_error_cm=cart,
+            max_cartesian_error_cm=float(cart.max()),
+            mean_position_error_rad=epos.mean(axis=0),
+            max_abs_position_error_rad=np.abs(epos).max(axis=0),
+            mean_velocity_error_rad_s=evel.mean(axis=0),
+            max_abs_velocity_error_rad_s=np.abs(evel).max(axis=0),
+            joint1_t=w,
+            joint1_q=q1,
+            joint1_dq=dq1,
+            joint1_ddq=traj(w, 2)[:, 0],
+            joint1_displacement_change_rad=float(q1.max() - q1.min()),
+            joint1_velocity_band_rad_s=float(np.abs(dq1).max()),
+            max_jerk=meas.max_jerk,
+            jerk_squared_integral=meas.jerk_squared_integral,
+        )
+    return RectangleResult(
+        robot=robot.name,
+        spacing_cm=float(spacing_cm),
+        t_start_s=float(t_start_s),
+        edge_s=float(edge_s),
+        waypoint_times=t_way_all,
+        joint_waypoints=q_way,
+        sample_times=t_samp,
+        ideal_q=ideal_q,
+        ideal_dq=ideal_dq,
+        methods=results,
+    )

@@ -1,0 +1,135 @@
+"""Metrics of a logged run (SPEC §6), each a function of a :class:`SimResult` and a window.
+
+A window is ``(t_start, t_end)`` in seconds, closed at the start and open at the end
+(``t_end = None`` means to the end of the run). Every per-joint metric returns an array
+of shape ``(n,)``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from armtrack.errors import InputError
+from armtrack.sim.result import SimResult
+
+__all__ = [
+    "window_mask",
+    "max_abs_error",
+    "rms_error",
+    "band",
+    "mean_abs_error",
+    "jump_error",
+    "steady_state_error",
+    "convergence_time",
+    "approximation_error",
+    "response_time",
+    "control_effort",
+    "chattering",
+]
+
+
+def window_mask(result: SimResult, window=None) -> np.ndarray:
+    """Boolean mask of the samples in ``window`` (whole run when None)."""
+    t = result.t
+    if window is None:
+        return np.ones(t.shape, bool)
+    t0, t1 = window
+    if t1 is not None and t1 <= t0:
+        raise InputError(f"window: end must be after start, got ({t0}, {t1})")
+    mask = t >= t0 - 1e-12
+    if t1 is not None:
+        mask &= t < t1 - 1e-12
+    if not mask.any():
+        raise InputError(f"window: ({t0}, {t1}) s holds no sample of a run over [{t[0]:g}, {t[-1]:g}] s")
+    return mask
+
+
+def max_abs_error(result: SimResult, window=None) -> np.ndarray:
+    """max |e| per joint over the window [rad]."""
+    return np.max(np.abs(result.e[window_mask(result, window)]), axis=0)
+
+
+def rms_error(result: SimResult, window=None) -> np.ndarray:
+    """Root-mean-square of e per joint over the window [rad]."""
+    return np.sqrt(np.mean(result.e[window_mask(result, window)] ** 2, axis=0))
+
+
+def mean_abs_error(result: SimResult, window=None) -> np.ndarray:
+    """Mean |e| per joint over the window [rad] (the paper's "average tracking error")."""
+    return np.mean(np.abs(result.e[window_mask(result, window)]), axis=0)
+
+
+def band(result: SimResult, window=None) -> np.ndarray:
+    """The paper's "fluctuates within ±x": max |e| over the window [rad]."""
+    return max_abs_error(result, window)
+
+
+def jump_error(result: SimResult, t_event: float, span_s: float = 0.5) -> np.ndarray:
+    """max |e| over ``[t_event, t_event + span_s]`` per joint [rad]."""
+    mask = window_mask(result, (t_event, t_event + span_s + 1e-9))
+    return np.max(np.abs(result.e[mask]), axis=0)
+
+
+def steady_state_error(result: SimResult, window) -> np.ndarray:
+    """max |e| over a transient-free window (defined per experiment) [rad]."""
+    return max_abs_error(result, window)
+
+
+def convergence_time(result: SimResult, threshold: float, after_s: float = 0.0) -> np.ndarray:
+    """First time after which |e| stays below ``threshold`` [s], per joint.
+
+    ``nan`` where the error never settles below the threshold before the end.
+    """
+    mask = result.t >= after_s
+    t, e = result.t[mask], np.abs(result.e[mask])
+    out = np.full(result.n_dof, np.nan)
+    for j in range(result.n_dof):
+        above = np.flatnonzero(e[:, j] >= threshold)
+        if above.size == 0:
+            out[j] = t[0]
+        elif above[-1] < len(t) - 1:
+            out[j] = t[above[-1] + 1]
+    return out
+
+
+def approximation_error(result: SimResult) -> np.ndarray:
+    """F − F̂ [N·m], shape ``(k, n)`` (NaN where the controller has no estimate)."""
+    return result.f_true - result.f_hat
+
+
+def response_time(result: SimResult, t_event: float, band_nm: float = 2.0, hold_s: float = 0.1) -> np.ndarray:
+    """Time after ``t_event`` until |F − F̂| is back within ``band_nm`` and stays there
+    for ``hold_s`` [s], per joint; ``nan`` if it never does (or no estimate)."""
+    err = np.abs(approximation_error(result))
+    out = np.full(result.n_dof, np.nan)
+    idx = np.flatnonzero(result.t >= t_event - 1e-12)
+    if idx.size == 0:
+        return out
+    t = result.t[idx]
+    dt = np.median(np.diff(result.t)) if len(result.t) > 1 else 0.0
+    need = max(1, int(round(hold_s / dt))) if dt > 0 else 1
+    for j in range(result.n_dof):
+        inside = err[idx, j] <= band_nm
+        run = 0
+        for k in range(len(t)):
+            run = run + 1 if inside[k] else 0
+            if run >= need:
+                out[j] = t[k - need + 1] - t_event
+                break
+    return out
+
+
+def control_effort(result: SimResult, window=None) -> float:
+    """∫ ‖τ‖² dt over the window [N²·m²·s] (rectangle rule at the control rate)."""
+    m = window_mask(result, window)
+    dt = np.diff(result.t).mean() if len(result.t) > 1 else 0.0
+    return float(np.sum(result.tau[m] ** 2) * dt)
+
+
+def chattering(result: SimResult, window=None) -> np.ndarray:
+    """Total variation of τ per second, per joint [N·m/s]."""
+    m = window_mask(result, window)
+    tau, t = result.tau[m], result.t[m]
+    if len(t) < 2:
+        return np.zeros(result.n_dof)
+    return np.sum(np.abs(np.diff(tau, axis=0)), axis=0) / (t[-1] - t[0])

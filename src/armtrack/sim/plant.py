@@ -1,0 +1,150 @@
+"""The plant of SPEC §3: M(q) ddq + C(q, dq) dq + G(q) + f(dq) + d(t) = τ.
+
+Rigid-body terms come from the robot (Pinocchio) with its *current* payload; friction
+and disturbance are described here by frozen value objects, and timed :class:`Event`s
+change them during a run without telling the controller.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from armtrack.errors import InputError
+
+__all__ = ["PlantSpec", "Event", "EVENT_KINDS", "friction_torque", "disturbance_torque", "planar2_plant"]
+
+#: What an event may change; each takes one scalar value.
+EVENT_KINDS = ("friction_coefficient", "payload_mass_kg", "disturbance_scale")
+
+
+def _vec(value, name: str, n: int) -> np.ndarray:
+    v = np.asarray(value, dtype=float)
+    if v.ndim == 0:
+        v = np.full(n, float(v))
+    if v.shape != (n,):
+        raise InputError(f"{name}: expected {n} values (one per joint), got shape {v.shape}")
+    bad = np.flatnonzero(~np.isfinite(v))
+    if bad.size:
+        raise InputError(f"{name}[{bad[0]}]: must be finite, got {v[bad[0]]}")
+    v.flags.writeable = False
+    return v
+
+
+@dataclass(frozen=True)
+class Event:
+    """At ``time_s``, set ``kind`` (one of :data:`EVENT_KINDS`) to ``value``.
+
+    The change takes effect at the first control instant ``t_k >= time_s`` (the plant's
+    parameters are constant within a control period).
+    """
+
+    time_s: float
+    kind: str
+    value: float
+
+    def __post_init__(self):
+        if self.kind not in EVENT_KINDS:
+            raise InputError(f"event kind {self.kind!r} unknown; valid: {', '.join(EVENT_KINDS)}")
+        if not np.isfinite(self.time_s) or self.time_s < 0:
+            raise InputError(f"event time_s: must be finite and >= 0, got {self.time_s!r}")
+        if not np.isfinite(self.value):
+            raise InputError(f"event value: must be finite, got {self.value!r}")
+        if self.kind == "payload_mass_kg" and self.value < 0:
+            raise InputError(f"event payload_mass_kg: must be >= 0, got {self.value!r}")
+        if self.kind == "friction_coefficient" and self.value < 0:
+            raise InputError(f"event friction_coefficient: must be >= 0, got {self.value!r}")
+
+    def as_dict(self) -> dict:
+        return {"time_s": float(self.time_s), "kind": self.kind, "value": float(self.value)}
+
+
+@dataclass(frozen=True)
+class PlantSpec:
+    """Friction, disturbance, payload and saturation of the simulated plant.
+
+    Parameters
+    ----------
+    n_dof : int
+    coulomb_nm : (n,) Coulomb friction Fc [N·m]
+    viscous_nms : (n,) viscous friction Fv [N·m·s/rad]
+    stribeck_velocity : smoothing velocity v_s of ``tanh(dq / v_s)`` [rad/s], > 0
+    friction_coefficient : k_f, scales the whole friction torque
+    disturbance_amplitude_nm, disturbance_frequency_rad_s, disturbance_phase_rad : (n,)
+        ``d_i(t) = A_i sin(ω_i t + φ_i)`` [N·m]
+    disturbance_scale : multiplies d(t) (events may change it)
+    payload_mass_kg : true payload at the start; None = the robot's nominal payload
+    saturate : clip τ at the robot's effort limits
+    """
+
+    n_dof: int
+    coulomb_nm: np.ndarray = None
+    viscous_nms: np.ndarray = None
+    stribeck_velocity: float = 0.02
+    friction_coefficient: float = 1.0
+    disturbance_amplitude_nm: np.ndarray = None
+    disturbance_frequency_rad_s: np.ndarray = None
+    disturbance_phase_rad: np.ndarray = None
+    disturbance_scale: float = 1.0
+    payload_mass_kg: float | None = None
+    saturate: bool = True
+
+    def __post_init__(self):
+        n = self.n_dof
+        if not isinstance(n, (int, np.integer)) or n < 1:
+            raise InputError(f"n_dof: must be a positive integer, got {n!r}")
+        for name in (
+            "coulomb_nm",
+            "viscous_nms",
+            "disturbance_amplitude_nm",
+            "disturbance_frequency_rad_s",
+            "disturbance_phase_rad",
+        ):
+            value = getattr(self, name)
+            object.__setattr__(self, name, _vec(0.0 if value is None else value, name, n))
+        for name in ("coulomb_nm", "viscous_nms"):
+            v = getattr(self, name)
+            bad = np.flatnonzero(v < 0)
+            if bad.size:
+                raise InputError(f"{name}[{bad[0]}]: must be >= 0, got {v[bad[0]]}")
+        if not (np.isfinite(self.stribeck_velocity) and self.stribeck_velocity > 0):
+            raise InputError(f"stribeck_velocity: must be > 0, got {self.stribeck_velocity!r}")
+        if not (np.isfinite(self.friction_coefficient) and self.friction_coefficient >= 0):
+            raise InputError(f"friction_coefficient: must be >= 0, got {self.friction_coefficient!r}")
+        if not np.isfinite(self.disturbance_scale):
+            raise InputError(f"disturbance_scale: must be finite, got {self.disturbance_scale!r}")
+        if self.payload_mass_kg is not None and not (np.isfinite(self.payload_mass_kg) and self.payload_mass_kg >= 0):
+            raise InputError(f"payload_mass_kg: must be >= 0, got {self.payload_mass_kg!r}")
+
+    def replace(self, **changes) -> "PlantSpec":
+        return replace(self, **changes)
+
+
+def friction_torque(spec: PlantSpec, dq: np.ndarray, friction_coefficient: float) -> np.ndarray:
+    """``k_f (Fc tanh(dq / v_s) + Fv dq)`` [N·m]."""
+    return friction_coefficient * (spec.coulomb_nm * np.tanh(dq / spec.stribeck_velocity) + spec.viscous_nms * dq)
+
+
+def disturbance_torque(spec: PlantSpec, t: float, scale: float) -> np.ndarray:
+    """``scale · A sin(ω t + φ)`` [N·m]."""
+    return scale * spec.disturbance_amplitude_nm * np.sin(
+        spec.disturbance_frequency_rad_s * t + spec.disturbance_phase_rad
+    )
+
+
+def planar2_plant(**changes) -> PlantSpec:
+    """SPEC §3 defaults for ``planar2``: Fc = (4, 2.5) N·m, Fv = (2, 1.2) N·m·s/rad,
+    v_s = 0.02 rad/s, k_f = 1, d(t) = (0.5 sin 2t, 0.3 cos 2t) N·m."""
+    base = dict(
+        n_dof=2,
+        coulomb_nm=(4.0, 2.5),
+        viscous_nms=(2.0, 1.2),
+        stribeck_velocity=0.02,
+        friction_coefficient=1.0,
+        disturbance_amplitude_nm=(0.5, 0.3),
+        disturbance_frequency_rad_s=(2.0, 2.0),
+        disturbance_phase_rad=(0.0, np.pi / 2),
+    )
+    base.update(changes)
+    return PlantSpec(**base)

@@ -1,0 +1,129 @@
+"""One result type for a closed-loop time response (like python-control's TimeResponseData)."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["SimResult"]
+
+_ARRAYS = ("t", "q", "dq", "q_ref", "dq_ref", "ddq_ref", "tau", "tau_command", "saturated", "f_true", "f_hat")
+
+
+@dataclass(frozen=True, eq=False)
+class SimResult:
+    """A logged closed-loop run, sampled at the control rate.
+
+    Arrays are time-major: ``t`` has shape ``(k,)``; every other array ``(k, n)``.
+
+    Attributes
+    ----------
+    t : time [s] of each control step (the state is logged before the step's torque acts)
+    q, dq : joint position [rad] and velocity [rad/s]
+    q_ref, dq_ref, ddq_ref : reference position, velocity, acceleration
+    tau : torque applied to the plant after saturation [N·m]
+    tau_command : torque the controller asked for [N·m]
+    saturated : bool, where ``tau`` was clipped at the effort limit
+    f_true : true lumped unknown torque F (SPEC §5) [N·m]
+    f_hat : the controller's estimate F̂ [N·m], all NaN for controllers without one
+    controller : controller name
+    joint_names : names of the joints
+    events : list of ``{"time_s", "kind", "value"}`` dicts that fired during the run
+    success : False if the run stopped early; ``message`` says why (time and joint)
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    dq: np.ndarray
+    q_ref: np.ndarray
+    dq_ref: np.ndarray
+    ddq_ref: np.ndarray
+    tau: np.ndarray
+    tau_command: np.ndarray
+    saturated: np.ndarray
+    f_true: np.ndarray
+    f_hat: np.ndarray
+    controller: str = ""
+    joint_names: tuple[str, ...] = ()
+    events: tuple[dict, ...] = ()
+    success: bool = True
+    message: str = ""
+    info: dict = field(default_factory=dict)
+
+    @property
+    def e(self) -> np.ndarray:
+        """Tracking error ``q − q_ref`` [rad], shape ``(k, n)``."""
+        return self.q - self.q_ref
+
+    @property
+    def n_dof(self) -> int:
+        return self.q.shape[1]
+
+    @property
+    def has_estimate(self) -> bool:
+        return bool(np.isfinite(self.f_hat).any())
+
+    def __len__(self) -> int:
+        return len(self.t)
+
+    # -- persistence --------------------------------------------------------------------
+    def csv_header(self) -> list[str]:
+        cols = ["t"]
+        for i in range(1, self.n_dof + 1):
+            cols += [f"q{i}", f"dq{i}", f"q{i}_ref", f"dq{i}_ref", f"e{i}", f"tau{i}", f"f{i}", f"fhat{i}"]
+        return cols
+
+    def to_csv(self, path) -> Path:
+        """Columns ``t`` then, per joint i = 1…n, ``q{i}, dq{i}, q{i}_ref, dq{i}_ref, e{i},
+        tau{i}, f{i}, fhat{i}``; ``fhat{i}`` is empty for controllers without an estimate.
+        Floats are written with 17 significant digits (exact round trip)."""
+        path = Path(path)
+        n = self.n_dof
+        per_joint = np.stack([self.q, self.dq, self.q_ref, self.dq_ref, self.e, self.tau, self.f_true, self.f_hat], axis=2)
+        data = np.column_stack([self.t, per_joint.reshape(len(self.t), n * 8)])
+        lines = [",".join(self.csv_header())]
+        fmt = ",".join(["%.17g"] * data.shape[1])
+        body = [fmt % tuple(row) for row in data]
+        # NaN (no estimate) becomes an empty field, as the column contract says.
+        lines += [row.replace("nan", "") for row in body]
+        path.write_text("\n".join(lines) + "\n")
+        return path
+
+    def save(self, path) -> Path:
+        """Save every array and the labels to a compressed ``.npz`` file."""
+        path = Path(path)
+        meta = dict(
+            controller=self.controller,
+            joint_names=list(self.joint_names),
+            events=list(self.events),
+            success=self.success,
+            message=self.message,
+            info=self.info,
+        )
+        np.savez_compressed(path, meta=np.array(json.dumps(meta)), **{k: getattr(self, k) for k in _ARRAYS})
+        return path
+
+    @classmethod
+    def load(cls, path) -> "SimResult":
+        with np.load(path, allow_pickle=False) as z:
+            meta = json.loads(str(z["meta"]))
+            arrays = {k: z[k] for k in _ARRAYS}
+        meta["joint_names"] = tuple(meta["joint_names"])
+        meta["events"] = tuple(meta["events"])
+        return cls(**arrays, **meta)
+
+    def truncated(self, k: int, *, message: str) -> "SimResult":
+        """The first ``k`` samples, marked as a failed run with ``message``."""
+        arrays = {name: getattr(self, name)[:k] for name in _ARRAYS}
+        return SimResult(
+            **arrays,
+            controller=self.controller,
+            joint_names=self.joint_names,
+            events=tuple(ev for ev in self.events if ev["time_s"] <= (arrays["t"][-1] if k else -np.inf)),
+            success=False,
+            message=message,
+            info=self.info,
+        )
