@@ -1,0 +1,93 @@
+"""The planning commands of the CLI, run in-process through ``main``."""
+
+import json
+
+import numpy as np
+import pytest
+
+from armtrack.cli import main
+
+
+def run(capsys, *argv):
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def test_robots_table(capsys):
+    code, out, _ = run(capsys, "robots")
+    assert code == 0
+    for name in ("planar2", "puma560", "ur5"):
+        assert name in out
+
+
+def test_plan_joint_waypoints_writes_csv_and_plot(tmp_path, capsys):
+    wp = tmp_path / "wp.csv"
+    wp.write_text("q1,q2\n0,0\n0.5,-0.3\n0.2,0.4\n")
+    out, png = tmp_path / "traj.csv", tmp_path / "traj.png"
+    code, text, err = run(capsys, "plan", "--robot", "planar2", "--waypoints", str(wp), "--method", "quintic",
+                          "--times", "0,1,2.5", "--out", str(out), "--plot", str(png))
+    assert code == 0, err
+    data = np.loadtxt(out, delimiter=",", skiprows=1)
+    header = out.read_text().splitlines()[0].split(",")
+    assert header[:3] == ["t", "q1", "q2"] and len(header) == 9
+    np.testing.assert_allclose(data[[0, 1000, 2500], 1:3], [[0, 0], [0.5, -0.3], [0.2, 0.4]], atol=1e-12)
+    assert png.stat().st_size > 1000
+
+
+def test_plan_cartesian_waypoints_through_ik(tmp_path, capsys):
+    wp = tmp_path / "xyz.csv"
+    wp.write_text("0.40,-0.04,0.401\n0.40,0.0,0.401\n0.36,0.0,0.401\n")
+    out = tmp_path / "traj.csv"
+    code, text, err = run(capsys, "plan", "--robot", "ur5", "--waypoints", str(wp), "--cartesian", "--out", str(out))
+    assert code == 0, err
+    assert out.exists()
+
+
+def test_rectangle_command(tmp_path, capsys):
+    code, text, err = run(capsys, "rectangle", "--out", str(tmp_path / "r"))
+    assert code == 0, err
+    d = json.loads((tmp_path / "r" / "rectangle.json").read_text())
+    assert d["robot"] == "ur5" and set(d["methods"]) == {"cubic", "quintic", "bspline5"}
+    assert (tmp_path / "r" / "fig4_joint1.png").exists() and (tmp_path / "r" / "fig5_cartesian_error.png").exists()
+    assert "paper" in text and "0.026" in text
+
+
+@pytest.mark.parametrize("argv, match", [
+    (["rectangle", "--robot", "ur10", "--out", "x"], "robot name 'ur10' unknown; valid: planar2, puma560, ur5"),
+    (["plan", "--robot", "planar2", "--waypoints", "missing.csv", "--out", "t.csv"], "file 'missing.csv' does not exist"),
+    (["plan", "--robot", "bad/path.urdf", "--waypoints", "w.csv", "--out", "t.csv"], "bad/path.urdf"),
+    (["nonsense"], "invalid choice"),
+])
+def test_user_mistakes_exit_2_with_one_line(tmp_path, monkeypatch, capsys, argv, match):
+    monkeypatch.chdir(tmp_path)
+    code, out, err = run(capsys, *argv)
+    assert code == 2
+    assert match in err
+    assert len(err.strip().splitlines()) == 1 and "Traceback" not in err
+    assert not (tmp_path / "t.csv").exists() and not (tmp_path / "x").exists()
+
+
+@pytest.mark.parametrize("content, extra, match", [
+    ("0,0\n1,1,1\n", [], "different numbers of columns"),
+    ("0,0\n5,0\n", ["--times", "0,1"], r"joint 1"),  # outside planar2's |q| <= pi
+    ("0,0,0\n1,1,1\n", [], "3 columns, but robot planar2 has 2 joints"),
+    ("0,0\n1,1\n", ["--times", "0,0"], r"times\[1\]: must be strictly increasing"),
+    ("0,0\n1,1\n", ["--method", "linear", "--times", "0,1"], "valid: cubic, quintic, bspline5"),
+])
+def test_bad_waypoint_files(tmp_path, capsys, content, extra, match):
+    wp = tmp_path / "wp.csv"
+    wp.write_text(content)
+    out = tmp_path / "t.csv"
+    code, _, err = run(capsys, "plan", "--robot", "planar2", "--waypoints", str(wp), "--out", str(out), *extra)
+    assert code == 2, err
+    assert len(err.strip().splitlines()) == 1
+    assert __import__("re").search(match, err), err
+    assert not out.exists()
+
+
+def test_unreachable_cartesian_waypoint(tmp_path, capsys):
+    wp = tmp_path / "xyz.csv"
+    wp.write_text("0.4,0,0.4\n5,5,5\n")
+    code, _, err = run(capsys, "plan", "--robot", "ur5", "--waypoints", str(wp), "--cartesian", "--out", str(tmp_path / "t.csv"))
+    assert code == 2 and "row 2" in err and "residual" in err.lower()

@@ -1,0 +1,80 @@
+"""The rectangle benchmark end to end on ur5, checked against independent computations."""
+
+import numpy as np
+import pytest
+
+from armtrack import robots
+from armtrack.errors import InputError
+from armtrack.experiments import rectangle
+
+
+@pytest.fixture(scope="module")
+def ur5():
+    return robots.load("ur5")
+
+
+@pytest.fixture(scope="module")
+def result(ur5):
+    return rectangle.run(ur5)
+
+
+def test_waypoints_lie_on_the_rectangle_and_the_branch_never_flips(ur5, result):
+    rect = result.waypoint_times >= result.t_start_s
+    corners = rectangle.CORNERS_CM / 100
+    path = rectangle.rectangle_path(corners, result.t_start_s, result.edge_s)
+    p_expected, _ = path(result.waypoint_times[rect])
+    for q, p in zip(result.joint_waypoints[rect], p_expected):
+        np.testing.assert_allclose(ur5.tool_position(q), p, atol=1e-8)
+    # Every corner is a waypoint, and p1 is reached at t = 2 s.
+    np.testing.assert_allclose(ur5.tool_position(result.joint_waypoints[1]), corners[0], atol=1e-8)
+    assert result.waypoint_times[1] == 2.0 and result.waypoint_times[-1] == 10.0
+    # No branch flip: neighbouring 5 cm waypoints stay close in joint space.
+    assert result.max_waypoint_step_rad < 0.5
+    np.testing.assert_array_equal(result.joint_waypoints[0], 0.0)
+
+
+def test_ideal_velocity_matches_finite_differences_of_ideal_positions(result):
+    t, q, dq = result.sample_times, result.ideal_q, result.ideal_dq
+    fd = (q[2:] - q[:-2]) / (t[2:] - t[:-2])[:, None]
+    # Away from the corners (velocity jumps) the two agree closely.
+    s = (t[1:-1] - result.t_start_s) / result.edge_s
+    smooth = np.abs(s - np.round(s)) > 0.05
+    np.testing.assert_allclose(dq[1:-1][smooth], fd[smooth], atol=5e-3)
+
+
+def test_cartesian_error_is_fk_of_the_plan_against_the_path(ur5, result):
+    corners = rectangle.CORNERS_CM / 100
+    path = rectangle.rectangle_path(corners, result.t_start_s, result.edge_s)
+    p, _ = path(result.sample_times)
+    for name, r in result.methods.items():
+        q = r.trajectory(result.sample_times)
+        err = np.linalg.norm(np.array([ur5.fk(qq)[:3, 3] for qq in q]) - p, axis=1) * 100
+        np.testing.assert_allclose(r.cartesian_error_cm, err, atol=1e-9)
+        assert r.max_cartesian_error_cm == pytest.approx(err.max())
+        # Plans pass through every waypoint, so the error vanishes at the corners.
+        assert r.cartesian_error_cm[0] < 1e-6 and r.cartesian_error_cm[-1] < 1e-6
+
+
+def test_result_shapes_and_serialisation(result):
+    d = result.as_dict()
+    assert set(d["methods"]) == {"cubic", "quintic", "bspline5"}
+    for m in d["methods"].values():
+        assert len(m["cartesian_error_cm"]) == 200
+        assert len(m["mean_position_error_rad"]) == 6
+        assert len(m["joint1_q"]) == len(m["joint1_t"])
+        assert m["joint1_t"][0] == 2.0 and m["joint1_t"][-1] == 3.0
+
+
+def test_denser_waypoints_reduce_the_path_error(ur5, result):
+    dense = rectangle.run(ur5, spacing_cm=1.0, methods=("bspline5",))
+    assert dense.methods["bspline5"].max_cartesian_error_cm < result.methods["bspline5"].max_cartesian_error_cm
+
+
+@pytest.mark.parametrize("kw, match", [
+    (dict(spacing_cm=0), "spacing_cm: must be > 0"),
+    (dict(methods=("linear",)), "methods: unknown planner 'linear'"),
+    (dict(n_samples=1), "n_samples"),
+])
+def test_bad_parameters(ur5, kw, match):
+    with pytest.raises(InputError, match=match):
+        rectangle.run(ur5, **kw)
