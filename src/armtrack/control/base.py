@@ -178,6 +178,10 @@ def check_int(name: str, value: Any, *, ge: int | None = None) -> int:
 def check_vector(name: str, value: Any, n: int, *, gt: float | None = None,
                  ge: float | None = None) -> np.ndarray:
     """Validate a scalar or length-``n`` vector; return a read-only float64 ``(n,)`` array."""
+    if isinstance(value, (bool, np.bool_)) or (
+            isinstance(value, (list, tuple, np.ndarray)) and np.asarray(value).dtype == bool):
+        raise InputTypeError(f"{name}: must be a number or a sequence of {n} numbers, "
+                             f"got {value!r}")
     if _is_real(value) or (isinstance(value, np.ndarray) and value.ndim == 0):
         arr = np.full(n, check_scalar(name, value))
     else:
