@@ -81,8 +81,18 @@ def mixed_xy():
     return model
 
 
+def single1():
+    """1-DoF pendulum about an unaligned axis with an offset placement."""
+    model = pin.Model()
+    M = pin.SE3(pin.exp3(np.array([0.2, -0.4, 0.1])), np.array([0.1, 0.0, 0.2]))
+    jid = model.addJoint(0, pin.JointModelRevoluteUnaligned(np.array([0.6, 0.0, 0.8])), M, "pendulum")
+    model.appendBodyToJoint(jid, _rand_inertia(np.random.default_rng(1)), pin.SE3.Identity())
+    return model
+
+
 MODELS = {
     "sample6": pin.buildSampleModelManipulator,
+    "single1": single1,
     "planar2": planar2,
     "puma_dh": puma_dh,
     "mixed_xy": mixed_xy,

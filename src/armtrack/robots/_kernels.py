@@ -55,6 +55,20 @@ Kernels (all ``@njit(cache=True, fastmath=False)``)::
     forward_dynamics(chain, q, dq, tau, payload_mass, ddq_out, work)
     dynamics_terms(chain, q, dq, payload_mass, M_out, C_out, g_out, work)  # M, C, g in one pass
 
+Notes for callers: arrays must be float64, C-contiguous, of length ``n``
+(outputs ``(n,)`` / ``(n, n)``); kernels do **no** shape or bounds checks.
+Inside ``@njit`` code use ``chain.mass.shape[0]`` for ``n`` (the ``Chain.n``
+property is Python-only).  A workspace is scratch shared by all kernels:
+give each concurrently running caller its own.  Two chains (e.g. nominal and
+true plant) have the same numba type, so one compiled loop serves both.
+Outputs of a kernel are fully overwritten; ``work`` contents are meaningless
+between calls.
+
+Cost (one core, ``benchmarks/bench_kernels.py``, called from an ``@njit``
+loop): 2-DoF forward_dynamics ~0.4 us, M+C+g ~0.4 us; 6-DoF forward_dynamics
+~0.9 us, M+C+g ~0.9 us.  Calling a kernel from Python costs ~2-3 us of
+dispatch overhead, so only call them from compiled code in hot loops.
+
 :class:`ChainDynamics` is an allocating Python convenience wrapper (tests,
 notebooks); do not use it inside hot loops.
 """
