@@ -1,0 +1,185 @@
+"""The compiled closed-loop engine: the simulator's whole control loop in one numba function.
+
+Python overhead per control step is what limits a 1 kHz simulation in Python (a
+Pinocchio call costs 1–2 µs, a numpy call on a 2-vector ~1 µs), so the loop runs in
+machine code: rigid-body dynamics from :mod:`armtrack.robots._kernels` (tested against
+Pinocchio), the controller's own compiled kernel (tested against its numpy ``step``),
+and friction, disturbance, events, saturation and RK4 written out here. Nothing is
+allocated per step. The loop runs in chunks so that Python can report progress between
+them; all state that crosses a chunk boundary lives in explicit arrays.
+
+The plain-Python engine in :mod:`armtrack.sim.simulator` is the reference this one is
+tested against (``tests/sim/test_engines.py``).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from armtrack.robots._kernels import WORK_BASE, chain_from_model, dynamics_terms, forward_dynamics
+
+__all__ = ["run_compiled", "chain_of"]
+
+_KIND = {"friction_coefficient": 0, "payload_mass_kg": 1, "disturbance_scale": 2}
+# Indices into the plant-state vector carried across chunks.
+_KF, _DSCALE, _MP, _EV = 0, 1, 2, 3
+
+
+@njit(cache=True, fastmath=False)
+def _accel(chain, t, q, v, tau, mp, kf, dscale, fc, fv, vs, da, dw, dp, tau_eff, acc, work):
+    n = q.shape[0]
+    for i in range(n):
+        fric = kf * (fc[i] * math.tanh(v[i] / vs) + fv[i] * v[i])
+        dist = dscale * da[i] * math.sin(dw[i] * t + dp[i])
+        tau_eff[i] = tau[i] - fric - dist
+    forward_dynamics(chain, q, v, tau_eff, mp, acc, work)
+
+
+@njit(cache=True, fastmath=False)
+def _loop(
+    chain, kern, p, cstate, lam,
+    k_start, k_end, q, dq, qd, dqd, ddqd, dt, substeps,
+    fc, fv, vs, da, dw, dp, mp_nominal, pstate, ev_step, ev_kind, ev_value,
+    effort, saturate, lo, hi,
+    out_q, out_dq, out_tau, out_cmd, out_sat, out_f, out_fhat,
+):
+    """Control steps ``k_start … k_end-1``; returns ``(k_next, status, joint)``.
+
+    status 0: fine; 1: non-finite state; 2: position limit left (``joint`` names it).
+    ``q, dq`` are advanced in place; ``pstate`` = (k_f, disturbance scale, payload, next event).
+    """
+    n = q.shape[0]
+    K = qd.shape[0]
+    work = np.zeros((n, WORK_BASE + n))
+    Mh = np.zeros((n, n)); Ch = np.zeros((n, n)); Gh = np.zeros(n)
+    M = np.zeros((n, n)); C = np.zeros((n, n)); G = np.zeros(n)
+    cmd = np.zeros(n); tau = np.zeros(n); fhat = np.zeros(n)
+    tau_eff = np.zeros(n); acc = np.zeros(n)
+    k1v = np.zeros(n); k2v = np.zeros(n); k3v = np.zeros(n); k4v = np.zeros(n)
+    k2q = np.zeros(n); k3q = np.zeros(n); k4q = np.zeros(n)
+    qs = np.zeros(n); vs_ = np.zeros(n)
+    h = dt / substeps
+    kf, dscale, mp = pstate[_KF], pstate[_DSCALE], pstate[_MP]
+    ev = int(pstate[_EV])
+    for k in range(k_start, k_end):
+        while ev < ev_step.shape[0] and ev_step[ev] <= k:
+            kind = ev_kind[ev]
+            if kind == 0:
+                kf = ev_value[ev]
+            elif kind == 1:
+                mp = ev_value[ev]
+            else:
+                dscale = ev_value[ev]
+            ev += 1
+        t = k * dt
+        for i in range(n):
+            out_q[k, i] = q[i]
+            out_dq[k, i] = dq[i]
+            fhat[i] = np.nan
+        dynamics_terms(chain, q, dq, mp_nominal, Mh, Ch, Gh, work)
+        kern(t, dt, q, dq, qd[k], dqd[k], ddqd[k], Mh, Ch, Gh, p, cstate, cmd, fhat)
+        for i in range(n):
+            tau[i] = cmd[i]
+            if saturate:
+                if tau[i] > effort[i]:
+                    tau[i] = effort[i]
+                elif tau[i] < -effort[i]:
+                    tau[i] = -effort[i]
+            out_cmd[k, i] = cmd[i]
+            out_tau[k, i] = tau[i]
+            out_sat[k, i] = tau[i] != cmd[i]
+            out_fhat[k, i] = fhat[i]
+        # True lumped unknown torque F = f + d + (M − M̂) ddq_r + (C − Ĉ) dq_r + (G − Ĝ).
+        dynamics_terms(chain, q, dq, mp, M, C, G, work)
+        for i in range(n):
+            fi = kf * (fc[i] * math.tanh(dq[i] / vs) + fv[i] * dq[i])
+            fi += dscale * da[i] * math.sin(dw[i] * t + dp[i]) + G[i] - Gh[i]
+            for j in range(n):
+                ej = q[j] - qd[k, j]
+                dej = dq[j] - dqd[k, j]
+                fi += (M[i, j] - Mh[i, j]) * (ddqd[k, j] - lam[j] * dej)
+                fi += (C[i, j] - Ch[i, j]) * (dqd[k, j] - lam[j] * ej)
+            out_f[k, i] = fi
+        if k == K - 1:
+            k_end = K
+            break
+        for s in range(substeps):
+            ts = t + s * h
+            _accel(chain, ts, q, dq, tau, mp, kf, dscale, fc, fv, vs, da, dw, dp, tau_eff, k1v, work)
+            for i in range(n):
+                qs[i] = q[i] + 0.5 * h * dq[i]
+                k2q[i] = dq[i] + 0.5 * h * k1v[i]
+                vs_[i] = k2q[i]
+            _accel(chain, ts + 0.5 * h, qs, vs_, tau, mp, kf, dscale, fc, fv, vs, da, dw, dp, tau_eff, k2v, work)
+            for i in range(n):
+                qs[i] = q[i] + 0.5 * h * k2q[i]
+                k3q[i] = dq[i] + 0.5 * h * k2v[i]
+                vs_[i] = k3q[i]
+            _accel(chain, ts + 0.5 * h, qs, vs_, tau, mp, kf, dscale, fc, fv, vs, da, dw, dp, tau_eff, k3v, work)
+            for i in range(n):
+                qs[i] = q[i] + h * k3q[i]
+                k4q[i] = dq[i] + h * k3v[i]
+                vs_[i] = k4q[i]
+            _accel(chain, ts + h, qs, vs_, tau, mp, kf, dscale, fc, fv, vs, da, dw, dp, tau_eff, k4v, work)
+            for i in range(n):
+                q[i] += (h / 6.0) * (dq[i] + 2.0 * k2q[i] + 2.0 * k3q[i] + k4q[i])
+                dq[i] += (h / 6.0) * (k1v[i] + 2.0 * k2v[i] + 2.0 * k3v[i] + k4v[i])
+        for i in range(n):
+            if not (math.isfinite(q[i]) and math.isfinite(dq[i])):
+                pstate[_KF], pstate[_DSCALE], pstate[_MP], pstate[_EV] = kf, dscale, mp, ev
+                return k + 1, 1, i
+        for i in range(n):
+            if q[i] < lo[i] or q[i] > hi[i]:
+                pstate[_KF], pstate[_DSCALE], pstate[_MP], pstate[_EV] = kf, dscale, mp, ev
+                return k + 1, 2, i
+    pstate[_KF], pstate[_DSCALE], pstate[_MP], pstate[_EV] = kf, dscale, mp, ev
+    return k_end, 0, -1
+
+
+def chain_of(robot):
+    """The compiled-dynamics chain of ``robot`` (cached on the robot's base model)."""
+    return chain_from_model(robot.base_model, robot.payload_joint_id, robot.payload_point, robot.gravity_vector)
+
+
+def run_compiled(robot, controller, plant, ev_steps, t, qd, dqd, ddqd, q, dq, options, progress, chunk=2000):
+    n, K = robot.dof, len(t)
+    chain = chain_of(robot)
+    logs = {name: np.zeros((K, n)) for name in ("q", "dq", "tau", "tau_command", "f_true")}
+    logs["f_hat"] = np.full((K, n), np.nan)
+    logs["saturated"] = np.zeros((K, n), np.bool_)
+    kern, p = controller.kernel(), np.ascontiguousarray(controller.params_vector(), dtype=float)
+    cstate = np.ascontiguousarray(controller.init_state(), dtype=float)
+    lam = np.ascontiguousarray(np.broadcast_to(np.asarray(controller.lam, dtype=float), (n,)))
+    mp_true = robot.payload_mass_kg if plant.payload_mass_kg is None else plant.payload_mass_kg
+    pstate = np.array([plant.friction_coefficient, plant.disturbance_scale, mp_true, 0.0])
+    ev_step = np.array([k for k, _ in ev_steps], dtype=np.int64)
+    ev_kind = np.array([_KIND[e.kind] for _, e in ev_steps], dtype=np.int64)
+    ev_value = np.array([e.value for _, e in ev_steps], dtype=float)
+    lo = robot.position_lower - options.position_margin_rad
+    hi = robot.position_upper + options.position_margin_rad
+    q, dq = np.ascontiguousarray(q, dtype=float), np.ascontiguousarray(dq, dtype=float)
+    qd, dqd, ddqd = (np.ascontiguousarray(a) for a in (qd, dqd, ddqd))
+    k = 0
+    status, joint = 0, -1
+    while k < K:
+        k_end = min(K, k + chunk) if progress is not None else K
+        k, status, joint = _loop(
+            chain, kern, p, cstate, lam,
+            k, k_end, q, dq, qd, dqd, ddqd, options.control_dt_s, options.substeps,
+            *(np.array(a, dtype=float) for a in (plant.coulomb_nm, plant.viscous_nms)),
+            float(plant.stribeck_velocity),
+            *(np.array(a, dtype=float) for a in (
+                plant.disturbance_amplitude_nm, plant.disturbance_frequency_rad_s, plant.disturbance_phase_rad)),
+            robot.payload_mass_kg, pstate, ev_step, ev_kind, ev_value,
+            np.ascontiguousarray(robot.effort_limit, dtype=float), bool(plant.saturate),
+            np.ascontiguousarray(lo), np.ascontiguousarray(hi),
+            logs["q"], logs["dq"], logs["tau"], logs["tau_command"], logs["saturated"], logs["f_true"], logs["f_hat"],
+        )
+        if progress is not None:
+            progress(k / K)
+        if status != 0:
+            break
+    return logs, k, status, joint

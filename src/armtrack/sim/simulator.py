@@ -1,0 +1,255 @@
+"""Closed-loop simulation (SPEC §4): digital control with zero-order hold, RK4 plant.
+
+Two engines run the same loop:
+
+* ``engine="compiled"`` (default): the whole loop is one numba function
+  (:mod:`armtrack.sim._kernels`) calling compiled rigid-body dynamics
+  (:mod:`armtrack.robots._kernels`) and the controller's compiled kernel. Python
+  overhead per control step is what limits speed here, so there is none.
+* ``engine="reference"``: plain Python calling Pinocchio through the robot and the
+  controller's numpy ``step``; slow and readable, and the reference the compiled engine
+  is tested against.
+
+One control step at ``t_k = k · control_dt_s``: log the state and reference, let the
+controller compute τ from them (the controller sees M̂, Ĉ, Ĝ of the *nominal* robot),
+saturate τ at the effort limits, log the true lumped unknown torque F, then integrate
+the plant over one control period with τ held (``substeps`` RK4 steps). Events take
+effect at the first control instant at or after their time.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Callable, Sequence
+
+import numpy as np
+
+from armtrack.errors import InputError, SimulationError
+from armtrack.sim.plant import EVENT_KINDS, Event, PlantSpec, disturbance_torque, friction_torque
+from armtrack.sim.result import SimResult
+
+__all__ = ["simulate", "SimOptions"]
+
+
+@dataclass(frozen=True)
+class SimOptions:
+    """Timing and safety of a run.
+
+    Parameters
+    ----------
+    duration_s : run length [s]; the run logs ``round(duration_s / control_dt_s) + 1`` samples
+    control_dt_s : control period [s] (default 1 ms)
+    substeps : RK4 steps per control period
+    position_margin_rad : a run stops when a joint leaves its position limits by more
+    """
+
+    duration_s: float
+    control_dt_s: float = 1e-3
+    substeps: int = 1
+    position_margin_rad: float = 0.5
+
+    def __post_init__(self):
+        for name in ("duration_s", "control_dt_s"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise InputError(f"{name}: must be > 0, got {v!r}")
+        if not (isinstance(self.substeps, int) and self.substeps >= 1):
+            raise InputError(f"substeps: must be an integer >= 1, got {self.substeps!r}")
+        if not (math.isfinite(self.position_margin_rad) and self.position_margin_rad >= 0):
+            raise InputError(f"position_margin_rad: must be >= 0, got {self.position_margin_rad!r}")
+
+    @property
+    def n_steps(self) -> int:
+        return int(round(self.duration_s / self.control_dt_s))
+
+
+def _event_steps(events: Sequence[Event], dt: float, n_steps: int) -> list[tuple[int, Event]]:
+    out = []
+    for i, ev in enumerate(events):
+        if ev.time_s > n_steps * dt + 1e-9:
+            raise InputError(
+                f"events[{i}].time_s: {ev.time_s!r} is after the end of the run ({n_steps * dt:g} s)"
+            )
+        out.append((int(math.ceil(ev.time_s / dt - 1e-9)), ev))
+    return sorted(out, key=lambda x: x[0])
+
+
+def _reference(reference, n_steps: int, dt: float, n: int):
+    t = dt * np.arange(n_steps + 1)
+    if reference.n_dof != n:
+        raise InputError(f"reference: has {reference.n_dof} joints, the robot has {n}")
+    if reference.t0 > 1e-12:
+        raise InputError(f"reference: starts at t = {reference.t0:g} s; it must start at 0")
+    if t[-1] > reference.tf + 1e-9:
+        raise InputError(
+            f"duration_s: {t[-1]:g} s is not covered by the reference trajectory, which ends at {reference.tf:g} s"
+        )
+    return t, reference(t, 0, clamp=True), reference(t, 1, clamp=True), reference(t, 2, clamp=True)
+
+
+def _initial_state(q0, dq0, qd0, n):
+    q = qd0.copy() if q0 is None else np.asarray(q0, dtype=float).copy()
+    dq = np.zeros(n) if dq0 is None else np.asarray(dq0, dtype=float).copy()
+    for name, v in (("q0", q), ("dq0", dq)):
+        if v.shape != (n,):
+            raise InputError(f"{name}: expected {n} values (one per joint), got shape {v.shape}")
+        bad = np.flatnonzero(~np.isfinite(v))
+        if bad.size:
+            raise InputError(f"{name}[{bad[0]}]: must be finite, got {v[bad[0]]}")
+    return q, dq
+
+
+def simulate(
+    robot,
+    reference,
+    controller,
+    *,
+    plant: PlantSpec | None = None,
+    events: Sequence[Event] = (),
+    q0=None,
+    dq0=None,
+    options: SimOptions,
+    engine: str = "compiled",
+    progress: Callable[[float], None] | None = None,
+) -> SimResult:
+    """Simulate ``controller`` tracking ``reference`` on ``robot``'s real dynamics.
+
+    Parameters
+    ----------
+    robot : armtrack.robots.Robot
+        The nominal robot: its payload is what the controller's model assumes.
+    reference : armtrack.planning.Trajectory
+        Desired joint trajectory, starting at t = 0 and covering ``options.duration_s``.
+    controller : armtrack.control.Controller
+    plant : PlantSpec, optional
+        Friction, disturbance and true initial payload; default: none of them, nominal payload.
+    events : sequence of Event
+    q0, dq0 : array_like, shape (n,), optional
+        Initial state; default ``q_d(0)`` and zero.
+    options : SimOptions
+    engine : {"compiled", "reference"}
+    progress : callable, optional
+        Called with the fraction done (0…1) now and then (reference engine: every 1 %).
+
+    Returns
+    -------
+    SimResult
+
+    Raises
+    ------
+    SimulationError
+        If the state becomes non-finite or a joint leaves its position limits by more
+        than ``options.position_margin_rad``; ``error.partial`` is the run logged so far.
+    """
+    n = robot.dof
+    if plant is None:
+        plant = PlantSpec(n_dof=n)
+    if plant.n_dof != n:
+        raise InputError(f"plant: has n_dof = {plant.n_dof}, the robot has {n}")
+    if getattr(controller, "n_dof", n) != n:
+        raise InputError(f"controller: built for {controller.n_dof} joints, the robot has {n}")
+    dt, N = options.control_dt_s, options.n_steps
+    t, qd, dqd, ddqd = _reference(reference, N, dt, n)
+    q, dq = _initial_state(q0, dq0, qd[0], n)
+    ev_steps = _event_steps(events, dt, N)
+    if engine == "reference":
+        run = _run_reference
+    elif engine == "compiled":
+        from armtrack.sim._kernels import run_compiled as run
+    else:
+        raise InputError(f"engine: unknown {engine!r}; valid: compiled, reference")
+    logs, k_done, status, joint = run(robot, controller, plant, ev_steps, t, qd, dqd, ddqd, q, dq, options, progress)
+    fired = tuple(ev.as_dict() for k, ev in ev_steps if k < k_done)
+    result = SimResult(
+        t=t[:k_done], q_ref=qd[:k_done], dq_ref=dqd[:k_done], ddq_ref=ddqd[:k_done],
+        **{name: arr[:k_done] for name, arr in logs.items()},
+        controller=getattr(controller, "name", type(controller).__name__),
+        joint_names=tuple(robot.joint_names),
+        events=fired,
+        info={"engine": engine, "control_dt_s": dt, "substeps": options.substeps},
+    )
+    if status != 0:
+        t_fail = (k_done) * dt
+        why = "became non-finite" if status == 1 else "left its position limits"
+        msg = f"simulation diverged at t = {t_fail:.6g} s: joint {joint + 1} {why}"
+        raise SimulationError(msg, partial=result.truncated(k_done, message=msg))
+    return result
+
+
+def _alloc_logs(K: int, n: int) -> dict[str, np.ndarray]:
+    logs = {name: np.zeros((K, n)) for name in ("q", "dq", "tau", "tau_command", "f_true")}
+    logs["f_hat"] = np.full((K, n), np.nan)
+    logs["saturated"] = np.zeros((K, n), bool)
+    return logs
+
+
+def _run_reference(robot, controller, plant, ev_steps, t, qd, dqd, ddqd, q, dq, options, progress):
+    """The plain-Python loop on Pinocchio: the reference the compiled engine must match."""
+    n, K = robot.dof, len(t)
+    dt, h = options.control_dt_s, options.control_dt_s / options.substeps
+    logs = _alloc_logs(K, n)
+    nominal = robot
+    kf, dscale = plant.friction_coefficient, plant.disturbance_scale
+    true = robot if plant.payload_mass_kg is None else robot.with_payload(plant.payload_mass_kg)
+    lam = np.broadcast_to(np.asarray(controller.lam, dtype=float), (n,))
+    state = controller.init_state()
+    tau_cmd, fhat = np.zeros(n), np.full(n, np.nan)
+    lo = robot.position_lower - options.position_margin_rad
+    hi = robot.position_upper + options.position_margin_rad
+    effort = robot.effort_limit
+    pending = list(ev_steps)
+    every = max(1, K // 100)
+
+    def accel(tt, qq, vv, tau):
+        bias = friction_torque(plant, vv, kf) + disturbance_torque(plant, tt, dscale)
+        return true.forward_dynamics(qq, vv, tau - bias)
+
+    for k in range(K):
+        while pending and pending[0][0] <= k:
+            ev = pending.pop(0)[1]
+            if ev.kind == "friction_coefficient":
+                kf = ev.value
+            elif ev.kind == "payload_mass_kg":
+                true = robot.with_payload(ev.value)
+            else:
+                dscale = ev.value
+        tk = t[k]
+        logs["q"][k], logs["dq"][k] = q, dq
+        Mh, Ch, Gh = nominal.mass_matrix(q), nominal.coriolis_matrix(q, dq), nominal.gravity(q)
+        fhat[:] = np.nan
+        controller.step(tk, dt, q, dq, qd[k], dqd[k], ddqd[k], Mh, Ch, Gh, state, tau_cmd, fhat)
+        tau = np.clip(tau_cmd, -effort, effort) if plant.saturate else tau_cmd.copy()
+        logs["tau_command"][k], logs["tau"][k], logs["f_hat"][k] = tau_cmd, tau, fhat
+        logs["saturated"][k] = tau != tau_cmd
+        # True lumped unknown torque F (SPEC §5) at this instant.
+        e, de = q - qd[k], dq - dqd[k]
+        dq_r, ddq_r = dqd[k] - lam * e, ddqd[k] - lam * de
+        logs["f_true"][k] = (
+            friction_torque(plant, dq, kf)
+            + disturbance_torque(plant, tk, dscale)
+            + (true.mass_matrix(q) - Mh) @ ddq_r
+            + (true.coriolis_matrix(q, dq) - Ch) @ dq_r
+            + (true.gravity(q) - Gh)
+        )
+        if progress is not None and k % every == 0:
+            progress(k / K)
+        if k == K - 1:
+            break
+        for i in range(options.substeps):
+            ts = tk + i * h
+            k1q, k1v = dq, accel(ts, q, dq, tau)
+            k2q, k2v = dq + 0.5 * h * k1v, accel(ts + 0.5 * h, q + 0.5 * h * k1q, dq + 0.5 * h * k1v, tau)
+            k3q, k3v = dq + 0.5 * h * k2v, accel(ts + 0.5 * h, q + 0.5 * h * k2q, dq + 0.5 * h * k2v, tau)
+            k4q, k4v = dq + h * k3v, accel(ts + h, q + h * k3q, dq + h * k3v, tau)
+            q = q + (h / 6) * (k1q + 2 * k2q + 2 * k3q + k4q)
+            dq = dq + (h / 6) * (k1v + 2 * k2v + 2 * k3v + k4v)
+        bad = ~np.isfinite(q) | ~np.isfinite(dq)
+        if bad.any():
+            return logs, k + 1, 1, int(np.flatnonzero(bad)[0])
+        out = (q < lo) | (q > hi)
+        if out.any():
+            return logs, k + 1, 2, int(np.flatnonzero(out)[0])
+    if progress is not None:
+        progress(1.0)
+    return logs, K, 0, -1
