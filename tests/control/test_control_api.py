@@ -45,7 +45,9 @@ def test_afnnc_defaults():
 
 def test_pd_default_kp():
     c = control.make("pd", 2, lam=[10.0, 20.0], kd=3.0)
-    np.testing.assert_array_equal(c.kp, [30.0, 60.0])
+    assert c.kp is None
+    np.testing.assert_array_equal(c.kp_gain, [30.0, 60.0])
+    np.testing.assert_array_equal(control.make("pd", 2, kp=5.0).kp_gain, [5.0, 5.0])
 
 
 @pytest.mark.parametrize("name,kw,match", [
@@ -151,3 +153,15 @@ def test_ntsm_surface_reduces_to_s_direction():
     ctrl = control.make("ntsm", 1, lam=2.0)
     sn = ctrl.surface(np.array([0.1]), np.array([-0.3]), np.zeros(1), np.zeros(1))
     np.testing.assert_allclose(sn, 0.2 - 0.3 ** (5 / 3))
+
+
+def test_dataclass_replace_revalidates():
+    import dataclasses
+    for name in control.names():
+        c = control.make(name, 2)
+        c2 = dataclasses.replace(c, kd=10.0)
+        assert np.all(c2.kd == 10.0) and c2.params_vector().shape == c.params_vector().shape
+        with pytest.raises(InputError):
+            dataclasses.replace(c, phi=-1.0)
+    pd2 = dataclasses.replace(control.make("pd", 2), kd=10.0)
+    np.testing.assert_array_equal(pd2.kp_gain, [500.0, 500.0])

@@ -63,6 +63,13 @@ class Controller(Protocol):
         Number of joints ``n``.
     has_estimate : bool
         True if the controller produces an estimate F̂ of the lumped unknown torque.
+    n_state : int
+        Length of the flat state vector returned by ``init_state``.
+
+    Kernel contract: ``kern = ctrl.kernel()`` is an ``@njit(cache=True)`` function
+    ``kern(t, dt, q, dq, qd, dqd, ddqd, Mh, Ch, Gh, p, state, tau_out, fhat_out)`` with
+    ``p = ctrl.params_vector()``, doing what ``step`` does; it may be passed as an
+    argument to another ``@njit`` function and called there.
     """
 
     name: ClassVar[str]
@@ -70,6 +77,9 @@ class Controller(Protocol):
 
     @property
     def has_estimate(self) -> bool: ...
+
+    @property
+    def n_state(self) -> int: ...
 
     def init_state(self) -> np.ndarray: ...
 

@@ -31,21 +31,22 @@ class PD(ControllerBase):
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        if self.kp is None:
-            kp = self.lam * self.kd
-            kp.setflags(write=False)
-        else:
-            kp = check_vector("kp", self.kp, self.n_dof, ge=0.0)
-        self._set("kp", kp)
+        if self.kp is not None:
+            self._set("kp", check_vector("kp", self.kp, self.n_dof, ge=0.0))
+
+    @property
+    def kp_gain(self) -> np.ndarray:
+        """Effective K_P, shape (n,): ``kp`` if given, else ``Λ·K_D``."""
+        return self.lam * self.kd if self.kp is None else self.kp
 
     def _own_params(self) -> np.ndarray:
-        return np.asarray(self.kp, dtype=np.float64)
+        return np.asarray(self.kp_gain, dtype=np.float64)
 
     def kernel(self):
         return _kernels.pd_kernel
 
     def step(self, t, dt, q, dq, qd, dqd, ddqd, Mh, Ch, Gh, state, tau_out, fhat_out):
-        tau_out[:] = Gh - self.kp * (q - qd) - self.kd * (dq - dqd)
+        tau_out[:] = Gh - self.kp_gain * (q - qd) - self.kd * (dq - dqd)
         fhat_out[:] = np.nan
 
 
