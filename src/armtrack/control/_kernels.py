@@ -67,6 +67,25 @@ def _fill_nan(x):
         x[i] = np.nan
 
 
+@njit(cache=True, inline="always")
+def _clip(n, p, tau_out):
+    """Clip τ at the actuator limit ``p[4n:5n]`` (see base.py)."""
+    for i in range(n):
+        lim = p[4 * n + i]
+        if tau_out[i] > lim:
+            tau_out[i] = lim
+        elif tau_out[i] < -lim:
+            tau_out[i] = -lim
+
+
+@njit(cache=True, inline="always")
+def _s_adapt(i, n, p, q, dq, qd, dqd, tau_out):
+    """s_i for the adaptive laws: 0 while joint i's torque is clipped (anti-windup)."""
+    if abs(tau_out[i]) < p[4 * n + i]:
+        return (dq[i] - dqd[i]) + p[i] * (q[i] - qd[i])
+    return 0.0
+
+
 @njit(cache=True)
 def _model_tau(n, p, q, dq, qd, dqd, ddqd, Mh, Ch, Gh, tau_out):
     """tau_out = M̂ ddq_r + Ĉ dq_r + Ĝ."""
@@ -85,10 +104,11 @@ def _model_tau(n, p, q, dq, qd, dqd, ddqd, Mh, Ch, Gh, tau_out):
 
 @njit(cache=True)
 def pd_kernel(t, dt, q, dq, qd, dqd, ddqd, Mh, Ch, Gh, p, state, tau_out, fhat_out):
-    """τ = Ĝ − K_P e − K_D de.   Own params: ``p[4n:5n] = K_P``."""
+    """τ = Ĝ − K_P e − K_D de.   Own params: ``p[5n:6n] = K_P``."""
     n = q.shape[0]
     for i in range(n):
-        tau_out[i] = Gh[i] - p[4 * n + i] * (q[i] - qd[i]) - p[n + i] * (dq[i] - dqd[i])
+        tau_out[i] = Gh[i] - p[5 * n + i] * (q[i] - qd[i]) - p[n + i] * (dq[i] - dqd[i])
+    _clip(n, p, tau_out)
     _fill_nan(fhat_out)
 
 
@@ -100,6 +120,7 @@ def ctc_kernel(t, dt, q, dq, qd, dqd, ddqd, Mh, Ch, Gh, p, state, tau_out, fhat_
     for i in range(n):
         s = (dq[i] - dqd[i]) + p[i] * (q[i] - qd[i])
         tau_out[i] -= p[n + i] * s
+    _clip(n, p, tau_out)
     _fill_nan(fhat_out)
 
 
@@ -111,6 +132,7 @@ def smc_kernel(t, dt, q, dq, qd, dqd, ddqd, Mh, Ch, Gh, p, state, tau_out, fhat_
     for i in range(n):
         s = (dq[i] - dqd[i]) + p[i] * (q[i] - qd[i])
         tau_out[i] -= p[n + i] * s + p[2 * n + i] * _sat(s / p[3 * n + i])
+    _clip(n, p, tau_out)
     _fill_nan(fhat_out)
 
 
@@ -118,10 +140,10 @@ def smc_kernel(t, dt, q, dq, qd, dqd, ddqd, Mh, Ch, Gh, p, state, tau_out, fhat_
 def ntsm_kernel(t, dt, q, dq, qd, dqd, ddqd, Mh, Ch, Gh, p, state, tau_out, fhat_out):
     """Nonsingular terminal sliding mode with fixed-time reaching (see ``ntsm.py``).
 
-    Own params: ``p[4n:4n+5] = [γ = p/q, k1, k2, a1, a2]``.
+    Own params: ``p[5n:5n+5] = [γ = p/q, k1, k2, a1, a2]``.
     """
     n = q.shape[0]
-    o = 4 * n
+    o = 5 * n
     g = p[o]
     k1 = p[o + 1]
     k2 = p[o + 2]
@@ -142,6 +164,7 @@ def ntsm_kernel(t, dt, q, dq, qd, dqd, ddqd, Mh, Ch, Gh, p, state, tau_out, fhat
         dei = dq[i] - dqd[i]
         si = p[i] * ei + math.copysign(abs(dei) ** g, dei)
         tau_out[i] = acc - p[n + i] * si - p[2 * n + i] * _sat(si / p[3 * n + i])
+    _clip(n, p, tau_out)
     _fill_nan(fhat_out)
 
 
@@ -163,11 +186,11 @@ def _rbf_h(j, n, n1, mode, p, oc, ow, q, dq, qd, dqd):
 def rbf_kernel(t, dt, q, dq, qd, dqd, ddqd, Mh, Ch, Gh, p, state, tau_out, fhat_out):
     """RBF-network compensation; see ``rbf.py``.
 
-    Own params ``p[4n:]``: ``[m, n1, mode, Γ_w, σ, sign, centres (m·n1, row j = c_j),
+    Own params ``p[5n:]``: ``[m, n1, mode, Γ_w, σ, sign, centres (m·n1, row j = c_j),
     widths (m)]``.  State: Ŵ (n × m, row-major).
     """
     n = q.shape[0]
-    o = 4 * n
+    o = 5 * n
     m = int(p[o])
     n1 = int(p[o + 1])
     mode = int(p[o + 2])
@@ -186,11 +209,12 @@ def rbf_kernel(t, dt, q, dq, qd, dqd, ddqd, Mh, Ch, Gh, p, state, tau_out, fhat_
     for i in range(n):
         s = (dq[i] - dqd[i]) + p[i] * (q[i] - qd[i])
         tau_out[i] += fhat_out[i] - p[n + i] * s - p[2 * n + i] * _sat(s / p[3 * n + i])
-    # adaptation: dW/dt = -Γ_w (sign s hᵀ + σ W)
+    _clip(n, p, tau_out)
+    # adaptation: dW/dt = -Γ_w (sign s hᵀ + σ W), frozen on clipped joints
     for j in range(m):
         h = _rbf_h(j, n, n1, mode, p, oc, ow, q, dq, qd, dqd)
         for i in range(n):
-            s = (dq[i] - dqd[i]) + p[i] * (q[i] - qd[i])
+            s = _s_adapt(i, n, p, q, dq, qd, dqd, tau_out)
             k = i * m + j
             state[k] -= dt * gw * (sgn * s * h + leak * state[k])
 
@@ -212,12 +236,12 @@ def _fnn_logphi(b, n, n1, n2, mode, p, state, oc, ok, q, dq, qd, dqd):
 def afnnc_kernel(t, dt, q, dq, qd, dqd, ddqd, Mh, Ch, Gh, p, state, tau_out, fhat_out):
     """Adaptive fuzzy-neural-network control (SPEC §5, paper Eq. 10–20); see ``afnnc.py``.
 
-    Own params ``p[4n:]``: ``[n2, n1, mode, Γ_w, Γ_c, Γ_κ, κ_min, σ, sign, c0 (N_f),
+    Own params ``p[5n:]``: ``[n2, n1, mode, Γ_w, Γ_c, Γ_κ, κ_min, σ, sign, c0 (N_f),
     κ0 (N_f)]``.  State: ``[Ŵ (n × n2 row-major), ĉ (N_f), κ̂ (N_f)]`` with the fuzzy
     index ``a·n2 + b`` (input a, rule b), ``N_f = n1·n2``.
     """
     n = q.shape[0]
-    o = 4 * n
+    o = 5 * n
     n2 = int(p[o])
     n1 = int(p[o + 1])
     mode = int(p[o + 2])
@@ -250,15 +274,16 @@ def afnnc_kernel(t, dt, q, dq, qd, dqd, ddqd, Mh, Ch, Gh, p, state, tau_out, fha
                       - mx) / tot
         for i in range(n):
             fhat_out[i] += state[i * n2 + b] * lb
-    vl = 0.0
-    for i in range(n):
-        s = (dq[i] - dqd[i]) + p[i] * (q[i] - qd[i])
-        vl += s * fhat_out[i]
     # --- torque ---------------------------------------------------------------------
     _model_tau(n, p, q, dq, qd, dqd, ddqd, Mh, Ch, Gh, tau_out)
     for i in range(n):
         s = (dq[i] - dqd[i]) + p[i] * (q[i] - qd[i])
         tau_out[i] += fhat_out[i] - p[n + i] * s - p[2 * n + i] * _sat(s / p[3 * n + i])
+    _clip(n, p, tau_out)
+    # s of the adaptive laws is 0 on clipped joints (anti-windup, see base.py)
+    vl = 0.0
+    for i in range(n):
+        vl += _s_adapt(i, n, p, q, dq, qd, dqd, tau_out) * fhat_out[i]
     # --- adaptation, one rule (column b) at a time; column b's update only uses
     #     column b's old parameters and the scalars mx, tot, vl computed above --------
     for b in range(n2):
@@ -266,8 +291,7 @@ def afnnc_kernel(t, dt, q, dq, qd, dqd, ddqd, Mh, Ch, Gh, p, state, tau_out, fha
                       - mx) / tot
         vb = 0.0
         for i in range(n):
-            s = (dq[i] - dqd[i]) + p[i] * (q[i] - qd[i])
-            vb += state[i * n2 + b] * s
+            vb += state[i * n2 + b] * _s_adapt(i, n, p, q, dq, qd, dqd, tau_out)
         r = lb * (vb - vl)
         for a in range(n1):
             k = a * n2 + b
@@ -280,6 +304,6 @@ def afnnc_kernel(t, dt, q, dq, qd, dqd, ddqd, Mh, Ch, Gh, p, state, tau_out, fha
             kn = kk - dt * gk * (sgn * gkv + leak * (kk - p[ok0 + k]))
             state[ok + k] = kn if kn > kmin else kmin
         for i in range(n):
-            s = (dq[i] - dqd[i]) + p[i] * (q[i] - qd[i])
+            s = _s_adapt(i, n, p, q, dq, qd, dqd, tau_out)
             k = i * n2 + b
             state[k] -= dt * gw * (sgn * s * lb + leak * state[k])

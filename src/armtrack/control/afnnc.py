@@ -246,6 +246,7 @@ class AFNNC(ControllerBase):
         tau_out[:] = (Mh @ ddq_r + Ch @ dq_r + Gh + fhat - self.kd * s
                       - self.ks * sat(s / self.phi))
         fhat_out[:] = fhat
+        s = np.where(self._clip(tau_out), s, 0.0)  # no adaptation on clipped joints
         # adaptation (all right-hand sides from the old parameters)
         sg, rho = self.adaptation_sign, self.leakage
         v = W.T @ s

@@ -28,7 +28,14 @@ Defaults: Λ = 50, K_D = 200, K_s = 2, φ = 0.01.
 
 Parameter-vector layout common to all kernels (``n = n_dof``)::
 
-    p[0:n] = Λ,  p[n:2n] = K_D,  p[2n:3n] = K_s,  p[3n:4n] = φ,  p[4n:] = controller's own
+    p[0:n] = Λ,  p[n:2n] = K_D,  p[2n:3n] = K_s,  p[3n:4n] = φ,  p[4n:5n] = τ_limit,
+    p[5n:] = controller's own
+
+Actuator limit: every controller clips its torque at ``tau_limit`` (default: none), as a
+real controller that knows its drives would; learning controllers then *freeze* the
+adaptation of a joint while its torque is clipped (conditional adaptation, the classical
+anti-windup for adaptive laws). Without that, a large Γ_w integrates the error during a
+saturated start-up transient and the loop can diverge (seen on planar2 at Γ_w = 1e5).
 """
 
 from __future__ import annotations
@@ -215,6 +222,22 @@ def check_vector(name: str, value: Any, n: int, *, gt: float | None = None,
     return arr
 
 
+def check_limit(name: str, value: Any, n: int) -> np.ndarray:
+    """Validate an optional per-joint limit: None → inf; else > 0 (inf allowed), not NaN."""
+    if value is None:
+        arr = np.full(n, np.inf)
+    else:
+        try:
+            arr = np.array(np.broadcast_to(np.asarray(value, dtype=np.float64), (n,)))
+        except (TypeError, ValueError):
+            raise InputError(f"{name}: must be a number or a sequence of {n} numbers, got {value!r}") from None
+        bad = np.flatnonzero(np.isnan(arr) | (arr <= 0))
+        if bad.size:
+            raise InputError(f"{name}[{bad[0]}]: must be > 0, got {float(arr[bad[0]])!r}")
+    arr.flags.writeable = False
+    return arr
+
+
 def check_choice(name: str, value: Any, choices: tuple[str, ...]) -> str:
     """Validate a string option."""
     if not isinstance(value, str):
@@ -243,6 +266,10 @@ class ControllerBase:
         K_s ≥ 0 [N·m]. Default 2.
     phi : float or array_like, shape (n,)
         Boundary layer φ > 0 [rad/s]. Default 0.01.
+    tau_limit : float or array_like, shape (n,), optional
+        Actuator limit τ_max > 0 [N·m] (``inf`` allowed); the controller clips its torque
+        there and learning controllers freeze a joint's adaptation while it is clipped.
+        Default ``None``: no limit.
     """
 
     name: ClassVar[str] = ""
@@ -251,6 +278,7 @@ class ControllerBase:
     kd: Any = 200.0
     ks: Any = 2.0
     phi: Any = 0.01
+    tau_limit: Any = None
 
     def __post_init__(self) -> None:
         n = check_int("n_dof", self.n_dof, ge=1)
@@ -259,6 +287,7 @@ class ControllerBase:
         self._set("kd", check_vector("kd", self.kd, n, ge=0.0))
         self._set("ks", check_vector("ks", self.ks, n, ge=0.0))
         self._set("phi", check_vector("phi", self.phi, n, gt=0.0))
+        self._set("tau_limit", check_limit("tau_limit", self.tau_limit, n))
 
     def _set(self, field: str, value: Any) -> None:
         object.__setattr__(self, field, value)
@@ -284,7 +313,13 @@ class ControllerBase:
         return np.concatenate([self._header(), self._own_params()]).astype(np.float64)
 
     def _header(self) -> np.ndarray:
-        return np.concatenate([self.lam, self.kd, self.ks, self.phi])
+        return np.concatenate([self.lam, self.kd, self.ks, self.phi, self.tau_limit])
+
+    def _clip(self, tau_out: np.ndarray) -> np.ndarray:
+        """Clip ``tau_out`` in place at ``tau_limit``; return the mask of joints *not* clipped."""
+        free = np.abs(tau_out) < self.tau_limit
+        np.clip(tau_out, -self.tau_limit, self.tau_limit, out=tau_out)
+        return free
 
     def _own_params(self) -> np.ndarray:
         return np.zeros(0)

@@ -47,6 +47,7 @@ class PD(ControllerBase):
 
     def step(self, t, dt, q, dq, qd, dqd, ddqd, Mh, Ch, Gh, state, tau_out, fhat_out):
         tau_out[:] = Gh - self.kp_gain * (q - qd) - self.kd * (dq - dqd)
+        self._clip(tau_out)
         fhat_out[:] = np.nan
 
 
@@ -68,6 +69,7 @@ class CTC(ControllerBase):
     def step(self, t, dt, q, dq, qd, dqd, ddqd, Mh, Ch, Gh, state, tau_out, fhat_out):
         dq_r, ddq_r, s = lumped_reference(self.lam, q, dq, qd, dqd, ddqd)
         tau_out[:] = Mh @ ddq_r + Ch @ dq_r + Gh - self.kd * s
+        self._clip(tau_out)
         fhat_out[:] = np.nan
 
 
@@ -91,5 +93,6 @@ class SMC(ControllerBase):
     def step(self, t, dt, q, dq, qd, dqd, ddqd, Mh, Ch, Gh, state, tau_out, fhat_out):
         dq_r, ddq_r, s = lumped_reference(self.lam, q, dq, qd, dqd, ddqd)
         tau_out[:] = Mh @ ddq_r + Ch @ dq_r + Gh - self.kd * s - self.ks * sat(s / self.phi)
+        self._clip(tau_out)
         fhat_out[:] = np.nan
 

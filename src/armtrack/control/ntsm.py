@@ -122,4 +122,5 @@ class NTSM(ControllerBase):
                - self.k2 * smooth_sig(sn, self.a2, self.phi))
         tau_out[:] = (Mh @ acc + Ch @ dq + Gh - self.kd * sn
                       - self.ks * sat(sn / self.phi))
+        self._clip(tau_out)
         fhat_out[:] = np.nan

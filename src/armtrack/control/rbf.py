@@ -128,5 +128,6 @@ class RBF(ControllerBase):
         tau_out[:] = (Mh @ ddq_r + Ch @ dq_r + Gh + fhat - self.kd * s
                       - self.ks * sat(s / self.phi))
         fhat_out[:] = fhat
+        s = np.where(self._clip(tau_out), s, 0.0)  # no adaptation on clipped joints
         W[...] = W - dt * self.gamma_w * (self.adaptation_sign * np.outer(s, h)
                                           + self.leakage * W)

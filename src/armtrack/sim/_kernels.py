@@ -15,10 +15,12 @@ tested against (``tests/sim/test_engines.py``).
 from __future__ import annotations
 
 import math
+import types
 
 import numpy as np
 from numba import njit
 
+from armtrack.control import _kernels as ck
 from armtrack.robots._kernels import WORK_BASE, chain_from_model, dynamics_terms, forward_dynamics
 
 __all__ = ["run_compiled", "chain_of"]
@@ -38,9 +40,31 @@ def _accel(chain, t, q, v, tau, mp, kf, dscale, fc, fv, vs, da, dw, dp, tau_eff,
     forward_dynamics(chain, q, v, tau_eff, mp, acc, work)
 
 
-@njit(cache=True, fastmath=False)
-def _loop(
-    chain, kern, p, cstate, lam,
+# Built-in controller kernels by id. The loop calls them through ``_control`` (a module
+# global) rather than taking the kernel as an argument: numba cannot reliably cache a
+# function whose signature holds dispatcher types, and an uncached loop costs seconds of
+# compilation per process. Other kernels get an uncached copy of the same loop.
+_BUILTIN = (ck.pd_kernel, ck.ctc_kernel, ck.smc_kernel, ck.ntsm_kernel, ck.rbf_kernel, ck.afnnc_kernel)
+
+
+@njit(cache=True)
+def _control(kid, t, dt, q, dq, qd, dqd, ddqd, Mh, Ch, Gh, p, state, tau_out, fhat_out):
+    if kid == 0:
+        ck.pd_kernel(t, dt, q, dq, qd, dqd, ddqd, Mh, Ch, Gh, p, state, tau_out, fhat_out)
+    elif kid == 1:
+        ck.ctc_kernel(t, dt, q, dq, qd, dqd, ddqd, Mh, Ch, Gh, p, state, tau_out, fhat_out)
+    elif kid == 2:
+        ck.smc_kernel(t, dt, q, dq, qd, dqd, ddqd, Mh, Ch, Gh, p, state, tau_out, fhat_out)
+    elif kid == 3:
+        ck.ntsm_kernel(t, dt, q, dq, qd, dqd, ddqd, Mh, Ch, Gh, p, state, tau_out, fhat_out)
+    elif kid == 4:
+        ck.rbf_kernel(t, dt, q, dq, qd, dqd, ddqd, Mh, Ch, Gh, p, state, tau_out, fhat_out)
+    else:
+        ck.afnnc_kernel(t, dt, q, dq, qd, dqd, ddqd, Mh, Ch, Gh, p, state, tau_out, fhat_out)
+
+
+def _loop_py(
+    chain, kid, p, cstate, lam,
     k_start, k_end, q, dq, qd, dqd, ddqd, dt, substeps,
     fc, fv, vs, da, dw, dp, mp_nominal, pstate, ev_step, ev_kind, ev_value,
     effort, saturate, lo, hi,
@@ -80,7 +104,7 @@ def _loop(
             out_dq[k, i] = dq[i]
             fhat[i] = np.nan
         dynamics_terms(chain, q, dq, mp_nominal, Mh, Ch, Gh, work)
-        kern(t, dt, q, dq, qd[k], dqd[k], ddqd[k], Mh, Ch, Gh, p, cstate, cmd, fhat)
+        _control(kid, t, dt, q, dq, qd[k], dqd[k], ddqd[k], Mh, Ch, Gh, p, cstate, cmd, fhat)
         for i in range(n):
             tau[i] = cmd[i]
             if saturate:
@@ -139,6 +163,27 @@ def _loop(
     return k_end, 0, -1
 
 
+_loop = njit(cache=True, fastmath=False)(_loop_py)
+_generic_loops: dict = {}
+
+
+def _loop_for(kernel):
+    """``(loop, kid)`` for a controller kernel: the cached loop for built-ins, else a
+    compiled-once-per-process copy of the same loop calling ``kernel``."""
+    for kid, builtin in enumerate(_BUILTIN):
+        if kernel is builtin:
+            return _loop, kid
+    if kernel not in _generic_loops:
+
+        @njit
+        def control(kid, t, dt, q, dq, qd, dqd, ddqd, Mh, Ch, Gh, p, state, tau_out, fhat_out):
+            kernel(t, dt, q, dq, qd, dqd, ddqd, Mh, Ch, Gh, p, state, tau_out, fhat_out)
+
+        g = dict(_loop_py.__globals__, _control=control)
+        _generic_loops[kernel] = njit(fastmath=False)(types.FunctionType(_loop_py.__code__, g, "_loop_generic"))
+    return _generic_loops[kernel], -1
+
+
 def chain_of(robot):
     """The compiled-dynamics chain of ``robot`` (cached on the robot's base model)."""
     return chain_from_model(robot.base_model, robot.payload_joint_id, robot.payload_point, robot.gravity_vector)
@@ -150,7 +195,8 @@ def run_compiled(robot, controller, plant, ev_steps, t, qd, dqd, ddqd, q, dq, op
     logs = {name: np.zeros((K, n)) for name in ("q", "dq", "tau", "tau_command", "f_true")}
     logs["f_hat"] = np.full((K, n), np.nan)
     logs["saturated"] = np.zeros((K, n), np.bool_)
-    kern, p = controller.kernel(), np.ascontiguousarray(controller.params_vector(), dtype=float)
+    loop, kid = _loop_for(controller.kernel())
+    p = np.ascontiguousarray(controller.params_vector(), dtype=float)
     cstate = np.ascontiguousarray(controller.init_state(), dtype=float)
     lam = np.ascontiguousarray(np.broadcast_to(np.asarray(controller.lam, dtype=float), (n,)))
     mp_true = robot.payload_mass_kg if plant.payload_mass_kg is None else plant.payload_mass_kg
@@ -166,8 +212,8 @@ def run_compiled(robot, controller, plant, ev_steps, t, qd, dqd, ddqd, q, dq, op
     status, joint = 0, -1
     while k < K:
         k_end = min(K, k + chunk) if progress is not None else K
-        k, status, joint = _loop(
-            chain, kern, p, cstate, lam,
+        k, status, joint = loop(
+            chain, kid, p, cstate, lam,
             k, k_end, q, dq, qd, dqd, ddqd, options.control_dt_s, options.substeps,
             *(np.array(a, dtype=float) for a in (plant.coulomb_nm, plant.viscous_nms)),
             float(plant.stribeck_velocity),
