@@ -314,3 +314,22 @@ def test_callable_from_njit_without_allocation(case):
         return rtsys.get_allocation_stats().alloc - before
 
     assert allocs(1000) == allocs(1)  # nothing allocated per kernel call
+
+
+def test_armature_matches_pinocchio():
+    """Reflected rotor inertia (model.armature) enters M, rnea and forward dynamics as in Pinocchio."""
+    from armtrack import robots
+    from armtrack.robots.builtin import PUMA560_ROTOR_INERTIA
+
+    robot = robots.load("puma560").with_armature(PUMA560_ROTOR_INERTIA)
+    assert np.allclose(robot.armature, PUMA560_ROTOR_INERTIA)
+    chain = K.chain_from_model(robot.base_model, robot.payload_joint_id, robot.payload_point, robot.gravity_vector)
+    dyn = K.ChainDynamics(chain)
+    rng = np.random.default_rng(11)
+    for _ in range(5):
+        q, dq, ddq, tau = (rng.uniform(-1, 1, 6) for _ in range(4))
+        np.testing.assert_allclose(dyn.mass_matrix(q), robot.mass_matrix(q), atol=1e-12)
+        np.testing.assert_allclose(dyn.rnea(q, dq, ddq), robot.inverse_dynamics(q, dq, ddq), atol=1e-11)
+        np.testing.assert_allclose(dyn.forward_dynamics(q, dq, tau), robot.forward_dynamics(q, dq, tau), atol=1e-10)
+        M0 = robots.load("puma560").mass_matrix(q)
+        np.testing.assert_allclose(np.diag(robot.mass_matrix(q) - M0), PUMA560_ROTOR_INERTIA, atol=1e-12)

@@ -118,6 +118,7 @@ class Chain(NamedTuple):
     gravity: np.ndarray  # (3,)
     payload_idx: int
     payload_point: np.ndarray  # (3,)
+    armature: np.ndarray  # (n,) rotor inertia on M's diagonal (pin.Model.armature)
 
     @property
     def n(self) -> int:
@@ -191,6 +192,8 @@ def chain_from_model(model, payload_joint_id: int, payload_point, gravity=None) 
         np.ascontiguousarray(g.copy()),
         int(payload_joint_id) - 1,
         np.ascontiguousarray(pt.copy()),
+        # Reflected rotor inertia: Pinocchio adds it to M's diagonal in crba/aba/rnea.
+        np.ascontiguousarray(np.array(model.armature, dtype=float).reshape(n)),
     )
 
 
@@ -738,6 +741,13 @@ def mass_matrix(ch, q, payload_mass, M_out, work):
     """Joint-space inertia matrix M(q) (CRBA, full symmetric) into ``M_out`` (n, n)."""
     _kinematics(ch, q, q, payload_mass, work, True, False)
     _crba(work, M_out)
+    _add_armature(ch, M_out)
+
+
+@njit(cache=True, fastmath=False, inline="always")
+def _add_armature(ch, M):
+    for i in range(ch.armature.shape[0]):
+        M[i, i] += ch.armature[i]
 
 
 @njit(cache=True, fastmath=False)
@@ -752,6 +762,8 @@ def rnea(ch, q, dq, ddq, payload_mass, tau_out, work):
     """Inverse dynamics tau = M ddq + C dq + g (RNEA) into ``tau_out`` (n,)."""
     _kinematics(ch, q, dq, payload_mass, work, True, True)
     _rnea_pass(ch, dq, ddq, True, work, tau_out)
+    for i in range(ch.armature.shape[0]):
+        tau_out[i] += ch.armature[i] * ddq[i]
 
 
 @njit(cache=True, fastmath=False)
@@ -770,6 +782,7 @@ def dynamics_terms(ch, q, dq, payload_mass, M_out, C_out, g_out, work):
     _crba(work, M_out)
     _coriolis_pass(work, C_out)
     _gravity_pass(ch, work, g_out)
+    _add_armature(ch, M_out)
 
 
 @njit(cache=True, fastmath=False)
@@ -779,6 +792,7 @@ def forward_dynamics(ch, q, dq, tau, payload_mass, ddq_out, work):
     _kinematics(ch, q, dq, payload_mass, work, True, True)
     A = work[:, WORK_BASE : WORK_BASE + n]
     _crba(work, A)
+    _add_armature(ch, A)
     _rnea_pass(ch, dq, dq, False, work, ddq_out)
     for i in range(n):
         ddq_out[i] = tau[i] - ddq_out[i]

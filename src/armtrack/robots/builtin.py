@@ -252,6 +252,14 @@ PUMA_INERTIA_DIAG = (  # Ixx, Iyy, Izz about the CoM in DH frame i [kg·m²]
 )
 _DEG = math.pi / 180.0
 PUMA_QLIM = ((-160, 160), (-45, 225), (-225, 45), (-110, 170), (-100, 100), (-266, 266))
+#: Reflected rotor inertia Jm·G² [kg·m²] of the PUMA 560 drives, from Corke &
+#: Armstrong-Hélouvry (1994) as in Corke's toolbox (Jm = 200e-6 ×3, 33e-6 ×3 kg·m²;
+#: G = −62.6111, 107.815, −53.7063, 76.0364, 71.923, 76.686). Not part of the link-side
+#: ``puma560`` model; apply with ``robot.with_armature(PUMA560_ROTOR_INERTIA)``.
+PUMA560_ROTOR_INERTIA = tuple(
+    jm * g * g
+    for jm, g in zip((200e-6, 200e-6, 200e-6, 33e-6, 33e-6, 33e-6), (-62.6111, 107.815, -53.7063, 76.0364, 71.923, 76.686))
+)
 PUMA_EFFORT = (97.6, 186.4, 89.4, 24.2, 20.1, 21.3)
 PUMA_VELOCITY = (8.0, 10.0, 10.0, 5.0, 5.0, 5.0)
 

@@ -160,6 +160,33 @@ class Robot:
         m = as_scalar(mass_kg, "mass_kg", minimum=0.0)
         return dataclasses.replace(self, payload_mass_kg=m)
 
+    @property
+    def armature(self) -> np.ndarray:
+        """Reflected rotor inertia per joint [kg·m²] on M's diagonal (Pinocchio ``armature``)."""
+        return np.array(self.base_model.armature, dtype=float)
+
+    def with_armature(self, armature_kgm2) -> "Robot":
+        """Return a copy whose joints carry rotor inertia (motor inertia × gear ratio²).
+
+        Parameters
+        ----------
+        armature_kgm2 : float or array_like, shape (dof,)
+            Reflected rotor inertia [kg·m²], finite and ``>= 0``; Pinocchio adds it to the
+            diagonal of M in CRBA, ABA and RNEA.
+        """
+        a = np.asarray(armature_kgm2, dtype=float)
+        if a.ndim == 0:
+            a = np.full(self.dof, float(a))
+        if a.shape != (self.dof,):
+            raise InputError(f"armature_kgm2: expected shape ({self.dof},), got {a.shape}")
+        bad = np.flatnonzero(~np.isfinite(a) | (a < 0))
+        if bad.size:
+            j = int(bad[0])
+            raise InputError(f"armature_kgm2[{j}]: must be finite and >= 0, got {a[j]!r} (joint {j + 1})")
+        base = pin.Model(self.base_model)
+        base.armature = a
+        return dataclasses.replace(self, base_model=base)
+
     def check_joint_positions(self, Q, name: str = "waypoints") -> None:
         """Raise :class:`LimitError` if any joint position is outside its limits.
 

@@ -1,0 +1,509 @@
+"""Scenario files: one TOML file describes one closed-loop run, completely.
+
+A scenario names the robot, the reference (planner + waypoints), the controller and its
+parameters, the plant (friction, payload, disturbance), timed events, the initial state
+and the timing. :func:`load_scenario` validates it (pydantic) and :func:`resolve` turns
+it into live objects; :meth:`Scenario.resolved_dict` gives the same scenario with every
+default filled in, so that writing it back and running it again reproduces the run bit
+for bit. Every run is independent and deterministic: the scenario is all it needs.
+
+Example (``examples/planar2_load_change.toml``)::
+
+    robot = "planar2"
+    duration_s = 22.0
+    [reference]
+    method = "bspline5"
+    segment_s = 2.0
+    waypoints = [[0, 0], [0.6, -0.4], ...]
+    [initial]
+    q_offset = [0.05, -0.05]
+    [gains]                  # shared by every controller of a comparison
+    lam = 50.0
+    [controller]
+    name = "afnnc"
+    gamma_w = 1e5
+    [[events]]
+    time_s = 5.0
+    kind = "payload_mass_kg"
+    value = 3.0
+
+Errors name the key path and the value (``controller.gamma_w: must be > 0, got -1``);
+unknown keys are rejected with the closest valid key suggested.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+
+from armtrack import control, robots
+from armtrack.errors import ArmtrackError, InputError
+from armtrack.planning import METHODS, Trajectory, plan
+from armtrack.sim.plant import EVENT_KINDS, Event, PlantSpec, planar2_plant
+from armtrack.sim.simulator import SimOptions, simulate
+
+__all__ = ["Scenario", "ScenarioError", "load_scenario", "parse_scenario", "resolve", "SHARED_GAINS"]
+
+#: Gains every controller of one comparison shares (SPEC §5 "fair comparison").
+SHARED_GAINS = ("lam", "kd", "ks", "phi", "tau_limit")
+
+Number = float
+Vector = float | list[float]
+
+
+class ScenarioError(InputError):
+    """A scenario file is invalid; the message names the key path and the value."""
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=False)
+
+
+class ReferenceModel(_Strict):
+    method: Literal["cubic", "quintic", "bspline5"] = "bspline5"
+    waypoints: list[list[float]]
+    times_s: list[float] | None = None
+    segment_s: float | None = Field(default=None, gt=0)
+    v0: list[float] | None = None
+    vf: list[float] | None = None
+    a0: list[float] | None = None
+    af: list[float] | None = None
+
+
+class InitialModel(_Strict):
+    q: list[float] | None = None
+    q_offset: list[float] | None = None
+    dq: list[float] | None = None
+
+
+class GainsModel(_Strict):
+    lam: Vector = 50.0
+    kd: Vector = 200.0
+    ks: Vector = 2.0
+    phi: Vector = 0.01
+    tau_limit: Vector | Literal["effort"] | None = "effort"
+
+
+class ControllerModel(BaseModel):
+    # Controller-specific keys are checked against the controller class itself.
+    model_config = ConfigDict(extra="allow", frozen=True)
+    name: str = "afnnc"
+
+
+class PlantModel(_Strict):
+    coulomb_nm: Vector | None = None
+    viscous_nms: Vector | None = None
+    stribeck_velocity: float = Field(default=0.02, gt=0)
+    friction_coefficient: float = Field(default=1.0, ge=0)
+    disturbance_amplitude_nm: Vector | None = None
+    disturbance_frequency_rad_s: Vector | None = None
+    disturbance_phase_rad: Vector | None = None
+    disturbance_scale: float = 1.0
+    payload_mass_kg: float | None = Field(default=None, ge=0)
+    saturate: bool = True
+
+
+class EventModel(_Strict):
+    time_s: float = Field(ge=0)
+    kind: Literal["friction_coefficient", "payload_mass_kg", "disturbance_scale"]
+    value: float
+
+
+class MetricsModel(_Strict):
+    jump_span_s: float = Field(default=0.5, gt=0)
+    steady_state_window_s: list[float] | None = None
+    band_window_s: list[float] | None = None
+    convergence_threshold_rad: float = Field(default=1e-3, gt=0)
+    approximation_band_nm: float = Field(default=2.0, gt=0)
+
+    @field_validator("steady_state_window_s", "band_window_s")
+    @classmethod
+    def _window(cls, v):
+        if v is not None and (len(v) != 2 or not v[1] > v[0]):
+            raise ValueError(f"must be [start, end] with end > start, got {v}")
+        return v
+
+
+class ScenarioModel(_Strict):
+    name: str = ""
+    robot: str
+    armature_kgm2: Vector | None = None
+    duration_s: float = Field(gt=0)
+    control_dt_s: float = Field(default=1e-3, gt=0)
+    substeps: int = Field(default=1, ge=1)
+    position_margin_rad: float = Field(default=0.5, ge=0)
+    engine: Literal["compiled", "reference"] = "compiled"
+    reference: ReferenceModel
+    initial: InitialModel = InitialModel()
+    gains: GainsModel = GainsModel()
+    controller: ControllerModel = ControllerModel()
+    controller_params: dict[str, dict[str, Any]] = {}
+    plant: PlantModel = PlantModel()
+    events: list[EventModel] = []
+    metrics: MetricsModel = MetricsModel()
+
+
+# ------------------------------------------------------------------------------ errors
+def _path(loc) -> str:
+    out = ""
+    for part in loc:
+        if isinstance(part, int):
+            out += f"[{part}]"
+        else:
+            out += ("." if out else "") + str(part)
+    return out
+
+
+def _model_at(loc):
+    """The pydantic model class that holds the key at ``loc`` (for suggestions)."""
+    model = ScenarioModel
+    for part in loc[:-1]:
+        if isinstance(part, int):
+            continue
+        f = model.model_fields.get(part)
+        if f is None:
+            return None
+        ann = f.annotation
+        inner = getattr(ann, "__args__", None)
+        cand = [a for a in (inner or (ann,)) if isinstance(a, type) and issubclass(a, BaseModel)]
+        if not cand:
+            return None
+        model = cand[0]
+    return model
+
+
+def _format(err: ValidationError) -> str:
+    first = err.errors()[0]
+    loc, kind = first["loc"], first["type"]
+    # For union types pydantic appends the branch name to loc ("float", "list[float]"...).
+    loc = tuple(p for p in loc if not (isinstance(p, str) and ("[" in p or p in ("float", "int", "str", "bool", "literal['effort']", "function-after"))))
+    where = _path(loc) or "scenario"
+    value = first.get("input")
+    if kind == "extra_forbidden":
+        model = _model_at(loc)
+        valid = sorted(model.model_fields) if model else []
+        hint = difflib.get_close_matches(str(loc[-1]), valid, n=1)
+        tip = f" (did you mean '{hint[0]}'?)" if hint else (f"; valid keys: {', '.join(valid)}" if valid else "")
+        return f"{where}: unknown key{tip}"
+    if kind == "missing":
+        return f"{where}: required key is missing"
+    msg = first["msg"]
+    msg = msg.replace("Input should be", "must be").replace("Value error, ", "")
+    msg = msg.replace("greater than or equal to", ">=").replace("greater than", ">")
+    return f"{where}: {msg}, got {value!r}"
+
+
+# ------------------------------------------------------------------------------ parsing
+def parse_scenario(data: dict) -> ScenarioModel:
+    """Validate a scenario given as a dict (the contents of a TOML file)."""
+    try:
+        return ScenarioModel.model_validate(data)
+    except ValidationError as exc:
+        raise ScenarioError(_format(exc)) from None
+
+
+def load_scenario(path) -> "Scenario":
+    """Read, validate and resolve a scenario TOML file."""
+    p = Path(path)
+    if not p.is_file():
+        raise ScenarioError(f"scenario file {str(path)!r} does not exist")
+    try:
+        data = tomllib.loads(p.read_text())
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"{path}: not valid TOML: {exc}") from None
+    except UnicodeDecodeError as exc:
+        raise ScenarioError(f"{path}: not a text file ({exc.reason})") from None
+    return resolve(parse_scenario(data), base_dir=p.parent)
+
+
+# ------------------------------------------------------------------------------ resolving
+def _vec(value, where: str, n: int) -> np.ndarray | None:
+    if value is None:
+        return None
+    v = np.asarray(value, dtype=float)
+    if v.ndim == 0:
+        v = np.full(n, float(v))
+    if v.shape != (n,):
+        raise ScenarioError(f"{where}: expected {n} values (one per joint), got {len(np.atleast_1d(v))}: {value!r}")
+    bad = np.flatnonzero(~np.isfinite(v))
+    if bad.size:
+        raise ScenarioError(f"{where}[{bad[0]}]: must be finite, got {v[bad[0]]}")
+    return v
+
+
+def _load_robot(name: str, base_dir: Path | None):
+    if name.endswith(".urdf"):
+        p = Path(name)
+        if not p.is_absolute() and base_dir is not None:
+            p = base_dir / p
+        return robots.from_urdf(p)
+    if name.lower() not in robots.names():
+        raise ScenarioError(f"robot: unknown robot {name!r}; valid: {', '.join(robots.names())} or a .urdf path")
+    return robots.load(name)
+
+
+def _reraise(where: str, exc: ArmtrackError):
+    """Prefix a controller's own message (``gamma_w: must be > 0, got -1``) with its table."""
+    raise ScenarioError(f"{where}.{exc}") from None
+
+
+def _controller(name: str, n: int, gains: dict, own: dict, robot) -> control.ControllerBase:
+    if name not in control.names():
+        raise ScenarioError(f"controller.name: unknown controller {name!r}; valid: {', '.join(control.names())}")
+    allowed = set(control.param_fields(name)) - set(SHARED_GAINS)
+    for key in own:
+        if key not in allowed:
+            hint = difflib.get_close_matches(key, sorted(allowed | set(SHARED_GAINS)), n=1)
+            where = "gains" if key in SHARED_GAINS else "controller"
+            tip = f" (did you mean '{hint[0]}'?)" if hint else f"; valid keys: {', '.join(sorted(allowed))}"
+            if key in SHARED_GAINS:
+                raise ScenarioError(f"controller.{key}: shared gains belong in [gains] so every controller uses them")
+            raise ScenarioError(f"{where}.{key}: unknown key for controller {name!r}{tip}")
+    params = dict(gains)
+    if params.get("tau_limit") == "effort":
+        params["tau_limit"] = robot.effort_limit
+    params.update(own)
+    try:
+        return control.make(name, n, **params)
+    except ArmtrackError as exc:
+        _reraise("controller", exc)
+
+
+@dataclass(frozen=True, eq=False)
+class Scenario:
+    """A validated, resolved scenario: everything one run needs, and nothing else."""
+
+    model: ScenarioModel
+    robot: Any
+    reference: Trajectory
+    controller: Any
+    plant: PlantSpec
+    events: tuple[Event, ...]
+    q0: np.ndarray
+    dq0: np.ndarray
+    options: SimOptions
+    base_dir: Path | None = field(default=None, repr=False)
+
+    @property
+    def name(self) -> str:
+        return self.model.name
+
+    def run(self, *, progress=None, engine: str | None = None):
+        """Simulate the scenario (see :func:`armtrack.sim.simulate`)."""
+        return simulate(
+            self.robot, self.reference, self.controller, plant=self.plant, events=self.events,
+            q0=self.q0, dq0=self.dq0, options=self.options, engine=engine or self.model.engine, progress=progress,
+        )
+
+    def with_controller(self, name: str) -> "Scenario":
+        """The same scenario with another controller: shared [gains], that controller's
+        own parameters from ``[controller]`` (if it is the one named there) and from
+        ``[controller_params.<name>]``, else its defaults."""
+        m = self.model
+        own = dict(m.controller_params.get(name, {}))
+        if m.controller.name == name:
+            own = {**(m.controller.model_extra or {}), **own}
+        new_model = m.model_copy(update={"controller": ControllerModel(name=name, **own)})
+        return resolve(new_model, base_dir=self.base_dir)
+
+    def resolved_dict(self) -> dict:
+        """The scenario with every default filled in (write it as TOML to re-run it)."""
+        m = self.model
+        ctrl = self.controller
+        params = {}
+        for key in control.param_fields(ctrl.name):
+            v = getattr(ctrl, key)
+            if v is None:
+                continue
+            params[key] = v.tolist() if isinstance(v, np.ndarray) else v
+        gains = {k: params.pop(k) for k in SHARED_GAINS if k in params}
+        gains = {k: (v if not isinstance(v, list) or len(set(v)) > 1 else v[0]) for k, v in gains.items()}
+        for k, v in list(gains.items()):
+            if isinstance(v, float) and math.isinf(v):
+                gains[k] = "inf"
+        p = self.plant
+        plant = {
+            "coulomb_nm": p.coulomb_nm.tolist(),
+            "viscous_nms": p.viscous_nms.tolist(),
+            "stribeck_velocity": p.stribeck_velocity,
+            "friction_coefficient": p.friction_coefficient,
+            "disturbance_amplitude_nm": p.disturbance_amplitude_nm.tolist(),
+            "disturbance_frequency_rad_s": p.disturbance_frequency_rad_s.tolist(),
+            "disturbance_phase_rad": p.disturbance_phase_rad.tolist(),
+            "disturbance_scale": p.disturbance_scale,
+            "payload_mass_kg": self.robot.payload_mass_kg if p.payload_mass_kg is None else p.payload_mass_kg,
+            "saturate": p.saturate,
+        }
+        ref = {
+            "method": self.reference.method,
+            "times_s": self.reference.times.tolist(),
+            "waypoints": self.reference.waypoints.tolist(),
+        }
+        for key in ("v0", "vf", "a0", "af"):
+            v = getattr(m.reference, key)
+            ref[key] = [0.0] * self.robot.dof if v is None else list(v)
+        metrics = m.metrics.model_dump()
+        metrics = {k: v for k, v in metrics.items() if v is not None}
+        return {
+            "name": m.name,
+            "robot": m.robot,
+            "armature_kgm2": self.robot.armature.tolist(),
+            "duration_s": m.duration_s,
+            "control_dt_s": m.control_dt_s,
+            "substeps": m.substeps,
+            "position_margin_rad": m.position_margin_rad,
+            "engine": m.engine,
+            "reference": ref,
+            "initial": {"q": self.q0.tolist(), "dq": self.dq0.tolist()},
+            "gains": gains,
+            "controller": {"name": ctrl.name, **params},
+            "plant": plant,
+            "events": [e.as_dict() for e in self.events],
+            "metrics": metrics,
+        }
+
+    def to_toml(self) -> str:
+        import tomli_w
+
+        return tomli_w.dumps(_toml_safe(self.resolved_dict()))
+
+
+def _toml_safe(obj):
+    if isinstance(obj, dict):
+        return {k: _toml_safe(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_toml_safe(v) for v in obj]
+    if isinstance(obj, (np.floating, np.integer)):
+        return obj.item()
+    if isinstance(obj, float) and math.isinf(obj):
+        return "inf"
+    return obj
+
+
+def _gain_value(v):
+    """TOML has no inf literal in every writer: the string "inf" stands for it."""
+    if isinstance(v, str) and v.lower() == "inf":
+        return math.inf
+    if isinstance(v, list):
+        return [_gain_value(x) for x in v]
+    return v
+
+
+def resolve(model: ScenarioModel, base_dir: Path | None = None) -> Scenario:
+    """Turn a validated :class:`ScenarioModel` into a runnable :class:`Scenario`."""
+    try:
+        robot = _load_robot(model.robot, base_dir)
+    except ScenarioError:
+        raise
+    except ArmtrackError as exc:
+        raise ScenarioError(f"robot: {exc}") from None
+    n = robot.dof
+    if model.armature_kgm2 is not None:
+        try:
+            robot = robot.with_armature(model.armature_kgm2)
+        except ArmtrackError as exc:
+            raise ScenarioError(str(exc)) from None
+
+    # -- reference
+    r = model.reference
+    Q = np.asarray(r.waypoints, dtype=float) if r.waypoints else np.zeros((0, n))
+    if Q.ndim != 2 or Q.shape[1] != n:
+        width = Q.shape[1] if Q.ndim == 2 else "ragged"
+        raise ScenarioError(f"reference.waypoints: each row needs {n} joint values for robot {robot.name}, got {width}")
+    if len(Q) < 2:
+        raise ScenarioError(f"reference.waypoints: need at least two waypoints, got {len(Q)}")
+    try:
+        robot.check_joint_positions(Q, name="reference.waypoints")
+    except ArmtrackError as exc:
+        raise ScenarioError(str(exc)) from None
+    if r.times_s is not None and r.segment_s is not None:
+        raise ScenarioError("reference: give times_s or segment_s, not both")
+    if r.times_s is not None:
+        times = r.times_s
+    elif r.segment_s is not None:
+        times = (np.arange(len(Q)) * r.segment_s).tolist()
+    else:
+        raise ScenarioError("reference: times_s or segment_s is required")
+    try:
+        traj = plan(times, Q, r.method, v0=r.v0, vf=r.vf, a0=r.a0, af=r.af)
+    except ArmtrackError as exc:
+        raise ScenarioError(f"reference.{exc}") from None
+    if traj.t0 != 0.0:
+        raise ScenarioError(f"reference.times_s[0]: the reference must start at 0 s, got {traj.t0!r}")
+    if model.duration_s > traj.tf + 1e-9:
+        raise ScenarioError(
+            f"duration_s: {model.duration_s!r} s is not covered by the reference trajectory, which ends at {traj.tf:g} s"
+        )
+
+    # -- initial state
+    ini = model.initial
+    if ini.q is not None and ini.q_offset is not None:
+        raise ScenarioError("initial: give q or q_offset, not both")
+    qd0 = traj(0.0)
+    if ini.q is not None:
+        q0 = _vec(ini.q, "initial.q", n)
+    elif ini.q_offset is not None:
+        q0 = qd0 + _vec(ini.q_offset, "initial.q_offset", n)
+    else:
+        q0 = qd0.copy()
+    dq0 = np.zeros(n) if ini.dq is None else _vec(ini.dq, "initial.dq", n)
+
+    # -- plant (planar2 carries SPEC §3's defaults; other robots start without friction)
+    pm = model.plant
+    base = planar2_plant() if robot.name == "planar2" else PlantSpec(n)
+    changes = {}
+    for key in ("coulomb_nm", "viscous_nms", "disturbance_amplitude_nm", "disturbance_frequency_rad_s", "disturbance_phase_rad"):
+        v = getattr(pm, key)
+        if v is not None:
+            changes[key] = _vec(v, f"plant.{key}", n)
+    for key in ("stribeck_velocity", "friction_coefficient", "disturbance_scale", "payload_mass_kg", "saturate"):
+        if key in pm.model_fields_set:
+            changes[key] = getattr(pm, key)
+    try:
+        plant = base.replace(**changes)
+    except ArmtrackError as exc:
+        raise ScenarioError(f"plant.{exc}") from None
+    for key in ("coulomb_nm", "viscous_nms"):
+        v = getattr(plant, key)
+        if np.any(v < 0):
+            i = int(np.flatnonzero(v < 0)[0])
+            raise ScenarioError(f"plant.{key}[{i}]: must be >= 0, got {v[i]}")
+
+    # -- events
+    events = []
+    for i, ev in enumerate(model.events):
+        if ev.time_s > model.duration_s:
+            raise ScenarioError(f"events[{i}].time_s: {ev.time_s!r} is after the end of the run ({model.duration_s!r} s)")
+        try:
+            events.append(Event(ev.time_s, ev.kind, ev.value))
+        except ArmtrackError as exc:
+            raise ScenarioError(f"events[{i}]: {exc}") from None
+
+    # -- controller
+    gains = {k: _gain_value(getattr(model.gains, k)) for k in SHARED_GAINS}
+    for k in ("lam", "kd", "ks", "phi"):
+        g = gains[k]
+        if isinstance(g, list) and len(g) != n:
+            raise ScenarioError(f"gains.{k}: expected 1 or {n} values, got {len(g)}")
+    own = dict(model.controller.model_extra or {})
+    ctrl = _controller(model.controller.name, n, gains, own, robot)
+    for cname, params in model.controller_params.items():
+        if cname not in control.names():
+            raise ScenarioError(f"controller_params.{cname}: unknown controller; valid: {', '.join(control.names())}")
+        _controller(cname, n, gains, params, robot)  # validate now, not mid-comparison
+
+    try:
+        options = SimOptions(
+            duration_s=float(model.duration_s), control_dt_s=float(model.control_dt_s),
+            substeps=int(model.substeps), position_margin_rad=float(model.position_margin_rad),
+        )
+    except ArmtrackError as exc:
+        raise ScenarioError(str(exc)) from None
+    return Scenario(model, robot, traj, ctrl, plant, tuple(events), q0, dq0, options, base_dir)
