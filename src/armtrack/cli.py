@@ -197,6 +197,143 @@ def rectangle_table(res) -> str:
     return "\n".join(lines)
 
 
+class _Progress:
+    """A one-line progress bar on stderr, shown only once a run has taken ~1 s."""
+
+    def __init__(self, label: str, *, delay_s: float = 1.0):
+        import time
+
+        self._time = time.perf_counter
+        self.label, self.t0, self.delay, self.shown = label, self._time(), delay_s, False
+
+    def __call__(self, fraction: float) -> None:
+        if not self.shown and self._time() - self.t0 < self.delay:
+            return
+        self.shown = True
+        width = 30
+        done = int(round(width * min(max(fraction, 0.0), 1.0)))
+        sys.stderr.write(f"\r{self.label:<12} [{'#' * done}{'.' * (width - done)}] {100 * fraction:5.1f}%")
+        if fraction >= 1.0:
+            sys.stderr.write("\n")
+        sys.stderr.flush()
+
+
+def _fmt_vec(v, fmt="{:.3g}") -> str:
+    if v is None:
+        return "-"
+    return "/".join("nan" if x is None else fmt.format(x) for x in v)
+
+
+def cmd_simulate(args) -> int:
+    from armtrack.errors import SimulationError
+    from armtrack.experiments.compare import run_metrics
+    from armtrack.experiments.scenario import load_scenario
+    from armtrack.report.figures import plot_tracking
+
+    sc = load_scenario(args.scenario)
+    out_dir = Path(args.out)
+    if out_dir.exists() and not out_dir.is_dir():
+        raise InputError(f"--out: {args.out!r} exists and is not a folder")
+    failure = None
+    try:
+        result = sc.run(progress=_Progress(sc.controller.name))
+    except SimulationError as exc:
+        result, failure = exc.partial, exc
+    metrics = run_metrics(result, sc)
+    out = _prepare_out_dir(args.out)
+    toml_text = sc.to_toml()
+    _write_atomic(out / "scenario.toml", lambda p: p.write_text(toml_text))
+    _write_atomic(out / "timeseries.csv", result.to_csv)
+    _write_atomic(out / "metrics.json", lambda p: p.write_text(json.dumps(metrics, indent=1, sort_keys=True) + "\n"))
+    _write_atomic(out / "tracking.png", lambda p: plot_tracking(result, p))
+    print(f"{sc.name or args.scenario}: {sc.controller.name} on {sc.robot.name}, {result.t[-1]:g} s simulated"
+          + ("" if result.success else " (stopped early)"))
+    print(f"  max |e| [rad]          {_fmt_vec(metrics['max_abs_error_rad'])}")
+    print(f"  band [rad] {str(metrics['windows_s']['band']):<12}{_fmt_vec(metrics['band_rad'])}")
+    for t, v in metrics["jump_error_rad"].items():
+        print(f"  jump error at {t:>5} s  {_fmt_vec(v)}")
+    print(f"  steady-state [rad]     {_fmt_vec(metrics['steady_state_error_rad'])}  over {metrics['windows_s']['steady_state']}")
+    print(f"  wrote {out / 'scenario.toml'}, timeseries.csv, metrics.json, tracking.png")
+    if failure is not None:
+        print(f"armtrack: error: {failure} (partial run saved in {out})", file=sys.stderr)
+        return 1
+    return 0
+
+
+def cmd_compare(args) -> int:
+    from armtrack import control
+    from armtrack.experiments.compare import PAPER_FRICTION_BANDS, PAPER_TABLE3, compare, comparison_rows
+    from armtrack.experiments.scenario import load_scenario
+    from armtrack.report.figures import plot_comparison
+
+    sc = load_scenario(args.scenario)
+    names = [c.strip() for c in args.controllers.split(",") if c.strip()]
+    if not names:
+        raise InputError("--controllers: give at least one controller name")
+    for c in names:
+        if c not in control.names():
+            raise InputError(f"--controllers: unknown controller {c!r}; valid: {', '.join(control.names())}")
+    if len(set(names)) != len(names):
+        raise InputError(f"--controllers: a controller is named twice in {args.controllers!r}")
+    out_dir = Path(args.out)
+    if out_dir.exists() and not out_dir.is_dir():
+        raise InputError(f"--out: {args.out!r} exists and is not a folder")
+    runs = compare(sc, names, progress_factory=lambda name: _Progress(name))
+    n = sc.robot.dof
+    header, rows = comparison_rows(runs, n)
+    out = _prepare_out_dir(args.out)
+
+    def write_csv(p):
+        import csv
+
+        with p.open("w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow(header)
+            w.writerows([["" if x is None else (repr(x) if isinstance(x, float) else x) for x in r] for r in rows])
+
+    payload = {"scenario": sc.resolved_dict(), "runs": [r.metrics for r in runs]}
+    _write_atomic(out / "comparison.csv", write_csv)
+    _write_atomic(out / "comparison.json", lambda p: p.write_text(json.dumps(payload, indent=1, sort_keys=True) + "\n"))
+    _write_atomic(out / "comparison.png", lambda p: plot_comparison({r.name: r.result for r in runs}, p))
+    ev_times = [e.time_s for e in sc.events]
+    head = f"{'controller':<10} " + " ".join(f"{'jump@' + format(t, 'g') + 's':>22}" for t in ev_times)
+    head += f" {'steady-state':>22} {'band':>22}"
+    print(f"{sc.name or args.scenario}: per-joint max |e| [rad] (joint 1/joint 2/...)")
+    print(head)
+    for r in runs:
+        m = r.metrics
+        cells = [f"{_fmt_vec(m['jump_error_rad'][format(t, 'g')]):>22}" for t in ev_times]
+        cells += [f"{_fmt_vec(m['steady_state_error_rad']):>22}", f"{_fmt_vec(m['band_rad']):>22}"]
+        print(f"{r.name:<10} " + " ".join(cells) + ("" if m["success"] else "  (diverged: " + m["message"] + ")"))
+    kinds = {e.kind for e in sc.events}
+    if kinds == {"payload_mass_kg"} and len(ev_times) == 2:
+        print("paper Table 3 (jump@5s / jump@17s / steady-state, max over joints):")
+        for name, (j5, j17, ss) in PAPER_TABLE3.items():
+            r = next((x for x in runs if x.name == name), None)
+            ours = ""
+            if r is not None:
+                mm = r.metrics
+                vals = [mm["jump_error_rad"][format(t, "g")] for t in ev_times] + [mm["steady_state_error_rad"]]
+                ours = "  ours " + " / ".join("-" if v is None else f"{max(x for x in v if x is not None):.2e}" for v in vals)
+            print(f"  {name:<6} paper {j5:.2e} / {j17:.2e} / {ss:.2e}{ours}")
+    if kinds == {"friction_coefficient"}:
+        print("paper Sec. 3.3 friction-step bands ±x [rad] (joint 1/joint 2):")
+        for name, bands in PAPER_FRICTION_BANDS.items():
+            r = next((x for x in runs if x.name == name), None)
+            ours = f"  ours {_fmt_vec(r.metrics['band_rad'])}" if r is not None else ""
+            print(f"  {name:<6} paper {'/'.join('-' if b is None else f'{b:.2g}' for b in bands)}{ours}")
+    print(f"wrote {out / 'comparison.csv'}, comparison.json, comparison.png")
+    return 0 if all(r.metrics["success"] for r in runs) else 1
+
+
+def cmd_bench(args) -> int:
+    from armtrack.experiments.bench import format_bench, run_bench
+
+    rows = run_bench(quick=args.quick, repeat=args.repeat)
+    print(format_bench(rows))
+    return 0
+
+
 # ----------------------------------------------------------------------------- parser
 def build_parser() -> argparse.ArgumentParser:
     from armtrack import __version__
@@ -227,6 +364,22 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--spacing-cm", type=float, default=5.0, help="waypoint spacing along the edges [cm]")
     s.add_argument("--out", required=True, help="output folder")
     s.set_defaults(func=cmd_rectangle)
+
+    s = sub.add_parser("simulate", help="run one scenario file (TOML)")
+    s.add_argument("scenario", help="scenario TOML file (see examples/)")
+    s.add_argument("--out", required=True, help="output folder: scenario.toml, timeseries.csv, metrics.json, tracking.png")
+    s.set_defaults(func=cmd_simulate)
+
+    s = sub.add_parser("compare", help="run one scenario once per controller, shared gains")
+    s.add_argument("scenario", help="scenario TOML file")
+    s.add_argument("--controllers", default="afnnc,rbf,ntsm,smc,ctc,pd", help="comma-separated controller names")
+    s.add_argument("--out", required=True, help="output folder: comparison.csv, comparison.json, comparison.png")
+    s.set_defaults(func=cmd_compare)
+
+    s = sub.add_parser("bench", help="speed of the closed loop against the plain-Python baseline")
+    s.add_argument("--quick", action="store_true", help="one timed run each and a 1 s baseline")
+    s.add_argument("--repeat", type=int, default=3, help="timed runs per scenario (best is reported)")
+    s.set_defaults(func=cmd_bench)
 
     return p
 

@@ -5,7 +5,8 @@ Each kernel has the signature::
     kern(t, dt, q, dq, qd, dqd, ddqd, Mh, Ch, Gh, p, state, tau_out, fhat_out) -> None
 
 with ``p = ctrl.params_vector()`` and does exactly what ``ctrl.step`` does (the numpy
-reference in the controller modules), without allocating.  Layout of ``p``: the shared
+reference in the controller modules), without heap-allocating more than a few
+small scratch vectors.  Layout of ``p``: the shared
 header ``[Λ (n), K_D (n), K_s (n), φ (n)]`` followed by the controller's own entries,
 documented on each kernel.  Kernels are plain ``@njit(cache=True)`` functions, so they
 can be passed as first-class arguments to another ``@njit`` function (the simulator's
@@ -199,10 +200,13 @@ def rbf_kernel(t, dt, q, dq, qd, dqd, ddqd, Mh, Ch, Gh, p, state, tau_out, fhat_
     sgn = p[o + 5]
     oc = o + 6
     ow = oc + m * n1
+    # h computed once into a small scratch array (cheaper than recomputing it below)
+    hv = np.empty(m)
     for i in range(n):
         fhat_out[i] = 0.0
     for j in range(m):
         h = _rbf_h(j, n, n1, mode, p, oc, ow, q, dq, qd, dqd)
+        hv[j] = h
         for i in range(n):
             fhat_out[i] += state[i * m + j] * h
     _model_tau(n, p, q, dq, qd, dqd, ddqd, Mh, Ch, Gh, tau_out)
@@ -212,7 +216,7 @@ def rbf_kernel(t, dt, q, dq, qd, dqd, ddqd, Mh, Ch, Gh, p, state, tau_out, fhat_
     _clip(n, p, tau_out)
     # adaptation: dW/dt = -Γ_w (sign s hᵀ + σ W), frozen on clipped joints
     for j in range(m):
-        h = _rbf_h(j, n, n1, mode, p, oc, ow, q, dq, qd, dqd)
+        h = hv[j]
         for i in range(n):
             s = _s_adapt(i, n, p, q, dq, qd, dqd, tau_out)
             k = i * m + j
@@ -220,16 +224,6 @@ def rbf_kernel(t, dt, q, dq, qd, dqd, ddqd, Mh, Ch, Gh, p, state, tau_out, fhat_
 
 
 # ------------------------------------------------------------------------------- AFNNC
-
-
-@njit(cache=True, inline="always")
-def _fnn_logphi(b, n, n1, n2, mode, p, state, oc, ok, q, dq, qd, dqd):
-    acc = 0.0
-    for a in range(n1):
-        k = a * n2 + b
-        z = (_input(mode, a, n, p, q, dq, qd, dqd) - state[oc + k]) / state[ok + k]
-        acc -= z * z
-    return acc
 
 
 @njit(cache=True)
@@ -256,24 +250,35 @@ def afnnc_kernel(t, dt, q, dq, qd, dqd, ddqd, Mh, Ch, Gh, p, state, tau_out, fha
     ok0 = oc0 + nf
     oc = n * n2           # state offset of c
     ok = oc + nf          # state offset of kappa
+    # Scratch (two small arrays per call): computing z and L once instead of once per
+    # use is ~4x faster for n = 6 than the allocation-free form, which recomputed them.
+    x = np.empty(n1)
+    for a in range(n1):
+        x[a] = _input(mode, a, n, p, q, dq, qd, dqd)
+    L = np.empty(n2)
     # --- normalised firing strengths: max-shifted (log-sum-exp) -------------------
     mx = -np.inf
     for b in range(n2):
-        lp = _fnn_logphi(b, n, n1, n2, mode, p, state, oc, ok, q, dq, qd, dqd)
-        if lp > mx:
-            mx = lp
+        acc = 0.0
+        for a in range(n1):
+            k = a * n2 + b
+            z = (x[a] - state[oc + k]) / state[ok + k]
+            acc -= z * z
+        L[b] = acc
+        if acc > mx:
+            mx = acc
     tot = 0.0
     for b in range(n2):
-        tot += math.exp(_fnn_logphi(b, n, n1, n2, mode, p, state, oc, ok, q, dq, qd, dqd)
-                        - mx)
-    # --- F̂ = Ŵ L and vL = sᵀ Ŵ L ----------------------------------------------------
-    for i in range(n):
-        fhat_out[i] = 0.0
+        L[b] = math.exp(L[b] - mx)
+        tot += L[b]
     for b in range(n2):
-        lb = math.exp(_fnn_logphi(b, n, n1, n2, mode, p, state, oc, ok, q, dq, qd, dqd)
-                      - mx) / tot
-        for i in range(n):
-            fhat_out[i] += state[i * n2 + b] * lb
+        L[b] /= tot
+    # --- F̂ = Ŵ L ----------------------------------------------------------------------
+    for i in range(n):
+        acc = 0.0
+        for b in range(n2):
+            acc += state[i * n2 + b] * L[b]
+        fhat_out[i] = acc
     # --- torque ---------------------------------------------------------------------
     _model_tau(n, p, q, dq, qd, dqd, ddqd, Mh, Ch, Gh, tau_out)
     for i in range(n):
@@ -281,29 +286,29 @@ def afnnc_kernel(t, dt, q, dq, qd, dqd, ddqd, Mh, Ch, Gh, p, state, tau_out, fha
         tau_out[i] += fhat_out[i] - p[n + i] * s - p[2 * n + i] * _sat(s / p[3 * n + i])
     _clip(n, p, tau_out)
     # s of the adaptive laws is 0 on clipped joints (anti-windup, see base.py)
+    sa = np.empty(n)
     vl = 0.0
     for i in range(n):
-        vl += _s_adapt(i, n, p, q, dq, qd, dqd, tau_out) * fhat_out[i]
+        sa[i] = _s_adapt(i, n, p, q, dq, qd, dqd, tau_out)
+        vl += sa[i] * fhat_out[i]
     # --- adaptation, one rule (column b) at a time; column b's update only uses
-    #     column b's old parameters and the scalars mx, tot, vl computed above --------
+    #     column b's old parameters and the scalars computed above -------------------
     for b in range(n2):
-        lb = math.exp(_fnn_logphi(b, n, n1, n2, mode, p, state, oc, ok, q, dq, qd, dqd)
-                      - mx) / tot
+        lb = L[b]
         vb = 0.0
         for i in range(n):
-            vb += state[i * n2 + b] * _s_adapt(i, n, p, q, dq, qd, dqd, tau_out)
+            vb += state[i * n2 + b] * sa[i]
         r = lb * (vb - vl)
         for a in range(n1):
             k = a * n2 + b
             ck = state[oc + k]
             kk = state[ok + k]
-            z = (_input(mode, a, n, p, q, dq, qd, dqd) - ck) / kk
+            z = (x[a] - ck) / kk
             gcv = 2.0 * z / kk * r          # [(∂L/∂c)ᵀ Ŵᵀ s]_k
             gkv = 2.0 * z * z / kk * r      # [(∂L/∂κ)ᵀ Ŵᵀ s]_k
             state[oc + k] = ck - dt * gc * (sgn * gcv + leak * (ck - p[oc0 + k]))
             kn = kk - dt * gk * (sgn * gkv + leak * (kk - p[ok0 + k]))
             state[ok + k] = kn if kn > kmin else kmin
         for i in range(n):
-            s = _s_adapt(i, n, p, q, dq, qd, dqd, tau_out)
             k = i * n2 + b
-            state[k] -= dt * gw * (sgn * s * lb + leak * state[k])
+            state[k] -= dt * gw * (sgn * sa[i] * lb + leak * state[k])
