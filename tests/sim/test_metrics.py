@@ -1,0 +1,61 @@
+"""SPEC §6 metrics on synthetic runs whose answers are known in closed form."""
+
+import numpy as np
+import pytest
+
+from armtrack.errors import InputError
+from armtrack.sim import metrics as M
+from armtrack.sim.result import SimResult
+
+
+def synthetic(e, t=None, tau=None, f_true=None, f_hat=None):
+    e = np.asarray(e, float)
+    k, n = e.shape
+    t = np.arange(k) * 1e-3 if t is None else t
+    z = np.zeros((k, n))
+    return SimResult(
+        t=t, q=e, dq=z, q_ref=z, dq_ref=z, ddq_ref=z,
+        tau=z if tau is None else tau, tau_command=z if tau is None else tau, saturated=z.astype(bool),
+        f_true=z if f_true is None else f_true, f_hat=np.full((k, n), np.nan) if f_hat is None else f_hat,
+    )
+
+
+def test_windowed_errors():
+    t = np.arange(2001) * 1e-3
+    e = np.column_stack([np.sin(2 * np.pi * t), 0.5 * np.ones_like(t)])
+    r = synthetic(e, t)
+    np.testing.assert_allclose(M.max_abs_error(r), [1.0, 0.5], atol=1e-6)
+    np.testing.assert_allclose(M.rms_error(r, (0.0, 1.0)), [np.sqrt(0.5), 0.5], rtol=1e-9)
+    np.testing.assert_allclose(M.mean_abs_error(r, (0.0, 1.0)), [2 / np.pi, 0.5], rtol=1e-5)
+    # the window is closed at its start and open at its end
+    np.testing.assert_allclose(M.band(r, (0.0, 0.25)), [np.sin(2 * np.pi * 0.249), 0.5], rtol=1e-12)
+    with pytest.raises(InputError, match="holds no sample"):
+        M.band(r, (5.0, 6.0))
+    with pytest.raises(InputError, match="end must be after start"):
+        M.band(r, (1.0, 0.5))
+
+
+def test_jump_error_and_convergence_time():
+    t = np.arange(3001) * 1e-3
+    e = np.where(t >= 1.0, 1e-3 * np.exp(-(t - 1.0) / 0.1), 0.0)[:, None] + 1e-3 * np.exp(-t / 0.05)[:, None]
+    r = synthetic(e, t)
+    assert M.jump_error(r, 1.0)[0] == pytest.approx(1e-3 + 1e-3 * np.exp(-20), rel=1e-9)
+    # |e| < 1e-4 for good once 1e-3 e^{-(t-1)/0.1} < 1e-4, i.e. t > 1 + 0.1 ln 10
+    assert M.convergence_time(r, 1e-4)[0] == pytest.approx(1 + 0.1 * np.log(10), abs=1.5e-3)
+    assert M.steady_state_error(r, (2.5, None))[0] == pytest.approx(1e-3 * np.exp(-15), rel=1e-2)
+    never = synthetic(np.ones((100, 1)))
+    assert np.isnan(M.convergence_time(never, 0.5)[0])
+
+
+def test_response_time_effort_and_chattering():
+    t = np.arange(1001) * 1e-3
+    f = np.ones((1001, 1)) * 5.0
+    fhat = np.where(t < 0.5, 5.0, np.where(t < 0.53, 0.0, 4.5))[:, None]
+    tau = np.column_stack([np.where(np.arange(1001) % 2 == 0, 1.0, -1.0)])
+    r = synthetic(np.zeros((1001, 1)), t, tau=tau, f_true=f, f_hat=fhat)
+    assert M.response_time(r, 0.5, band_nm=2.0, hold_s=0.1)[0] == pytest.approx(0.03, abs=1e-9)
+    np.testing.assert_allclose(M.approximation_error(r)[600], [0.5])
+    assert M.control_effort(r) == pytest.approx(1001 * 1e-3)
+    assert M.chattering(r)[0] == pytest.approx(2.0 * 1000 / 1.0)
+    no_estimate = synthetic(np.zeros((10, 1)))
+    assert np.isnan(M.response_time(no_estimate, 0.0)[0])
