@@ -306,7 +306,7 @@ def cmd_compare(args) -> int:
         cells += [f"{_fmt_vec(m['steady_state_error_rad']):>22}", f"{_fmt_vec(m['band_rad']):>22}"]
         print(f"{r.name:<10} " + " ".join(cells) + ("" if m["success"] else "  (diverged: " + m["message"] + ")"))
     kinds = {e.kind for e in sc.events}
-    if kinds == {"payload_mass_kg"} and len(ev_times) == 2:
+    if sc.robot.name == "planar2" and kinds == {"payload_mass_kg"} and len(ev_times) == 2:
         print("paper Table 3 (jump@5s / jump@17s / steady-state, max over joints):")
         for name, (j5, j17, ss) in PAPER_TABLE3.items():
             r = next((x for x in runs if x.name == name), None)
@@ -316,7 +316,7 @@ def cmd_compare(args) -> int:
                 vals = [mm["jump_error_rad"][format(t, "g")] for t in ev_times] + [mm["steady_state_error_rad"]]
                 ours = "  ours " + " / ".join("-" if v is None else f"{max(x for x in v if x is not None):.2e}" for v in vals)
             print(f"  {name:<6} paper {j5:.2e} / {j17:.2e} / {ss:.2e}{ours}")
-    if kinds == {"friction_coefficient"}:
+    if sc.robot.name == "planar2" and kinds == {"friction_coefficient"}:
         print("paper Sec. 3.3 friction-step bands ±x [rad] (joint 1/joint 2):")
         for name, bands in PAPER_FRICTION_BANDS.items():
             r = next((x for x in runs if x.name == name), None)
