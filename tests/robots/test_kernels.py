@@ -300,13 +300,9 @@ def test_callable_from_njit_without_allocation(case):
     _loop(chain, q, dq, tau, 2.5, ddq, M, C, g, work, 1)  # compile
     ref, data = _reference(model, jid, point, 2.5)
     _close(ddq, pin.aba(ref, data, q, dq, tau), rtol=1e-9)
-    try:
-        from numba.core.runtime import _nrt_python, rtsys
+    from numba.core.runtime import _nrt_python, rtsys
 
-        _nrt_python.memsys_enable_stats()  # same switch NUMBA_NRT_STATS=1 flips at NRT init
-        rtsys.get_allocation_stats()
-    except Exception:  # pragma: no cover - NRT stats unavailable in this numba
-        pytest.skip("numba NRT allocation statistics unavailable")
+    _nrt_python.memsys_enable_stats()  # same switch NUMBA_NRT_STATS=1 flips at NRT init
 
     def allocs(iters):
         before = rtsys.get_allocation_stats().alloc
