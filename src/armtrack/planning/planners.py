@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.interpolate import BPoly, CubicHermiteSpline, make_interp_spline
 
+from armtrack._checks import joint_vector
 from armtrack.errors import InputError, InputTypeError
 from armtrack.planning.trajectory import Trajectory
 
@@ -60,17 +61,7 @@ def _as_times(times, m1: int) -> np.ndarray:
 
 
 def _as_vector(value, name: str, n: int) -> np.ndarray:
-    if value is None:
-        return np.zeros(n)
-    v = np.asarray(value, dtype=float)
-    if v.ndim == 0:
-        v = np.full(n, float(v))
-    if v.shape != (n,):
-        raise InputError(f"{name}: expected shape ({n},) (one value per joint), got {v.shape}")
-    bad = np.flatnonzero(~np.isfinite(v))
-    if bad.size:
-        raise InputError(f"{name}[{bad[0]}] (joint {bad[0] + 1}): must be finite, got {v[bad[0]]}")
-    return v
+    return np.zeros(n) if value is None else joint_vector(value, name, n)
 
 
 def _as_via(value, name: str, m1: int, n: int) -> np.ndarray | None:

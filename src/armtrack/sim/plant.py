@@ -7,10 +7,11 @@ change them during a run without telling the controller.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 
+from armtrack._checks import joint_vector
 from armtrack.errors import InputError
 
 __all__ = ["PlantSpec", "Event", "EVENT_KINDS", "friction_torque", "disturbance_torque", "planar2_plant"]
@@ -20,14 +21,7 @@ EVENT_KINDS = ("friction_coefficient", "payload_mass_kg", "disturbance_scale")
 
 
 def _vec(value, name: str, n: int) -> np.ndarray:
-    v = np.asarray(value, dtype=float)
-    if v.ndim == 0:
-        v = np.full(n, float(v))
-    if v.shape != (n,):
-        raise InputError(f"{name}: expected {n} values (one per joint), got shape {v.shape}")
-    bad = np.flatnonzero(~np.isfinite(v))
-    if bad.size:
-        raise InputError(f"{name}[{bad[0]}]: must be finite, got {v[bad[0]]}")
+    v = joint_vector(value, name, n)
     v.flags.writeable = False
     return v
 
