@@ -33,6 +33,14 @@ def test_waypoints_lie_on_the_rectangle_and_the_branch_never_flips(ur5, result):
     np.testing.assert_array_equal(result.joint_waypoints[0], 0.0)
 
 
+def test_half_centimetre_waypoints_step_less_than_005_rad(ur5):
+    # SPEC §2: seeded position-only IK keeps UR5 joint steps between points 0.5 cm apart
+    # below 0.05 rad, i.e. the branch never flips along the path.
+    fine = rectangle.run(ur5, spacing_cm=0.5, methods=("bspline5",))
+    assert len(fine.waypoint_times) > 230
+    assert fine.max_waypoint_step_rad < 0.05
+
+
 def test_ideal_velocity_matches_finite_differences_of_ideal_positions(result):
     t, q, dq = result.sample_times, result.ideal_q, result.ideal_dq
     fd = (q[2:] - q[:-2]) / (t[2:] - t[:-2])[:, None]
