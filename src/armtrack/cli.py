@@ -215,7 +215,15 @@ class _Progress:
         sys.stderr.write(f"\r{self.label:<12} [{'#' * done}{'.' * (width - done)}] {100 * fraction:5.1f}%")
         if fraction >= 1.0:
             sys.stderr.write("\n")
+            self.shown = False  # line ended
         sys.stderr.flush()
+
+    def end(self) -> None:
+        """End a bar a stopped run left unfinished, so the next message gets its own line."""
+        if self.shown:
+            sys.stderr.write("\n")
+            sys.stderr.flush()
+            self.shown = False
 
 
 def _fmt_vec(v, fmt="{:.3g}") -> str:
@@ -235,10 +243,13 @@ def cmd_simulate(args) -> int:
     if out_dir.exists() and not out_dir.is_dir():
         raise InputError(f"--out: {args.out!r} exists and is not a folder")
     failure = None
+    progress = _Progress(sc.controller.name)
     try:
-        result = sc.run(progress=_Progress(sc.controller.name))
+        result = sc.run(progress=progress)
     except SimulationError as exc:
         result, failure = exc.partial, exc
+    finally:
+        progress.end()
     metrics = run_metrics(result, sc)
     out = _prepare_out_dir(args.out)
     toml_text = sc.to_toml()
@@ -278,7 +289,19 @@ def cmd_compare(args) -> int:
     out_dir = Path(args.out)
     if out_dir.exists() and not out_dir.is_dir():
         raise InputError(f"--out: {args.out!r} exists and is not a folder")
-    runs = compare(sc, names, progress_factory=lambda name: _Progress(name))
+    bars = []
+
+    def progress_factory(name):
+        for bar in bars:  # a diverged run's bar
+            bar.end()
+        bars.append(_Progress(name))
+        return bars[-1]
+
+    try:
+        runs = compare(sc, names, progress_factory=progress_factory)
+    finally:
+        for bar in bars:
+            bar.end()
     n = sc.robot.dof
     header, rows = comparison_rows(runs, n)
     out = _prepare_out_dir(args.out)

@@ -63,7 +63,8 @@ class ScenarioError(InputError):
 
 
 class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True, strict=False)
+    # strict: TOML has real booleans and numbers, so "no" is not a bool and true not a number
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True)
 
 
 class ReferenceModel(_Strict):
@@ -127,7 +128,7 @@ class MetricsModel(_Strict):
     @classmethod
     def _window(cls, v):
         if v is not None and (len(v) != 2 or not v[1] > v[0]):
-            raise ValueError(f"must be [start, end] with end > start, got {v}")
+            raise ValueError("must be [start, end] with end > start")
         return v
 
 
@@ -250,21 +251,22 @@ def _load_robot(name: str, base_dir: Path | None):
 
 
 def _reraise(where: str, exc: ArmtrackError):
-    """Prefix a controller's own message (``gamma_w: must be > 0, got -1``) with its table."""
-    raise ScenarioError(f"{where}.{exc}") from None
+    """Prefix a controller's own message (``gamma_w: must be > 0, got -1``) with its table
+    (``[gains]`` for the shared gains)."""
+    key = str(exc).split(":", 1)[0].split("[", 1)[0]
+    raise ScenarioError(f"{'gains' if key in SHARED_GAINS else where}.{exc}") from None
 
 
-def _controller(name: str, n: int, gains: dict, own: dict, robot) -> control.ControllerBase:
+def _controller(name: str, n: int, gains: dict, own: dict, robot, where: str = "controller") -> control.ControllerBase:
     if name not in control.names():
         raise ScenarioError(f"controller.name: unknown controller {name!r}; valid: {', '.join(control.names())}")
     allowed = set(control.param_fields(name)) - set(SHARED_GAINS)
     for key in own:
         if key not in allowed:
             hint = difflib.get_close_matches(key, sorted(allowed | set(SHARED_GAINS)), n=1)
-            where = "gains" if key in SHARED_GAINS else "controller"
             tip = f" (did you mean '{hint[0]}'?)" if hint else f"; valid keys: {', '.join(sorted(allowed))}"
             if key in SHARED_GAINS:
-                raise ScenarioError(f"controller.{key}: shared gains belong in [gains] so every controller uses them")
+                raise ScenarioError(f"{where}.{key}: shared gains belong in [gains] so every controller uses them")
             raise ScenarioError(f"{where}.{key}: unknown key for controller {name!r}{tip}")
     params = dict(gains)
     if params.get("tau_limit") == "effort":
@@ -273,7 +275,7 @@ def _controller(name: str, n: int, gains: dict, own: dict, robot) -> control.Con
     try:
         return control.make(name, n, **params)
     except ArmtrackError as exc:
-        _reraise("controller", exc)
+        _reraise(where, exc)
 
 
 @dataclass(frozen=True, eq=False)
@@ -413,9 +415,12 @@ def resolve(model: ScenarioModel, base_dir: Path | None = None) -> Scenario:
 
     # -- reference
     r = model.reference
-    Q = np.asarray(r.waypoints, dtype=float) if r.waypoints else np.zeros((0, n))
+    try:
+        Q = np.asarray(r.waypoints, dtype=float) if r.waypoints else np.zeros((0, n))
+    except ValueError:  # rows of different lengths
+        Q = np.zeros(0)
     if Q.ndim != 2 or Q.shape[1] != n:
-        width = Q.shape[1] if Q.ndim == 2 else "ragged"
+        width = Q.shape[1] if Q.ndim == 2 else "rows of different lengths"
         raise ScenarioError(f"reference.waypoints: each row needs {n} joint values for robot {robot.name}, got {width}")
     if len(Q) < 2:
         raise ScenarioError(f"reference.waypoints: need at least two waypoints, got {len(Q)}")
@@ -497,7 +502,7 @@ def resolve(model: ScenarioModel, base_dir: Path | None = None) -> Scenario:
     for cname, params in model.controller_params.items():
         if cname not in control.names():
             raise ScenarioError(f"controller_params.{cname}: unknown controller; valid: {', '.join(control.names())}")
-        _controller(cname, n, gains, params, robot)  # validate now, not mid-comparison
+        _controller(cname, n, gains, params, robot, f"controller_params.{cname}")  # validate now, not mid-comparison
 
     try:
         options = SimOptions(
