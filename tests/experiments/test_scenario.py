@@ -241,6 +241,7 @@ BAD = [
     # initial state of the wrong length
     ("q_offset-length", _set(["initial", "q_offset"], [0.1, 0.1, 0.1]), ["initial.q_offset", "2", "3"]),
     ("dq-length", _set(["initial", "dq"], [0.1]), ["initial.dq", "2", "1"]),
+    ("q0-outside-limits", _set(["initial", "q_offset"], [4.0, 0.0]), ["initial.q", "joint 1", "4"]),
     ("coulomb-length", _set(["plant", "coulomb_nm"], [1.0, 1.0, 1.0]), ["plant.coulomb_nm", "2", "3"]),
     # unknown names list the valid ones
     ("controller-name", _set(["controller", "name"], "afnn"),

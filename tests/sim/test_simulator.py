@@ -183,8 +183,8 @@ def test_same_inputs_same_bytes(planar2, paper_reference):
 @pytest.mark.parametrize("kw, match", [
     (dict(options=SimOptions(duration_s=30.0)), "duration_s: 30 s is not covered by the reference trajectory, which ends at 22 s"),
     (dict(events=[Event(23.0, "payload_mass_kg", 1.0)], options=SimOptions(duration_s=1.0)), r"events\[0\]\.time_s: 23\.0 is after the end"),
-    (dict(q0=[0.0, 0.0, 0.0], options=SimOptions(duration_s=1.0)), r"q0: expected 2 values"),
-    (dict(dq0=[0.0, np.nan], options=SimOptions(duration_s=1.0)), r"dq0\[1\]: must be finite"),
+    (dict(q0=[0.0, 0.0, 0.0], options=SimOptions(duration_s=1.0)), r"q0: expected shape \(2,\) \(one value per joint\)"),
+    (dict(dq0=[0.0, np.nan], options=SimOptions(duration_s=1.0)), r"dq0\[1\] \(joint 2\): must be finite, got nan"),
     (dict(plant=PlantSpec(3), options=SimOptions(duration_s=1.0)), "plant: has n_dof = 3"),
     (dict(engine="fast", options=SimOptions(duration_s=1.0)), "engine: unknown 'fast'"),
 ])

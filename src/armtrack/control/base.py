@@ -214,10 +214,10 @@ def check_vector(name: str, value: Any, n: int, *, gt: float | None = None,
         raise InputError(f"{name}: must be finite, got {arr.tolist()}")
     if gt is not None and not np.all(arr > gt):
         i = int(np.argmin(arr > gt))
-        raise InputError(f"{name}: must be > {gt:g}, got {name}[{i}] = {arr[i]!r}")
+        raise InputError(f"{name}: must be > {gt:g}, got {name}[{i}] = {float(arr[i])!r}")
     if ge is not None and not np.all(arr >= ge):
         i = int(np.argmin(arr >= ge))
-        raise InputError(f"{name}: must be >= {ge:g}, got {name}[{i}] = {arr[i]!r}")
+        raise InputError(f"{name}: must be >= {ge:g}, got {name}[{i}] = {float(arr[i])!r}")
     arr.setflags(write=False)
     return arr
 

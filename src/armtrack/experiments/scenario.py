@@ -44,6 +44,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
 from armtrack import control, robots
+from armtrack._checks import joint_vector
 from armtrack.errors import ArmtrackError, InputError
 from armtrack.planning import METHODS, Trajectory, plan
 from armtrack.sim.plant import EVENT_KINDS, Event, PlantSpec, planar2_plant
@@ -228,15 +229,10 @@ def load_scenario(path) -> "Scenario":
 def _vec(value, where: str, n: int) -> np.ndarray | None:
     if value is None:
         return None
-    v = np.asarray(value, dtype=float)
-    if v.ndim == 0:
-        v = np.full(n, float(v))
-    if v.shape != (n,):
-        raise ScenarioError(f"{where}: expected {n} values (one per joint), got {len(np.atleast_1d(v))}: {value!r}")
-    bad = np.flatnonzero(~np.isfinite(v))
-    if bad.size:
-        raise ScenarioError(f"{where}[{bad[0]}]: must be finite, got {v[bad[0]]}")
-    return v
+    try:
+        return joint_vector(value, where, n)
+    except InputError as exc:
+        raise ScenarioError(str(exc)) from None
 
 
 def _load_robot(name: str, base_dir: Path | None):
@@ -459,6 +455,10 @@ def resolve(model: ScenarioModel, base_dir: Path | None = None) -> Scenario:
     else:
         q0 = qd0.copy()
     dq0 = np.zeros(n) if ini.dq is None else _vec(ini.dq, "initial.dq", n)
+    try:
+        robot.check_joint_positions(q0[None, :], name="initial.q")
+    except ArmtrackError as exc:
+        raise ScenarioError(str(exc)) from None
 
     # -- plant (planar2 carries SPEC §3's defaults; other robots start without friction)
     pm = model.plant

@@ -25,6 +25,7 @@ from typing import Callable, Sequence
 
 import numpy as np
 
+from armtrack._checks import joint_vector
 from armtrack.errors import InputError, SimulationError
 from armtrack.sim.plant import EVENT_KINDS, Event, PlantSpec, disturbance_torque, friction_torque
 from armtrack.sim.result import SimResult
@@ -89,14 +90,8 @@ def _reference(reference, n_steps: int, dt: float, n: int):
 
 
 def _initial_state(q0, dq0, qd0, n):
-    q = qd0.copy() if q0 is None else np.asarray(q0, dtype=float).copy()
-    dq = np.zeros(n) if dq0 is None else np.asarray(dq0, dtype=float).copy()
-    for name, v in (("q0", q), ("dq0", dq)):
-        if v.shape != (n,):
-            raise InputError(f"{name}: expected {n} values (one per joint), got shape {v.shape}")
-        bad = np.flatnonzero(~np.isfinite(v))
-        if bad.size:
-            raise InputError(f"{name}[{bad[0]}]: must be finite, got {v[bad[0]]}")
+    q = qd0.copy() if q0 is None else joint_vector(q0, "q0", n)
+    dq = np.zeros(n) if dq0 is None else joint_vector(dq0, "dq0", n)
     return q, dq
 
 
