@@ -306,3 +306,69 @@ def test_shared_file_is_not_mutated_by_validation(tmp_path):
     before = copy.deepcopy(d)
     resolve(parse_scenario(d))
     assert d == before
+
+
+# ------------------------------------------------------------------------ review additions
+def test_controller_params_of_the_scenario_controller_apply_to_simulate_as_to_compare():
+    # [controller_params.afnnc] used to be ignored by the scenario's own run but used by
+    # with_controller("afnnc"), so simulate and compare ran afnnc with different Γ_w.
+    d = short_dict()
+    d["controller_params"] = {"afnnc": {"gamma_w": 2e4}}
+    sc = resolve(parse_scenario(d))
+    assert sc.controller.gamma_w == 2e4
+    assert sc.with_controller("afnnc").controller.gamma_w == 2e4
+    assert sc.controller.gamma_c == 50.0  # the rest of [controller] still applies
+
+
+def test_resolved_scenario_keeps_other_controllers_params(tmp_path):
+    d = short_dict()
+    d["controller_params"] = {"rbf": {"gamma_w": 777.0, "width": 0.5}, "ntsm": {"k1": 3.0}}
+    sc = resolve(parse_scenario(d))
+    text = sc.to_toml()
+    again = load_scenario(write_text(tmp_path / "resolved.toml", text))
+    assert again.to_toml() == text
+    rbf = again.with_controller("rbf").controller
+    assert rbf.gamma_w == 777.0 and np.all(rbf.width == 0.5) and rbf.n_nodes == 7
+    assert again.with_controller("ntsm").controller.k1 == 3.0
+    for name in ("rbf", "ntsm"):
+        a, b = sc.with_controller(name), again.with_controller(name)
+        assert csv_bytes(a, tmp_path / f"{name}_a.csv") == csv_bytes(b, tmp_path / f"{name}_b.csv")
+
+
+@pytest.mark.parametrize("mutate, expected", [
+    (_set(["duration_s"], 0.2005), ["duration_s", "whole number", "control_dt_s = 0.001", "0.2005"]),
+    (_set(["duration_s"], 0.0004), ["duration_s", "whole number", "0.0004"]),
+    (_set(["reference"], {"method": "cubic", "times_s": [0.0, 2.0, 1.0], "waypoints": [[0, 0], [0.1, 0], [0.2, 0]]}),
+     ["reference.times_s[2]", "1.0"]),
+], ids=["duration-not-whole-periods", "duration-below-one-period", "times_s-key"])
+def test_more_bad_scenarios_name_key_and_value(tmp_path, mutate, expected):
+    d = short_dict()
+    mutate(d)
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(write(tmp_path, d))
+    msg = str(info.value)
+    assert "\n" not in msg
+    for part in expected:
+        assert part in msg, (part, msg)
+
+
+def test_scenario_runs_log_saturation_although_controllers_clip_at_the_effort_limit():
+    # tau_limit = "effort" (the default) makes the controller clip; the log must still
+    # show the drives at their limits during the start-up transient.
+    d = short_dict(duration_s=0.1, events=[])
+    d["initial"] = {"q_offset": [0.5, -0.5]}
+    d["controller"] = {"name": "pd"}
+    sc = resolve(parse_scenario(d))
+    res = sc.run()
+    assert res.saturated[0].all()
+    np.testing.assert_array_equal(np.abs(res.tau[0]), sc.robot.effort_limit)
+    from armtrack.experiments.compare import run_metrics
+
+    assert run_metrics(res, sc)["saturated_fraction"] > 0
+
+
+def test_bad_controller_params_for_the_scenario_controller_name_their_table(tmp_path):
+    d = short_dict()
+    d["controller_params"] = {"afnnc": {"gamma_w": -3.0}}
+    with pytest.raises(ScenarioError, match=r"^controller_params\.afnnc\.gamma_w: must be > 0, got -3"):
+        load_scenario(write(tmp_path, d))

@@ -59,3 +59,25 @@ def test_response_time_effort_and_chattering():
     assert M.chattering(r)[0] == pytest.approx(2.0 * 1000 / 1.0)
     no_estimate = synthetic(np.zeros((10, 1)))
     assert np.isnan(M.response_time(no_estimate, 0.0)[0])
+
+
+def test_response_time_needs_the_full_hold_span():
+    # After the event at 0.5 s, |F − F̂| is inside the band for 100 samples (0.099 s),
+    # leaves, then comes back for good at 0.7 s: "stays there for 0.1 s" is only met by
+    # the second stretch.
+    t = np.arange(1001) * 1e-3
+    k = np.arange(1001)
+    f = np.full((1001, 1), 5.0)
+    fhat = np.where(((k >= 500) & (k < 600)) | (k >= 700), 5.0, 0.0)[:, None]
+    r = synthetic(np.zeros((1001, 1)), t, f_true=f, f_hat=fhat)
+    assert M.response_time(r, 0.5, band_nm=2.0, hold_s=0.1)[0] == pytest.approx(0.2, abs=1e-9)
+    # one more in-band sample and the first stretch spans the full 0.1 s
+    fhat[600] = 5.0
+    r = synthetic(np.zeros((1001, 1)), t, f_true=f, f_hat=fhat)
+    assert M.response_time(r, 0.5, band_nm=2.0, hold_s=0.1)[0] == pytest.approx(0.0, abs=1e-9)
+
+
+def test_convergence_time_after_the_end_is_nan():
+    r = synthetic(np.zeros((100, 2)))
+    assert np.isnan(M.convergence_time(r, 1e-3, after_s=5.0)).all()
+    np.testing.assert_array_equal(M.convergence_time(r, 1e-3), [0.0, 0.0])

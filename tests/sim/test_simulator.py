@@ -208,3 +208,39 @@ def test_bad_events():
         Event(1.0, "mass", 1.0)
     with pytest.raises(InputError, match="event time_s: must be finite and >= 0, got -1"):
         Event(-1.0, "payload_mass_kg", 1.0)
+
+
+@pytest.mark.parametrize("engine", ["compiled", "reference"])
+def test_saturation_is_logged_when_the_controller_itself_clips_at_the_effort_limit(planar2, paper_reference, engine):
+    # Scenarios give every controller tau_limit = the effort limits (anti-windup), so the
+    # command never exceeds them and the plant never clips: the log must still say when a
+    # drive is at its limit (it used to compare τ with the already-clipped command).
+    lim = planar2.effort_limit
+    kw = dict(q0=[0.5, -0.5], options=SimOptions(duration_s=0.2), engine=engine)
+    free = simulate(planar2, paper_reference, control.make("pd", 2), **kw)
+    own = simulate(planar2, paper_reference, control.make("pd", 2, tau_limit=lim), **kw)
+    assert own.saturated[0].all()
+    np.testing.assert_array_equal(np.abs(own.tau[0]), lim)
+    np.testing.assert_array_equal(own.tau_command, own.tau)  # nothing left for the plant to clip
+    np.testing.assert_array_equal(own.saturated, np.abs(own.tau) >= lim)
+    # the same flags as when the plant does the clipping of an unlimited controller
+    np.testing.assert_array_equal(own.tau, free.tau)
+    np.testing.assert_array_equal(own.saturated, free.saturated)
+    assert 0 < own.saturated.sum() < own.saturated.size
+    # no plant saturation: nothing is logged as saturated
+    off = simulate(planar2, paper_reference, control.make("pd", 2, tau_limit=lim),
+                   plant=PlantSpec(2, saturate=False), **kw)
+    assert not off.saturated.any()
+
+
+@pytest.mark.parametrize("kw, match", [
+    (dict(duration_s=0.2005), r"duration_s: must be a whole number \(>= 1\) of control periods \(control_dt_s = 0\.001\), got 0\.2005"),
+    (dict(duration_s=0.0004), r"duration_s: must be a whole number .* got 0\.0004"),
+    (dict(duration_s=0.1, control_dt_s=0.3), r"duration_s: .*control_dt_s = 0\.3\), got 0\.1"),
+])
+def test_duration_must_be_whole_control_periods(kw, match):
+    # these used to run silently for round(duration / dt) periods: 0.2 s, 0 s, 0 s
+    with pytest.raises(InputError, match=match):
+        SimOptions(**kw)
+    assert SimOptions(duration_s=0.3).n_steps == 300
+    assert SimOptions(duration_s=22.0).n_steps == 22000

@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import difflib
 import math
+import re
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -349,7 +350,18 @@ class Scenario:
             ref[key] = [0.0] * self.robot.dof if v is None else list(v)
         metrics = m.metrics.model_dump()
         metrics = {k: v for k, v in metrics.items() if v is not None}
-        return {
+        # other controllers' own parameters, resolved, so that a comparison re-runs too
+        others = {}
+        for cname in m.controller_params:
+            if cname == ctrl.name:
+                continue  # merged into [controller] above
+            other = self.with_controller(cname).controller
+            others[cname] = {
+                k: (v.tolist() if isinstance(v, np.ndarray) else v)
+                for k in control.param_fields(cname)
+                if k not in SHARED_GAINS and (v := getattr(other, k)) is not None
+            }
+        out = {
             "name": m.name,
             "robot": m.robot,
             "armature_kgm2": self.robot.armature.tolist(),
@@ -366,6 +378,9 @@ class Scenario:
             "events": [e.as_dict() for e in self.events],
             "metrics": metrics,
         }
+        if others:
+            out["controller_params"] = others
+        return out
 
     def to_toml(self) -> str:
         import tomli_w
@@ -396,6 +411,14 @@ def _gain_value(v):
 
 def resolve(model: ScenarioModel, base_dir: Path | None = None) -> Scenario:
     """Turn a validated :class:`ScenarioModel` into a runnable :class:`Scenario`."""
+    # timing first: the checks below (events, windows) speak of the run's end
+    try:
+        options = SimOptions(
+            duration_s=float(model.duration_s), control_dt_s=float(model.control_dt_s),
+            substeps=int(model.substeps), position_margin_rad=float(model.position_margin_rad),
+        )
+    except ArmtrackError as exc:
+        raise ScenarioError(str(exc)) from None
     try:
         robot = _load_robot(model.robot, base_dir)
     except ScenarioError:
@@ -435,7 +458,8 @@ def resolve(model: ScenarioModel, base_dir: Path | None = None) -> Scenario:
     try:
         traj = plan(times, Q, r.method, v0=r.v0, vf=r.vf, a0=r.a0, af=r.af)
     except ArmtrackError as exc:
-        raise ScenarioError(f"reference.{exc}") from None
+        # the planner calls the times "times"; the scenario key is "times_s"
+        raise ScenarioError("reference." + re.sub(r"\btimes\[", "times_s[", str(exc))) from None
     if traj.t0 != 0.0:
         raise ScenarioError(f"reference.times_s[0]: the reference must start at 0 s, got {traj.t0!r}")
     if model.duration_s > traj.tf + 1e-9:
@@ -497,18 +521,15 @@ def resolve(model: ScenarioModel, base_dir: Path | None = None) -> Scenario:
         g = gains[k]
         if isinstance(g, list) and len(g) != n:
             raise ScenarioError(f"gains.{k}: expected 1 or {n} values, got {len(g)}")
-    own = dict(model.controller.model_extra or {})
-    ctrl = _controller(model.controller.name, n, gains, own, robot)
+    # [controller_params.<name>] applies to the scenario's own controller too, as in
+    # with_controller (else simulate and compare would run that controller differently).
+    # Each table is validated on its own first, so that an error names the table it is in.
     for cname, params in model.controller_params.items():
         if cname not in control.names():
             raise ScenarioError(f"controller_params.{cname}: unknown controller; valid: {', '.join(control.names())}")
         _controller(cname, n, gains, params, robot, f"controller_params.{cname}")  # validate now, not mid-comparison
+    ctrl = _controller(model.controller.name, n, gains, dict(model.controller.model_extra or {}), robot)
+    own = {**(model.controller.model_extra or {}), **model.controller_params.get(model.controller.name, {})}
+    ctrl = _controller(model.controller.name, n, gains, own, robot)
 
-    try:
-        options = SimOptions(
-            duration_s=float(model.duration_s), control_dt_s=float(model.control_dt_s),
-            substeps=int(model.substeps), position_margin_rad=float(model.position_margin_rad),
-        )
-    except ArmtrackError as exc:
-        raise ScenarioError(str(exc)) from None
     return Scenario(model, robot, traj, ctrl, plant, tuple(events), q0, dq0, options, base_dir)

@@ -9,7 +9,7 @@ allocated per step. The loop runs in chunks so that Python can report progress b
 them; all state that crosses a chunk boundary lives in explicit arrays.
 
 The plain-Python engine in :mod:`armtrack.sim.simulator` is the reference this one is
-tested against (``tests/sim/test_engines.py``).
+tested against (``tests/sim/test_simulator.py``).
 """
 
 from __future__ import annotations
@@ -114,7 +114,8 @@ def _loop_py(
                     tau[i] = -effort[i]
             out_cmd[k, i] = cmd[i]
             out_tau[k, i] = tau[i]
-            out_sat[k, i] = tau[i] != cmd[i]
+            # at the effort limit, clipped here or already by the controller's tau_limit
+            out_sat[k, i] = saturate and abs(cmd[i]) >= effort[i]
             out_fhat[k, i] = fhat[i]
         # True lumped unknown torque F = f + d + (M − M̂) ddq_r + (C − Ĉ) dq_r + (G − Ĝ).
         dynamics_terms(chain, q, dq, mp, M, C, G, work)

@@ -83,6 +83,8 @@ def convergence_time(result: SimResult, threshold: float, after_s: float = 0.0) 
     mask = result.t >= after_s
     t, e = result.t[mask], np.abs(result.e[mask])
     out = np.full(result.n_dof, np.nan)
+    if t.size == 0:  # nothing logged after ``after_s``
+        return out
     for j in range(result.n_dof):
         above = np.flatnonzero(e[:, j] >= threshold)
         if above.size == 0:
@@ -107,7 +109,8 @@ def response_time(result: SimResult, t_event: float, band_nm: float = 2.0, hold_
         return out
     t = result.t[idx]
     dt = np.median(np.diff(result.t)) if len(result.t) > 1 else 0.0
-    need = max(1, int(round(hold_s / dt))) if dt > 0 else 1
+    # samples k … k + need − 1 span (need − 1)·dt: staying for hold_s takes hold_s/dt + 1
+    need = max(1, int(round(hold_s / dt)) + 1) if dt > 0 else 1
     for j in range(result.n_dof):
         inside = err[idx, j] <= band_nm
         run = 0

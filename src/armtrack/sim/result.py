@@ -26,7 +26,8 @@ class SimResult:
     q_ref, dq_ref, ddq_ref : reference position, velocity, acceleration
     tau : torque applied to the plant after saturation [N·m]
     tau_command : torque the controller asked for [N·m]
-    saturated : bool, where ``tau`` was clipped at the effort limit
+    saturated : bool, where ``tau`` is at the effort limit (clipped by the plant, or already
+        by the controller's own ``tau_limit``)
     f_true : true lumped unknown torque F (SPEC §5) [N·m]
     f_hat : the controller's estimate F̂ [N·m], all NaN for controllers without one
     controller : controller name

@@ -12,7 +12,9 @@ Two engines run the same loop:
 
 One control step at ``t_k = k · control_dt_s``: log the state and reference, let the
 controller compute τ from them (the controller sees M̂, Ĉ, Ĝ of the *nominal* robot),
-saturate τ at the effort limits, log the true lumped unknown torque F, then integrate
+saturate τ at the effort limits (a joint is logged as saturated while its applied torque
+is at the limit, whether the plant clipped it or the controller's own ``tau_limit``
+already did), log the true lumped unknown torque F, then integrate
 the plant over one control period with τ held (``substeps`` RK4 steps). Events take
 effect at the first control instant at or after their time.
 """
@@ -59,6 +61,14 @@ class SimOptions:
             raise InputError(f"substeps: must be an integer >= 1, got {self.substeps!r}")
         if not (math.isfinite(self.position_margin_rad) and self.position_margin_rad >= 0):
             raise InputError(f"position_margin_rad: must be >= 0, got {self.position_margin_rad!r}")
+        # The run logs whole control periods: a duration that is not one would silently be
+        # rounded (0.2005 s at 1 ms ran 0.2 s; anything below one period ran 0 s).
+        periods = self.duration_s / self.control_dt_s
+        if periods < 1.0 - 1e-9 or abs(periods - round(periods)) > 1e-6:
+            raise InputError(
+                f"duration_s: must be a whole number (>= 1) of control periods "
+                f"(control_dt_s = {self.control_dt_s!r}), got {self.duration_s!r}"
+            )
 
     @property
     def n_steps(self) -> int:
@@ -216,7 +226,9 @@ def _run_reference(robot, controller, plant, ev_steps, t, qd, dqd, ddqd, q, dq, 
         controller.step(tk, dt, q, dq, qd[k], dqd[k], ddqd[k], Mh, Ch, Gh, state, tau_cmd, fhat)
         tau = np.clip(tau_cmd, -effort, effort) if plant.saturate else tau_cmd.copy()
         logs["tau_command"][k], logs["tau"][k], logs["f_hat"][k] = tau_cmd, tau, fhat
-        logs["saturated"][k] = tau != tau_cmd
+        # At the effort limit, whether the plant clipped the command or the controller
+        # (which knows its drives' limits, ``tau_limit``) already did.
+        logs["saturated"][k] = (np.abs(tau_cmd) >= effort) if plant.saturate else False
         # True lumped unknown torque F (SPEC §5) at this instant.
         e, de = q - qd[k], dq - dqd[k]
         dq_r, ddq_r = dqd[k] - lam * e, ddqd[k] - lam * de
