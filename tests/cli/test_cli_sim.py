@@ -397,3 +397,13 @@ def test_simulate_full_load_change_example_once(tmp_path, capsys):
     ]
     assert resolved["plant"]["payload_mass_kg"] == 2.0 and resolved["duration_s"] == 22.0
     assert "jump error at     5 s" in text and "jump error at    17 s" in text
+
+
+@pytest.mark.parametrize("repeat", ["0", "-2"])
+def test_bench_bad_repeat_exits_2_without_a_traceback(capsys, repeat):
+    # --repeat 0 used to end in an UnboundLocalError traceback after the warm-up runs
+    code, text, err = run(capsys, "bench", "--repeat", repeat)
+    assert code == 2
+    line = one_error_line(err)
+    assert "--repeat" in line and repeat in line
+    assert text == ""

@@ -13,6 +13,7 @@ import time
 import tracemalloc
 from dataclasses import dataclass
 
+from armtrack.errors import InputError
 from armtrack.experiments.compare import builtin_scenario_path
 from armtrack.experiments.scenario import load_scenario, resolve
 
@@ -56,6 +57,8 @@ def _with_duration(scenario, duration_s: float):
 
 
 def run_bench(*, quick: bool = False, repeat: int = 3, names=tuple(TARGETS_S)) -> list[BenchRow]:
+    if isinstance(repeat, bool) or not isinstance(repeat, int) or repeat < 1:
+        raise InputError(f"--repeat: must be an integer >= 1, got {repeat!r}")
     rows = []
     for name in names:
         sc = load_scenario(builtin_scenario_path(name)).with_controller("afnnc")

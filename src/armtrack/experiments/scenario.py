@@ -528,7 +528,7 @@ def resolve(model: ScenarioModel, base_dir: Path | None = None) -> Scenario:
         if cname not in control.names():
             raise ScenarioError(f"controller_params.{cname}: unknown controller; valid: {', '.join(control.names())}")
         _controller(cname, n, gains, params, robot, f"controller_params.{cname}")  # validate now, not mid-comparison
-    ctrl = _controller(model.controller.name, n, gains, dict(model.controller.model_extra or {}), robot)
+    _controller(model.controller.name, n, gains, dict(model.controller.model_extra or {}), robot)
     own = {**(model.controller.model_extra or {}), **model.controller_params.get(model.controller.name, {})}
     ctrl = _controller(model.controller.name, n, gains, own, robot)
 
