@@ -42,6 +42,20 @@ def test_plan_cartesian_waypoints_through_ik(tmp_path, capsys):
     code, text, err = run(capsys, "plan", "--robot", "ur5", "--waypoints", str(wp), "--cartesian", "--out", str(out))
     assert code == 0, err
     assert out.exists()
+    # With --times the waypoint rows are known: the planned joints at those instants put
+    # the tool on the given positions (IK to 1e-9 m; the CSV is written losslessly).
+    out2 = tmp_path / "traj2.csv"
+    code, _, err = run(capsys, "plan", "--robot", "ur5", "--waypoints", str(wp), "--cartesian",
+                       "--times", "0,1,2", "--method", "cubic", "--out", str(out2))
+    assert code == 0, err
+    from armtrack import robots
+
+    ur5 = robots.load("ur5")
+    data = np.loadtxt(out2, delimiter=",", skiprows=1)
+    np.testing.assert_allclose(data[[0, 1000, 2000], 0], [0.0, 1.0, 2.0], atol=1e-12)
+    xyz = np.loadtxt(wp, delimiter=",")
+    for row, p in zip(data[[0, 1000, 2000]], xyz):
+        np.testing.assert_allclose(ur5.tool_position(row[1:7]), p, atol=1e-9)
 
 
 def test_rectangle_command(tmp_path, capsys):
@@ -91,3 +105,40 @@ def test_unreachable_cartesian_waypoint(tmp_path, capsys):
     wp.write_text("0.4,0,0.4\n5,5,5\n")
     code, _, err = run(capsys, "plan", "--robot", "ur5", "--waypoints", str(wp), "--cartesian", "--out", str(tmp_path / "t.csv"))
     assert code == 2 and "row 2" in err and "residual" in err.lower()
+
+
+def test_unparsable_urdf_robot_is_one_line_on_the_real_stderr(tmp_path, capfd):
+    # urdfdom writes to file descriptor 2 directly, so check at fd level (capfd).
+    bad = tmp_path / "bad.urdf"
+    bad.write_text("<robot")
+    wp = tmp_path / "wp.csv"
+    wp.write_text("0,0\n1,1\n")
+    code = main(["plan", "--robot", str(bad), "--waypoints", str(wp), "--out", str(tmp_path / "t.csv")])
+    out, err = capfd.readouterr()
+    assert code == 2
+    assert len(err.strip().splitlines()) == 1 and err.startswith("armtrack: error: path: cannot parse URDF")
+    assert not (tmp_path / "t.csv").exists()
+
+
+@pytest.mark.parametrize("extra, match", [
+    (["--dt", "1e-12"], r"dt: 1e-12 s over the 1 s trajectory gives 1e\+12 samples"),
+    (["--times", "0,1e-300"], r"times: the shortest segment \(1e-300 s\) is too short"),
+])
+def test_sizes_that_would_crash_are_user_errors(tmp_path, capsys, extra, match):
+    wp = tmp_path / "wp.csv"
+    wp.write_text("0,0\n1,1\n")
+    out = tmp_path / "t.csv"
+    args = ["plan", "--robot", "planar2", "--waypoints", str(wp), "--out", str(out)]
+    if "--times" not in extra:
+        args += ["--times", "0,1"]
+    code, _, err = run(capsys, *args, *extra)
+    assert code == 2, err
+    assert len(err.strip().splitlines()) == 1
+    assert __import__("re").search(match, err), err
+    assert not out.exists() and list(tmp_path.iterdir()) == [wp]  # no temp file left behind
+
+
+def test_rectangle_refuses_a_spacing_that_would_exhaust_memory(tmp_path, capsys):
+    code, _, err = run(capsys, "rectangle", "--spacing-cm", "1e-9", "--out", str(tmp_path / "r"))
+    assert code == 2 and "spacing_cm: 1e-09" in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "r").exists()

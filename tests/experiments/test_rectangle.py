@@ -86,3 +86,21 @@ def test_denser_waypoints_reduce_the_path_error(ur5, result):
 def test_bad_parameters(ur5, kw, match):
     with pytest.raises(InputError, match=match):
         rectangle.run(ur5, **kw)
+
+
+@pytest.mark.parametrize("kw, match", [
+    (dict(spacing_cm=1e-9), r"^spacing_cm: 1e-09 gives 1\.18e\+11 points on the 118 cm rectangle; at most 100000"),
+    (dict(ik_grid_cm=1e-6), r"^ik_grid_cm: 1e-06 gives"),
+    (dict(n_samples=10**9), r"^n_samples: 1000000000 gives"),
+])
+def test_sizes_that_would_exhaust_memory_are_refused(ur5, kw, match):
+    with pytest.raises(InputError, match=match):
+        rectangle.run(ur5, **kw)
+
+
+def test_unreachable_rectangle_names_robot_time_and_point():
+    from armtrack.errors import IKError
+
+    # p4 lies 10.8 cm from the base axis, inside the PUMA 560's 15 cm shoulder offset.
+    with pytest.raises(IKError, match=r"^robot: 'puma560' cannot follow the rectangle at t = [0-9.]+ s \(tool point .* cm\): target: .*residual"):
+        rectangle.run(robots.load("puma560"), methods=("bspline5",))

@@ -282,3 +282,75 @@ def test_bad_evaluation():
     with pytest.raises(InputError, match=r"t\[1\]: -1\.0 is outside"):
         tr([0.0, -1.0])
     np.testing.assert_allclose(tr(2.5, clamp=True), tr(2.0))
+
+
+# ----------------------------------------------------------------------------- review additions
+def test_quintic_equals_scipy_from_derivatives_on_many_segments():
+    # Independent reference: scipy's own Hermite construction, segment by segment.
+    from scipy.interpolate import BPoly
+
+    V = RNG.normal(size=Q_IRR.shape)
+    A = RNG.normal(size=Q_IRR.shape)
+    tr = plan(T_IRR, Q_IRR, "quintic", via_velocities=V, via_accelerations=A)
+    ref = BPoly.from_derivatives(T_IRR, np.stack([Q_IRR, V, A], axis=1))
+    ts = np.linspace(T_IRR[0], T_IRR[-1], 1001)
+    for nu in range(4):
+        np.testing.assert_allclose(tr(ts, nu), ref.derivative(nu)(ts) if nu else ref(ts), atol=1e-9 * 10**nu, rtol=1e-9)
+
+
+@pytest.mark.parametrize(
+    "kwargs, exc, match",
+    [
+        (dict(v0="fast"), InputTypeError, r"v0: expected numbers, got str 'fast'"),
+        (dict(af=[0, "x"]), InputTypeError, r"^af: expected numbers"),
+        (dict(method="cubic", via_velocities="abc"), InputTypeError, r"^via_velocities: expected numbers"),
+        (dict(method="cubic", a0=[1.0, 0.0]), InputError, r"a0/af: not supported by method 'cubic'"),
+        (dict(times=[0, 1, np.inf, 3]), InputError, r"times\[2\]: must be finite, got inf"),
+        (dict(times=[0, 1e-300, 2e-300, 3e-300], waypoints=np.arange(8.0).reshape(4, 2)), InputError,
+         r"^times: the shortest segment \(1e-300 s\) is too short"),
+    ],
+)
+def test_more_bad_input_names_argument(kwargs, exc, match):
+    args = dict(times=[0, 1, 2, 3], waypoints=np.zeros((4, 2)), method="bspline5")
+    args.update(kwargs)
+    with pytest.raises(exc, match=match):
+        plan(args.pop("times"), args.pop("waypoints"), args.pop("method"), **args)
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_tiny_segments_never_give_a_non_finite_trajectory(method):
+    with pytest.raises(InputError, match=r"^times: the shortest segment"):
+        plan([0.0, 1e-300], [[0.0], [1.0]], method)
+
+
+def test_strictly_increasing_message_shows_plain_numbers():
+    with pytest.raises(InputError) as ei:
+        plan([0.0, 2.0, 1.0], np.zeros((3, 1)), "cubic")
+    assert str(ei.value) == "times[2]: must be strictly increasing, got 1.0 after times[1] = 2.0"
+
+
+def test_bad_evaluation_times_and_sampling_steps():
+    tr = plan([0, 1, 2], np.zeros((3, 2)), "cubic")
+    with pytest.raises(InputTypeError, match=r"^t: expected a time"):
+        tr("soon")
+    with pytest.raises(InputTypeError, match=r"^t: expected a time"):
+        tr([0.0, "x"])
+    with pytest.raises(InputError, match=r"^dt: 1e-12 s over the 2 s trajectory gives 2e\+12 samples"):
+        tr.sample(1e-12)
+    with pytest.raises(InputError, match=r"^dt: must be a finite number > 0, got True"):
+        tr.sample(True)
+    assert len(tr.sample(np.int64(1)).t) == 3
+
+
+@pytest.mark.parametrize("limits, match", [
+    ([np.nan, 1.0], r"velocity_limit\[0\] \(joint 1\): must be >= 0 \(inf for none\), got nan"),
+    ([1.0, -0.5], r"velocity_limit\[1\] \(joint 2\): must be >= 0"),
+    ("fast", r"velocity_limit: expected numbers"),
+])
+def test_check_limits_rejects_bad_limits(limits, match):
+    tr = plan(T, Q, "bspline5")
+    with pytest.raises((InputError, InputTypeError), match=match):
+        tr.check_limits(limits)
+    # A NaN limit used to be skipped as "no limit", hiding a real violation.
+    with pytest.raises(LimitError, match="joint 2"):
+        tr.check_limits([np.inf, 0.6])

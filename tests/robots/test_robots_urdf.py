@@ -87,3 +87,21 @@ def test_unparsable_urdf(tmp_path):
     bad.write_text("<robot name='x'><link name='a'></robot")
     with pytest.raises(InputError, match="broken.urdf"):
         robots.from_urdf(bad)
+
+
+def test_unparsable_urdf_gives_one_line_and_no_native_noise(tmp_path, capfd):
+    # urdfdom writes its own parse errors to file descriptor 2; the CLI promises one line.
+    bad = tmp_path / "broken.urdf"
+    bad.write_text("<robot")
+    with pytest.raises(InputError) as ei:
+        robots.from_urdf(bad)
+    out, err = capfd.readouterr()
+    assert err == "" and out == ""
+    msg = str(ei.value)
+    assert msg.startswith(f"path: cannot parse URDF '{bad}'") and "\n" not in msg
+    assert "XML_ERROR" in msg  # urdfdom's reason is kept, inside the one line
+    # stderr works normally again afterwards
+    import sys
+
+    print("after", file=sys.stderr)
+    assert capfd.readouterr().err == "after\n"

@@ -26,10 +26,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from armtrack.errors import InputError
+from armtrack.errors import IKError, InputError
 from armtrack.planning import METHODS, Trajectory, plan
 
-__all__ = ["CORNERS_CM", "PAPER", "RectangleResult", "MethodResult", "run", "rectangle_path"]
+__all__ = ["CORNERS_CM", "PAPER", "RectangleResult", "MethodResult", "run", "rectangle_path", "MAX_POINTS"]
+
+#: Most waypoints, sample instants or IK grid points one run accepts (each is an IK
+#: solve); a mistyped spacing would otherwise exhaust memory instead of giving an error.
+MAX_POINTS = 100_000
 
 #: Tool-centre corners p1…p4 [cm] in the base frame (paper Sec. 3.1).
 CORNERS_CM = np.array([[40.0, -4.0, 40.1], [40.0, 25.0, 40.1], [10.0, 25.0, 40.1], [10.0, -4.0, 40.1]])
@@ -179,19 +183,35 @@ def run(
             raise InputError(f"methods: unknown planner {m!r}; valid: {', '.join(METHODS)}")
     if robot.dof < 3:
         raise InputError(f"robot: the rectangle needs at least 3 joints, {robot.name} has {robot.dof}")
+    perimeter_cm = float(np.sum(np.linalg.norm(np.diff(np.vstack([CORNERS_CM, CORNERS_CM[:1]]), axis=0), axis=1)))
+    for name, v, count in (
+        ("spacing_cm", spacing_cm, perimeter_cm / spacing_cm),
+        ("ik_grid_cm", ik_grid_cm, perimeter_cm / ik_grid_cm),
+        ("n_samples", n_samples, n_samples),
+    ):
+        if count > MAX_POINTS:
+            raise InputError(
+                f"{name}: {v!r} gives {count:.3g} points on the {perimeter_cm:g} cm rectangle; "
+                f"at most {MAX_POINTS} are allowed"
+            )
     corners_m = CORNERS_CM / 100.0
     path = rectangle_path(corners_m, t_start_s, edge_s)
     t_end = t_start_s + 4 * edge_s
     t_way = _edge_instants(t_start_s, edge_s, spacing_cm, CORNERS_CM)
     t_samp = np.linspace(t_start_s, t_end, n_samples)
-    perimeter_cm = float(np.sum(np.linalg.norm(np.diff(np.vstack([CORNERS_CM, CORNERS_CM[:1]]), axis=0), axis=1)))
     grid = np.linspace(t_start_s, t_end, max(2, math.ceil(perimeter_cm / ik_grid_cm)) + 1)
     all_t = np.unique(np.concatenate([grid, t_way, t_samp]))
     positions, velocities = path(all_t)
     q = np.zeros(robot.dof)  # q0 = 0 seeds p1 (paper: "initial joint coordinate p0 = 0")
     q_path = np.empty((len(all_t), robot.dof))
     for i, p in enumerate(positions):
-        q = robot.ik(p, q0=q)
+        try:
+            q = robot.ik(p, q0=q)
+        except IKError as exc:
+            raise IKError(
+                f"robot: {robot.name!r} cannot follow the rectangle at t = {all_t[i]:.6g} s "
+                f"(tool point ({', '.join(f'{100 * x:.4g}' for x in p)}) cm): {exc}"
+            ) from None
         q_path[i] = q
     index = {float(tt): i for i, tt in enumerate(all_t)}
     q_way = np.vstack([np.zeros(robot.dof), q_path[[index[float(tt)] for tt in t_way]]])

@@ -1,8 +1,9 @@
 """Joint-space planners: cubic, quintic and the quintic non-uniform B-spline (SPEC §2).
 
 All three build on scipy's piecewise-polynomial machinery instead of hand-written
-algebra: ``CubicHermiteSpline`` (cubic), ``BPoly.from_derivatives`` (quintic Hermite
-segments) and ``make_interp_spline`` (the paper's B-spline, Eq. 4–8).
+algebra: ``CubicHermiteSpline`` (cubic), ``BPoly`` (quintic Hermite segments, Bernstein
+control points from the end conditions) and ``make_interp_spline`` (the paper's B-spline,
+Eq. 4–8).
 """
 
 from __future__ import annotations
@@ -55,19 +56,28 @@ def _as_times(times, m1: int) -> np.ndarray:
     if bad.size:
         i = bad[0] + 1
         raise InputError(
-            f"times[{i}]: must be strictly increasing, got {t[i]!r} after times[{i - 1}] = {t[i - 1]!r}"
+            f"times[{i}]: must be strictly increasing, got {float(t[i])!r} after times[{i - 1}] = {float(t[i - 1])!r}"
         )
     return t
 
 
+def _numeric(value, name: str) -> np.ndarray:
+    if isinstance(value, (str, bytes)):
+        raise InputTypeError(f"{name}: expected numbers, got {type(value).__name__} {value!r}")
+    try:
+        return np.array(value, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise InputTypeError(f"{name}: expected numbers, got {type(value).__name__} ({exc})") from None
+
+
 def _as_vector(value, name: str, n: int) -> np.ndarray:
-    return np.zeros(n) if value is None else joint_vector(value, name, n)
+    return np.zeros(n) if value is None else joint_vector(_numeric(value, name), name, n)
 
 
 def _as_via(value, name: str, m1: int, n: int) -> np.ndarray | None:
     if value is None:
         return None
-    v = np.asarray(value, dtype=float)
+    v = _numeric(value, name)
     if v.shape != (m1, n):
         raise InputError(f"{name}: expected shape ({m1}, {n}) (one row per waypoint), got {v.shape}")
     bad = np.argwhere(~np.isfinite(v))
@@ -165,7 +175,8 @@ def plan(
     v0, vf : array_like, shape (n,), optional
         End velocities [rad/s], default zero.
     a0, af : array_like, shape (n,), optional
-        End accelerations [rad/s²], default zero (``quintic`` and ``bspline5``).
+        End accelerations [rad/s²], default zero (``quintic`` and ``bspline5``; passing
+        them with ``cubic`` is an error).
     via_velocities, via_accelerations : array_like, shape (m+1, n), optional
         Explicit velocities / accelerations at every waypoint (``cubic``/``quintic``),
         replacing the heuristic; their first and last rows override ``v0, vf`` / ``a0, af``.
@@ -188,6 +199,7 @@ def plan(
         t = allocate_times(Q, max_velocity, min_segment_s=min_segment_s)
     else:
         t = _as_times(times, m1)
+    a0_given, af_given = a0 is not None, af is not None
     v0, vf = _as_vector(v0, "v0", n), _as_vector(vf, "vf", n)
     a0, af = _as_vector(a0, "a0", n), _as_vector(af, "af", n)
     V = _as_via(via_velocities, "via_velocities", m1, n)
@@ -196,19 +208,61 @@ def plan(
         raise InputError("via_velocities/via_accelerations: not supported by method 'bspline5' (C⁴ fixes them)")
     if method == "cubic" and A is not None:
         raise InputError("via_accelerations: not supported by method 'cubic' (C¹ only)")
+    if method == "cubic" and (a0_given or af_given):
+        # A cubic cannot also meet end accelerations; ignoring them silently would hand
+        # back a trajectory that does not satisfy what was asked for.
+        raise InputError("a0/af: not supported by method 'cubic' (it fixes only positions and velocities)")
 
+    try:
+        with np.errstate(over="ignore", divide="ignore", invalid="ignore"):
+            traj = Trajectory(method=method, times=t, waypoints=Q, curve=_build_curve(method, t, Q, v0, vf, a0, af, V, A))
+    except ValueError as exc:
+        if "infs or NaNs" not in str(exc):
+            raise InputError(f"times/waypoints: scipy cannot build the {method!r} curve: {exc}") from None
+        traj = None
+    if traj is None or not all(np.all(np.isfinite(d.c)) for d in traj._derivatives):
+        h = float(np.min(np.diff(t)))
+        raise InputError(
+            f"times: the shortest segment ({h!r} s) is too short for these waypoints; "
+            "the trajectory or its derivatives overflow"
+        )
+    return traj
+
+
+def _build_curve(method, t, Q, v0, vf, a0, af, V, A):
     if method == "bspline5":
         # Eq. 6 knots (ends repeated k+1 = 6 times, interior knots at the waypoint times)
         # are make_interp_spline's default for k = 5; Eq. 8 is the bc_type.
-        curve = make_interp_spline(t, Q, k=5, bc_type=([(1, v0), (2, a0)], [(1, vf), (2, af)]))
-    else:
-        if V is None:
-            V = heuristic_via_slopes(t, Q, v0, vf)
-        if method == "cubic":
-            curve = CubicHermiteSpline(t, Q, V, axis=0)
-        else:
-            if A is None:
-                A = heuristic_via_slopes(t, V, a0, af)
-            # yi[i] = [q_i, v_i, a_i] (each (n,)): one quintic Hermite segment per interval.
-            curve = BPoly.from_derivatives(t, np.stack([Q, V, A], axis=1))
-    return Trajectory(method=method, times=t, waypoints=Q, curve=curve)
+        return make_interp_spline(t, Q, k=5, bc_type=([(1, v0), (2, a0)], [(1, vf), (2, af)]))
+    if V is None:
+        V = heuristic_via_slopes(t, Q, v0, vf)
+    if method == "cubic":
+        return CubicHermiteSpline(t, Q, V, axis=0)
+    if A is None:
+        A = heuristic_via_slopes(t, V, a0, af)
+    return _quintic_hermite(t, Q, V, A)
+
+
+def _quintic_hermite(t: np.ndarray, Q: np.ndarray, V: np.ndarray, A: np.ndarray) -> BPoly:
+    """One quintic per interval meeting q, v, a at both ends, as a vector-valued ``BPoly``.
+
+    Same curve as ``BPoly.from_derivatives(t, [[q, v, a], …])`` (paper Eq. 1–3), with the
+    Bernstein control points written out so that all segments are built at once
+    (``from_derivatives`` loops over segments in Python). For a segment of length h the
+    control points of a degree-5 Bernstein polynomial with end values q, derivatives v and
+    second derivatives a are ``q0, q0 + h v0/5, q0 + 2h v0/5 + h² a0/20`` and, mirrored,
+    ``q1 − 2h v1/5 + h² a1/20, q1 − h v1/5, q1``.
+    """
+    h = np.diff(t)[:, None]
+    q0, q1, v0, v1, a0, a1 = Q[:-1], Q[1:], V[:-1], V[1:], A[:-1], A[1:]
+    c = np.stack(
+        [
+            q0,
+            q0 + h * v0 / 5.0,
+            q0 + 2.0 * h * v0 / 5.0 + h * h * a0 / 20.0,
+            q1 - 2.0 * h * v1 / 5.0 + h * h * a1 / 20.0,
+            q1 - h * v1 / 5.0,
+            q1,
+        ]
+    )  # (6, m, n)
+    return BPoly(c, t)

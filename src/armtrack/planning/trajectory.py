@@ -23,6 +23,10 @@ __all__ = ["Trajectory", "TrajectorySample", "TrajectoryMeasures"]
 # degree <= 9, so exact for jerk**2 of every planner here (jerk degree <= 2).
 _GAUSS_NODES, _GAUSS_WEIGHTS = np.polynomial.legendre.leggauss(5)
 
+#: Most samples :meth:`Trajectory.sample` (and so ``to_csv``) will produce; beyond this a
+#: mistyped ``dt`` would exhaust memory instead of giving an error.
+MAX_SAMPLES = 10_000_000
+
 
 class TrajectorySample(NamedTuple):
     """A trajectory sampled on a uniform grid; arrays are time-major ``(n_samples, n)``."""
@@ -132,7 +136,12 @@ class Trajectory:
             raise InputTypeError(f"nu: expected an integer 0..3, got {nu!r}")
         if not 0 <= nu <= 3:
             raise InputError(f"nu: must be 0, 1, 2 or 3, got {nu}")
-        t_arr = np.asarray(t, dtype=float)
+        if isinstance(t, (str, bytes)):
+            raise InputTypeError(f"t: expected a time or an array of times [s], got {type(t).__name__} {t!r}")
+        try:
+            t_arr = np.asarray(t, dtype=float)
+        except (TypeError, ValueError) as exc:
+            raise InputTypeError(f"t: expected a time or an array of times [s], got {type(t).__name__} ({exc})") from None
         if t_arr.ndim > 1:
             raise InputError(f"t: expected a scalar or 1-D array, got shape {t_arr.shape}")
         if not np.all(np.isfinite(t_arr)):
@@ -163,9 +172,15 @@ class Trajectory:
         dt : float
             Sampling step [s], > 0.
         """
-        if not (isinstance(dt, (int, float, np.floating)) and np.isfinite(dt) and dt > 0):
+        if isinstance(dt, bool) or not (isinstance(dt, (int, float, np.integer, np.floating)) and np.isfinite(dt) and dt > 0):
             raise InputError(f"dt: must be a finite number > 0, got {dt!r}")
-        n = int(np.floor(self.duration / dt + 1e-9)) + 1
+        count = self.duration / dt
+        if count + 1 > MAX_SAMPLES:
+            raise InputError(
+                f"dt: {float(dt)!r} s over the {self.duration:.6g} s trajectory gives {count + 1:.3g} samples; "
+                f"at most {MAX_SAMPLES} are allowed (use a larger dt)"
+            )
+        n = int(np.floor(count + 1e-9)) + 1
         t = self.t0 + dt * np.arange(n)
         if self.tf - t[-1] > 1e-9 * max(1.0, dt):
             t = np.append(t, self.tf)
@@ -233,11 +248,7 @@ class Trajectory:
             checks.append(("acceleration", 2, acceleration_limit, "rad/s²"))
         first = None
         for label, nu, lim, unit in checks:
-            lim = np.asarray(lim, dtype=float)
-            if lim.shape != (self.n_dof,):
-                raise InputError(
-                    f"{label}_limit: expected shape ({self.n_dof},), got {lim.shape}"
-                )
+            lim = self._limit_vector(lim, f"{label}_limit")
             for j in range(self.n_dof):
                 if not np.isfinite(lim[j]):
                     continue
@@ -267,6 +278,22 @@ class Trajectory:
                 f"joint {j + 1} exceeds its {label} limit {lim:g} {unit} first at "
                 f"t = {tv:.6g} s (peak |{label}| {peak:.6g} {unit})"
             )
+
+    def _limit_vector(self, value, name: str) -> np.ndarray:
+        """One limit per joint, ``>= 0``; ``inf`` means no limit, NaN is an error."""
+        if isinstance(value, (str, bytes)):
+            raise InputTypeError(f"{name}: expected numbers, got {type(value).__name__} {value!r}")
+        try:
+            lim = np.array(value, dtype=float)
+        except (TypeError, ValueError) as exc:
+            raise InputTypeError(f"{name}: expected numbers, got {type(value).__name__} ({exc})") from None
+        if lim.shape != (self.n_dof,):
+            raise InputError(f"{name}: expected shape ({self.n_dof},), got {lim.shape}")
+        bad = np.flatnonzero(np.isnan(lim) | (lim < 0))
+        if bad.size:
+            j = int(bad[0])
+            raise InputError(f"{name}[{j}] (joint {j + 1}): must be >= 0 (inf for none), got {lim[j]}")
+        return lim
 
     # -- output -------------------------------------------------------------------------
     def to_csv(self, path, dt: float = 0.001) -> Path:

@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import os
+import sys
+import tempfile
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -13,6 +16,32 @@ from armtrack.errors import InputError, InputTypeError
 from .model import Robot
 
 __all__ = ["from_urdf"]
+
+
+@contextmanager
+def _native_stderr_captured():
+    """Capture what native code (urdfdom) writes to file descriptor 2 while parsing.
+
+    urdfdom prints its parse errors straight to fd 2, which would put several raw lines
+    ahead of armtrack's own one-line error. Yields a list that receives the captured text.
+    If fd 2 cannot be duplicated, nothing is captured.
+    """
+    out: list[str] = []
+    try:
+        sys.stderr.flush()
+        saved = os.dup(2)
+    except (OSError, ValueError):
+        yield out
+        return
+    with tempfile.TemporaryFile() as tmp:
+        os.dup2(tmp.fileno(), 2)
+        try:
+            yield out
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+            tmp.seek(0)
+            out.append(tmp.read().decode("utf-8", errors="replace"))
 
 
 def from_urdf(path, *, name: str | None = None, payload_mass_kg: float = 0.0) -> Robot:
@@ -46,10 +75,20 @@ def from_urdf(path, *, name: str | None = None, payload_mass_kg: float = 0.0) ->
     p = Path(path)
     if not p.is_file():
         raise InputError(f"path: URDF file '{p}' does not exist")
-    try:
-        model = pin.buildModelFromUrdf(str(p))
-    except Exception as exc:  # pinocchio raises ValueError/RuntimeError
-        raise InputError(f"path: cannot parse URDF '{p}': {str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__}") from None
+    failure = None
+    with _native_stderr_captured() as native:
+        try:
+            model = pin.buildModelFromUrdf(str(p))
+        except Exception as exc:  # pinocchio raises ValueError/RuntimeError
+            failure = exc
+    native_text = "".join(native).strip()
+    if failure is not None:
+        text = str(failure).strip()
+        reason = text.splitlines()[0] if text else type(failure).__name__
+        detail = " ".join(native_text.splitlines()[0].split()) if native_text else ""
+        raise InputError(f"path: cannot parse URDF '{p}': {reason}" + (f" ({detail})" if detail else ""))
+    if native_text:  # warnings from a successful parse stay visible
+        print(native_text, file=sys.stderr)
     if model.nv == 0:
         raise InputError(f"path: URDF '{p}' has no movable joints")
     if model.nq != model.nv:
