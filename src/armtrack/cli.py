@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from armtrack._checks import joint_vector
 from armtrack.errors import ArmtrackError, InputError
 
 EXIT_USAGE = 2
@@ -27,15 +28,22 @@ class _Parser(argparse.ArgumentParser):
 
 
 # ----------------------------------------------------------------------------- helpers
-def _write_atomic(path: Path, writer) -> None:
+def _check_parent(path: Path, arg: str) -> None:
+    if path.parent and not path.parent.exists():
+        raise InputError(f"{arg}: folder {str(path.parent)!r} does not exist")
+
+
+def _write_atomic(path: Path, writer, arg: str = "--out") -> None:
     """Write through a temporary file in the same folder, then rename."""
     path = Path(path)
-    if path.parent and not path.parent.exists():
-        raise InputError(f"--out: folder {str(path.parent)!r} does not exist")
+    _check_parent(path, arg)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=path.suffix)
     os.close(fd)
     try:
         writer(Path(tmp))
+        umask = os.umask(0)  # mkstemp makes 0600 files; give the usual mode instead
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
         os.replace(tmp, path)
     finally:
         if os.path.exists(tmp):
@@ -106,11 +114,19 @@ def cmd_plan(args) -> int:
     from armtrack.report.figures import plot_trajectory
 
     robot = _load_robot(args.robot)
+    out, plot_path = Path(args.out), Path(args.plot) if args.plot else None
+    _check_parent(out, "--out")
+    if plot_path is not None:
+        _check_parent(plot_path, "--plot")
+        if plot_path.suffix.lower() != ".png":
+            raise InputError(f"--plot: must name a .png file, got {args.plot!r}")
+    if not (np.isfinite(args.speed_fraction) and args.speed_fraction > 0):
+        raise InputError(f"--speed-fraction: must be > 0, got {args.speed_fraction!r}")
     data = _read_csv_matrix(args.waypoints, "--waypoints")
     if args.cartesian:
         if data.shape[1] != 3:
             raise InputError(f"--waypoints: with --cartesian each row is a tool position x,y,z [m]; got {data.shape[1]} columns")
-        q = np.zeros(robot.dof) if args.q0 is None else _float_list(args.q0, "--q0")
+        q = np.zeros(robot.dof) if args.q0 is None else joint_vector(_float_list(args.q0, "--q0"), "--q0", robot.dof)
         Q = []
         for i, p in enumerate(data):
             try:
@@ -127,13 +143,17 @@ def cmd_plan(args) -> int:
             )
     robot.check_joint_positions(Q, name="--waypoints")
     times = None if args.times is None else _float_list(args.times, "--times")
-    vmax = robot.velocity_limit * args.speed_fraction if args.max_velocity is None else _float_list(args.max_velocity, "--max-velocity")
-    if times is None and not np.all(np.isfinite(vmax)):
-        raise InputError("--times: not given and the robot has no finite velocity limits; pass --max-velocity")
+    if args.max_velocity is None:
+        vmax = robot.velocity_limit * args.speed_fraction
+        if times is None and not np.all(np.isfinite(vmax)):
+            raise InputError("--times: not given and the robot has no finite velocity limits; pass --max-velocity")
+    else:
+        v = _float_list(args.max_velocity, "--max-velocity")
+        vmax = joint_vector(v[0] if len(v) == 1 else v, "--max-velocity", robot.dof)
     traj = plan(times, Q, args.method, max_velocity=vmax if times is None else None)
-    _write_atomic(Path(args.out), lambda p: traj.to_csv(p, dt=args.dt))
-    if args.plot:
-        _write_atomic(Path(args.plot), lambda p: plot_trajectory(traj, p))
+    _write_atomic(out, lambda p: traj.to_csv(p, dt=args.dt))
+    if plot_path is not None:
+        _write_atomic(plot_path, lambda p: plot_trajectory(traj, p), arg="--plot")
     m = traj.measures()
     print(f"{args.method}: {len(traj.times)} waypoints, {traj.duration:.6g} s, {robot.dof} joints -> {args.out}")
     print("joint  max|v| [rad/s]  max|a| [rad/s²]  max|jerk| [rad/s³]  ∫jerk² [rad²/s⁵]")

@@ -1,6 +1,7 @@
 """The planning commands of the CLI, run in-process through ``main``."""
 
 import json
+import os
 
 import numpy as np
 import pytest
@@ -142,3 +143,39 @@ def test_rectangle_refuses_a_spacing_that_would_exhaust_memory(tmp_path, capsys)
     code, _, err = run(capsys, "rectangle", "--spacing-cm", "1e-9", "--out", str(tmp_path / "r"))
     assert code == 2 and "spacing_cm: 1e-09" in err and len(err.strip().splitlines()) == 1
     assert not (tmp_path / "r").exists()
+
+
+@pytest.mark.parametrize("extra, match", [
+    (["--plot", "nodir/x.png"], "--plot: folder 'nodir' does not exist"),
+    (["--plot", "x.txt"], "--plot: must name a .png file, got 'x.txt'"),
+    (["--speed-fraction", "0"], "--speed-fraction: must be > 0, got 0.0"),
+    (["--max-velocity", "nan"], r"--max-velocity\[0\] \(joint 1\): must be finite"),
+    (["--max-velocity", "1,2,3"], r"--max-velocity: expected shape \(2,\)"),
+])
+def test_bad_plan_options_name_the_option_and_write_nothing(tmp_path, monkeypatch, capsys, extra, match):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "wp.csv").write_text("0,0\n0.5,-0.3\n")
+    code, _, err = run(capsys, "plan", "--robot", "planar2", "--waypoints", "wp.csv", "--out", "t.csv", *extra)
+    assert code == 2 and len(err.strip().splitlines()) == 1
+    assert __import__("re").search(match, err), err
+    assert not (tmp_path / "t.csv").exists()
+
+
+def test_single_max_velocity_applies_to_every_joint_and_files_are_readable(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "wp.csv").write_text("0,0\n0.5,-0.3\n")
+    code, _, err = run(capsys, "plan", "--robot", "planar2", "--waypoints", "wp.csv", "--out", "t.csv",
+                       "--max-velocity", "0.25", "--method", "cubic")
+    assert code == 0, err
+    t = np.loadtxt(tmp_path / "t.csv", delimiter=",", skiprows=1)[:, 0]
+    assert t[-1] == pytest.approx(2.0)  # 0.5 rad at 0.25 rad/s
+    umask = os.umask(0)
+    os.umask(umask)
+    assert (tmp_path / "t.csv").stat().st_mode & 0o777 == 0o666 & ~umask  # not mkstemp's 0600
+
+
+def test_bad_q0_is_named(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "xyz.csv").write_text("0.4,0,0.4\n")
+    code, _, err = run(capsys, "plan", "--robot", "ur5", "--waypoints", "xyz.csv", "--cartesian", "--q0", "0,0", "--out", "t.csv")
+    assert code == 2 and err.startswith("armtrack: error: --q0: expected shape (6,)"), err
