@@ -21,7 +21,12 @@ def test_mass_matrix_spd_and_skew(name, all_robots, random_q):
         dq = rng.uniform(-2, 2, rob.dof)
         M = rob.mass_matrix(q)
         assert M.shape == (rob.dof, rob.dof) and M.dtype == np.float64
-        np.testing.assert_array_equal(M, M.T)
+        # Independent of CRBA: column j of M is RNEA with unit acceleration j, minus gravity.
+        # Its symmetry is then a real check (mass_matrix itself symmetrises CRBA's triangle).
+        g = rob.gravity(q)
+        cols = np.column_stack([rob.inverse_dynamics(q, np.zeros(rob.dof), e) - g for e in np.eye(rob.dof)])
+        np.testing.assert_allclose(cols, M, atol=1e-10 * max(1.0, np.abs(M).max()))
+        np.testing.assert_allclose(cols, cols.T, atol=1e-10 * max(1.0, np.abs(M).max()))
         assert np.linalg.eigvalsh(M).min() > 0
         Mdot = (rob.mass_matrix(q + h * dq) - rob.mass_matrix(q - h * dq)) / (2 * h)
         N = Mdot - 2 * rob.coriolis_matrix(q, dq)
