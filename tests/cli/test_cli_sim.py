@@ -57,8 +57,13 @@ def read_csv(path):
     return rows[0], rows[1:]
 
 
+def messages(err: str) -> list[str]:
+    """stderr without the progress bar (shown when a run, e.g. a cold numba compile, takes > 1 s)."""
+    return [line for line in err.splitlines() if not line.startswith("\r")]
+
+
 def one_error_line(err: str) -> str:
-    lines = err.splitlines()
+    lines = messages(err)
     assert len(lines) == 1, err
     assert lines[0].startswith("armtrack: error: "), err
     assert "Traceback" not in err
@@ -71,7 +76,7 @@ def test_simulate_writes_resolved_scenario_timeseries_metrics_and_plot(tmp_path,
     out = tmp_path / "run"
     code, text, err = run(capsys, "simulate", src, "--out", out)
     assert code == 0, err
-    assert err == ""
+    assert messages(err) == []
     assert sorted(p.name for p in out.iterdir()) == ["metrics.json", "scenario.toml", "timeseries.csv", "tracking.png"]
 
     # scenario.toml: fully resolved
