@@ -229,9 +229,78 @@ def make_workspace(chain: Chain) -> np.ndarray:
     return np.zeros((n, WORK_BASE + n))
 
 
-@njit(cache=True, fastmath=False)
+@njit(cache=True, fastmath=False, inline="always")
+def _vec3(w, o):
+    """The 3-vector stored in ``w[o:o+3]``, as a tuple."""
+    return w[o + 0], w[o + 1], w[o + 2]
+
+
+@njit(cache=True, fastmath=False, inline="always")
+def _set3(w, o, x, y, z):
+    """Store the 3-vector (x, y, z) into ``w[o:o+3]``."""
+    w[o + 0] = x
+    w[o + 1] = y
+    w[o + 2] = z
+
+
+@njit(cache=True, fastmath=False, inline="always")
 def _cross(ax, ay, az, bx, by, bz):
+    """Cross product a x b of two 3-vectors."""
     return ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
+
+
+@njit(cache=True, fastmath=False, inline="always")
+def _mat3_vec(w, o, x, y, z):
+    """Matrix-vector product A x for the 3x3 matrix A stored row-major in ``w[o:o+9]``."""
+    return (
+        w[o + 0] * x + w[o + 1] * y + w[o + 2] * z,
+        w[o + 3] * x + w[o + 4] * y + w[o + 5] * z,
+        w[o + 6] * x + w[o + 7] * y + w[o + 8] * z,
+    )
+
+
+@njit(cache=True, fastmath=False, inline="always")
+def _inertia_times(m, hx, hy, hz, w, o, ux, uy, uz, vx, vy, vz):
+    """Spatial inertia times motion: I (u, v) = (m u - h x v, I_O v + h x u), h = m c, I_O in ``w[o:o+9]``."""
+    c1, c2, c3 = _cross(hx, hy, hz, vx, vy, vz)
+    d1, d2, d3 = _cross(hx, hy, hz, ux, uy, uz)
+    a1, a2, a3 = _mat3_vec(w, o, vx, vy, vz)
+    return m * ux - c1, m * uy - c2, m * uz - c3, a1 + d1, a2 + d2, a3 + d3
+
+
+@njit(cache=True, fastmath=False, inline="always")
+def _motion_dot_force(w, ou, ow, fl0, fl1, fl2, fa0, fa1, fa2):
+    """Power pairing s . f of the motion s = (w[ou:ou+3], w[ow:ow+3]) with the force f = (fl, fa)."""
+    return (
+        w[ou + 0] * fl0
+        + w[ou + 1] * fl1
+        + w[ou + 2] * fl2
+        + w[ow + 0] * fa0
+        + w[ow + 1] * fa1
+        + w[ow + 2] * fa2
+    )
+
+
+@njit(cache=True, fastmath=False, inline="always")
+def _place_point(w, px, py, pz, x, y, z):
+    """Rigid placement p + R r of the joint-frame point r, with R row-major in ``w[_R:_R+9]``."""
+    return (
+        px + w[_R + 0] * x + w[_R + 1] * y + w[_R + 2] * z,
+        py + w[_R + 3] * x + w[_R + 4] * y + w[_R + 5] * z,
+        pz + w[_R + 6] * x + w[_R + 7] * y + w[_R + 8] * z,
+    )
+
+
+@njit(cache=True, fastmath=False, inline="always")
+def _add_point_inertia(w, m, x, y, z):
+    """Parallel axis: add m (|r|^2 E - r r^T) to the upper triangle of I_O in ``w[_IO:_IO+9]``."""
+    rr = x * x + y * y + z * z
+    w[_IO + 0] += m * (rr - x * x)
+    w[_IO + 1] -= m * x * y
+    w[_IO + 2] -= m * x * z
+    w[_IO + 4] += m * (rr - y * y)
+    w[_IO + 5] -= m * y * z
+    w[_IO + 8] += m * (rr - z * z)
 
 
 @njit(cache=True, fastmath=False)
@@ -251,11 +320,9 @@ def _kinematics(ch, q, dq, payload_mass, work, need_rot, need_vel):
                     w[_TMP + 3 * a + b] = R[i, a, b]
         else:
             wp = work[i - 1]
+            x, y, z = _place_point(wp, wp[_P + 0], wp[_P + 1], wp[_P + 2], pj[i, 0], pj[i, 1], pj[i, 2])
+            _set3(w, _P, x, y, z)
             for a in range(3):
-                s = wp[_P + a]
-                for k in range(3):
-                    s += wp[_R + 3 * a + k] * pj[i, k]
-                w[_P + a] = s
                 for b in range(3):
                     s = 0.0
                     for k in range(3):
@@ -265,19 +332,11 @@ def _kinematics(ch, q, dq, payload_mass, work, need_rot, need_vel):
         uy = ax[i, 1]
         uz = ax[i, 2]
         # world axis (independent of q_i)
-        ox = w[_TMP + 0] * ux + w[_TMP + 1] * uy + w[_TMP + 2] * uz
-        oy = w[_TMP + 3] * ux + w[_TMP + 4] * uy + w[_TMP + 5] * uz
-        oz = w[_TMP + 6] * ux + w[_TMP + 7] * uy + w[_TMP + 8] * uz
-        px = w[_P + 0]
-        py = w[_P + 1]
-        pz = w[_P + 2]
-        w[_SW + 0] = ox
-        w[_SW + 1] = oy
-        w[_SW + 2] = oz
+        ox, oy, oz = _mat3_vec(w, _TMP, ux, uy, uz)
+        px, py, pz = _vec3(w, _P)
+        _set3(w, _SW, ox, oy, oz)
         sx, sy, sz = _cross(px, py, pz, ox, oy, oz)
-        w[_SU + 0] = sx
-        w[_SU + 1] = sy
-        w[_SU + 2] = sz
+        _set3(w, _SU, sx, sy, sz)
         # Rodrigues rotation about the local axis, then R_w = Rp @ Rq
         c = np.cos(q[i])
         sn = np.sin(q[i])
@@ -300,13 +359,7 @@ def _kinematics(ch, q, dq, payload_mass, work, need_rot, need_vel):
             w[_R + 3 * a + 2] = r0 * q02 + r1 * q12 + r2 * q22
         # link inertia in world frame about the world origin
         m = ch.mass[i]
-        cx = px
-        cy = py
-        cz = pz
-        for k in range(3):
-            cx += w[_R + k] * ch.com[i, k]
-            cy += w[_R + 3 + k] * ch.com[i, k]
-            cz += w[_R + 6 + k] * ch.com[i, k]
+        cx, cy, cz = _place_point(w, px, py, pz, ch.com[i, 0], ch.com[i, 1], ch.com[i, 2])
         hx = m * cx
         hy = m * cy
         hz = m * cz
@@ -324,42 +377,23 @@ def _kinematics(ch, q, dq, payload_mass, work, need_rot, need_vel):
                     for k in range(3):
                         s += w[_TMP + 3 * a + k] * w[_R + 3 * b + k]
                     w[_IO + 3 * a + b] = s
-            cc = cx * cx + cy * cy + cz * cz
-            w[_IO + 0] += m * (cc - cx * cx)
-            w[_IO + 1] -= m * cx * cy
-            w[_IO + 2] -= m * cx * cz
-            w[_IO + 4] += m * (cc - cy * cy)
-            w[_IO + 5] -= m * cy * cz
-            w[_IO + 8] += m * (cc - cz * cz)
+            _add_point_inertia(w, m, cx, cy, cz)
         if i == ch.payload_idx:
             mp = payload_mass
-            rx = px
-            ry = py
-            rz = pz
-            for k in range(3):
-                rx += w[_R + k] * ch.payload_point[k]
-                ry += w[_R + 3 + k] * ch.payload_point[k]
-                rz += w[_R + 6 + k] * ch.payload_point[k]
+            pp = ch.payload_point
+            rx, ry, rz = _place_point(w, px, py, pz, pp[0], pp[1], pp[2])
             m += mp
             hx += mp * rx
             hy += mp * ry
             hz += mp * rz
             if need_rot:
-                rr = rx * rx + ry * ry + rz * rz
-                w[_IO + 0] += mp * (rr - rx * rx)
-                w[_IO + 1] -= mp * rx * ry
-                w[_IO + 2] -= mp * rx * rz
-                w[_IO + 4] += mp * (rr - ry * ry)
-                w[_IO + 5] -= mp * ry * rz
-                w[_IO + 8] += mp * (rr - rz * rz)
+                _add_point_inertia(w, mp, rx, ry, rz)
         if need_rot:
             w[_IO + 3] = w[_IO + 1]
             w[_IO + 6] = w[_IO + 2]
             w[_IO + 7] = w[_IO + 5]
         w[_MS] = m
-        w[_H + 0] = hx
-        w[_H + 1] = hy
-        w[_H + 2] = hz
+        _set3(w, _H, hx, hy, hz)
         if need_vel:
             d = dq[i]
             if i == 0:
@@ -377,22 +411,14 @@ def _kinematics(ch, q, dq, payload_mass, work, need_rot, need_vel):
                 vwx = wp[_VW + 0] + ox * d
                 vwy = wp[_VW + 1] + oy * d
                 vwz = wp[_VW + 2] + oz * d
-            w[_VU + 0] = vux
-            w[_VU + 1] = vuy
-            w[_VU + 2] = vuz
-            w[_VW + 0] = vwx
-            w[_VW + 1] = vwy
-            w[_VW + 2] = vwz
+            _set3(w, _VU, vux, vuy, vuz)
+            _set3(w, _VW, vwx, vwy, vwz)
             # dS/dt = v x S = (vw x su + vu x sw, vw x sw)
             a1, a2, a3 = _cross(vwx, vwy, vwz, sx, sy, sz)
             b1, b2, b3 = _cross(vux, vuy, vuz, ox, oy, oz)
-            w[_DSU + 0] = a1 + b1
-            w[_DSU + 1] = a2 + b2
-            w[_DSU + 2] = a3 + b3
+            _set3(w, _DSU, a1 + b1, a2 + b2, a3 + b3)
             e1, e2, e3 = _cross(vwx, vwy, vwz, ox, oy, oz)
-            w[_DSW + 0] = e1
-            w[_DSW + 1] = e2
-            w[_DSW + 2] = e3
+            _set3(w, _DSW, e1, e2, e3)
 
 
 @njit(cache=True, fastmath=False)
@@ -414,35 +440,14 @@ def _crba(work, M_out):
                 w[_CH + k] = w[_H + k] + wn[_CH + k]
             for k in range(9):
                 w[_CI + k] = w[_IO + k] + wn[_CI + k]
-        # F = Ic S : lin = m su - h x sw ; ang = I_O sw + h x su
+        # F = Ic S
         m = w[_CM]
-        hx = w[_CH + 0]
-        hy = w[_CH + 1]
-        hz = w[_CH + 2]
-        sux = w[_SU + 0]
-        suy = w[_SU + 1]
-        suz = w[_SU + 2]
-        swx = w[_SW + 0]
-        swy = w[_SW + 1]
-        swz = w[_SW + 2]
-        c1, c2, c3 = _cross(hx, hy, hz, swx, swy, swz)
-        fl0 = m * sux - c1
-        fl1 = m * suy - c2
-        fl2 = m * suz - c3
-        d1, d2, d3 = _cross(hx, hy, hz, sux, suy, suz)
-        fa0 = w[_CI + 0] * swx + w[_CI + 1] * swy + w[_CI + 2] * swz + d1
-        fa1 = w[_CI + 3] * swx + w[_CI + 4] * swy + w[_CI + 5] * swz + d2
-        fa2 = w[_CI + 6] * swx + w[_CI + 7] * swy + w[_CI + 8] * swz + d3
+        hx, hy, hz = _vec3(w, _CH)
+        sux, suy, suz = _vec3(w, _SU)
+        swx, swy, swz = _vec3(w, _SW)
+        fl0, fl1, fl2, fa0, fa1, fa2 = _inertia_times(m, hx, hy, hz, w, _CI, sux, suy, suz, swx, swy, swz)
         for j in range(i + 1):
-            wj = work[j]
-            v = (
-                wj[_SU + 0] * fl0
-                + wj[_SU + 1] * fl1
-                + wj[_SU + 2] * fl2
-                + wj[_SW + 0] * fa0
-                + wj[_SW + 1] * fa1
-                + wj[_SW + 2] * fa2
-            )
+            v = _motion_dot_force(work[j], _SU, _SW, fl0, fl1, fl2, fa0, fa1, fa2)
             M_out[i, j] = v
             M_out[j, i] = v
 
@@ -472,43 +477,19 @@ def _rnea_pass(ch, dq, ddq, use_ddq, work, tau_out):
         awy += w[_SW + 1] * d + w[_DSW + 1] * e
         awz += w[_SW + 2] * d + w[_DSW + 2] * e
         m = w[_MS]
-        hx = w[_H + 0]
-        hy = w[_H + 1]
-        hz = w[_H + 2]
+        hx, hy, hz = _vec3(w, _H)
         # I a
-        c1, c2, c3 = _cross(hx, hy, hz, awx, awy, awz)
-        fl0 = m * aux - c1
-        fl1 = m * auy - c2
-        fl2 = m * auz - c3
-        d1, d2, d3 = _cross(hx, hy, hz, aux, auy, auz)
-        fa0 = w[_IO + 0] * awx + w[_IO + 1] * awy + w[_IO + 2] * awz + d1
-        fa1 = w[_IO + 3] * awx + w[_IO + 4] * awy + w[_IO + 5] * awz + d2
-        fa2 = w[_IO + 6] * awx + w[_IO + 7] * awy + w[_IO + 8] * awz + d3
+        fl0, fl1, fl2, fa0, fa1, fa2 = _inertia_times(m, hx, hy, hz, w, _IO, aux, auy, auz, awx, awy, awz)
         # I v
-        vux = w[_VU + 0]
-        vuy = w[_VU + 1]
-        vuz = w[_VU + 2]
-        vwx = w[_VW + 0]
-        vwy = w[_VW + 1]
-        vwz = w[_VW + 2]
-        c1, c2, c3 = _cross(hx, hy, hz, vwx, vwy, vwz)
-        pl0 = m * vux - c1
-        pl1 = m * vuy - c2
-        pl2 = m * vuz - c3
-        d1, d2, d3 = _cross(hx, hy, hz, vux, vuy, vuz)
-        pa0 = w[_IO + 0] * vwx + w[_IO + 1] * vwy + w[_IO + 2] * vwz + d1
-        pa1 = w[_IO + 3] * vwx + w[_IO + 4] * vwy + w[_IO + 5] * vwz + d2
-        pa2 = w[_IO + 6] * vwx + w[_IO + 7] * vwy + w[_IO + 8] * vwz + d3
+        vux, vuy, vuz = _vec3(w, _VU)
+        vwx, vwy, vwz = _vec3(w, _VW)
+        pl0, pl1, pl2, pa0, pa1, pa2 = _inertia_times(m, hx, hy, hz, w, _IO, vux, vuy, vuz, vwx, vwy, vwz)
         # v x* p = (vw x pl, vu x pl + vw x pa)
         e1, e2, e3 = _cross(vwx, vwy, vwz, pl0, pl1, pl2)
-        w[_FL + 0] = fl0 + e1
-        w[_FL + 1] = fl1 + e2
-        w[_FL + 2] = fl2 + e3
+        _set3(w, _FL, fl0 + e1, fl1 + e2, fl2 + e3)
         e1, e2, e3 = _cross(vux, vuy, vuz, pl0, pl1, pl2)
         k1, k2, k3 = _cross(vwx, vwy, vwz, pa0, pa1, pa2)
-        w[_FA + 0] = fa0 + e1 + k1
-        w[_FA + 1] = fa1 + e2 + k2
-        w[_FA + 2] = fa2 + e3 + k3
+        _set3(w, _FA, fa0 + e1 + k1, fa1 + e2 + k2, fa2 + e3 + k3)
     # backward
     for i in range(n - 1, -1, -1):
         w = work[i]
@@ -517,13 +498,8 @@ def _rnea_pass(ch, dq, ddq, use_ddq, work, tau_out):
             for k in range(3):
                 w[_FL + k] += wn[_FL + k]
                 w[_FA + k] += wn[_FA + k]
-        tau_out[i] = (
-            w[_SU + 0] * w[_FL + 0]
-            + w[_SU + 1] * w[_FL + 1]
-            + w[_SU + 2] * w[_FL + 2]
-            + w[_SW + 0] * w[_FA + 0]
-            + w[_SW + 1] * w[_FA + 1]
-            + w[_SW + 2] * w[_FA + 2]
+        tau_out[i] = _motion_dot_force(
+            w, _SU, _SW, w[_FL + 0], w[_FL + 1], w[_FL + 2], w[_FA + 0], w[_FA + 1], w[_FA + 2]
         )
 
 
@@ -568,24 +544,11 @@ def _coriolis_pass(work, C_out):
     for i in range(n - 1, -1, -1):
         w = work[i]
         m = w[_MS]
-        hx = w[_H + 0]
-        hy = w[_H + 1]
-        hz = w[_H + 2]
-        ux = w[_VU + 0]
-        uy = w[_VU + 1]
-        uz = w[_VU + 2]
-        vx = w[_VW + 0]
-        vy = w[_VW + 1]
-        vz = w[_VW + 2]
+        hx, hy, hz = _vec3(w, _H)
+        ux, uy, uz = _vec3(w, _VU)
+        vx, vy, vz = _vec3(w, _VW)
         # p = I v
-        c1, c2, c3 = _cross(hx, hy, hz, vx, vy, vz)
-        pl0 = m * ux - c1
-        pl1 = m * uy - c2
-        pl2 = m * uz - c3
-        d1, d2, d3 = _cross(hx, hy, hz, ux, uy, uz)
-        pa0 = w[_IO + 0] * vx + w[_IO + 1] * vy + w[_IO + 2] * vz + d1
-        pa1 = w[_IO + 3] * vx + w[_IO + 4] * vy + w[_IO + 5] * vz + d2
-        pa2 = w[_IO + 6] * vx + w[_IO + 7] * vy + w[_IO + 8] * vz + d3
+        pl0, pl1, pl2, pa0, pa1, pa2 = _inertia_times(m, hx, hy, hz, w, _IO, ux, uy, uz, vx, vy, vz)
         # X = W I_O (rows: (w x col_b)), then B_aa = 1/2 (X + X^T - h u^T - u h^T + 2(u.h)E - [pa]x)
         for b in range(3):
             e1, e2, e3 = _cross(vx, vy, vz, w[_IO + b], w[_IO + 3 + b], w[_IO + 6 + b])
@@ -630,61 +593,24 @@ def _coriolis_pass(work, C_out):
         w[_BA + 7] -= 0.5 * pa0
         # dFdv_i = Ic_i dS_i + Bc_i S_i
         cm = w[_CM]
-        chx = w[_CH + 0]
-        chy = w[_CH + 1]
-        chz = w[_CH + 2]
-        dux = w[_DSU + 0]
-        duy = w[_DSU + 1]
-        duz = w[_DSU + 2]
-        dwx = w[_DSW + 0]
-        dwy = w[_DSW + 1]
-        dwz = w[_DSW + 2]
-        sux = w[_SU + 0]
-        suy = w[_SU + 1]
-        suz = w[_SU + 2]
-        swx = w[_SW + 0]
-        swy = w[_SW + 1]
-        swz = w[_SW + 2]
-        c1, c2, c3 = _cross(chx, chy, chz, dwx, dwy, dwz)
+        chx, chy, chz = _vec3(w, _CH)
+        dux, duy, duz = _vec3(w, _DSU)
+        dwx, dwy, dwz = _vec3(w, _DSW)
+        sux, suy, suz = _vec3(w, _SU)
+        swx, swy, swz = _vec3(w, _SW)
+        # Ic dS (+ Bc S = (-BL x sw, BA sw) below)
+        il0, il1, il2, ia0, ia1, ia2 = _inertia_times(cm, chx, chy, chz, w, _CI, dux, duy, duz, dwx, dwy, dwz)
         d1, d2, d3 = _cross(w[_BL + 0], w[_BL + 1], w[_BL + 2], swx, swy, swz)
-        w[_DFU + 0] = cm * dux - c1 - d1
-        w[_DFU + 1] = cm * duy - c2 - d2
-        w[_DFU + 2] = cm * duz - c3 - d3
-        c1, c2, c3 = _cross(chx, chy, chz, dux, duy, duz)
-        for a in range(3):
-            w[_DFW + a] = (
-                w[_CI + 3 * a + 0] * dwx
-                + w[_CI + 3 * a + 1] * dwy
-                + w[_CI + 3 * a + 2] * dwz
-                + w[_BA + 3 * a + 0] * swx
-                + w[_BA + 3 * a + 1] * swy
-                + w[_BA + 3 * a + 2] * swz
-            )
-        w[_DFW + 0] += c1
-        w[_DFW + 1] += c2
-        w[_DFW + 2] += c3
+        b1, b2, b3 = _mat3_vec(w, _BA, swx, swy, swz)
+        _set3(w, _DFU, il0 - d1, il1 - d2, il2 - d3)
+        _set3(w, _DFW, ia0 + b1, ia1 + b2, ia2 + b3)
         # row i, columns j >= i
         for j in range(i, n):
-            wj = work[j]
-            C_out[i, j] = (
-                sux * wj[_DFU + 0]
-                + suy * wj[_DFU + 1]
-                + suz * wj[_DFU + 2]
-                + swx * wj[_DFW + 0]
-                + swy * wj[_DFW + 1]
-                + swz * wj[_DFW + 2]
-            )
+            C_out[i, j] = _motion_dot_force(work[j], _DFU, _DFW, sux, suy, suz, swx, swy, swz)
         if i == 0:
             continue
         # F = Ic_i S_i
-        c1, c2, c3 = _cross(chx, chy, chz, swx, swy, swz)
-        fl0 = cm * sux - c1
-        fl1 = cm * suy - c2
-        fl2 = cm * suz - c3
-        d1, d2, d3 = _cross(chx, chy, chz, sux, suy, suz)
-        fa0 = w[_CI + 0] * swx + w[_CI + 1] * swy + w[_CI + 2] * swz + d1
-        fa1 = w[_CI + 3] * swx + w[_CI + 4] * swy + w[_CI + 5] * swz + d2
-        fa2 = w[_CI + 6] * swx + w[_CI + 7] * swy + w[_CI + 8] * swz + d3
+        fl0, fl1, fl2, fa0, fa1, fa2 = _inertia_times(cm, chx, chy, chz, w, _CI, sux, suy, suz, swx, swy, swz)
         # r = S_i^T Bc_i : angular part only = BL x su + BA^T sw
         e1, e2, e3 = _cross(w[_BL + 0], w[_BL + 1], w[_BL + 2], sux, suy, suz)
         r0 = e1 + w[_BA + 0] * swx + w[_BA + 3] * swy + w[_BA + 6] * swz
