@@ -59,7 +59,8 @@ def read_csv(path):
 
 def messages(err: str) -> list[str]:
     """stderr without the progress bar (shown when a run, e.g. a cold numba compile, takes > 1 s)."""
-    return [line for line in err.splitlines() if not line.startswith("\r")]
+    # The bar redraws itself with "\r…" and ends with "\n"; drop those, keep message lines.
+    return [line for line in re.sub(r"\r[^\r\n]*", "", err).split("\n") if line.strip()]
 
 
 def one_error_line(err: str) -> str:
