@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from armtrack.control.base import check_choice, check_int
+from dataclasses import dataclass
+
+from armtrack.control.base import ControllerBase, check_choice, check_int, check_scalar
 from armtrack.errors import InputError, InputTypeError
 
 #: Network inputs: name -> (kernel code, input dimension as a function of n)
@@ -63,3 +65,53 @@ def check_sign(value) -> float:
     if v not in (1.0, -1.0) or isinstance(value, bool):
         raise InputError(f"adaptation_sign: must be 1.0 or -1.0, got {value!r}")
     return v
+
+
+@dataclass(frozen=True, eq=False)
+class LearningControllerBase(ControllerBase):
+    """Fields and checks the two network controllers share (``rbf``, ``afnnc``).
+
+    Parameters
+    ----------
+    inputs : {"q_dq", "e_de", "s"}
+        Network input: ``[q; dq]`` (default, n1 = 2n), ``[e; de]`` (n1 = 2n) or ``s`` (n1 = n).
+    c_init : {"2b-8", "b-4", "0.5b-2"}
+        Centre rule in the node/rule index b (paper Table 2), the same for every input.
+    gamma_w : float
+        Γ_w > 0, weight adaptation gain. Default 1e5.
+    w_init : {"zeros", "tens", "random"}
+        Ŵ(0): all 0, all 10, or uniform [0, 10] drawn from ``seed``.
+    seed : int
+        Seed for ``w_init="random"``. Default 0.
+    leakage : float
+        σ-modification ϱ ≥ 0. Default 0 (off).
+    adaptation_sign : float
+        Verification only: −1 flips every adaptive law (destabilising). Default +1.
+    """
+
+    inputs: str = "q_dq"
+    c_init: str = "b-4"
+    gamma_w: float = 1e5
+    w_init: str = "zeros"
+    seed: int = 0
+    leakage: float = 0.0
+    adaptation_sign: float = 1.0
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        check_choice("inputs", self.inputs, tuple(INPUT_MODES))
+        check_choice("c_init", self.c_init, CENTRE_RULES)
+        self._set("gamma_w", check_scalar("gamma_w", self.gamma_w, gt=0.0))
+        check_choice("w_init", self.w_init, W_INITS)
+        self._set("seed", check_seed(self.seed))
+        self._set("leakage", check_scalar("leakage", self.leakage, ge=0.0))
+        self._set("adaptation_sign", check_sign(self.adaptation_sign))
+
+    @property
+    def has_estimate(self) -> bool:
+        return True
+
+    @property
+    def n1(self) -> int:
+        """Input dimension."""
+        return input_dim(self.inputs, self.n_dof)

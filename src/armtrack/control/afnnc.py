@@ -51,11 +51,9 @@ from typing import ClassVar
 import numpy as np
 
 from armtrack.control import _kernels
-from armtrack.control._netutil import (CENTRE_RULES, INPUT_MODES, W_INITS, centre_rule,
-                                       check_seed, check_sign, initial_weights, input_dim,
-                                       network_input)
-from armtrack.control.base import (ControllerBase, check_choice, check_int, check_scalar,
-                                   lumped_reference, sat)
+from armtrack.control._netutil import (INPUT_MODES, LearningControllerBase, centre_rule,
+                                       initial_weights, network_input)
+from armtrack.control.base import check_int, check_scalar, lumped_reference, sat
 from armtrack.errors import InputError
 
 __all__ = ["AFNNC", "fnn_basis", "fnn_basis_jacobians"]
@@ -118,7 +116,7 @@ def fnn_basis_jacobians(x, c, kappa):
 
 
 @dataclass(frozen=True, eq=False)
-class AFNNC(ControllerBase):
+class AFNNC(LearningControllerBase):
     """Adaptive fuzzy neural network controller (see module docstring for the laws).
 
     Parameters
@@ -151,47 +149,24 @@ class AFNNC(ControllerBase):
 
     name: ClassVar[str] = "afnnc"
     n2: int = 7
-    inputs: str = "q_dq"
-    gamma_w: float = 1e5
     gamma_c: float = 50.0
     gamma_kappa: float = 50.0
-    c_init: str = "b-4"
     kappa_init: float = 1.0
-    w_init: str = "zeros"
-    seed: int = 0
     kappa_min: float = 0.05
-    leakage: float = 0.0
-    adaptation_sign: float = 1.0
 
     def __post_init__(self) -> None:
         super().__post_init__()
         self._set("n2", check_int("n2", self.n2, ge=1))
-        check_choice("inputs", self.inputs, tuple(INPUT_MODES))
-        self._set("gamma_w", check_scalar("gamma_w", self.gamma_w, gt=0.0))
         self._set("gamma_c", check_scalar("gamma_c", self.gamma_c, ge=0.0))
         self._set("gamma_kappa", check_scalar("gamma_kappa", self.gamma_kappa, ge=0.0))
-        check_choice("c_init", self.c_init, CENTRE_RULES)
         self._set("kappa_min", check_scalar("kappa_min", self.kappa_min, gt=0.0))
         k0 = check_scalar("kappa_init", self.kappa_init, gt=0.0)
         if k0 < self.kappa_min:
             raise InputError(f"kappa_init: must be >= kappa_min = {self.kappa_min:g}, "
                              f"got {self.kappa_init!r}")
         self._set("kappa_init", k0)
-        check_choice("w_init", self.w_init, W_INITS)
-        self._set("seed", check_seed(self.seed))
-        self._set("leakage", check_scalar("leakage", self.leakage, ge=0.0))
-        self._set("adaptation_sign", check_sign(self.adaptation_sign))
 
     # --- sizes and packing ------------------------------------------------------------
-
-    @property
-    def has_estimate(self) -> bool:
-        return True
-
-    @property
-    def n1(self) -> int:
-        """Input dimension."""
-        return input_dim(self.inputs, self.n_dof)
 
     @property
     def n_f(self) -> int:

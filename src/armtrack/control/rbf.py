@@ -24,17 +24,15 @@ from typing import Any, ClassVar
 import numpy as np
 
 from armtrack.control import _kernels
-from armtrack.control._netutil import (CENTRE_RULES, INPUT_MODES, W_INITS, centre_rule,
-                                       check_seed, check_sign, initial_weights, input_dim,
-                                       network_input)
-from armtrack.control.base import (ControllerBase, check_choice, check_int, check_scalar,
-                                   check_vector, lumped_reference, sat)
+from armtrack.control._netutil import (INPUT_MODES, LearningControllerBase, centre_rule,
+                                       initial_weights, network_input)
+from armtrack.control.base import check_int, check_vector, lumped_reference, sat
 
 __all__ = ["RBF"]
 
 
 @dataclass(frozen=True, eq=False)
-class RBF(ControllerBase):
+class RBF(LearningControllerBase):
     """Adaptive Gaussian RBF network controller with fixed centres and widths.
 
     Parameters
@@ -63,36 +61,13 @@ class RBF(ControllerBase):
 
     name: ClassVar[str] = "rbf"
     n_nodes: int = 7
-    inputs: str = "q_dq"
-    c_init: str = "b-4"
     width: Any = 1.0
-    gamma_w: float = 1e5
-    w_init: str = "zeros"
-    seed: int = 0
-    leakage: float = 0.0
-    adaptation_sign: float = 1.0
 
     def __post_init__(self) -> None:
         super().__post_init__()
         m = check_int("n_nodes", self.n_nodes, ge=1)
         self._set("n_nodes", m)
-        check_choice("inputs", self.inputs, tuple(INPUT_MODES))
-        check_choice("c_init", self.c_init, CENTRE_RULES)
         self._set("width", check_vector("width", self.width, m, gt=0.0))
-        self._set("gamma_w", check_scalar("gamma_w", self.gamma_w, gt=0.0))
-        check_choice("w_init", self.w_init, W_INITS)
-        self._set("seed", check_seed(self.seed))
-        self._set("leakage", check_scalar("leakage", self.leakage, ge=0.0))
-        self._set("adaptation_sign", check_sign(self.adaptation_sign))
-
-    @property
-    def has_estimate(self) -> bool:
-        return True
-
-    @property
-    def n1(self) -> int:
-        """Input dimension."""
-        return input_dim(self.inputs, self.n_dof)
 
     @property
     def n_state(self) -> int:

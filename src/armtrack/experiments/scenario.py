@@ -47,8 +47,8 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 from armtrack import control, robots
 from armtrack._checks import joint_vector
 from armtrack.errors import ArmtrackError, InputError
-from armtrack.planning import METHODS, Trajectory, plan
-from armtrack.sim.plant import EVENT_KINDS, Event, PlantSpec, planar2_plant
+from armtrack.planning import Trajectory, plan
+from armtrack.sim.plant import Event, PlantSpec, planar2_plant
 from armtrack.sim.simulator import SimOptions, simulate
 
 __all__ = ["Scenario", "ScenarioError", "load_scenario", "parse_scenario", "resolve", "SHARED_GAINS"]

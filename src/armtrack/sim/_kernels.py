@@ -81,7 +81,7 @@ def _loop_py(
     Mh = np.zeros((n, n)); Ch = np.zeros((n, n)); Gh = np.zeros(n)
     M = np.zeros((n, n)); C = np.zeros((n, n)); G = np.zeros(n)
     cmd = np.zeros(n); tau = np.zeros(n); fhat = np.zeros(n)
-    tau_eff = np.zeros(n); acc = np.zeros(n)
+    tau_eff = np.zeros(n)
     k1v = np.zeros(n); k2v = np.zeros(n); k3v = np.zeros(n); k4v = np.zeros(n)
     k2q = np.zeros(n); k3q = np.zeros(n); k4q = np.zeros(n)
     qs = np.zeros(n); vs_ = np.zeros(n)

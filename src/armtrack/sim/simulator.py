@@ -29,7 +29,7 @@ import numpy as np
 
 from armtrack._checks import joint_vector
 from armtrack.errors import InputError, SimulationError
-from armtrack.sim.plant import EVENT_KINDS, Event, PlantSpec, disturbance_torque, friction_torque
+from armtrack.sim.plant import Event, PlantSpec, disturbance_torque, friction_torque
 from armtrack.sim.result import SimResult
 
 __all__ = ["simulate", "SimOptions"]
