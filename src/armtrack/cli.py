@@ -225,9 +225,10 @@ class _Progress:
 
         self._time = time.perf_counter
         self.label, self.t0, self.delay, self.shown = label, self._time(), delay_s, False
+        self.finished = False
 
     def __call__(self, fraction: float) -> None:
-        if not self.shown and self._time() - self.t0 < self.delay:
+        if self.finished or (not self.shown and self._time() - self.t0 < self.delay):
             return
         self.shown = True
         width = 30
@@ -235,7 +236,7 @@ class _Progress:
         sys.stderr.write(f"\r{self.label:<12} [{'#' * done}{'.' * (width - done)}] {100 * fraction:5.1f}%")
         if fraction >= 1.0:
             sys.stderr.write("\n")
-            self.shown = False  # line ended
+            self.shown, self.finished = False, True  # line ended; later calls are ignored
         sys.stderr.flush()
 
     def end(self) -> None:
