@@ -4,7 +4,17 @@ from __future__ import annotations
 
 import numpy as np
 
-from armtrack.errors import InputError
+from armtrack.errors import InputError, InputTypeError
+
+
+def as_float_array(value, name: str, what: str = "numbers") -> np.ndarray:
+    """``value`` as a new float64 array, or :class:`InputTypeError` naming ``name``."""
+    if isinstance(value, (str, bytes)):
+        raise InputTypeError(f"{name}: expected {what}, got {type(value).__name__} {value!r}")
+    try:
+        return np.array(value, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise InputTypeError(f"{name}: expected {what}, got {type(value).__name__} ({exc})") from None
 
 
 def joint_vector(value, name: str, n: int) -> np.ndarray:

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.interpolate import BPoly, CubicHermiteSpline, make_interp_spline
 
-from armtrack._checks import joint_vector
+from armtrack._checks import as_float_array, joint_vector
 from armtrack.errors import InputError, InputTypeError
 from armtrack.planning.trajectory import Trajectory
 
@@ -61,23 +61,14 @@ def _as_times(times, m1: int) -> np.ndarray:
     return t
 
 
-def _numeric(value, name: str) -> np.ndarray:
-    if isinstance(value, (str, bytes)):
-        raise InputTypeError(f"{name}: expected numbers, got {type(value).__name__} {value!r}")
-    try:
-        return np.array(value, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise InputTypeError(f"{name}: expected numbers, got {type(value).__name__} ({exc})") from None
-
-
 def _as_vector(value, name: str, n: int) -> np.ndarray:
-    return np.zeros(n) if value is None else joint_vector(_numeric(value, name), name, n)
+    return np.zeros(n) if value is None else joint_vector(as_float_array(value, name), name, n)
 
 
 def _as_via(value, name: str, m1: int, n: int) -> np.ndarray | None:
     if value is None:
         return None
-    v = _numeric(value, name)
+    v = as_float_array(value, name)
     if v.shape != (m1, n):
         raise InputError(f"{name}: expected shape ({m1}, {n}) (one row per waypoint), got {v.shape}")
     bad = np.argwhere(~np.isfinite(v))

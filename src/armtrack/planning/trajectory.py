@@ -15,6 +15,7 @@ from typing import NamedTuple
 import numpy as np
 from scipy.interpolate import BPoly, BSpline, PPoly
 
+from armtrack._checks import as_float_array
 from armtrack.errors import InputError, InputTypeError, LimitError
 
 __all__ = ["Trajectory", "TrajectorySample", "TrajectoryMeasures"]
@@ -136,12 +137,7 @@ class Trajectory:
             raise InputTypeError(f"nu: expected an integer 0..3, got {nu!r}")
         if not 0 <= nu <= 3:
             raise InputError(f"nu: must be 0, 1, 2 or 3, got {nu}")
-        if isinstance(t, (str, bytes)):
-            raise InputTypeError(f"t: expected a time or an array of times [s], got {type(t).__name__} {t!r}")
-        try:
-            t_arr = np.asarray(t, dtype=float)
-        except (TypeError, ValueError) as exc:
-            raise InputTypeError(f"t: expected a time or an array of times [s], got {type(t).__name__} ({exc})") from None
+        t_arr = as_float_array(t, "t", "a time or an array of times [s]")
         if t_arr.ndim > 1:
             raise InputError(f"t: expected a scalar or 1-D array, got shape {t_arr.shape}")
         if not np.all(np.isfinite(t_arr)):
@@ -281,12 +277,7 @@ class Trajectory:
 
     def _limit_vector(self, value, name: str) -> np.ndarray:
         """One limit per joint, ``>= 0``; ``inf`` means no limit, NaN is an error."""
-        if isinstance(value, (str, bytes)):
-            raise InputTypeError(f"{name}: expected numbers, got {type(value).__name__} {value!r}")
-        try:
-            lim = np.array(value, dtype=float)
-        except (TypeError, ValueError) as exc:
-            raise InputTypeError(f"{name}: expected numbers, got {type(value).__name__} ({exc})") from None
+        lim = as_float_array(value, name)
         if lim.shape != (self.n_dof,):
             raise InputError(f"{name}: expected shape ({self.n_dof},), got {lim.shape}")
         bad = np.flatnonzero(np.isnan(lim) | (lim < 0))

@@ -16,7 +16,7 @@ import math
 import numpy as np
 import pinocchio as pin
 
-from .model import Robot
+from .model import Robot, robot_from_model
 
 __all__ = ["planar2", "ur5", "puma560", "dh_transform", "BUILTINS"]
 
@@ -72,24 +72,6 @@ def _build_dh_model(name, d, a, alpha, masses, coms, inertias, lower, upper, vel
     return model, placement  # placement = A_n = tool frame in last joint frame
 
 
-def _robot_from_model(name, model, tool, source, payload=0.0):
-    return Robot(
-        name=name,
-        base_model=model,
-        joint_names=tuple(model.names[1:]),
-        position_lower=np.array(model.lowerPositionLimit),
-        position_upper=np.array(model.upperPositionLimit),
-        velocity_limit=np.array(model.upperVelocityLimit),
-        effort_limit=np.array(model.upperEffortLimit),
-        source=source,
-        payload_mass_kg=payload,
-        payload_joint_id=model.njoints - 1,
-        payload_point=np.array(tool.translation),
-        tool_placement=tool,
-        gravity_vector=np.array(model.gravity.linear),
-    )
-
-
 # --------------------------------------------------------------------- planar2
 PLANAR2_SOURCE = "SPEC §1 planar2 (armtrack): l=(1.0, 0.8) m, m=(4.0, 3.0) kg, lc=(0.5, 0.4) m, I=m l²/12, tip payload 2.0 kg"
 
@@ -139,7 +121,7 @@ def planar2() -> Robot:
     model.appendBodyToJoint(j2, pin.Inertia(m2, np.array([0.0, lc2, 0.0]), np.diag([I2, 0.0, I2])), pin.SE3.Identity())
     _add_frames(model, j2, "link2")
     tool = pin.SE3(np.eye(3), np.array([0.0, l2, 0.0]))
-    return _robot_from_model("planar2", model, tool, PLANAR2_SOURCE, payload=2.0)
+    return robot_from_model("planar2", model, tool, PLANAR2_SOURCE, payload_mass_kg=2.0)
 
 
 # ------------------------------------------------------------------------- UR5
@@ -221,7 +203,7 @@ def ur5() -> Robot:
         lower=[-two_pi] * 6, upper=[two_pi] * 6, vel=[math.pi] * 6,
         eff=[150.0, 150.0, 150.0, 28.0, 28.0, 28.0],
     )
-    return _robot_from_model("ur5", model, tool, UR5_SOURCE)
+    return robot_from_model("ur5", model, tool, UR5_SOURCE)
 
 
 # --------------------------------------------------------------------- PUMA560
@@ -308,7 +290,7 @@ def puma560() -> Robot:
         lower=[lo * _DEG for lo, _ in PUMA_QLIM], upper=[hi * _DEG for _, hi in PUMA_QLIM],
         vel=PUMA_VELOCITY, eff=PUMA_EFFORT,
     )
-    return _robot_from_model("puma560", model, tool, PUMA560_SOURCE)
+    return robot_from_model("puma560", model, tool, PUMA560_SOURCE)
 
 
 BUILTINS = {"planar2": (planar2, PLANAR2_SOURCE), "puma560": (puma560, PUMA560_SOURCE), "ur5": (ur5, UR5_SOURCE)}

@@ -300,3 +300,23 @@ def as_array_inf(x, name: str, n: int) -> np.ndarray:
         j = int(np.flatnonzero(np.isnan(a))[0])
         raise InputError(f"{name}[{j}]: expected a number, got nan")
     return a
+
+
+def robot_from_model(name: str, model: pin.Model, tool: pin.SE3, source: str, payload_mass_kg: float = 0.0) -> Robot:
+    """A :class:`Robot` whose limits, joint names and gravity are read from ``model``,
+    the payload and tool on its last joint at placement ``tool``."""
+    return Robot(
+        name=name,
+        base_model=model,
+        joint_names=tuple(model.names[1:]),
+        position_lower=np.array(model.lowerPositionLimit),
+        position_upper=np.array(model.upperPositionLimit),
+        velocity_limit=np.array(model.upperVelocityLimit),
+        effort_limit=np.array(model.upperEffortLimit),
+        source=source,
+        payload_mass_kg=payload_mass_kg,
+        payload_joint_id=model.njoints - 1,
+        payload_point=np.array(tool.translation),
+        tool_placement=tool,
+        gravity_vector=np.array(model.gravity.linear),
+    )

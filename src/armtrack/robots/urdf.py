@@ -13,7 +13,7 @@ import pinocchio as pin
 
 from armtrack.errors import InputError, InputTypeError
 
-from .model import Robot
+from .model import Robot, robot_from_model
 
 __all__ = ["from_urdf"]
 
@@ -100,18 +100,4 @@ def from_urdf(path, *, name: str | None = None, payload_mass_kg: float = 0.0) ->
     tool_fid = max(i for i, f in enumerate(model.frames) if f.parentJoint == last)
     tool = pin.SE3(model.frames[tool_fid].placement)
     model.gravity = pin.Motion(np.array([0.0, 0.0, -9.81]), np.zeros(3))
-    return Robot(
-        name=name or model.name or p.stem,
-        base_model=model,
-        joint_names=tuple(model.names[1:]),
-        position_lower=np.array(model.lowerPositionLimit),
-        position_upper=np.array(model.upperPositionLimit),
-        velocity_limit=np.array(model.upperVelocityLimit),
-        effort_limit=np.array(model.upperEffortLimit),
-        source=f"URDF {p}",
-        payload_mass_kg=payload_mass_kg,
-        payload_joint_id=last,
-        payload_point=np.array(tool.translation),
-        tool_placement=tool,
-        gravity_vector=np.array(model.gravity.linear),
-    )
+    return robot_from_model(name or model.name or p.stem, model, tool, f"URDF {p}", payload_mass_kg)
