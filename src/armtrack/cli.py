@@ -507,8 +507,9 @@ def cmd_simulate(args) -> int:
 def _default_controllers() -> list[str]:
     """Every registered controller, the paper's four first (docs/method.md §5)."""
     from armtrack import control
+    from armtrack._catalog import PAPER_CONTROLLERS
 
-    first = [c for c in ("afnnc", "rbf", "ntsm", "smc") if c in control.names()]
+    first = [c for c in PAPER_CONTROLLERS if c in control.names()]
     return first + [c for c in control.names() if c not in first]
 
 
@@ -533,7 +534,7 @@ def cmd_compare(args) -> int:
     from armtrack.scenario import load_scenario
 
     sc = load_scenario(args.scenario)
-    names = _parse_controllers(args.controllers)
+    names = _parse_controllers(",".join(_default_controllers()) if args.controllers is None else args.controllers)
     check_memory(_run_memory_bytes(sc, len(names)),
                  f"compare: {len(names)} runs of {sc.options.duration_s:g} s at {sc.options.control_dt_s:g} s steps")
     label = sc.name or Path(args.scenario).stem
@@ -844,12 +845,12 @@ def cmd_reproduce(args) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    # Names come from the light tables of armtrack._catalog: building the parser imports
+    # neither Pinocchio, scipy, numba nor matplotlib (start-up time); commands import those.
     from armtrack import __version__
+    from armtrack._catalog import CONTROLLERS, PAPER_CONTROLLERS, PLANNERS, ROBOTS
 
-    from armtrack import control, robots
-    from armtrack.planning import METHODS
-
-    robot_help = f"built-in robot name ({', '.join(robots.names())}) or URDF path"
+    robot_help = f"built-in robot name ({', '.join(ROBOTS)}) or URDF path"
     force_help = "write into an existing --out folder that does not hold armtrack output"
     p = _Parser(prog="armtrack", description="Plan, simulate and track manipulator trajectories.")
     p.add_argument("--version", action="version", version=f"armtrack {__version__}")
@@ -864,7 +865,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--robot", required=True, help=robot_help)
     _add_urdf_options(s)
     s.add_argument("--waypoints", required=True, help="CSV: one waypoint per row (joint angles [rad], or x,y,z [m] with --cartesian)")
-    s.add_argument("--method", default="bspline5", help=f"planner, one of: {', '.join(METHODS)}")
+    s.add_argument("--method", default="bspline5", help=f"planner, one of: {', '.join(PLANNERS)}")
     s.add_argument("--times", help="comma-separated waypoint times [s]; default: from --max-velocity")
     s.add_argument("--max-velocity", help="comma-separated max joint speeds [rad/s] (one for all joints, or one per joint): "
                    "waypoint times are chosen so that the planned peak |dq| of every joint is within them")
@@ -901,15 +902,17 @@ def build_parser() -> argparse.ArgumentParser:
     s = sub.add_parser("simulate", help="run one scenario file (TOML)")
     s.add_argument("scenario", help="scenario TOML file (see examples/)")
     s.add_argument("--controller", metavar="NAME",
-                   help=f"run this controller instead of the scenario's; one of: {', '.join(control.names())}")
+                   help=f"run this controller instead of the scenario's; one of: {', '.join(CONTROLLERS)}")
     s.add_argument("--out", required=True, help="output folder: scenario.toml, timeseries.csv, metrics.json, tracking.png")
     s.add_argument("--force", action="store_true", help=force_help)
     s.set_defaults(func=cmd_simulate)
 
     s = sub.add_parser("compare", help="run one scenario once per controller, shared gains")
     s.add_argument("scenario", help="scenario TOML file")
-    s.add_argument("--controllers", default=",".join(_default_controllers()),
-                   help=f"comma-separated controller names, from: {', '.join(control.names())}")
+    # default None: every registered controller, read from the registry when compare runs
+    paper_first = [*PAPER_CONTROLLERS, *(c for c in CONTROLLERS if c not in PAPER_CONTROLLERS)]
+    s.add_argument("--controllers", help=f"comma-separated controller names, from: {', '.join(CONTROLLERS)} "
+                   f"(default: {','.join(paper_first)}: every controller, the paper's four first)")
     s.add_argument("--out", required=True, help="output folder: comparison.csv, comparison.json, comparison.png")
     s.add_argument("--timeseries", action="store_true", help="also write DIR/<controller>/timeseries.csv for every run")
     s.add_argument("--force", action="store_true", help=force_help)
