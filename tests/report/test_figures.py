@@ -26,10 +26,6 @@ def captured(monkeypatch):
 
     monkeypatch.setattr(F, "_save", keep)
     yield figs
-    import matplotlib.pyplot as plt
-
-    for f in figs:
-        plt.close(f)
     assert real is not None
 
 
@@ -89,6 +85,45 @@ def test_tracking_figure_log_error_per_joint_events_and_title(planar2_run, captu
     texts = [t.get_text().strip() for ax in axes for t in ax.texts]
     assert "payload 2→3 kg" in texts and "step d (0, 0)→(3, -2) N·m" in texts
     assert fig._suptitle.get_text().startswith("my scenario: ctc")
+
+
+def _assert_laid_out(fig):
+    """Nothing clipped, nothing overlapping: every panel (with its tick labels, axis labels
+    and titles) inside the figure, no two panels' extents, the title or a legend overlap."""
+    r = fig.canvas.get_renderer()
+    boxes = [ax.get_tightbbox(r) for ax in fig.axes if ax.get_visible()]
+    for b in boxes:
+        assert fig.bbox.x0 <= b.x0 and b.x1 <= fig.bbox.x1 and fig.bbox.y0 <= b.y0 and b.y1 <= fig.bbox.y1
+    above = [fig._suptitle.get_window_extent(r)] + [lg.get_window_extent(r) for lg in fig.legends]
+    for i, b in enumerate(boxes):
+        assert not any(b.overlaps(c) for c in boxes[i + 1:] + above)
+
+
+def test_log_axes_label_powers_of_ten_in_plain_text(planar2_run, captured, tmp_path):
+    fmt = F._PowerOfTen()
+    assert [fmt._num_to_string(x, 1e-9, 1.0) for x in (1e-5, 1.0, 100.0, 2e-5, 3e7)] == \
+        ["10⁻⁵", "10⁰", "10²", "2×10⁻⁵", "3×10⁷"]
+    F.plot_tracking(planar2_run, tmp_path / "t.png", scenario="my scenario")
+    fig = captured[-1]
+    fig.canvas.draw()
+    labels = [t.get_text() for ax in fig.axes[0::2] for t in ax.get_yticklabels() if t.get_text()]
+    assert labels and all(t.startswith(("10", "2×", "5×")) and "$" not in t for t in labels)
+    assert not any("$" in t.get_text() for ax in fig.axes for t in ax.texts + ax.get_yticklabels() + ax.get_xticklabels())
+
+
+def test_figures_are_laid_out_without_clipping_or_overlap(planar2_run, captured, tmp_path):
+    F.plot_tracking(planar2_run, tmp_path / "t.png", scenario="a long scenario name for a title")
+    _assert_laid_out(captured[-1])
+    r = robots.load("puma560")
+    q_a = np.array([0.0, -0.6, 0.4, 0.0, 0.3, 0.0])
+    ref = plan([0.0, 1.0], np.stack([q_a, q_a + 0.2]), "quintic")
+    run = simulate(r, ref, control.make("pd", 6), options=SimOptions(duration_s=0.05))
+    for plot in (F.plot_tracking, F.plot_comparison):
+        arg = run if plot is F.plot_tracking else {"pd": run, "pd again": run}
+        plot(arg, tmp_path / "p.png", scenario="puma")
+        _assert_laid_out(captured[-1])
+    F.plot_comparison({"ctc": planar2_run, "ctc again": planar2_run}, tmp_path / "c.png", scenario="planar2")
+    _assert_laid_out(captured[-1])
 
 
 def test_comparison_figure_six_joints_in_a_grid_log_axes_no_symlog(captured, tmp_path):

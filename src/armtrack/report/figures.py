@@ -13,12 +13,11 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")  # no screen needed; deterministic raster output
-import matplotlib.pyplot as plt  # noqa: E402
-import matplotlib.transforms as mtransforms  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.ticker as mticker
+import matplotlib.transforms as mtransforms
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
 
 __all__ = [
     "plot_trajectory",
@@ -38,11 +37,50 @@ MAX_POINTS = 4000
 E_FLOOR_RAD = 1e-12
 
 
+def _figure(**kwargs) -> Figure:
+    """A figure on the Agg canvas, outside pyplot: nothing needs a screen, the output is a
+    deterministic raster, and pyplot's import and figure registry are skipped (start-up time)."""
+    fig = Figure(**kwargs)
+    FigureCanvasAgg(fig)
+    return fig
+
+
 def _save(fig, path) -> Path:
     path = Path(path)
     fig.savefig(path, **_SAVE)
-    plt.close(fig)
     return path
+
+
+_SUPERSCRIPT = str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹")
+
+
+class _PowerOfTen(mticker.LogFormatter):
+    """Log-axis tick labels in plain text, ``10⁻⁵`` and ``2×10⁻⁵``: the same labels as
+    matplotlib's default, without its mathtext, whose parsing took ~0.3 s per figure."""
+
+    def _num_to_string(self, x, vmin, vmax):
+        fx = math.log10(x)
+        exponent = math.floor(fx + 1e-10)
+        coeff = round(10 ** (fx - exponent))
+        power = "10" + str(exponent).translate(_SUPERSCRIPT)
+        return power if coeff == 1 else f"{coeff}×{power}"
+
+
+def _log_y(ax) -> None:
+    """A log y axis labelled by :class:`_PowerOfTen`."""
+    ax.set_yscale("log")
+    ax.yaxis.set_major_formatter(_PowerOfTen())
+    ax.yaxis.set_minor_formatter(_PowerOfTen(labelOnlyBase=False))
+
+
+def _fixed_margins(fig, *, left, right, bottom, top, wspace=0.0, hspace=0.0, rows=1, cols=1) -> None:
+    """Place a grid of axes by margins and gaps given in inches: the layout of a figure of
+    known contents, instead of measuring every text as ``tight_layout`` does (~0.7 s)."""
+    w, h = fig.get_size_inches()
+    ax_w = (w - left - right - (cols - 1) * wspace) / cols
+    ax_h = (h - bottom - top - (rows - 1) * hspace) / rows
+    fig.subplots_adjust(left=left / w, right=1 - right / w, bottom=bottom / h, top=1 - top / h,
+                        wspace=wspace / ax_w, hspace=hspace / ax_h)
 
 
 # ------------------------------------------------------------------------------ helpers
@@ -147,7 +185,8 @@ def _grid(n: int):
 def plot_trajectory(traj, path, *, n_points: int = 1000) -> Path:
     """Position, velocity, acceleration and jerk of every joint (one panel per order)."""
     t = np.linspace(traj.t0, traj.tf, n_points)
-    fig, axes = plt.subplots(4, 1, figsize=(8, 9), sharex=True)
+    fig = _figure(figsize=(8, 9))
+    axes = fig.subplots(4, 1, sharex=True)
     labels = ("position [rad]", "velocity [rad/s]", "acceleration [rad/s²]", "jerk [rad/s³]")
     for nu, (ax, lab) in enumerate(zip(axes, labels)):
         y = traj(t, nu)
@@ -166,7 +205,8 @@ def plot_trajectory(traj, path, *, n_points: int = 1000) -> Path:
 def plot_rectangle_joint1(result, path) -> Path:
     """Paper Fig. 4: joint-1 position, velocity and acceleration over [2, 3] s of each
     plan, with the ideal (IK of the path, and its velocity J⁺ṗ) where it is known."""
-    fig, axes = plt.subplots(3, 1, figsize=(7.5, 8.5), sharex=True)
+    fig = _figure(figsize=(7.5, 8.5))
+    axes = fig.subplots(3, 1, sharex=True)
     for m, r in result.methods.items():
         for ax, y in zip(axes, (r.joint1_q, r.joint1_dq, r.joint1_ddq)):
             ax.plot(r.joint1_t, y, lw=1.4, label=_METHOD_LABEL.get(m, m))
@@ -189,7 +229,8 @@ def plot_rectangle_joint1(result, path) -> Path:
 def plot_rectangle_cartesian_error(result, path) -> Path:
     """Paper Fig. 5: Cartesian error |FK(q(t)) − p_ideal(t)| of each plan [cm], on a dense
     grid, with the paper's 200 evaluation samples marked and the corner instants."""
-    fig, ax = plt.subplots(figsize=(8, 4.5))
+    fig = _figure(figsize=(8, 4.5))
+    ax = fig.subplots()
     dense = result.dense_times is not None
     for i, (m, r) in enumerate(result.methods.items()):
         color = f"C{i}"
@@ -227,28 +268,31 @@ def plot_tracking(result, path, *, scenario: str = "") -> Path:
     scenario : the scenario's name, for the title
     """
     n = result.n_dof
-    fig, axes = plt.subplots(n, 2, figsize=(11, 1.75 * n + 1.3), sharex=True, squeeze=False)
+    fig = _figure(figsize=(11, 1.75 * n + 1.3))
+    axes = fig.subplots(n, 2, sharex=True, squeeze=False)
     te, ae = envelope_max(result.t, _abs_e(result))
     tt, tau = envelope_min_max(result.t, result.tau)
     for j in range(n):
         name = result.joint_names[j] if len(result.joint_names) == n else f"joint {j + 1}"
-        axes[j, 0].semilogy(te, ae[:, j], lw=0.9, color="C0")
+        _log_y(axes[j, 0])
+        axes[j, 0].plot(te, ae[:, j], lw=0.9, color="C0")
         axes[j, 0].set_ylabel(f"|e{j + 1}| [rad]")
         axes[j, 1].plot(tt, tau[:, j], lw=0.8, color="C1")
         axes[j, 1].set_ylabel(f"τ{j + 1} [N·m]")
-        axes[j, 0].set_title(name, fontsize=8, loc="left", color="0.3")
+        axes[j, 0].set_title(name, fontsize=8, loc="left", color="0.3", y=1.0)
         for ax in axes[j]:
             ax.grid(alpha=0.3)
     _mark_events(axes, result)
-    axes[0, 0].set_title("tracking error |e| = |q − q_d|", fontsize=10)
-    axes[0, 1].set_title("applied torque τ", fontsize=10)
-    axes[0, 0].set_title(axes[0, 0].get_title(loc="left"), fontsize=8, loc="left", color="0.3")
+    axes[0, 0].set_title("tracking error |e| = |q − q_d|", fontsize=10, y=1.0)
+    axes[0, 1].set_title("applied torque τ", fontsize=10, y=1.0)
     for ax in axes[-1]:
         ax.set_xlabel("time [s]")
     head = f"{scenario}: " if scenario else ""
     stopped = "" if result.completed else ", stopped early"
-    fig.suptitle(f"{head}{result.controller} on {n} joints{_status_note(result)}{stopped}", fontsize=11)
-    fig.tight_layout()
+    fig.suptitle(f"{head}{result.controller} on {n} joints{_status_note(result)}{stopped}", fontsize=11,
+                 y=1 - 0.1 / fig.get_figheight())
+    # margins [in]: tick labels and y label at the left of each column, titles above
+    _fixed_margins(fig, left=0.85, right=0.2, bottom=0.55, top=0.65, wspace=0.95, hspace=0.35, rows=n, cols=2)
     return _save(fig, path)
 
 
@@ -264,18 +308,20 @@ def plot_comparison(results: dict, path, *, scenario: str = "") -> Path:
     first = max(results.values(), key=lambda r: len(r.events))  # a diverged run saw fewer events
     n = first.n_dof
     rows, cols = _grid(n)
-    fig, axes = plt.subplots(rows, cols, figsize=(8 if cols == 1 else 12, 2.5 * rows + 1.4), sharex=True,
-                             squeeze=False)
+    fig = _figure(figsize=(8 if cols == 1 else 12, 2.5 * rows + 1.4))
+    axes = fig.subplots(rows, cols, sharex=True, squeeze=False)
+    for ax in axes.flat[:n]:
+        _log_y(ax)
     for i, (name, r) in enumerate(results.items()):
         te, ae = envelope_max(r.t, _abs_e(r))
         label = name + _status_note(r)
         for j in range(n):
-            axes.flat[j].semilogy(te, ae[:, j], lw=0.9, color=f"C{i}", label=label)
+            axes.flat[j].plot(te, ae[:, j], lw=0.9, color=f"C{i}", label=label)
     for j in range(n):
         ax = axes.flat[j]
         ax.set_ylabel(f"|e{j + 1}| [rad]")
         ax.grid(alpha=0.3)
-        ax.set_title(f"joint {j + 1}", fontsize=9, loc="left")
+        ax.set_title(f"joint {j + 1}", fontsize=9, loc="left", y=1.0)
     for ax in axes.flat[n:]:
         ax.set_visible(False)
     _mark_events([list(axes.flat[: cols])] + [list(axes.flat[k * cols:(k + 1) * cols]) for k in range(1, rows)], first)
@@ -286,5 +332,6 @@ def plot_comparison(results: dict, path, *, scenario: str = "") -> Path:
                bbox_to_anchor=(0.5, 1 - 0.3 / fig.get_figheight()))
     head = f"{scenario}: " if scenario else ""
     fig.suptitle(f"{head}tracking error |q − q_d| per controller", fontsize=11, y=1 - 0.1 / fig.get_figheight())
-    fig.tight_layout(rect=(0, 0, 1, 1 - 0.55 / fig.get_figheight()))
+    # margins [in]: the title and the legend above the panels, tick labels and y label left
+    _fixed_margins(fig, left=0.85, right=0.2, bottom=0.55, top=0.85, wspace=0.95, hspace=0.35, rows=rows, cols=cols)
     return _save(fig, path)
