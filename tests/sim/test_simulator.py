@@ -205,6 +205,29 @@ def test_result_csv_columns_and_npz_round_trip(planar2, paper_reference, tmp_pat
         np.testing.assert_array_equal(getattr(back, name), getattr(res, name))
 
 
+def test_csv_bytes_are_those_of_a_value_by_value_writer(planar2, paper_reference, tmp_path):
+    """The block writer gives the bytes of the plain definition: every value "%.17g", NaN
+    an empty field; across block boundaries, with inf, -inf and -0.0 among the values."""
+    import dataclasses
+
+    res = simulate(planar2, paper_reference, control.make("ctc", 2), options=SimOptions(duration_s=0.01))
+    q, tau, f_true = res.q.copy(), res.tau.copy(), res.f_true.copy()
+    q[2, 0], tau[3, 1], f_true[4, 0], q[5, 1] = np.inf, -0.0, -np.inf, 1e-300
+    res = dataclasses.replace(res, q=q, tau=tau, f_true=f_true)
+    assert np.isnan(res.f_hat).all() and len(res.t) == 11
+    lines = [",".join(res.csv_header())]
+    for k in range(len(res.t)):
+        cols = [res.t[k]] + [x for j in range(2) for x in (res.q[k, j], res.dq[k, j], res.q_ref[k, j], res.dq_ref[k, j],
+                                                           res.q[k, j] - res.q_ref[k, j], res.tau[k, j],
+                                                           res.f_true[k, j], res.f_hat[k, j])]
+        lines.append(",".join("" if np.isnan(x) else "%.17g" % float(x) for x in cols))
+    expect = "\n".join(lines) + "\n"
+    for block_rows in (4, 11, 4096):
+        res.to_csv(tmp_path / "b.csv", block_rows=block_rows)
+        assert (tmp_path / "b.csv").read_bytes() == expect.encode()
+    assert ",inf," in expect and ",-inf," in expect and ",-0," in expect and "1e-300" in expect
+
+
 def test_same_inputs_same_bytes(planar2, paper_reference):
     ctrl = control.make("afnnc", 2, w_init="random", seed=3)
     kw = dict(plant=default_plant("planar2", 2), options=SimOptions(duration_s=0.2))
