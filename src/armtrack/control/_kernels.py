@@ -24,11 +24,16 @@ from numba import njit
 
 __all__: list[str] = []
 
+# Helpers are called only from compiled kernels: no Python/C wrappers, and ordinary calls
+# that LLVM inlines rather than numba's IR inlining (which re-types the helper at every
+# call site; see armtrack/robots/_kernels.py).
+_HELPER = dict(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
+
 
 # ----------------------------------------------------------------------------- helpers
 
 
-@njit(cache=True, inline="always")
+@njit(**_HELPER)
 def _sat(x):
     if x > 1.0:
         return 1.0
@@ -37,7 +42,7 @@ def _sat(x):
     return x
 
 
-@njit(cache=True, inline="always")
+@njit(**_HELPER)
 def _smooth_sig(x, a, w):
     # sig(x)^a outside |x| < w, w^(a-1) x inside; power only of |x| >= 0
     ax = abs(x)
@@ -48,7 +53,7 @@ def _smooth_sig(x, a, w):
     return math.copysign(mag, x)
 
 
-@njit(cache=True, inline="always")
+@njit(**_HELPER)
 def _input(mode, a, n, p, q, dq, qd, dqd):
     """Component ``a`` of the network input: 0 = [q; dq], 1 = [e; de], 2 = s."""
     if mode == 0:
@@ -63,13 +68,13 @@ def _input(mode, a, n, p, q, dq, qd, dqd):
     return (dq[a] - dqd[a]) + p[a] * (q[a] - qd[a])
 
 
-@njit(cache=True, inline="always")
+@njit(**_HELPER)
 def _fill_nan(x):
     for i in range(x.shape[0]):
         x[i] = np.nan
 
 
-@njit(cache=True, inline="always")
+@njit(**_HELPER)
 def _clip(n, p, tau_out):
     """Clip τ at the actuator limit ``p[4n:5n]`` (see base.py)."""
     for i in range(n):
@@ -80,7 +85,7 @@ def _clip(n, p, tau_out):
             tau_out[i] = -lim
 
 
-@njit(cache=True, inline="always")
+@njit(**_HELPER)
 def _s_adapt(i, n, p, q, dq, qd, dqd, tau_out):
     """s_i for the adaptive laws: 0 while joint i's torque is clipped (anti-windup)."""
     if abs(tau_out[i]) < p[4 * n + i]:
@@ -88,7 +93,7 @@ def _s_adapt(i, n, p, q, dq, qd, dqd, tau_out):
     return 0.0
 
 
-@njit(cache=True)
+@njit(**_HELPER)
 def _model_tau(n, p, q, dq, qd, dqd, ddqd, Mh, Ch, Gh, tau_out):
     """tau_out = M̂ ddq_r + Ĉ dq_r + Ĝ."""
     for i in range(n):

@@ -114,7 +114,7 @@ LAYOUT = ParamLayout(
 _I = LAYOUT.index
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)  # see control/_kernels.py _HELPER
 def _rbf_h(j, n, n1, mode, p, oc, ow, q, dq, qd, dqd):
     d2 = 0.0
     base = oc + j * n1

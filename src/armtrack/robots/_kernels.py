@@ -222,32 +222,41 @@ def chain_from_model(model, payload_joint_id: int, payload_point, gravity=None) 
 # holds a dozen) were most of the cost of a small chain's call (planar2 forward dynamics
 # 1.3 -> 0.55 us in benchmarks/bench_kernels.py).
 _KERNEL = dict(cache=True, fastmath=False, _nrt=False)
+# Internal kernels and helpers, called only from compiled code: no Python or C wrapper is
+# generated for them (numba builds both for every function by default; for arguments
+# like the Chain tuple they are a good part of the compile time). The small helpers are
+# ordinary calls, not numba-inlined: numba's IR inlining re-types a copy of the helper at
+# every call site, which made compiling the kernels several times slower, while LLVM
+# inlines the calls anyway when it optimises the linked module (no runtime cost).
+_INTERNAL = dict(_KERNEL, no_cpython_wrapper=True, no_cfunc_wrapper=True)
 
 
 # --------------------------------------------------------------------------
-# Workspace layout: one row per link, columns below (all world frame).
-_R = 0  # 9: world rotation of joint frame (row-major)
-_P = 9  # 3: world position of joint origin
-_SU = 12  # 3: motion subspace S, linear part (at world origin)
-_SW = 15  # 3: S angular part (= world axis)
-_MS = 18  # 1: link mass (+ payload)
-_H = 19  # 3: first moment m*c (world)
-_IO = 22  # 9: rotational inertia about the world origin
-_VU = 31  # 3: spatial velocity, linear
-_VW = 34  # 3: spatial velocity, angular
-_DSU = 37  # 3: dS/dt = v x S, linear
-_DSW = 40  # 3: dS/dt angular
-_FL = 43  # 3: force (accumulated), linear
-_FA = 46  # 3: force angular
-_CM = 49  # 1: composite mass
-_CH = 50  # 3: composite first moment
-_CI = 53  # 9: composite rotational inertia about origin
-_BL = 62  # 3: composite B, lin-ang block is -[BL]x
-_BA = 65  # 9: composite B, ang-ang block
-_DFU = 74  # 3: dF/dv column, linear
-_DFW = 77  # 3: dF/dv column, angular
-_TMP = 80  # 9: scratch
-WORK_BASE = 89  # then n columns: Cholesky factor / mass matrix scratch
+# Workspace layout: one row per link, columns below (all world frame). The offsets are
+# numpy int64 scalars, not Python ints: numba types a global Python int as a literal, and
+# a helper called with ten different literal offsets compiles ten times.
+_R = np.int64(0)  # 9: world rotation of joint frame (row-major)
+_P = np.int64(9)  # 3: world position of joint origin
+_SU = np.int64(12)  # 3: motion subspace S, linear part (at world origin)
+_SW = np.int64(15)  # 3: S angular part (= world axis)
+_MS = np.int64(18)  # 1: link mass (+ payload)
+_H = np.int64(19)  # 3: first moment m*c (world)
+_IO = np.int64(22)  # 9: rotational inertia about the world origin
+_VU = np.int64(31)  # 3: spatial velocity, linear
+_VW = np.int64(34)  # 3: spatial velocity, angular
+_DSU = np.int64(37)  # 3: dS/dt = v x S, linear
+_DSW = np.int64(40)  # 3: dS/dt angular
+_FL = np.int64(43)  # 3: force (accumulated), linear
+_FA = np.int64(46)  # 3: force angular
+_CM = np.int64(49)  # 1: composite mass
+_CH = np.int64(50)  # 3: composite first moment
+_CI = np.int64(53)  # 9: composite rotational inertia about origin
+_BL = np.int64(62)  # 3: composite B, lin-ang block is -[BL]x
+_BA = np.int64(65)  # 9: composite B, ang-ang block
+_DFU = np.int64(74)  # 3: dF/dv column, linear
+_DFW = np.int64(77)  # 3: dF/dv column, angular
+_TMP = np.int64(80)  # 9: scratch
+WORK_BASE = np.int64(89)  # then n columns: Cholesky factor / mass matrix scratch
 
 
 def make_workspace(chain: Chain) -> np.ndarray:
@@ -256,13 +265,13 @@ def make_workspace(chain: Chain) -> np.ndarray:
     return np.zeros((n, WORK_BASE + n))
 
 
-@njit(cache=True, fastmath=False, inline="always")
+@njit(**_INTERNAL)
 def _vec3(w, o):
     """The 3-vector stored in ``w[o:o+3]``, as a tuple."""
     return w[o + 0], w[o + 1], w[o + 2]
 
 
-@njit(cache=True, fastmath=False, inline="always")
+@njit(**_INTERNAL)
 def _set3(w, o, x, y, z):
     """Store the 3-vector (x, y, z) into ``w[o:o+3]``."""
     w[o + 0] = x
@@ -270,13 +279,13 @@ def _set3(w, o, x, y, z):
     w[o + 2] = z
 
 
-@njit(cache=True, fastmath=False, inline="always")
+@njit(**_INTERNAL)
 def _cross(ax, ay, az, bx, by, bz):
     """Cross product a x b of two 3-vectors."""
     return ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
 
 
-@njit(cache=True, fastmath=False, inline="always")
+@njit(**_INTERNAL)
 def _mat3_vec(w, o, x, y, z):
     """Matrix-vector product A x for the 3x3 matrix A stored row-major in ``w[o:o+9]``."""
     return (
@@ -286,7 +295,7 @@ def _mat3_vec(w, o, x, y, z):
     )
 
 
-@njit(cache=True, fastmath=False, inline="always")
+@njit(**_INTERNAL)
 def _inertia_times(m, hx, hy, hz, w, o, ux, uy, uz, vx, vy, vz):
     """Spatial inertia times motion: I (u, v) = (m u - h x v, I_O v + h x u), h = m c, I_O in ``w[o:o+9]``."""
     c1, c2, c3 = _cross(hx, hy, hz, vx, vy, vz)
@@ -295,7 +304,7 @@ def _inertia_times(m, hx, hy, hz, w, o, ux, uy, uz, vx, vy, vz):
     return m * ux - c1, m * uy - c2, m * uz - c3, a1 + d1, a2 + d2, a3 + d3
 
 
-@njit(cache=True, fastmath=False, inline="always")
+@njit(**_INTERNAL)
 def _motion_dot_force(w, ou, ow, fl0, fl1, fl2, fa0, fa1, fa2):
     """Power pairing s . f of the motion s = (w[ou:ou+3], w[ow:ow+3]) with the force f = (fl, fa)."""
     return (
@@ -308,7 +317,7 @@ def _motion_dot_force(w, ou, ow, fl0, fl1, fl2, fa0, fa1, fa2):
     )
 
 
-@njit(cache=True, fastmath=False, inline="always")
+@njit(**_INTERNAL)
 def _place_point(w, px, py, pz, x, y, z):
     """Rigid placement p + R r of the joint-frame point r, with R row-major in ``w[_R:_R+9]``."""
     return (
@@ -318,7 +327,7 @@ def _place_point(w, px, py, pz, x, y, z):
     )
 
 
-@njit(cache=True, fastmath=False, inline="always")
+@njit(**_INTERNAL)
 def _add_point_inertia(w, m, x, y, z):
     """Parallel axis: add m (|r|^2 E - r r^T) to the upper triangle of I_O in ``w[_IO:_IO+9]``."""
     rr = x * x + y * y + z * z
@@ -330,7 +339,7 @@ def _add_point_inertia(w, m, x, y, z):
     w[_IO + 8] += m * (rr - z * z)
 
 
-@njit(**_KERNEL)
+@njit(**_INTERNAL)
 def _kinematics(ch, q, dq, payload_mass, work, need_rot, need_vel):
     """Forward pass: world placements, S, link inertias (+payload) and (optionally) v, dS/dt."""
     n = ch.mass.shape[0]
@@ -463,7 +472,7 @@ def _kinematics(ch, q, dq, payload_mass, work, need_rot, need_vel):
             _set3(w, _DSW, e1, e2, e3)
 
 
-@njit(**_KERNEL)
+@njit(**_INTERNAL)
 def _crba(work, M_out):
     """Composite inertias (backward sums) and the mass matrix (needs _kinematics(need_rot))."""
     n = work.shape[0]
@@ -494,7 +503,7 @@ def _crba(work, M_out):
             M_out[j, i] = v
 
 
-@njit(**_KERNEL)
+@njit(**_INTERNAL)
 def _rnea_pass(ch, dq, ddq, use_ddq, work, tau_out):
     """RNEA on top of _kinematics(need_rot, need_vel); ddq ignored if not use_ddq."""
     n = work.shape[0]
@@ -545,7 +554,7 @@ def _rnea_pass(ch, dq, ddq, use_ddq, work, tau_out):
         )
 
 
-@njit(**_KERNEL)
+@njit(**_INTERNAL)
 def _gravity_pass(ch, work, g_out):
     """g_i = S_i . (Ic_i a0), a0 = (-gravity, 0); needs only composite mass and first moment."""
     n = work.shape[0]
@@ -571,7 +580,7 @@ def _gravity_pass(ch, work, g_out):
         )
 
 
-@njit(**_KERNEL)
+@njit(**_INTERNAL)
 def _coriolis_pass(work, C_out):
     """Pinocchio's computeCoriolisMatrix (Echeandia & Wensing) for a serial chain.
 
@@ -673,7 +682,7 @@ def _coriolis_pass(work, C_out):
             )
 
 
-@njit(**_KERNEL)
+@njit(**_INTERNAL)
 def _cholesky_solve(A, b, x):
     """Solve A x = b for SPD A (n x n), factorising A in place (lower triangle). b and x may alias."""
     n = A.shape[0]
@@ -702,17 +711,21 @@ def _cholesky_solve(A, b, x):
 
 # --------------------------------------------------------------------------
 # Public kernels
+#
+# The (n, n) outputs reach _crba, _add_armature and _cholesky_solve as 'A'-layout views
+# (``M_out[:, :]``): forward_dynamics' matrix scratch is a strided slice of the
+# workspace, and one layout keeps each of them at one compiled specialisation.
 
 
 @njit(**_KERNEL)
 def mass_matrix(ch, q, payload_mass, M_out, work):
     """Joint-space inertia matrix M(q) (CRBA, full symmetric) into ``M_out`` (n, n)."""
     _kinematics(ch, q, q, payload_mass, work, True, False)
-    _crba(work, M_out)
-    _add_armature(ch, M_out)
+    _crba(work, M_out[:, :])
+    _add_armature(ch, M_out[:, :])
 
 
-@njit(cache=True, fastmath=False, inline="always")
+@njit(**_INTERNAL)
 def _add_armature(ch, M):
     for i in range(ch.armature.shape[0]):
         M[i, i] += ch.armature[i]
@@ -747,13 +760,13 @@ def coriolis_matrix(ch, q, dq, payload_mass, C_out, work):
 def dynamics_terms(ch, q, dq, payload_mass, M_out, C_out, g_out, work):
     """M(q), C(q, dq) and g(q) from one shared kinematics pass."""
     _kinematics(ch, q, dq, payload_mass, work, True, True)
-    _crba(work, M_out)
+    _crba(work, M_out[:, :])
     _coriolis_pass(work, C_out)
     _gravity_pass(ch, work, g_out)
-    _add_armature(ch, M_out)
+    _add_armature(ch, M_out[:, :])
 
 
-@njit(**_KERNEL)
+@njit(**_INTERNAL)
 def _payload_pass(ch, work, Mp_out, Cp_out, gp_out):
     """∂M/∂m_p, ∂C/∂m_p, ∂g/∂m_p of the payload point mass (needs _kinematics(need_vel)).
 
@@ -805,11 +818,7 @@ def dynamics_terms_payload(ch, q, dq, payload_mass, M_out, C_out, g_out, Mp_out,
     (likewise C, g). The simulator uses this to get the plant's terms from the
     controller's nominal ones.
     """
-    _kinematics(ch, q, dq, payload_mass, work, True, True)
-    _crba(work, M_out)
-    _coriolis_pass(work, C_out)
-    _gravity_pass(ch, work, g_out)
-    _add_armature(ch, M_out)
+    dynamics_terms(ch, q, dq, payload_mass, M_out, C_out, g_out, work)
     _payload_pass(ch, work, Mp_out, Cp_out, gp_out)
 
 
