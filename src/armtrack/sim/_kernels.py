@@ -393,14 +393,14 @@ def _loop_for(kernel):
     bound as the loop's global ``_control`` rather than passed as an argument: numba
     cannot cache a function whose signature holds a dispatcher type.
     """
-    key = kernel_key(kernel)
-    if key not in _loops:
-        name = f"_loop_{key}"
+    loop = _loops.get(kernel)  # by the kernel object first: kernel_key reads its source (~4 ms)
+    if loop is None:
+        name = f"_loop_{kernel_key(kernel)}"
         fn = types.FunctionType(_loop_py.__code__, dict(_loop_py.__globals__, _control=kernel), name)
         fn.__qualname__ = name
         # (with reference counting: the controller kernel may allocate scratch)
-        _loops[key] = njit(cache=True, fastmath=False)(fn)
-    return _loops[key]
+        loop = _loops[kernel] = njit(cache=True, fastmath=False)(fn)
+    return loop
 
 
 class _CompileNotice(nb_event.Listener):
