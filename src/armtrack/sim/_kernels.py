@@ -398,8 +398,11 @@ def _loop_for(kernel):
         name = f"_loop_{kernel_key(kernel)}"
         fn = types.FunctionType(_loop_py.__code__, dict(_loop_py.__globals__, _control=kernel), name)
         fn.__qualname__ = name
-        # (with reference counting: the controller kernel may allocate scratch)
-        loop = _loops[kernel] = njit(cache=True, fastmath=False)(fn)
+        # With reference counting (the controller kernel may allocate scratch), and without
+        # the GIL: the loop touches no Python object, and a Dask worker runs its task in a
+        # thread beside its event loop, which otherwise fought the task for the GIL (runs
+        # took 2x as long with two workers on two cores, benchmarks/bench_studies.py).
+        loop = _loops[kernel] = njit(cache=True, fastmath=False, nogil=True)(fn)
     return loop
 
 
