@@ -1,5 +1,5 @@
 """The command line starts light: its name tables match the packages, and building the
-parser imports none of the heavy dependencies (armtrack._catalog)."""
+parser imports none of the heavy dependencies (armtrack._catalog); it ends light too."""
 
 import json
 import os
@@ -38,3 +38,17 @@ def test_help_of_a_command_imports_nothing_heavy():
     assert [m for m in HEAVY if m in loaded] == []
     # and the probe is able to see a heavy import when there is one
     assert "scipy" in _modules_after("import armtrack.planning")
+
+
+def test_only_the_program_exempts_its_objects_from_the_collector_at_the_end():
+    import gc
+
+    from armtrack.cli import main
+
+    before = gc.get_freeze_count()
+    assert main(["robots"]) == 0  # called with argv, as a library: nothing frozen
+    assert gc.get_freeze_count() == before
+    code = "import gc, sys\nimport armtrack.cli as c\nsys.argv = ['armtrack', 'robots']\nc.main()\nprint(gc.get_freeze_count())"
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(sys.path))
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True)
+    assert int(out.stdout.splitlines()[-1]) > 10_000  # the program's objects, before its shutdown

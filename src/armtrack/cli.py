@@ -957,6 +957,25 @@ def _tolerant_streams() -> None:
 
 
 def main(argv=None) -> int:
+    """Run one command (``argv``, default ``sys.argv[1:]``); returns the exit status.
+
+    ``argv`` None means this process is the ``armtrack`` program (its console script and
+    ``python -m armtrack.cli`` call ``sys.exit(main())``) and ends next: the objects still
+    alive are then exempted from the garbage collector (:func:`gc.freeze`), whose passes
+    over the ~200 000 objects of numba, scipy and matplotlib during interpreter shutdown
+    took ~0.45 s of a warm ``simulate`` (start-up time). The commands close their files
+    themselves, and atexit handlers still run. Callers that pass ``argv`` are unaffected.
+    """
+    try:
+        return _main(argv)
+    finally:
+        if argv is None:
+            import gc
+
+            gc.freeze()
+
+
+def _main(argv) -> int:
     _tolerant_streams()
     try:
         parser = build_parser()
