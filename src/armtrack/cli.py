@@ -952,7 +952,8 @@ def _tolerant_streams() -> None:
     """Under an ASCII locale, print "rad/s?" instead of failing on "rad/s²" (files are
     always written as UTF-8; only the terminal's encoding is the locale's)."""
     for stream in (sys.stdout, sys.stderr):
-        if getattr(stream, "encoding", "utf-8").lower().replace("-", "") != "utf8" and hasattr(stream, "reconfigure"):
+        encoding = getattr(stream, "encoding", None) or "utf-8"  # io.StringIO has None: text, no bytes
+        if encoding.lower().replace("-", "") != "utf8" and hasattr(stream, "reconfigure"):
             stream.reconfigure(errors="replace")
 
 

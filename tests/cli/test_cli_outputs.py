@@ -380,3 +380,14 @@ def test_memory_estimate_refuses_a_run_too_big_for_this_machine(tmp_path, capsys
     assert line.startswith(f"armtrack: error: compare: {n_runs} runs of 22 s at 0.001 s steps would need about ")
     assert "MB of memory, more than half of the 40 MB available" in line
     assert not (tmp_path / "c").exists()
+
+
+def test_main_writes_to_text_streams_without_an_encoding():
+    """main() from Python with stdout redirected to an io.StringIO (encoding None)."""
+    import contextlib
+    import io
+
+    buf = io.StringIO()
+    with contextlib.redirect_stdout(buf):
+        assert main(["robots"]) == 0
+    assert "planar2" in buf.getvalue()
