@@ -407,14 +407,15 @@ def _loop_for(kernel):
 
 
 class _CompileNotice(nb_event.Listener):
-    """Prints :data:`COMPILING_MESSAGE` once, when numba starts compiling (not on a cache load)."""
+    """Prints :data:`COMPILING_MESSAGE` when numba starts compiling (not on a cache load),
+    once per process: a study or ``reproduce`` compiles one loop per controller, and one
+    line says all there is to say."""
 
-    def __init__(self):
-        self.shown = False
+    shown = False  # per process (class attribute): the notice is about this process's cache
 
     def on_start(self, event):
-        if not self.shown:
-            self.shown = True
+        if not _CompileNotice.shown:
+            _CompileNotice.shown = True
             print(COMPILING_MESSAGE, file=sys.stderr, flush=True)
 
     def on_end(self, event):
