@@ -22,6 +22,8 @@ import math
 import numpy as np
 from numba import njit
 
+from armtrack import _jit  # noqa: F401  (a writable numba cache folder, before any @njit)
+
 __all__: list[str] = []
 
 # Helpers are called only from compiled kernels: no Python/C wrappers, and ordinary calls

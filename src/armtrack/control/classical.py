@@ -11,6 +11,8 @@ import math
 
 from numba import njit
 
+from armtrack import _jit  # noqa: F401  (a writable numba cache folder, before any @njit)
+
 from armtrack.control._kernels import _clip, _fill_nan, _model_tau, _sat
 from armtrack._validate import check_vector
 from armtrack.control.base import ControllerBase, lumped_reference, sat

@@ -86,6 +86,8 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from armtrack import _jit  # noqa: F401  (a writable numba cache folder, before any @njit)
+
 from armtrack.errors import InputError
 
 __all__ = [

@@ -32,6 +32,8 @@ from typing import NamedTuple
 
 import numpy as np
 from numba import njit
+
+from armtrack import _jit  # noqa: F401  (a writable numba cache folder, before any @njit)
 from numba.core import event as nb_event
 
 from armtrack.control.registry import kernel_key
