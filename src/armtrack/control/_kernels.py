@@ -20,11 +20,22 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, types
+
+from numba.core.types import FunctionType
 
 from armtrack import _jit  # noqa: F401  (a writable numba cache folder, before any @njit)
 
-__all__: list[str] = []
+__all__ = ["KERNEL_SIGNATURE", "KERNEL_TYPE"]
+
+_v = types.float64[::1]   # a C-contiguous float64 vector
+_m = types.float64[:, ::1]  # a C-contiguous float64 matrix
+#: Every controller kernel's numba signature:
+#: ``kern(t, dt, q, dq, qd, dqd, ddqd, Mh, Ch, Gh, p, state, tau_out, fhat_out) -> None``.
+KERNEL_SIGNATURE = types.void(types.float64, types.float64, _v, _v, _v, _v, _v, _m, _m, _v, _v, _v, _v, _v)
+#: The kernel as the simulator's compiled loop receives it: a first-class function of that
+#: signature, so that one compiled (and cached) loop runs every controller.
+KERNEL_TYPE = FunctionType(KERNEL_SIGNATURE)
 
 # Helpers are called only from compiled kernels: no Python/C wrappers, and ordinary calls
 # that LLVM inlines rather than numba's IR inlining (which re-types the helper at every

@@ -27,16 +27,15 @@ from __future__ import annotations
 
 import math
 import sys
-import types
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
+from numba import njit, typeof
 
 from armtrack import _jit  # noqa: F401  (a writable numba cache folder, before any @njit)
 from numba.core import event as nb_event
 
-from armtrack.control.registry import kernel_key
+from armtrack.control._kernels import KERNEL_SIGNATURE, KERNEL_TYPE
 from armtrack.robots._kernels import (_INTERNAL, Chain, WORK_BASE, _cholesky_solve, chain_from_model, dynamics_terms,
                                       dynamics_terms_payload, forward_dynamics)
 from armtrack.sim.plant import (EVENT_KINDS, VECTOR_EVENT_KINDS, disturbance_closed_form, friction_closed_form,
@@ -134,11 +133,6 @@ class LoopLogs(NamedTuple):
 STATS = ("max_abs_e", "sum_e2", "sum_abs_e", "sum_tau2", "tv_tau_in", "tv_tau_within", "saturated",
          "max_abs_dq", "min_q", "max_q", "max_abs_f_err")
 (_S_MAXE, _S_SE2, _S_SAE, _S_ST2, _S_TVIN, _S_TVW, _S_SAT, _S_MAXDQ, _S_QMIN, _S_QMAX, _S_MAXFE) = range(len(STATS))
-
-
-def _control(t, dt, q, dq, qd, dqd, ddqd, Mh, Ch, Gh, p, state, tau_out, fhat_out):  # pragma: no cover
-    """Placeholder: each compiled copy of the loop binds ``_control`` to one controller's kernel."""
-    raise NotImplementedError
 
 
 _DSTEP_BASE = len(_SCALAR_KINDS)
@@ -355,13 +349,18 @@ def _check(plant, q, dq):
     return 0, -1
 
 
-def _loop_py(plant, ref, ctl, events, logs, ps, S, q, dq, k_start, k_end, ev):
+@njit(cache=True, fastmath=False, nogil=True)
+def _loop(control, plant, ref, ctl, events, logs, ps, S, q, dq, k_start, k_end, ev):
     """Control steps ``k_start … k_end-1``; returns ``(k_next, status, joint, next event)``.
 
     status 0: fine; 1: non-finite state; 2: position limit left (``joint`` names it).
     ``q, dq`` are advanced in place, ``ps`` (the plant-state vector) follows the events.
-    Only this small function is compiled once per controller; the pieces it calls are
-    shared (and cached) by all.
+    ``control`` is the controller's kernel as a first-class function
+    (:data:`armtrack.control._kernels.KERNEL_TYPE`): the loop is compiled (and cached) once
+    for every controller, built-in or a user's, and each kernel once on its own. Without
+    the GIL: the loop touches no Python object, and a Dask worker runs its task in a
+    thread beside its event loop, which otherwise fought the task for the GIL (runs took
+    2x as long with two workers on two cores, benchmarks/bench_studies.py).
     """
     n = q.shape[0]
     K = ref.q.shape[0]
@@ -372,7 +371,7 @@ def _loop_py(plant, ref, ctl, events, logs, ps, S, q, dq, k_start, k_end, ev):
         _model(plant, ps, q, dq, S)
         for i in range(n):
             S.fhat[i] = np.nan
-        _control(t, dt, q, dq, ref.q[k], ref.dq[k], ref.ddq[k], S.Mh, S.Ch, S.Gh, ctl.p, ctl.state, S.cmd, S.fhat)
+        control(t, dt, q, dq, ref.q[k], ref.dq[k], ref.ddq[k], S.Mh, S.Ch, S.Gh, ctl.p, ctl.state, S.cmd, S.fhat)
         _record(plant, ref, ctl, logs, ps, S, k, t, q, dq)
         if k == K - 1:
             return K, 0, -1, ev
@@ -383,29 +382,15 @@ def _loop_py(plant, ref, ctl, events, logs, ps, S, q, dq, k_start, k_end, ev):
     return k_end, 0, -1, ev
 
 
-_loops: dict = {}
+def _loop_entry(kernel, args):
+    """The compiled loop for these argument types, and ``kernel`` compiled to its signature.
 
-
-def _loop_for(kernel):
-    """The compiled loop calling the controller kernel ``kernel``.
-
-    One copy of the loop per kernel, compiled on first use and cached on disk by numba
-    under a name derived from the kernel's code (``_loop_<key>``), so a run compiles
-    only the controller it uses, and an edited kernel gets a fresh loop. The kernel is
-    bound as the loop's global ``_control`` rather than passed as an argument: numba
-    cannot cache a function whose signature holds a dispatcher type.
+    The loop is called through its compiled overload's entry point with the kernel typed as
+    :data:`~armtrack.control._kernels.KERNEL_TYPE`: a plain call would type the kernel as
+    its own dispatcher, which numba compiles once per kernel and cannot cache.
     """
-    loop = _loops.get(kernel)  # by the kernel object first: kernel_key reads its source (~4 ms)
-    if loop is None:
-        name = f"_loop_{kernel_key(kernel)}"
-        fn = types.FunctionType(_loop_py.__code__, dict(_loop_py.__globals__, _control=kernel), name)
-        fn.__qualname__ = name
-        # With reference counting (the controller kernel may allocate scratch), and without
-        # the GIL: the loop touches no Python object, and a Dask worker runs its task in a
-        # thread beside its event loop, which otherwise fought the task for the GIL (runs
-        # took 2x as long with two workers on two cores, benchmarks/bench_studies.py).
-        loop = _loops[kernel] = njit(cache=True, fastmath=False, nogil=True)(fn)
-    return loop
+    kernel.compile(KERNEL_SIGNATURE)  # or load it from the cache
+    return _loop.compile((KERNEL_TYPE,) + tuple(typeof(a) for a in args))
 
 
 class _CompileNotice(nb_event.Listener):
@@ -445,7 +430,7 @@ def run_compiled(robot, controller, plant, ev_steps, t, qd, dqd, ddqd, q, dq, op
                     np.zeros((rows, n)), np.full((rows, n), np.nan),
                     np.zeros((rows if log_every > 1 else 0, len(STATS), n)), np.zeros((rows if log_every > 1 else 0, 2)),
                     np.zeros(n))
-    loop = _loop_for(controller.kernel())
+    kernel = controller.kernel()
     ctl = LoopController(_f64(controller.params_vector()), _f64(controller.init_state()),
                          _f64(np.broadcast_to(np.asarray(controller.lam, dtype=float), (n,))))
     ps0 = plant.initial_state(robot.payload_mass_kg)
@@ -472,14 +457,12 @@ def run_compiled(robot, controller, plant, ev_steps, t, qd, dqd, ddqd, q, dq, op
     q, dq = _f64(q).copy(), _f64(dq).copy()
     k, ev, status, joint = 0, 0, 0, -1
     scratch = make_scratch(n)
-    notice = _CompileNotice()
+    args = (lp, ref, ctl, events, logs, pstate, scratch, q, dq, 0, K, 0)
+    with nb_event.install_listener("numba:compile", _CompileNotice()):
+        loop = _loop_entry(kernel, args)
     while k < K:
         k_end = min(K, k + chunk) if progress is not None else K
-        if k == 0:
-            with nb_event.install_listener("numba:compile", notice):
-                k, status, joint, ev = loop(lp, ref, ctl, events, logs, pstate, scratch, q, dq, k, k_end, ev)
-        else:
-            k, status, joint, ev = loop(lp, ref, ctl, events, logs, pstate, scratch, q, dq, k, k_end, ev)
+        k, status, joint, ev = loop(kernel, lp, ref, ctl, events, logs, pstate, scratch, q, dq, k, k_end, ev)
         if progress is not None:
             progress(k / K)
         if status != 0:
