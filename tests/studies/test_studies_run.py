@@ -141,3 +141,21 @@ def test_to_pandas(sweep, tmp_path):
     assert len(df) == 8
     assert {"run_id", "controller", "status", "wall_s", "draw", "gains.lam", "steady_state", "steady_state.j1"} <= set(df.columns)
     assert sorted(df["controller"].unique()) == ["afnnc", "smc"]
+
+
+def test_a_task_carries_run_indices_and_the_worker_rebuilds_the_same_runs(sweep):
+    """run_batch gets (controller, grid, draw) and the sweep's normalized JSON; the runs it
+    rebuilds are the coordinator's, to the run id and the scenario."""
+    from armtrack.studies.execute import _worker_sweep, run_batch
+
+    text = json.dumps(sweep.normalized(), sort_keys=True)
+    rebuilt = _worker_sweep(text, None)
+    assert rebuilt.hash == sweep.hash
+    for spec in sweep.runs():
+        again = rebuilt.spec(spec.controller, spec.grid_index, spec.draw_index)
+        assert (again.run_id, again.params, again.scenario_dict) == (spec.run_id, spec.params, spec.scenario_dict)
+    first = next(iter(sweep.runs()))
+    [rec] = run_batch(text, [(first.controller, first.grid_index, first.draw_index)], sweep.metrics["named"], None, None)
+    direct = run_one(first, sweep.metrics["named"], None, None)
+    assert rec["run_id"] == first.run_id
+    assert (rec["status"], rec["metrics"]) == (direct["status"], direct["metrics"])

@@ -2,8 +2,10 @@
 
 The coordinator walks :meth:`Sweep.runs` lazily, skips runs the store already holds,
 submits batches of runs to the executor (a bounded number in flight, so its memory does
-not grow with the sweep), and commits each finished run to the store. Workers get a
-run's scenario as a dict and send back a small record (metrics, status, wall time):
+not grow with the sweep), and commits each finished run to the store. A task names its
+runs by ``(controller, grid index, draw index)`` beside the sweep itself (its normalized
+JSON, a few kB, scattered once to a Dask cluster): each worker rebuilds the sweep once
+and each run's scenario from it. Workers send back a small record (metrics, status, wall time):
 time series never travel back (with ``series = true`` the worker writes them itself to
 ``DIR/series/<run_id>.npz``, through a temporary name and a rename).
 
@@ -14,6 +16,8 @@ object with ``submit(fn, *args) -> Future``.
 
 from __future__ import annotations
 
+import functools
+import json
 import math
 import os
 import time
@@ -77,9 +81,23 @@ def run_one(spec: RunSpec, metric_entries: dict, base_dir: str | None, series_di
     return rec
 
 
-def run_batch(specs: list, metric_entries: dict, base_dir: str | None, series_dir: str | None) -> list[dict]:
-    """Several small runs in one task (one round trip to the executor for all of them)."""
-    return [run_one(s, metric_entries, base_dir, series_dir) for s in specs]
+@functools.lru_cache(maxsize=4)
+def _worker_sweep(sweep_json: str, base_dir: str | None) -> Sweep:
+    """The sweep of a task, rebuilt once per worker process from its normalized JSON."""
+    return Sweep.from_normalized(json.loads(sweep_json), Path(base_dir) if base_dir else None)
+
+
+def run_batch(sweep_json: str, items: list, metric_entries: dict, base_dir: str | None,
+              series_dir: str | None) -> list[dict]:
+    """Several small runs in one task (one round trip to the executor for all of them).
+
+    ``items``: ``(controller, grid index, draw index)`` of each run of ``sweep_json`` (the
+    sweep's :meth:`~Sweep.normalized` form as JSON). A task carries these instead of every
+    run's scenario: a Dask scheduler in the coordinating process (``--dask-local``) keeps
+    what it was sent, and full scenarios made it grow by ~20 MB per 1000 runs.
+    """
+    sweep = _worker_sweep(sweep_json, base_dir)
+    return [run_one(sweep.spec(c, gi, di), metric_entries, base_dir, series_dir) for c, gi, di in items]
 
 
 # ------------------------------------------------------------------------------ coordinator
@@ -101,11 +119,13 @@ def _n_workers(executor, workers: int | None) -> int:
 
 
 def _as_executor(executor):
-    """A Dask ``Client`` becomes its ``concurrent.futures`` executor."""
+    """``(executor, Dask client or None)``: a Dask ``Client`` becomes its
+    ``concurrent.futures`` executor, its workers warmed first."""
     if hasattr(executor, "get_executor") and hasattr(executor, "scheduler_info"):
         executor.run(warm_worker)
-        return executor.get_executor()
-    return executor
+        return executor.get_executor(), executor
+    client = getattr(executor, "_client", None)  # a Client's executor given directly
+    return executor, client if hasattr(client, "scatter") else None
 
 
 def run(sweep: Sweep, out, executor: Executor | None = None, *, workers: int | None = None,
@@ -163,8 +183,9 @@ def run(sweep: Sweep, out, executor: Executor | None = None, *, workers: int | N
         n = workers or os.cpu_count() or 1
         # spawn: workers start clean (no copy of the coordinator's state), warm once
         executor = ProcessPoolExecutor(max_workers=n, mp_context=mp.get_context("spawn"), initializer=warm_worker)
+        client = None
     else:
-        executor = _as_executor(executor)
+        executor, client = _as_executor(executor)
     n_workers = _n_workers(executor, workers)
     pending_total = total - done
     if batch_size is None:
@@ -172,6 +193,9 @@ def run(sweep: Sweep, out, executor: Executor | None = None, *, workers: int | N
     max_in_flight = 2 * n_workers
     entries = sweep.metrics["named"]
     base_dir = str(sweep.base_dir) if sweep.base_dir else None
+    sweep_json = json.dumps(sweep.normalized(), sort_keys=True)
+    if client is not None:  # sent to every worker once; each task then refers to it
+        sweep_json = client.scatter(sweep_json, broadcast=True, hash=False)
 
     def batches():
         batch = []
@@ -195,7 +219,8 @@ def run(sweep: Sweep, out, executor: Executor | None = None, *, workers: int | N
                 if b is None:
                     exhausted = True
                     break
-                in_flight[executor.submit(run_batch, b, entries, base_dir, series_dir)] = b
+                items = [(sp.controller, sp.grid_index, sp.draw_index) for sp in b]
+                in_flight[executor.submit(run_batch, sweep_json, items, entries, base_dir, series_dir)] = b
             if not in_flight:
                 break
             finished, _ = wait(list(in_flight), return_when=FIRST_COMPLETED)
