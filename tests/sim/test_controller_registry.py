@@ -136,6 +136,28 @@ def test_user_controller_with_a_kernel_gets_the_compiled_loop():
     np.testing.assert_allclose(_short_run(control.make("test_user_pd", 2, kp=300.0)).q, a.q, atol=1e-9, rtol=0)
 
 
+@njit
+def _value_returning_kernel(t, dt, q, dq, qd, dqd, ddqd, Mh, Ch, Gh, p, state, tau_out, fhat_out):
+    for i in range(q.shape[0]):
+        tau_out[i] = Gh[i]
+        fhat_out[i] = np.nan
+    return 1.0  # a kernel returns nothing: this one cannot be the loop's controller
+
+
+@dataclass(frozen=True, eq=False)
+class _UserBadKernel(_UserPD):
+    name: ClassVar[str] = "test_user_bad_kernel"
+
+
+def test_a_kernel_of_the_wrong_signature_is_named_by_check_and_refused_by_the_loop():
+    control.register(_UserBadKernel, kernel=_value_returning_kernel, layout=_LAYOUT, replace=True)
+    ctrl = control.make("test_user_bad_kernel", 2, kp=300.0)
+    with pytest.raises(AssertionError, match="'test_user_bad_kernel': its kernel must compile as kern"):
+        control.check_controller(ctrl)
+    with pytest.raises(InputError, match="returning nothing\\); numba: No conversion from float64 to none"):
+        _short_run(ctrl)
+
+
 def test_register_refuses_what_it_cannot_run():
     class NotAController:
         name = "nope"

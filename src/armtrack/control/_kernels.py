@@ -26,7 +26,7 @@ from numba.core.types import FunctionType
 
 from armtrack import _jit  # noqa: F401  (a writable numba cache folder, before any @njit)
 
-__all__ = ["KERNEL_SIGNATURE", "KERNEL_TYPE"]
+__all__ = ["KERNEL_SIGNATURE", "KERNEL_TYPE", "compile_kernel"]
 
 _v = types.float64[::1]   # a C-contiguous float64 vector
 _m = types.float64[:, ::1]  # a C-contiguous float64 matrix
@@ -36,6 +36,30 @@ KERNEL_SIGNATURE = types.void(types.float64, types.float64, _v, _v, _v, _v, _v, 
 #: The kernel as the simulator's compiled loop receives it: a first-class function of that
 #: signature, so that one compiled (and cached) loop runs every controller.
 KERNEL_TYPE = FunctionType(KERNEL_SIGNATURE)
+
+
+def compile_kernel(kernel, controller: str) -> None:
+    """Compile ``kernel`` (or load it from numba's cache) for :data:`KERNEL_SIGNATURE`.
+
+    Raises
+    ------
+    InputError
+        Naming the controller and the first line of numba's reason, if the kernel does not
+        compile for that signature (it returns a value, takes other arguments, …).
+    """
+    from numba.core.errors import NumbaError
+
+    from armtrack.errors import InputError
+
+    try:
+        kernel.compile(KERNEL_SIGNATURE)
+    except (NumbaError, TypeError) as exc:  # TypeError: another number of arguments
+        lines = [ln.strip() for ln in str(exc).splitlines() if ln.strip() and not ln.startswith("Failed in ")]
+        reason = lines[0] if lines else type(exc).__name__
+        raise InputError(
+            f"controller {controller!r}: its kernel must compile as kern(t, dt, q, dq, qd, dqd, ddqd, Mh, Ch, Gh, "
+            f"p, state, tau_out, fhat_out) -> None (float64 t and dt, C-contiguous float64 vectors, Mh and Ch "
+            f"C-contiguous float64 matrices, returning nothing); numba: {reason}") from None
 
 # Helpers are called only from compiled kernels: no Python/C wrappers, and ordinary calls
 # that LLVM inlines rather than numba's IR inlining (which re-types the helper at every

@@ -79,6 +79,14 @@ def check_protocol(ctrl) -> None:
     kern = ctrl.kernel()
     assert kern is None or hasattr(kern, "py_func"), \
         f"kernel() must return a numba @njit function or None, got {kern!r}"
+    if kern is not None:
+        from armtrack.control._kernels import compile_kernel
+        from armtrack.errors import InputError
+
+        try:
+            compile_kernel(kern, ctrl.name)
+        except InputError as exc:
+            raise AssertionError(str(exc)) from None
 
 
 def check_controller(ctrl: ControllerBase, *, n_steps: int = 200, dt: float = 1e-3,

@@ -35,7 +35,7 @@ from numba import njit, typeof
 from armtrack import _jit  # noqa: F401  (a writable numba cache folder, before any @njit)
 from numba.core import event as nb_event
 
-from armtrack.control._kernels import KERNEL_SIGNATURE, KERNEL_TYPE
+from armtrack.control._kernels import KERNEL_TYPE, compile_kernel
 from armtrack.robots._kernels import (_INTERNAL, Chain, WORK_BASE, _cholesky_solve, chain_from_model, dynamics_terms,
                                       dynamics_terms_payload, forward_dynamics)
 from armtrack.sim.plant import (EVENT_KINDS, VECTOR_EVENT_KINDS, disturbance_closed_form, friction_closed_form,
@@ -382,14 +382,14 @@ def _loop(control, plant, ref, ctl, events, logs, ps, S, q, dq, k_start, k_end, 
     return k_end, 0, -1, ev
 
 
-def _loop_entry(kernel, args):
+def _loop_entry(kernel, controller_name, args):
     """The compiled loop for these argument types, and ``kernel`` compiled to its signature.
 
     The loop is called through its compiled overload's entry point with the kernel typed as
     :data:`~armtrack.control._kernels.KERNEL_TYPE`: a plain call would type the kernel as
     its own dispatcher, which numba compiles once per kernel and cannot cache.
     """
-    kernel.compile(KERNEL_SIGNATURE)  # or load it from the cache
+    compile_kernel(kernel, controller_name)  # or load it from the cache
     return _loop.compile((KERNEL_TYPE,) + tuple(typeof(a) for a in args))
 
 
@@ -459,7 +459,7 @@ def run_compiled(robot, controller, plant, ev_steps, t, qd, dqd, ddqd, q, dq, op
     scratch = make_scratch(n)
     args = (lp, ref, ctl, events, logs, pstate, scratch, q, dq, 0, K, 0)
     with nb_event.install_listener("numba:compile", _CompileNotice()):
-        loop = _loop_entry(kernel, args)
+        loop = _loop_entry(kernel, controller.name, args)
     while k < K:
         k_end = min(K, k + chunk) if progress is not None else K
         k, status, joint, ev = loop(kernel, lp, ref, ctl, events, logs, pstate, scratch, q, dq, k, k_end, ev)
