@@ -251,16 +251,16 @@ def kernel_key(kernel) -> str:
 
 
 def _register_builtins() -> None:
-    from armtrack.control import afnnc, classical, ntsm, rbf
+    """Register the built-in controllers of :data:`armtrack._catalog.BUILTIN_CONTROLLERS`
+    (one line each there: name, module, class, kernel, layout)."""
+    import importlib
 
-    #: One line per built-in controller: class, kernel, layout.
-    builtin = (
-        (classical.PD, classical.pd_kernel, classical.PD_LAYOUT),
-        (classical.CTC, classical.ctc_kernel, EMPTY),
-        (classical.SMC, classical.smc_kernel, EMPTY),
-        (ntsm.NTSM, ntsm.ntsm_kernel, ntsm.LAYOUT),
-        (rbf.RBF, rbf.rbf_kernel, rbf.LAYOUT),
-        (afnnc.AFNNC, afnnc.afnnc_kernel, afnnc.LAYOUT),
-    )
-    for cls, kern, lay in builtin:
-        register(cls, kernel=kern, layout=lay, _builtin=True)
+    from armtrack._catalog import BUILTIN_CONTROLLERS
+
+    for name, module, cls_name, kernel_name, layout_name in BUILTIN_CONTROLLERS:
+        mod = importlib.import_module(f"armtrack.control.{module}")
+        cls = getattr(mod, cls_name)
+        if cls.name != name:
+            raise RuntimeError(f"armtrack._catalog: {module}.{cls_name}.name is {cls.name!r}, listed as {name!r}")
+        register(cls, kernel=getattr(mod, kernel_name),
+                 layout=EMPTY if layout_name is None else getattr(mod, layout_name), _builtin=True)
