@@ -10,7 +10,8 @@ Controllers are frozen dataclasses of parameters with explicit, caller-owned sta
     kern, p = ctrl.kernel(), ctrl.params_vector()                         # numba
 
 Built-in names: ``pd``, ``ctc``, ``smc``, ``ntsm``, ``rbf``, ``afnnc``. A controller is its
-module plus one registry entry (:mod:`armtrack.control.registry`); your own controller
+module plus one registry line (``armtrack._catalog.BUILTIN_CONTROLLERS``, registered by
+:mod:`armtrack.control.registry`); your own controller
 joins with :func:`register` and is checked by :func:`check_controller`.
 """
 

@@ -21,8 +21,9 @@ Parameter vector (``n = n_dof``)::
     p[5n:5n+k]         one slot per declared field: the scalar's value, or the array's offset in p
     p[5n+k:]           the arrays, in declaration order
 
-The built-in controllers are registered below (:data:`BUILTIN`); a user registers their
-own with :func:`register` (``armtrack.control.register``), from their own script or
+The built-in controllers are registered from one line each of
+:data:`armtrack._catalog.BUILTIN_CONTROLLERS` (a table the command line also reads without
+importing numba); a user registers their own with :func:`register` (``armtrack.control.register``), from their own script or
 package. The registry is process-wide, like Gymnasium's environment registry.
 """
 
