@@ -148,14 +148,33 @@ def test_a_task_carries_run_indices_and_the_worker_rebuilds_the_same_runs(sweep)
     rebuilds are the coordinator's, to the run id and the scenario."""
     from armtrack.studies.execute import _worker_sweep, run_batch
 
-    text = json.dumps(sweep.normalized(), sort_keys=True)
+    text = json.dumps(sweep.normalized())
     rebuilt = _worker_sweep(text, None)
     assert rebuilt.hash == sweep.hash
     for spec in sweep.runs():
         again = rebuilt.spec(spec.controller, spec.grid_index, spec.draw_index)
         assert (again.run_id, again.params, again.scenario_dict) == (spec.run_id, spec.params, spec.scenario_dict)
     first = next(iter(sweep.runs()))
-    [rec] = run_batch(text, [(first.controller, first.grid_index, first.draw_index)], sweep.metrics["named"], None, None)
+    [rec] = run_batch(text, [(first.controller, first.grid_index, first.draw_index, first.run_id)],
+                      sweep.metrics["named"], None, None)
     direct = run_one(first, sweep.metrics["named"], None, None)
     assert rec["run_id"] == first.run_id
     assert (rec["status"], rec["metrics"]) == (direct["status"], direct["metrics"])
+
+
+def test_grid_keys_out_of_sorted_order_keep_their_run_ids_through_an_executor(tmp_path):
+    """The grid's key order fixes the product order (the grid indices): the runs a worker
+    rebuilds, and the ids stored, are the coordinator's (a sorted round trip broke this)."""
+    from armtrack.studies.execute import run_batch
+
+    sw = Sweep.from_dict(mc_sweep(samples=1, grid={"gains.lam": [30.0, 50.0], "gains.kd": [100.0, 200.0]}))
+    with ThreadPoolExecutor(2) as pool:
+        run(sw, tmp_path / "g", pool)
+    res = load_results(tmp_path / "g")
+    assert sorted(r.run_id for r in res) == sorted(s.run_id for s in sw.runs())
+    assert all(r.status != "failed" for r in res)
+    # a worker that rebuilt another run records a failure instead of running it
+    spec = next(iter(sw.runs()))
+    [rec] = run_batch(json.dumps(sw.normalized(), sort_keys=True), [(spec.controller, 3, 0, spec.run_id)],
+                      sw.metrics["named"], None, None)
+    assert rec["status"] == "failed" and "did not survive its round trip" in rec["error"]

@@ -91,13 +91,23 @@ def run_batch(sweep_json: str, items: list, metric_entries: dict, base_dir: str 
               series_dir: str | None) -> list[dict]:
     """Several small runs in one task (one round trip to the executor for all of them).
 
-    ``items``: ``(controller, grid index, draw index)`` of each run of ``sweep_json`` (the
+    ``items``: ``(controller, grid index, draw index, run id)`` of each run of ``sweep_json`` (the
     sweep's :meth:`~Sweep.normalized` form as JSON). A task carries these instead of every
     run's scenario: a Dask scheduler in the coordinating process (``--dask-local``) keeps
     what it was sent, and full scenarios made it grow by ~20 MB per 1000 runs.
     """
     sweep = _worker_sweep(sweep_json, base_dir)
-    return [run_one(sweep.spec(c, gi, di), metric_entries, base_dir, series_dir) for c, gi, di in items]
+    records = []
+    for c, gi, di, run_id in items:
+        spec = sweep.spec(c, gi, di)
+        if spec.run_id != run_id:  # never run another scenario under this run's id
+            records.append({"run_id": run_id, "controller": c, "params": {"grid": gi, "draw": di}, "metrics": {},
+                            "status": "failed", "wall_s": 0.0,
+                            "error": f"the worker rebuilt run {spec.run_id} for ({c}, grid {gi}, draw {di}), "
+                                     f"not {run_id}: the sweep did not survive its round trip"})
+            continue
+        records.append(run_one(spec, metric_entries, base_dir, series_dir))
+    return records
 
 
 # ------------------------------------------------------------------------------ coordinator
@@ -193,7 +203,8 @@ def run(sweep: Sweep, out, executor: Executor | None = None, *, workers: int | N
     max_in_flight = 2 * n_workers
     entries = sweep.metrics["named"]
     base_dir = str(sweep.base_dir) if sweep.base_dir else None
-    sweep_json = json.dumps(sweep.normalized(), sort_keys=True)
+    # (key order kept: the grid's key order fixes its product order, hence the grid indices)
+    sweep_json = json.dumps(sweep.normalized())
     if client is not None:  # sent to every worker once; each task then refers to it
         sweep_json = client.scatter(sweep_json, broadcast=True, hash=False)
 
@@ -219,7 +230,7 @@ def run(sweep: Sweep, out, executor: Executor | None = None, *, workers: int | N
                 if b is None:
                     exhausted = True
                     break
-                items = [(sp.controller, sp.grid_index, sp.draw_index) for sp in b]
+                items = [(sp.controller, sp.grid_index, sp.draw_index, sp.run_id) for sp in b]
                 in_flight[executor.submit(run_batch, sweep_json, items, entries, base_dir, series_dir)] = b
             if not in_flight:
                 break
