@@ -21,7 +21,6 @@ import math
 
 import numpy as np
 from numba import njit, types
-
 from numba.core.types import FunctionType
 
 from armtrack import _jit  # noqa: F401  (a writable numba cache folder, before any @njit)

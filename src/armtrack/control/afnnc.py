@@ -55,7 +55,6 @@ import math
 from numba import njit
 
 from armtrack import _jit  # noqa: F401  (a writable numba cache folder, before any @njit)
-
 from armtrack.control._kernels import _clip, _input, _model_tau, _s_adapt, _sat
 from armtrack.control._netutil import (INPUT_MODES, LearningControllerBase, centre_rule,
                                        initial_weights, network_input)

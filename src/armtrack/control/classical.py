@@ -2,17 +2,14 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
 import numpy as np
-
-import math
-
 from numba import njit
 
 from armtrack import _jit  # noqa: F401  (a writable numba cache folder, before any @njit)
-
 from armtrack.control._kernels import _clip, _fill_nan, _model_tau, _sat
 from armtrack._validate import check_vector
 from armtrack.control.base import ControllerBase, lumped_reference, sat

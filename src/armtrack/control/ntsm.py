@@ -49,7 +49,6 @@ import math
 from numba import njit
 
 from armtrack import _jit  # noqa: F401  (a writable numba cache folder, before any @njit)
-
 from armtrack.control._kernels import _clip, _fill_nan, _sat, _smooth_sig
 from armtrack._validate import check_int, check_scalar
 from armtrack.control.base import ControllerBase, sat, sig, smooth_sig

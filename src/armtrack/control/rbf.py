@@ -28,7 +28,6 @@ import math
 from numba import njit
 
 from armtrack import _jit  # noqa: F401  (a writable numba cache folder, before any @njit)
-
 from armtrack.control._kernels import _clip, _input, _s_adapt, _sat, _model_tau
 from armtrack.control._netutil import (INPUT_MODES, LearningControllerBase, centre_rule,
                                        initial_weights, network_input)

@@ -18,7 +18,6 @@ import numpy as np
 from numba import njit
 
 from armtrack import _jit  # noqa: F401  (a writable numba cache folder, before any @njit)
-
 from armtrack.sim.plant import disturbance_closed_form, friction_closed_form
 
 __all__ = ["run_fused_planar2"]

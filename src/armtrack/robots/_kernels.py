@@ -87,7 +87,6 @@ import numpy as np
 from numba import njit
 
 from armtrack import _jit  # noqa: F401  (a writable numba cache folder, before any @njit)
-
 from armtrack.errors import InputError
 
 __all__ = [

@@ -31,10 +31,9 @@ from typing import NamedTuple
 
 import numpy as np
 from numba import njit, typeof
-
-from armtrack import _jit  # noqa: F401  (a writable numba cache folder, before any @njit)
 from numba.core import event as nb_event
 
+from armtrack import _jit  # noqa: F401  (a writable numba cache folder, before any @njit)
 from armtrack.control._kernels import KERNEL_TYPE, compile_kernel
 from armtrack.robots._kernels import (_INTERNAL, Chain, WORK_BASE, _cholesky_solve, chain_from_model, dynamics_terms,
                                       dynamics_terms_payload, forward_dynamics)
@@ -395,8 +394,8 @@ def _loop_entry(kernel, controller_name, args):
 
 class _CompileNotice(nb_event.Listener):
     """Prints :data:`COMPILING_MESSAGE` when numba starts compiling (not on a cache load),
-    once per process: a study or ``reproduce`` compiles one loop per controller, and one
-    line says all there is to say."""
+    once per process: a study or ``reproduce`` compiles each controller's kernel on its
+    first run, and one line says all there is to say."""
 
     shown = False  # per process (class attribute): the notice is about this process's cache
 
