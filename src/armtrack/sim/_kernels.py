@@ -30,13 +30,15 @@ import sys
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit, typeof
+from numba import njit, typeof, types
 from numba.core import event as nb_event
+from numba.core.types import FunctionType
 
 from armtrack import _jit  # noqa: F401  (a writable numba cache folder, before any @njit)
 from armtrack.control._kernels import KERNEL_TYPE, compile_kernel
 from armtrack.robots._kernels import (_INTERNAL, Chain, WORK_BASE, _cholesky_solve, chain_from_model, dynamics_terms,
                                       dynamics_terms_payload, forward_dynamics)
+from armtrack.sim import _precompile
 from armtrack.sim.plant import (EVENT_KINDS, VECTOR_EVENT_KINDS, disturbance_closed_form, friction_closed_form,
                                 true_robot)
 
@@ -139,7 +141,7 @@ _DSTEP_N = VECTOR_EVENT_KINDS.index("disturbance_step_nm")
 
 
 @njit(**_INTERNAL)  # allocates nothing; no Python wrapper (see robots/_kernels.py)
-def _stage(plant, t, q, v, tau, ps, tau_eff, acc, work):
+def _stage(fd, plant, t, q, v, tau, ps, tau_eff, acc, work):
     """RK4 stage: ddq of the true plant at (t, q, v) under the held torque ``tau``."""
     n = q.shape[0]
     od = _DSTEP_BASE + _DSTEP_N * n  # first slot of the step disturbance
@@ -147,7 +149,7 @@ def _stage(plant, t, q, v, tau, ps, tau_eff, acc, work):
         f = _friction(ps[_KF], ps[_CS], ps[_VS], plant.coulomb[i], plant.viscous[i], plant.stribeck, v[i])
         d = _disturbance(ps[_DSCALE], plant.dist_amp[i], plant.dist_freq[i], plant.dist_phase[i], ps[od + i], t)
         tau_eff[i] = tau[i] - f - d
-    forward_dynamics(plant.true, q, v, tau_eff, ps[_MP], acc, work)
+    fd(plant.true, q, v, tau_eff, ps[_MP], acc, work)
 
 
 class Scratch(NamedTuple):
@@ -198,10 +200,10 @@ def _apply_events(events, ps, k, ev):
 
 
 @njit(**_INTERNAL)  # allocates nothing; no Python wrapper (see robots/_kernels.py)
-def _model(plant, ps, q, dq, S):
+def _model(terms_payload, terms, plant, ps, q, dq, S):
     """M̂, Ĉ, Ĝ of the nominal model (for the controller) and M, C, G of the plant."""
     n = q.shape[0]
-    dynamics_terms_payload(plant.nominal, q, dq, plant.mp_nominal, S.Mh, S.Ch, S.Gh, S.Mp, S.Cp, S.Gp, S.work)
+    terms_payload(plant.nominal, q, dq, plant.mp_nominal, S.Mh, S.Ch, S.Gh, S.Mp, S.Cp, S.Gp, S.work)
     if plant.same_links:  # the terms are linear in the payload mass
         dm = ps[_MP] - plant.mp_nominal
         for i in range(n):
@@ -210,7 +212,7 @@ def _model(plant, ps, q, dq, S):
                 S.M[i, j] = S.Mh[i, j] + dm * S.Mp[i, j]
                 S.C[i, j] = S.Ch[i, j] + dm * S.Cp[i, j]
     else:
-        dynamics_terms(plant.true, q, dq, ps[_MP], S.M, S.C, S.G, S.work)
+        terms(plant.true, q, dq, ps[_MP], S.M, S.C, S.G, S.work)
 
 
 @njit(**_INTERNAL)  # allocates nothing; no Python wrapper (see robots/_kernels.py)
@@ -297,7 +299,7 @@ def _record(plant, ref, ctl, logs, ps, S, k, t, q, dq):
 
 
 @njit(**_INTERNAL)  # allocates nothing; no Python wrapper (see robots/_kernels.py)
-def _integrate(plant, ps, S, t, q, dq):
+def _integrate(fd, plant, ps, S, t, q, dq):
     """Advance (q, dq) over one control period under the held torque (RK4, ``substeps``)."""
     n = q.shape[0]
     h = plant.dt / plant.substeps
@@ -315,22 +317,22 @@ def _integrate(plant, ps, S, t, q, dq):
                 k1v[i] = acc
             _cholesky_solve(S.A[:, :], k1v, k1v)  # 'A' layout, as forward_dynamics calls it
         else:
-            _stage(plant, ts, q, dq, tau, ps, S.tau_eff, k1v, S.work)
+            _stage(fd, plant, ts, q, dq, tau, ps, S.tau_eff, k1v, S.work)
         for i in range(n):
             qs[i] = q[i] + 0.5 * h * dq[i]
             k2q[i] = dq[i] + 0.5 * h * k1v[i]
             vs_[i] = k2q[i]
-        _stage(plant, ts + 0.5 * h, qs, vs_, tau, ps, S.tau_eff, k2v, S.work)
+        _stage(fd, plant, ts + 0.5 * h, qs, vs_, tau, ps, S.tau_eff, k2v, S.work)
         for i in range(n):
             qs[i] = q[i] + 0.5 * h * k2q[i]
             k3q[i] = dq[i] + 0.5 * h * k2v[i]
             vs_[i] = k3q[i]
-        _stage(plant, ts + 0.5 * h, qs, vs_, tau, ps, S.tau_eff, k3v, S.work)
+        _stage(fd, plant, ts + 0.5 * h, qs, vs_, tau, ps, S.tau_eff, k3v, S.work)
         for i in range(n):
             qs[i] = q[i] + h * k3q[i]
             k4q[i] = dq[i] + h * k3v[i]
             vs_[i] = k4q[i]
-        _stage(plant, ts + h, qs, vs_, tau, ps, S.tau_eff, k4v, S.work)
+        _stage(fd, plant, ts + h, qs, vs_, tau, ps, S.tau_eff, k4v, S.work)
         for i in range(n):
             q[i] += (h / 6.0) * (dq[i] + 2.0 * k2q[i] + 2.0 * k3q[i] + k4q[i])
             dq[i] += (h / 6.0) * (k1v[i] + 2.0 * k2v[i] + 2.0 * k3v[i] + k4v[i])
@@ -349,7 +351,7 @@ def _check(plant, q, dq):
 
 
 @njit(cache=True, fastmath=False, nogil=True)
-def _loop(control, plant, ref, ctl, events, logs, ps, S, q, dq, k_start, k_end, ev):
+def _loop(control, fd, terms_payload, terms, plant, ref, ctl, events, logs, ps, S, q, dq, k_start, k_end, ev):
     """Control steps ``k_start … k_end-1``; returns ``(k_next, status, joint, next event)``.
 
     status 0: fine; 1: non-finite state; 2: position limit left (``joint`` names it).
@@ -367,29 +369,63 @@ def _loop(control, plant, ref, ctl, events, logs, ps, S, q, dq, k_start, k_end, 
     for k in range(k_start, k_end):
         ev = _apply_events(events, ps, k, ev)
         t = k * dt
-        _model(plant, ps, q, dq, S)
+        _model(terms_payload, terms, plant, ps, q, dq, S)
         for i in range(n):
             S.fhat[i] = np.nan
         control(t, dt, q, dq, ref.q[k], ref.dq[k], ref.ddq[k], S.Mh, S.Ch, S.Gh, ctl.p, ctl.state, S.cmd, S.fhat)
         _record(plant, ref, ctl, logs, ps, S, k, t, q, dq)
         if k == K - 1:
             return K, 0, -1, ev
-        _integrate(plant, ps, S, t, q, dq)
+        _integrate(fd, plant, ps, S, t, q, dq)
         status, joint = _check(plant, q, dq)
         if status != 0:
             return k + 1, status, joint, ev
     return k_end, 0, -1, ev
 
 
-def _loop_entry(kernel, controller_name, args):
-    """The compiled loop for these argument types, and ``kernel`` compiled to its signature.
+def _chain_type():
+    n = 1  # a Chain's numba type does not depend on its number of joints
+    z = np.zeros
+    return typeof(Chain(z((n, 3, 3)), z((n, 3)), z((n, 3)), z(n), z((n, 3)), z((n, 3, 3)), z(3), 0, z(3), z(n),
+                        z(n, np.bool_)))
 
-    The loop is called through its compiled overload's entry point with the kernel typed as
-    :data:`~armtrack.control._kernels.KERNEL_TYPE`: a plain call would type the kernel as
-    its own dispatcher, which numba compiles once per kernel and cannot cache.
+
+#: The numba type of every :class:`~armtrack.robots._kernels.Chain` (of any robot).
+CHAIN_TYPE = _chain_type()
+
+
+def dynamics_signatures(chain_type):
+    """``(kernel, signature)`` of the dynamics kernels the loop calls, for chains of ``chain_type``."""
+    v, m, f = types.float64[::1], types.float64[:, ::1], types.float64
+    return ((forward_dynamics, types.void(chain_type, v, v, v, f, v, m)),
+            (dynamics_terms_payload, types.void(chain_type, v, v, f, m, m, v, m, m, v, m)),
+            (dynamics_terms, types.void(chain_type, v, v, f, m, m, v, m)))
+
+
+def _loop_entry(kernel, controller_name, args):
+    """The compiled loop for these argument types, and the kernels it calls, compiled.
+
+    The loop is called through its compiled overload's entry point with the controller's
+    kernel typed as :data:`~armtrack.control._kernels.KERNEL_TYPE` and the dynamics kernels
+    as first-class functions of their signatures too: a plain call would type a kernel as
+    its own dispatcher, which numba compiles once per kernel and cannot cache. Calling the
+    dynamics through function pointers also keeps them out of the loop's compiled library
+    (numba optimises and generates machine code for a function together with everything it
+    calls directly, so each caller of forward dynamics compiled it again), and makes the
+    two independent: on a first run a helper process compiles the dynamics while this one
+    compiles the loop (:mod:`armtrack.sim._precompile`).
     """
-    compile_kernel(kernel, controller_name)  # or load it from the cache
-    return _loop.compile((KERNEL_TYPE,) + tuple(typeof(a) for a in args))
+    dynamics = dynamics_signatures(typeof(args[0].nominal))
+    helper = _precompile.start(dynamics) if dynamics[0][1].args[0] == CHAIN_TYPE else None
+    try:
+        compile_kernel(kernel, controller_name)  # or load it from the cache
+        sig = (KERNEL_TYPE,) + tuple(FunctionType(s) for _, s in dynamics) + tuple(typeof(a) for a in args)
+        loop = _loop.compile(sig)
+    finally:
+        _precompile.finish(helper)
+    for dispatcher, s in dynamics:
+        dispatcher.compile(s.args)  # loaded from the cache the helper filled, or compiled here
+    return loop, tuple(d for d, _ in dynamics)
 
 
 class _CompileNotice(nb_event.Listener):
@@ -458,10 +494,10 @@ def run_compiled(robot, controller, plant, ev_steps, t, qd, dqd, ddqd, q, dq, op
     scratch = make_scratch(n)
     args = (lp, ref, ctl, events, logs, pstate, scratch, q, dq, 0, K, 0)
     with nb_event.install_listener("numba:compile", _CompileNotice()):
-        loop = _loop_entry(kernel, controller.name, args)
+        loop, dynamics = _loop_entry(kernel, controller.name, args)
     while k < K:
         k_end = min(K, k + chunk) if progress is not None else K
-        k, status, joint, ev = loop(kernel, lp, ref, ctl, events, logs, pstate, scratch, q, dq, k, k_end, ev)
+        k, status, joint, ev = loop(kernel, *dynamics, lp, ref, ctl, events, logs, pstate, scratch, q, dq, k, k_end, ev)
         if progress is not None:
             progress(k / K)
         if status != 0:

@@ -1,0 +1,88 @@
+"""A first run compiles the dynamics kernels in a helper process, beside the loop.
+
+Why: the first run after an install spends most of its time in numba compiling, in one
+thread. Its two halves are independent and of about the same size: the dynamics kernels
+(forward dynamics; M, C, g and their payload derivatives), and the loop with the
+controller's kernel, which calls the dynamics through function pointers
+(:func:`armtrack.sim._kernels._loop_entry`). So when numba's cache lacks the dynamics
+kernels, :func:`start` launches ``python -m armtrack.sim._precompile``, which compiles
+them into the cache, while this process compiles the loop; :func:`finish` waits for the
+helper, and the caller then loads the kernels from the cache. Should the helper fail or
+never start, the caller compiles them itself: results never depend on it.
+
+Only the main process of a program starts a helper (a study's workers warm up together
+and would start one each), and only on a machine with more than one core.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+__all__ = ["start", "finish", "is_cached"]
+
+#: Seconds to wait for a helper before compiling here instead (a cold compile takes ~6 s).
+HELPER_TIMEOUT_S = 300.0
+
+
+def is_cached(dispatcher, args) -> bool:
+    """Whether numba's on-disk cache holds ``dispatcher`` compiled for the argument types ``args``.
+
+    Reads the cache index through numba's internal cache object (there is no public
+    query); on anything unexpected it answers True, so that no helper is started.
+    """
+    try:
+        cache = dispatcher._cache
+        key = cache._index_key(tuple(args), dispatcher.targetctx.codegen())
+        return key in cache._cache_file._load_index()
+    except Exception:  # noqa: BLE001 (numba internals changed: behave as if cached)
+        return True
+
+
+def start(signatures) -> subprocess.Popen | None:
+    """Launch the helper if any of ``signatures`` (``(dispatcher, numba signature)`` pairs of
+    :func:`armtrack.sim._kernels.dynamics_signatures`) is missing from numba's cache."""
+    if multiprocessing.current_process().name != "MainProcess" or (os.cpu_count() or 1) < 2:
+        return None
+    if all(is_cached(d, s.args) for d, s in signatures):
+        return None
+    from numba.core import config
+
+    env = dict(os.environ)
+    if config.CACHE_DIR:  # armtrack._jit's fallback folder, or the user's NUMBA_CACHE_DIR
+        env["NUMBA_CACHE_DIR"] = config.CACHE_DIR
+    # the helper must compile these very sources, wherever this process found them
+    src = str(Path(__file__).resolve().parents[2])
+    env["PYTHONPATH"] = os.pathsep.join([src] + [p for p in env.get("PYTHONPATH", "").split(os.pathsep) if p])
+    try:
+        return subprocess.Popen([sys.executable, "-m", "armtrack.sim._precompile"], stdin=subprocess.DEVNULL,
+                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
+    except OSError:
+        return None
+
+
+def finish(helper: subprocess.Popen | None) -> None:
+    """Wait for ``helper`` (stopping it after :data:`HELPER_TIMEOUT_S`); never raises."""
+    if helper is None:
+        return
+    try:
+        helper.wait(timeout=HELPER_TIMEOUT_S)
+    except BaseException:  # a timeout, or Ctrl-C here: leave no process behind
+        helper.kill()
+        helper.wait()
+        if not isinstance(sys.exc_info()[1], subprocess.TimeoutExpired):
+            raise
+
+
+def main() -> None:
+    from armtrack.sim._kernels import CHAIN_TYPE, dynamics_signatures
+
+    for dispatcher, sig in dynamics_signatures(CHAIN_TYPE):
+        dispatcher.compile(sig.args)
+
+
+if __name__ == "__main__":
+    main()
