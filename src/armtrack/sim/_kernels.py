@@ -350,7 +350,7 @@ def _check(plant, q, dq):
     return 0, -1
 
 
-@njit(cache=True, fastmath=False, nogil=True)
+@njit(cache=True, fastmath=False, nogil=True, _nrt=False)
 def _loop(control, fd, terms_payload, terms, plant, ref, ctl, events, logs, ps, S, q, dq, k_start, k_end, ev):
     """Control steps ``k_start … k_end-1``; returns ``(k_next, status, joint, next event)``.
 
@@ -361,7 +361,10 @@ def _loop(control, fd, terms_payload, terms, plant, ref, ctl, events, logs, ps, 
     for every controller, built-in or a user's, and each kernel once on its own. Without
     the GIL: the loop touches no Python object, and a Dask worker runs its task in a
     thread beside its event loop, which otherwise fought the task for the GIL (runs took
-    2x as long with two workers on two cores, benchmarks/bench_studies.py).
+    2x as long with two workers on two cores, benchmarks/bench_studies.py). Without
+    numba's reference counting, like the kernels: it allocates nothing, and counting the
+    references of the reference rows it hands the controller cost atomic operations every
+    step (PUMA 560 6.6 -> 6.2 µs per step in ``armtrack bench``).
     """
     n = q.shape[0]
     K = ref.q.shape[0]
