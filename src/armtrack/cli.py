@@ -461,10 +461,18 @@ def _status_lines(name: str, result, out_dir) -> tuple[list[str], int]:
 
 
 def cmd_simulate(args) -> int:
-    from armtrack import control
+    from armtrack import _background
+
+    # matplotlib is imported, and the figure drawn, by a helper on the other core
+    with _background.Helper("armtrack.report.figures") as figures:
+        return _simulate(args, figures)
+
+
+def _simulate(args, figures) -> int:
+    from armtrack import _background, control
     from armtrack._outdir import OutputDir, check_memory
     from armtrack.experiments.compare import run_metrics
-    from armtrack.report.figures import plot_tracking
+    from armtrack.report.series import tracking_series
     from armtrack.scenario import load_scenario
 
     sc = load_scenario(args.scenario)
@@ -481,11 +489,17 @@ def cmd_simulate(args) -> int:
             result = sc.run(progress=progress, raise_on_failure=False)
         finally:
             progress.end()
-        metrics = run_metrics(result, sc)
-        (out / "scenario.toml").write_text(sc.to_toml(), encoding="utf-8")
-        result.to_csv(out / "timeseries.csv")
-        (out / "metrics.json").write_text(json.dumps(metrics, indent=1, sort_keys=True) + "\n", encoding="utf-8")
-        plot_tracking(result, out / "tracking.png", scenario=label)
+        figures.submit("armtrack.report.figures", "draw_tracking", tracking_series(result, scenario=label),
+                       out / "tracking.png")
+        csv = _background.forked(result.to_csv, out / "timeseries.csv")
+        try:
+            metrics = run_metrics(result, sc)
+            (out / "scenario.toml").write_text(sc.to_toml(), encoding="utf-8")
+            (out / "metrics.json").write_text(json.dumps(metrics, indent=1, sort_keys=True) + "\n", encoding="utf-8")
+            csv.wait()
+        finally:
+            csv.kill()
+        figures.finish()
         target = out.commit()
     w = metrics["windows_s"]
     print(f"{label}: {sc.controller.name} on {sc.robot.name}, {result.t[-1]:g} s of {sc.options.duration_s:g} s logged"

@@ -19,11 +19,17 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
+# What the figures draw is computed without matplotlib (armtrack.report.series), so that a
+# helper process can draw it while this one goes on (armtrack._background).
+from armtrack.report.series import (E_FLOOR_RAD, MAX_POINTS, _abs_e, _status_note, envelope_max,  # noqa: F401
+                                    envelope_min_max, event_labels, tracking_series)
+
 __all__ = [
     "plot_trajectory",
     "plot_rectangle_joint1",
     "plot_rectangle_cartesian_error",
     "plot_tracking",
+    "draw_tracking",
     "plot_comparison",
     "event_labels",
 ]
@@ -31,10 +37,6 @@ __all__ = [
 _METHOD_LABEL = {"cubic": "cubic", "quintic": "quintic", "bspline5": "quintic B-spline (5-B)"}
 # Fixed metadata so the same figure gives the same bytes.
 _SAVE = dict(dpi=110, metadata={"Software": None})
-#: Most points drawn per curve; longer logs are drawn as their envelope over bins.
-MAX_POINTS = 4000
-#: |e| below this is drawn at it (a log axis cannot show 0) [rad]
-E_FLOOR_RAD = 1e-12
 
 
 def _figure(**kwargs) -> Figure:
@@ -84,95 +86,22 @@ def _fixed_margins(fig, *, left, right, bottom, top, wspace=0.0, hspace=0.0, row
 
 
 # ------------------------------------------------------------------------------ helpers
-def _bins(n_samples: int) -> int:
-    return max(1, math.ceil(n_samples / MAX_POINTS))
-
-
-def _binned(y: np.ndarray, b: int) -> np.ndarray:
-    """``y`` cut into bins of ``b`` samples, ``(bins, b, ...)``; the last bin is padded with
-    the last sample, which changes neither its min nor its max."""
-    pad = (-len(y)) % b
-    yy = np.concatenate([y, np.repeat(y[-1:], pad, axis=0)]) if pad else y
-    return yy.reshape((-1, b) + y.shape[1:])
-
-
-def envelope_max(t: np.ndarray, y: np.ndarray):
-    """``(t_bin, max y per bin)`` for a long log (bins of equal count, first time of each
-    bin), or ``(t, y)`` unchanged when short. ``y`` is ``(k,)`` or ``(k, n)``."""
-    b = _bins(len(t))
-    if b == 1:
-        return t, y
-    return t[::b], _binned(y, b).max(axis=1)
-
-
-def envelope_min_max(t: np.ndarray, y: np.ndarray):
-    """The min and the max of each bin, interleaved, as one curve (a drawn band)."""
-    b = _bins(len(t))
-    if b == 1:
-        return t, y
-    yy, tb = _binned(y, b), t[::b]
-    out = np.empty((2 * len(tb),) + y.shape[1:])
-    out[0::2], out[1::2] = yy.min(axis=1), yy.max(axis=1)
-    return np.repeat(tb, 2), out
-
-
-def _fmt(v) -> str:
-    if isinstance(v, (list, tuple)):
-        return "(" + ", ".join(_fmt(x) for x in v) + ")"
-    return f"{v:.3g}"
-
-
-_EVENT_TEXT = {
-    "payload_mass_kg": ("payload", " kg"),
-    "friction_coefficient": ("friction k_f", ""),
-    "coulomb_scale": ("Coulomb ×", ""),
-    "viscous_scale": ("viscous ×", ""),
-    "disturbance_scale": ("disturbance ×", ""),
-    "disturbance_step_nm": ("step d", " N·m"),
-}
-
-
-def event_labels(events, initial: dict | None = None) -> list[str]:
-    """One label per event saying what changed: ``"payload 2→3 kg"``.
-
-    ``events`` are ``{"time_s", "kind", "value"}`` dicts in firing order; ``initial`` the
-    plant's values before the first event (``SimResult.info["plant_initial"]``); without
-    it a label gives the new value only (``"payload → 3 kg"``).
-    """
-    state = dict(initial or {})
-    out = []
-    for ev in sorted(events, key=lambda e: e["time_s"]):
-        kind, new = ev["kind"], ev["value"]
-        name, unit = _EVENT_TEXT.get(kind, (kind, ""))
-        old = state.get(kind)
-        if isinstance(new, (int, float)) and isinstance(old, (list, tuple)):
-            new = [new] * len(old)
-        sep = "" if name.endswith("×") else " "
-        out.append(f"{name}{sep}{'' if old is None else _fmt(old)}→{_fmt(new)}{unit}")
-        state[kind] = new
-    return out
-
-
 def _mark_events(axes_rows, result, *, label_row=0) -> None:
     """Dotted lines at every event on every axis; labels on the axes of ``label_row``."""
-    labels = event_labels(result.events, result.info.get("plant_initial"))
+    _draw_events(axes_rows, sorted(result.events, key=lambda e: e["time_s"]),
+                 event_labels(result.events, result.info.get("plant_initial")), label_row=label_row)
+
+
+def _draw_events(axes_rows, events, labels, *, label_row=0) -> None:
     for r, row in enumerate(axes_rows):
         for ax in row:
             trans = mtransforms.blended_transform_factory(ax.transData, ax.transAxes)
-            for ev, text in zip(sorted(result.events, key=lambda e: e["time_s"]), labels):
+            for ev, text in zip(events, labels):
                 ax.axvline(ev["time_s"], color="k", ls=":", lw=0.9, zorder=1)
                 if r == label_row:
                     ax.text(ev["time_s"], 0.97, " " + text, transform=trans, rotation=90, va="top", ha="right",
                             fontsize=7, color="0.2",
                             bbox=dict(boxstyle="round,pad=0.15", fc="white", ec="none", alpha=0.75))
-
-
-def _abs_e(result):
-    return np.maximum(np.abs(result.e), E_FLOOR_RAD)
-
-
-def _status_note(result) -> str:
-    return "" if result.status == "ok" else f" [{result.status}]"
 
 
 def _grid(n: int):
@@ -267,13 +196,16 @@ def plot_tracking(result, path, *, scenario: str = "") -> Path:
     path : PNG to write
     scenario : the scenario's name, for the title
     """
-    n = result.n_dof
+    return draw_tracking(tracking_series(result, scenario=scenario), path)
+
+
+def draw_tracking(series: dict, path) -> Path:
+    """:func:`plot_tracking` from its :func:`~armtrack.report.series.tracking_series`."""
+    n = series["n"]
     fig = _figure(figsize=(11, 1.75 * n + 1.3))
     axes = fig.subplots(n, 2, sharex=True, squeeze=False)
-    te, ae = envelope_max(result.t, _abs_e(result))
-    tt, tau = envelope_min_max(result.t, result.tau)
-    for j in range(n):
-        name = result.joint_names[j] if len(result.joint_names) == n else f"joint {j + 1}"
+    te, ae, tt, tau = series["te"], series["ae"], series["tt"], series["tau"]
+    for j, name in enumerate(series["joint_names"]):
         _log_y(axes[j, 0])
         axes[j, 0].plot(te, ae[:, j], lw=0.9, color="C0")
         axes[j, 0].set_ylabel(f"|e{j + 1}| [rad]")
@@ -282,15 +214,12 @@ def plot_tracking(result, path, *, scenario: str = "") -> Path:
         axes[j, 0].set_title(name, fontsize=8, loc="left", color="0.3", y=1.0)
         for ax in axes[j]:
             ax.grid(alpha=0.3)
-    _mark_events(axes, result)
+    _draw_events(axes, series["events"], series["event_labels"])
     axes[0, 0].set_title("tracking error |e| = |q − q_d|", fontsize=10, y=1.0)
     axes[0, 1].set_title("applied torque τ", fontsize=10, y=1.0)
     for ax in axes[-1]:
         ax.set_xlabel("time [s]")
-    head = f"{scenario}: " if scenario else ""
-    stopped = "" if result.completed else ", stopped early"
-    fig.suptitle(f"{head}{result.controller} on {n} joints{_status_note(result)}{stopped}", fontsize=11,
-                 y=1 - 0.1 / fig.get_figheight())
+    fig.suptitle(series["title"], fontsize=11, y=1 - 0.1 / fig.get_figheight())
     # margins [in]: tick labels and y label at the left of each column, titles above
     _fixed_margins(fig, left=0.85, right=0.2, bottom=0.55, top=0.65, wspace=0.95, hspace=0.35, rows=n, cols=2)
     return _save(fig, path)
