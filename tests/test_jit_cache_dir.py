@@ -1,4 +1,4 @@
-"""armtrack._jit: numba gets a cache folder it can write, or keeps its own choice."""
+"""armtrack._jit: numba gets a cache folder it can write, or keeps its own choice; and the settings the kernels compile with."""
 
 from pathlib import Path
 
@@ -31,3 +31,22 @@ def test_can_write_is_false_for_a_path_below_a_file(tmp_path):
     blocker.write_text("x")
     assert _jit._can_write(tmp_path / "new") is True
     assert _jit._can_write(blocker / "sub") is False
+
+
+def test_kernels_compile_without_the_loop_vectorizer_and_the_setting_is_restored(monkeypatch):
+    from numba.core import config
+
+    monkeypatch.delenv("NUMBA_LOOP_VECTORIZE", raising=False)
+    monkeypatch.setattr(config, "LOOP_VECTORIZE", 1)
+    with _jit.kernel_compile_settings():
+        assert config.LOOP_VECTORIZE == 0
+    assert config.LOOP_VECTORIZE == 1
+
+
+def test_an_explicit_loop_vectorize_setting_is_left_alone(monkeypatch):
+    from numba.core import config
+
+    monkeypatch.setenv("NUMBA_LOOP_VECTORIZE", "1")
+    monkeypatch.setattr(config, "LOOP_VECTORIZE", 1)
+    with _jit.kernel_compile_settings():
+        assert config.LOOP_VECTORIZE == 1

@@ -14,12 +14,13 @@ Every module that defines kernels imports this one first.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import tempfile
 from pathlib import Path
 from typing import Callable
 
-__all__ = ["choose_cache_dir"]
+__all__ = ["choose_cache_dir", "kernel_compile_settings"]
 
 _PACKAGE = Path(__file__).resolve().parent
 
@@ -55,6 +56,30 @@ def choose_cache_dir(environ=os.environ, package: Path = _PACKAGE, user_cache: P
         return None
     uid = os.getuid() if hasattr(os, "getuid") else "user"
     return str(Path(tempfile.gettempdir()) / f"armtrack-numba-cache-{uid}")
+
+
+@contextlib.contextmanager
+def kernel_compile_settings():
+    """numba's settings while armtrack's kernels compile (or load from the cache); restored after.
+
+    LLVM's loop vectorizer is off: the kernels' loops run over a few joints (2 to 7), where
+    vector code only adds its runtime checks and remainder loops, and the vectorizer was a
+    quarter of LLVM's time in a first run (``armtrack simulate``, cold: parent's LLVM
+    2.9-3.5 s -> 2.4-2.6 s; ``armtrack bench`` unchanged or faster). numba reads the
+    setting at each compile, so code compiled outside this block keeps the user's. An
+    explicit ``NUMBA_LOOP_VECTORIZE`` in the environment is left alone.
+    """
+    from numba.core import config
+
+    if "NUMBA_LOOP_VECTORIZE" in os.environ:
+        yield
+        return
+    old = config.LOOP_VECTORIZE
+    config.LOOP_VECTORIZE = 0
+    try:
+        yield
+    finally:
+        config.LOOP_VECTORIZE = old
 
 
 def _configure() -> None:

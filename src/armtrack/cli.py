@@ -323,6 +323,7 @@ def _plan_time_optimal_cmd(args, robot, Q, out, plot_path) -> int:
 
 
 def cmd_rectangle(args) -> int:
+    _compile_early()
     from armtrack._outdir import OutputDir
     from armtrack.experiments import rectangle
     from armtrack.report.figures import plot_rectangle_cartesian_error, plot_rectangle_joint1
@@ -465,7 +466,16 @@ def cmd_simulate(args) -> int:
 
     # matplotlib is imported, and the figure drawn, by a helper on the other core
     with _background.Helper("armtrack.report.figures") as figures:
+        _compile_early()
         return _simulate(args, figures)
+
+
+def _compile_early() -> None:
+    """On a first run, start compiling the dynamics kernels in a helper process now, before
+    the imports and the planning (armtrack.sim._precompile)."""
+    from armtrack.sim import _precompile
+
+    _precompile.start_early()
 
 
 def _simulate(args, figures) -> int:
@@ -542,6 +552,7 @@ def _parse_controllers(text: str) -> list[str]:
 
 
 def cmd_compare(args) -> int:
+    _compile_early()
     from armtrack._outdir import OutputDir, check_memory
     from armtrack.experiments.compare import compare, comparison_rows, published_beside
     from armtrack.report.figures import plot_comparison
@@ -623,6 +634,7 @@ def _fmt_any(v) -> str:
 
 
 def cmd_bench(args) -> int:
+    _compile_early()
     from armtrack.experiments.bench import format_bench, run_bench
 
     rows = run_bench(quick=args.quick, repeat=args.repeat)

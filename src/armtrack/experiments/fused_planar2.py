@@ -15,9 +15,9 @@ import math
 import types
 
 import numpy as np
-from numba import njit
+from numba import njit, typeof
 
-from armtrack import _jit  # noqa: F401  (a writable numba cache folder, before any @njit)
+from armtrack import _jit  # a writable numba cache folder, before any @njit; compile settings
 from armtrack.sim.plant import disturbance_closed_form, friction_closed_form
 
 __all__ = ["run_fused_planar2"]
@@ -165,7 +165,7 @@ def run_fused_planar2(scenario):
     out["saturated"] = np.zeros((K, 2), np.bool_)
     out["f_hat"] = np.full((K, 2), np.nan)
     f = np.ascontiguousarray
-    _fused_for(ctrl.kernel())(
+    args = (
         np.array(q, dtype=float), np.array(dq, dtype=float), f(qd), f(dqd), f(ddqd), dt, f(ctrl.params_vector()),
         f(ctrl.init_state()), f(np.broadcast_to(ctrl.lam, (2,)), dtype=float), float(robot.payload_mass_kg), mp_at,
         ps.friction_coefficient, ps.coulomb_scale, ps.viscous_scale, ps.disturbance_scale,
@@ -174,6 +174,10 @@ def run_fused_planar2(scenario):
         f(robot.effort_limit, dtype=float), np.zeros((2, 2)), np.zeros((2, 2)), np.zeros(2), np.zeros(2), np.zeros(2),
         out["q"], out["dq"], out["tau"], out["tau_command"], out["saturated"], out["f_true"], out["f_hat"],
     )
+    with _jit.kernel_compile_settings():  # compiled as the engine's loop is
+        fused = _fused_for(ctrl.kernel())
+        fused.compile(tuple(typeof(a) for a in args))
+    fused(*args)
     out["t"] = t
     out["q_ref"] = qd
     return out

@@ -420,14 +420,15 @@ def _loop_entry(kernel, controller_name, args):
     """
     dynamics = dynamics_signatures(typeof(args[0].nominal))
     helper = _precompile.start(dynamics) if dynamics[0][1].args[0] == CHAIN_TYPE else None
-    try:
-        compile_kernel(kernel, controller_name)  # or load it from the cache
-        sig = (KERNEL_TYPE,) + tuple(FunctionType(s) for _, s in dynamics) + tuple(typeof(a) for a in args)
-        loop = _loop.compile(sig)
-    finally:
-        _precompile.finish(helper)
-    for dispatcher, s in dynamics:
-        dispatcher.compile(s.args)  # loaded from the cache the helper filled, or compiled here
+    with _jit.kernel_compile_settings():
+        try:
+            compile_kernel(kernel, controller_name)  # or load it from the cache
+            sig = (KERNEL_TYPE,) + tuple(FunctionType(s) for _, s in dynamics) + tuple(typeof(a) for a in args)
+            loop = _loop.compile(sig)
+        finally:
+            _precompile.finish(helper)
+        for dispatcher, s in dynamics:
+            dispatcher.compile(s.args)  # loaded from the cache the helper filled, or compiled here
     return loop, tuple(d for d, _ in dynamics)
 
 

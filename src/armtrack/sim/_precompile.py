@@ -22,7 +22,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-__all__ = ["start", "finish", "is_cached"]
+__all__ = ["start", "start_early", "finish", "is_cached"]
 
 #: Seconds to wait for a helper before compiling here instead (a cold compile takes ~6 s).
 HELPER_TIMEOUT_S = 300.0
@@ -42,9 +42,29 @@ def is_cached(dispatcher, args) -> bool:
         return True
 
 
+class _Early:
+    """The helper :func:`start_early` launched, until a run takes it (per process)."""
+
+    helper: subprocess.Popen | None = None
+
+
+def start_early() -> None:
+    """Launch the helper now, if the cache lacks the dynamics kernels, for the first run of
+    this process to take over: a command calls this before its imports and planning, which
+    take the first second of a run."""
+    from armtrack.sim._kernels import CHAIN_TYPE, dynamics_signatures
+
+    if _Early.helper is None:
+        _Early.helper = start(dynamics_signatures(CHAIN_TYPE))
+
+
 def start(signatures) -> subprocess.Popen | None:
     """Launch the helper if any of ``signatures`` (``(dispatcher, numba signature)`` pairs of
-    :func:`armtrack.sim._kernels.dynamics_signatures`) is missing from numba's cache."""
+    :func:`armtrack.sim._kernels.dynamics_signatures`) is missing from numba's cache; or
+    hand over the one :func:`start_early` launched."""
+    if _Early.helper is not None:
+        helper, _Early.helper = _Early.helper, None
+        return helper
     if multiprocessing.current_process().name != "MainProcess" or (os.cpu_count() or 1) < 2:
         return None
     if all(is_cached(d, s.args) for d, s in signatures):
@@ -78,10 +98,12 @@ def finish(helper: subprocess.Popen | None) -> None:
 
 
 def main() -> None:
+    from armtrack import _jit
     from armtrack.sim._kernels import CHAIN_TYPE, dynamics_signatures
 
-    for dispatcher, sig in dynamics_signatures(CHAIN_TYPE):
-        dispatcher.compile(sig.args)
+    with _jit.kernel_compile_settings():
+        for dispatcher, sig in dynamics_signatures(CHAIN_TYPE):
+            dispatcher.compile(sig.args)
 
 
 if __name__ == "__main__":
