@@ -17,6 +17,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import shutil
 import sys
 import tempfile
 from pathlib import Path
@@ -501,14 +502,21 @@ def _simulate(args, figures) -> int:
             progress.end()
         figures.submit("armtrack.report.figures", "draw_tracking", tracking_series(result, scenario=label),
                        out / "tracking.png")
-        csv = _background.forked(result.to_csv, out / "timeseries.csv")
+        # the CSV in two halves, the first by a forked process, the second here after the rest
+        csv, half = out / "timeseries.csv", out / "timeseries.csv.part"
+        mid = len(result) // 2
+        first = _background.forked(result.to_csv, csv, stop=mid)
         try:
             metrics = run_metrics(result, sc)
             (out / "scenario.toml").write_text(sc.to_toml(), encoding="utf-8")
             (out / "metrics.json").write_text(json.dumps(metrics, indent=1, sort_keys=True) + "\n", encoding="utf-8")
-            csv.wait()
+            result.to_csv(half, start=mid, header=False)
+            first.wait()
+            with csv.open("ab") as dst, half.open("rb") as src:
+                shutil.copyfileobj(src, dst, 1 << 20)
         finally:
-            csv.kill()
+            first.kill()
+            half.unlink(missing_ok=True)
         figures.finish()
         target = out.commit()
     w = metrics["windows_s"]

@@ -136,18 +136,25 @@ class SimResult:
             cols += [f"q{i}", f"dq{i}", f"q{i}_ref", f"dq{i}_ref", f"e{i}", f"tau{i}", f"f{i}", f"fhat{i}"]
         return cols
 
-    def to_csv(self, path, *, block_rows: int = 4096) -> Path:
+    def to_csv(self, path, *, block_rows: int = 4096, start: int = 0, stop: int | None = None,
+               header: bool = True) -> Path:
         """Columns ``t`` then, per joint i = 1…n, ``q{i}, dq{i}, q{i}_ref, dq{i}_ref, e{i},
         tau{i}, f{i}, fhat{i}``; ``fhat{i}`` is empty for controllers without an estimate.
         Floats are written with 17 significant digits (exact round trip). The file is
-        streamed ``block_rows`` rows at a time, so writing it takes little memory."""
+        streamed ``block_rows`` rows at a time, so writing it takes little memory.
+
+        ``start``, ``stop`` and ``header`` write a part: the samples ``start:stop``, with or
+        without the header line. Every row is formatted on its own, so parts written one
+        after the other make the same bytes as the whole file."""
         path = Path(path)
         n = self.n_dof
+        stop = len(self.t) if stop is None else min(stop, len(self.t))
         row = ",".join(["%.17g"] * (1 + 8 * n)) + "\n"
         with path.open("w", encoding="utf-8", newline="\n") as fh:
-            fh.write(",".join(self.csv_header()) + "\n")
-            for a in range(0, len(self.t), block_rows):
-                b = min(len(self.t), a + block_rows)
+            if header:
+                fh.write(",".join(self.csv_header()) + "\n")
+            for a in range(start, stop, block_rows):
+                b = min(stop, a + block_rows)
                 per_joint = np.stack([self.q[a:b], self.dq[a:b], self.q_ref[a:b], self.dq_ref[a:b],
                                       self.q[a:b] - self.q_ref[a:b], self.tau[a:b], self.f_true[a:b],
                                       self.f_hat[a:b]], axis=2)
