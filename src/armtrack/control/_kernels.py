@@ -63,7 +63,7 @@ def compile_kernel(kernel, controller: str) -> None:
 # Helpers are called only from compiled kernels: no Python/C wrappers, and ordinary calls
 # that LLVM inlines rather than numba's IR inlining (which re-types the helper at every
 # call site; see armtrack/robots/_kernels.py).
-_HELPER = dict(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
+_HELPER = dict(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True, error_model="numpy")
 
 
 # ----------------------------------------------------------------------------- helpers

@@ -243,7 +243,7 @@ LAYOUT = ParamLayout(
 _I = LAYOUT.index
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def afnnc_kernel(t, dt, q, dq, qd, dqd, ddqd, Mh, Ch, Gh, p, state, tau_out, fhat_out):
     """Adaptive fuzzy-neural-network control (docs/method.md §5, paper Eq. 10–20); see ``afnnc.py``.
 

@@ -222,7 +222,10 @@ def chain_from_model(model, payload_joint_id: int, payload_point, gravity=None) 
 # owns, and the atomic reference-count updates of every array argument (the Chain alone
 # holds a dozen) were most of the cost of a small chain's call (planar2 forward dynamics
 # 1.3 -> 0.55 us in benchmarks/bench_kernels.py).
-_KERNEL = dict(cache=True, fastmath=False, _nrt=False)
+# ``error_model="numpy"``: a division by zero gives inf or nan, as IEEE 754 says, instead of
+# a branch before every division that raises ZeroDivisionError; a singular mass matrix then
+# shows as a non-finite state, which the loop reports as a diverged run (PUMA 560 ~2 % faster).
+_KERNEL = dict(cache=True, fastmath=False, _nrt=False, error_model="numpy")
 # Internal kernels and helpers, called only from compiled code: no Python or C wrapper is
 # generated for them (numba builds both for every function by default; for arguments
 # like the Chain tuple they are a good part of the compile time). The small helpers are

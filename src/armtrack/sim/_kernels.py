@@ -350,7 +350,7 @@ def _check(plant, q, dq):
     return 0, -1
 
 
-@njit(cache=True, fastmath=False, nogil=True, _nrt=False)
+@njit(cache=True, fastmath=False, nogil=True, _nrt=False, error_model="numpy")
 def _loop(control, fd, terms_payload, terms, plant, ref, ctl, events, logs, ps, S, q, dq, k_start, k_end, ev):
     """Control steps ``k_start … k_end-1``; returns ``(k_next, status, joint, next event)``.
 
