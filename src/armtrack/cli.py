@@ -324,7 +324,11 @@ def _plan_time_optimal_cmd(args, robot, Q, out, plot_path) -> int:
 
 
 def cmd_rectangle(args) -> int:
-    _compile_early()
+    with _compile_early():
+        return _rectangle(args)
+
+
+def _rectangle(args) -> int:
     from armtrack._outdir import OutputDir
     from armtrack.experiments import rectangle
     from armtrack.report.figures import plot_rectangle_cartesian_error, plot_rectangle_joint1
@@ -466,17 +470,16 @@ def cmd_simulate(args) -> int:
     from armtrack import _background
 
     # matplotlib is imported, and the figure drawn, by a helper on the other core
-    with _background.Helper("armtrack.report.figures") as figures:
-        _compile_early()
+    with _background.Helper("armtrack.report.figures") as figures, _compile_early():
         return _simulate(args, figures)
 
 
-def _compile_early() -> None:
-    """On a first run, start compiling the dynamics kernels in a helper process now, before
-    the imports and the planning (armtrack.sim._precompile)."""
+def _compile_early():
+    """On a first run, compile the dynamics kernels in a helper process from now on, before
+    the imports and the planning (armtrack.sim._precompile); a context manager."""
     from armtrack.sim import _precompile
 
-    _precompile.start_early()
+    return _precompile.early()
 
 
 def _simulate(args, figures) -> int:
@@ -560,7 +563,11 @@ def _parse_controllers(text: str) -> list[str]:
 
 
 def cmd_compare(args) -> int:
-    _compile_early()
+    with _compile_early():
+        return _compare(args)
+
+
+def _compare(args) -> int:
     from armtrack._outdir import OutputDir, check_memory
     from armtrack.experiments.compare import compare, comparison_rows, published_beside
     from armtrack.report.figures import plot_comparison
@@ -642,7 +649,11 @@ def _fmt_any(v) -> str:
 
 
 def cmd_bench(args) -> int:
-    _compile_early()
+    with _compile_early():
+        return _bench(args)
+
+
+def _bench(args) -> int:
     from armtrack.experiments.bench import format_bench, run_bench
 
     rows = run_bench(quick=args.quick, repeat=args.repeat)

@@ -47,3 +47,12 @@ def test_with_an_empty_cache_the_helper_fills_it(tmp_path):
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=600)
     assert out.returncode == 0, out.stderr[-2000:]
     assert out.stdout.strip() == "ok"
+
+
+def test_a_helper_that_no_run_took_is_stopped_when_the_command_ends(monkeypatch):
+    sleeper = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"])
+    monkeypatch.setattr(P, "start", lambda sigs: sleeper)
+    with P.early():
+        assert P._Early.helper is sleeper
+    assert sleeper.poll() is not None  # killed, and reaped
+    assert P._Early.helper is None

@@ -16,13 +16,14 @@ and would start one each), and only on a machine with more than one core.
 
 from __future__ import annotations
 
+import contextlib
 import multiprocessing
 import os
 import subprocess
 import sys
 from pathlib import Path
 
-__all__ = ["start", "start_early", "finish", "is_cached"]
+__all__ = ["start", "early", "finish", "is_cached"]
 
 #: Seconds to wait for a helper before compiling here instead (a cold compile takes ~6 s).
 HELPER_TIMEOUT_S = 300.0
@@ -43,25 +44,34 @@ def is_cached(dispatcher, args) -> bool:
 
 
 class _Early:
-    """The helper :func:`start_early` launched, until a run takes it (per process)."""
+    """The helper :func:`early` launched, until a run takes it (per process)."""
 
     helper: subprocess.Popen | None = None
 
 
-def start_early() -> None:
-    """Launch the helper now, if the cache lacks the dynamics kernels, for the first run of
-    this process to take over: a command calls this before its imports and planning, which
-    take the first second of a run."""
+@contextlib.contextmanager
+def early():
+    """Launch the helper now, if the cache lacks the dynamics kernels, for the first run in
+    the block to take over: a command enters this before its imports and planning, which
+    take the first second of a run. A helper no run took (the command failed before its
+    first run) is stopped when the block ends: nothing is left running behind a command."""
     from armtrack.sim._kernels import CHAIN_TYPE, dynamics_signatures
 
     if _Early.helper is None:
         _Early.helper = start(dynamics_signatures(CHAIN_TYPE))
+    try:
+        yield
+    finally:
+        helper, _Early.helper = _Early.helper, None
+        if helper is not None:
+            helper.kill()
+            helper.wait()
 
 
 def start(signatures) -> subprocess.Popen | None:
     """Launch the helper if any of ``signatures`` (``(dispatcher, numba signature)`` pairs of
     :func:`armtrack.sim._kernels.dynamics_signatures`) is missing from numba's cache; or
-    hand over the one :func:`start_early` launched."""
+    hand over the one :func:`early` launched."""
     if _Early.helper is not None:
         helper, _Early.helper = _Early.helper, None
         return helper
