@@ -267,12 +267,13 @@ def afnnc_kernel(t, dt, q, dq, qd, dqd, ddqd, Mh, Ch, Gh, p, state, tau_out, fha
     ok0 = int(p[o + _I.kappa0])
     oc = n * n2           # state offset of c
     ok = oc + nf          # state offset of kappa
-    # Scratch (two small arrays per call): computing z and L once instead of once per
-    # use is ~4x faster for n = 6 than the allocation-free form, which recomputed them.
+    # Scratch (small arrays per call): computing x, z and L once instead of once per use
+    # is ~4x faster for n = 6 than the allocation-free form, which recomputed them.
     x = np.empty(n1)
     for a in range(n1):
         x[a] = _input(mode, a, n, p, q, dq, qd, dqd)
     L = np.empty(n2)
+    Z = np.empty(nf)  # z_ab of the old centres and widths, again in the adaptation
     # --- normalised firing strengths: max-shifted (log-sum-exp) -------------------
     mx = -np.inf
     for b in range(n2):
@@ -280,6 +281,7 @@ def afnnc_kernel(t, dt, q, dq, qd, dqd, ddqd, Mh, Ch, Gh, p, state, tau_out, fha
         for a in range(n1):
             k = a * n2 + b
             z = (x[a] - state[oc + k]) / state[ok + k]
+            Z[k] = z
             acc -= z * z
         L[b] = acc
         if acc > mx:
@@ -320,7 +322,7 @@ def afnnc_kernel(t, dt, q, dq, qd, dqd, ddqd, Mh, Ch, Gh, p, state, tau_out, fha
             k = a * n2 + b
             ck = state[oc + k]
             kk = state[ok + k]
-            z = (x[a] - ck) / kk
+            z = Z[k]  # = (x[a] - ck) / kk: column b is not yet updated
             gcv = 2.0 * z / kk * r          # [(∂L/∂c)ᵀ Ŵᵀ s]_k
             gkv = 2.0 * z * z / kk * r      # [(∂L/∂κ)ᵀ Ŵᵀ s]_k
             state[oc + k] = ck - dt * gc * (sgn * gcv + leak * (ck - p[oc0 + k]))
