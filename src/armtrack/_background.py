@@ -24,15 +24,23 @@ import os
 import sys
 import traceback
 
-__all__ = ["Helper", "forked", "available"]
+__all__ = ["Helper", "forked", "available", "usable_cpus"]
 
 #: Seconds a helper may take to answer for one call before the call is run in place instead.
 HELPER_TIMEOUT_S = 60.0
 
 
+def usable_cpus() -> int:
+    """CPUs this process may run on (its affinity: a container's limit, not the machine's)."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):  # not Linux
+        return os.cpu_count() or 1
+
+
 def available() -> bool:
-    """Whether helpers run in processes of their own here (Linux, two cores or more)."""
-    return sys.platform.startswith("linux") and (os.cpu_count() or 1) >= 2
+    """Whether helpers run in processes of their own here (Linux, two usable CPUs or more)."""
+    return sys.platform.startswith("linux") and usable_cpus() >= 2
 
 
 def _call(job):

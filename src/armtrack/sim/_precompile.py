@@ -23,6 +23,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+from armtrack._background import usable_cpus
+
 __all__ = ["start", "early", "finish", "is_cached"]
 
 #: Seconds to wait for a helper before compiling here instead (a cold compile takes ~6 s).
@@ -75,7 +77,7 @@ def start(signatures) -> subprocess.Popen | None:
     if _Early.helper is not None:
         helper, _Early.helper = _Early.helper, None
         return helper
-    if multiprocessing.current_process().name != "MainProcess" or (os.cpu_count() or 1) < 2:
+    if multiprocessing.current_process().name != "MainProcess" or usable_cpus() < 2:
         return None
     if all(is_cached(d, s.args) for d, s in signatures):
         return None
