@@ -4,6 +4,8 @@ import os
 import subprocess
 import sys
 
+import pytest
+
 from armtrack.sim import _kernels as K
 from armtrack.sim import _precompile as P
 
@@ -57,3 +59,24 @@ def test_a_helper_that_no_run_took_is_stopped_when_the_command_ends(monkeypatch)
         assert P._Early.helper is sleeper
     assert sleeper.poll() is not None  # killed, and reaped
     assert P._Early.helper is None
+
+
+def test_a_compile_that_fails_stops_the_helper_at_once(monkeypatch):
+    from numba import njit
+
+    @njit
+    def returns_a_value(t, dt, q, dq, qd, dqd, ddqd, Mh, Ch, Gh, p, state, tau_out, fhat_out):
+        return 1.0 + q  # a kernel must return nothing: refused by compile_kernel
+
+    sleeper = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"])
+    monkeypatch.setattr(P, "start", lambda sigs: sleeper)
+    from armtrack import control, robots
+    from armtrack.planning import plan
+    from armtrack.sim import SimOptions, simulate
+
+    ctrl = control.make("pd", 2)
+    monkeypatch.setattr(type(ctrl), "kernel", lambda self: returns_a_value)
+    with pytest.raises(ValueError, match="kernel must compile"):
+        simulate(robots.load("planar2"), plan([0.0, 0.01], [[0.0, 0.0], [0.0, 0.0]], "cubic"), ctrl,
+                 options=SimOptions(duration_s=0.01))
+    assert sleeper.poll() is not None  # killed, not waited for

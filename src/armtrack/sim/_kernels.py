@@ -425,8 +425,10 @@ def _loop_entry(kernel, controller_name, args):
             compile_kernel(kernel, controller_name)  # or load it from the cache
             sig = (KERNEL_TYPE,) + tuple(FunctionType(s) for _, s in dynamics) + tuple(typeof(a) for a in args)
             loop = _loop.compile(sig)
-        finally:
-            _precompile.finish(helper)
+        except BaseException:  # a kernel refused, Ctrl-C: report it now, not after the helper
+            _precompile.stop(helper)
+            raise
+        _precompile.finish(helper)
         for dispatcher, s in dynamics:
             dispatcher.compile(s.args)  # loaded from the cache the helper filled, or compiled here
     return loop, tuple(d for d, _ in dynamics)

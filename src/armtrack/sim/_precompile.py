@@ -25,7 +25,7 @@ from pathlib import Path
 
 from armtrack._background import usable_cpus
 
-__all__ = ["start", "early", "finish", "is_cached"]
+__all__ = ["start", "early", "finish", "stop", "is_cached"]
 
 #: Seconds to wait for a helper before compiling here instead (a cold compile takes ~6 s).
 HELPER_TIMEOUT_S = 300.0
@@ -65,9 +65,7 @@ def early():
         yield
     finally:
         helper, _Early.helper = _Early.helper, None
-        if helper is not None:
-            helper.kill()
-            helper.wait()
+        stop(helper)
 
 
 def start(signatures) -> subprocess.Popen | None:
@@ -94,6 +92,13 @@ def start(signatures) -> subprocess.Popen | None:
                                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
     except OSError:
         return None
+
+
+def stop(helper: subprocess.Popen | None) -> None:
+    """Stop ``helper`` now (its work is not wanted); never raises."""
+    if helper is not None:
+        helper.kill()
+        helper.wait()
 
 
 def finish(helper: subprocess.Popen | None) -> None:
