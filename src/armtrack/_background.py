@@ -18,11 +18,13 @@ command itself, which then raises the error as it would have; on a single core o
 
 from __future__ import annotations
 
+import contextlib
 import gc
 import importlib
 import os
 import sys
 import traceback
+import warnings
 
 __all__ = ["Helper", "forked", "available", "usable_cpus"]
 
@@ -41,6 +43,15 @@ def usable_cpus() -> int:
 def available() -> bool:
     """Whether helpers run in processes of their own here (Linux, two usable CPUs or more)."""
     return sys.platform.startswith("linux") and usable_cpus() >= 2
+
+
+@contextlib.contextmanager
+def _quiet_fork():
+    """Python 3.12+ warns when a process with threads forks (numpy's BLAS keeps a pool): the
+    children here make one call that takes none of those threads' locks (drawing, writing)."""
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message=".*fork.*", category=DeprecationWarning)
+        yield
 
 
 def _call(job):
@@ -88,7 +99,8 @@ class Helper:
         self._conn, child = ctx.Pipe()
         self._proc = ctx.Process(target=_serve, args=(child, preload), daemon=True)
         try:
-            self._proc.start()
+            with _quiet_fork():
+                self._proc.start()
         except OSError:
             self._proc = self._conn = None
         child.close()
@@ -158,7 +170,8 @@ class _Forked:
             return
         gc.freeze()  # the collector would otherwise touch, and so copy, every object in the child
         try:
-            pid = os.fork()
+            with _quiet_fork():
+                pid = os.fork()
         except OSError:
             self._job()
             return
