@@ -17,16 +17,26 @@ def test_every_chain_has_the_type_the_helper_compiles_for():
         assert K.typeof(K.chain_of(robot)) == K.CHAIN_TYPE
 
 
-def test_after_a_run_the_dynamics_are_in_the_cache_and_no_helper_starts():
+def _run_once():
     from armtrack import control, robots
     from armtrack.planning import plan
     from armtrack.sim import SimOptions, simulate
 
     simulate(robots.load("planar2"), plan([0.0, 0.01], [[0.0, 0.0], [0.0, 0.0]], "cubic"), control.make("pd", 2),
              options=SimOptions(duration_s=0.01))
+
+
+def test_after_a_run_the_dynamics_are_in_the_cache_and_no_helper_starts():
+    _run_once()
     sigs = K.dynamics_signatures(K.CHAIN_TYPE)
     assert all(P.is_cached(d, s.args) for d, s in sigs)
     assert P.start(sigs) is None
+
+
+def test_a_later_run_does_not_read_the_cache_index(monkeypatch):
+    _run_once()
+    monkeypatch.setattr(P, "is_cached", lambda *a: pytest.fail("read numba's cache index again"))
+    assert P.start(K.dynamics_signatures(K.CHAIN_TYPE)) is None
 
 
 def test_with_an_empty_cache_the_helper_fills_it(tmp_path):

@@ -77,6 +77,9 @@ def start(signatures) -> subprocess.Popen | None:
         return helper
     if multiprocessing.current_process().name != "MainProcess" or usable_cpus() < 2:
         return None
+    # compiled (or loaded) in this process already: every run after the first, no disk read
+    if all(tuple(s.args) in d.overloads for d, s in signatures):
+        return None
     if all(is_cached(d, s.args) for d, s in signatures):
         return None
     from numba.core import config
