@@ -23,7 +23,6 @@ import gc
 import importlib
 import os
 import sys
-import traceback
 import warnings
 
 __all__ = ["Helper", "forked", "available", "usable_cpus"]
@@ -60,7 +59,7 @@ def _call(job):
 
 
 def _serve(conn, preload: str) -> None:
-    """The helper's loop: import ``preload``, then run each job received, answer ``(ok, error)``."""
+    """The helper's loop: import ``preload``, then run each job received, answer whether it ran."""
     try:
         importlib.import_module(preload)
         while True:
@@ -72,9 +71,9 @@ def _serve(conn, preload: str) -> None:
                 break
             try:
                 _call(job)
-                conn.send((True, None))
-            except BaseException:  # noqa: BLE001 (reported to the command, which runs the job again)
-                conn.send((False, traceback.format_exc()))
+                conn.send(True)
+            except BaseException:  # noqa: BLE001 (the command runs the job again, and raises)
+                conn.send(False)
     finally:
         conn.close()
         os._exit(0)  # nothing of the command's (atexit, open outputs) runs here
@@ -126,7 +125,7 @@ class Helper:
             try:
                 # a helper that stops answering (a call takes it a second) is given up on
                 answered = self._conn.poll(HELPER_TIMEOUT_S)
-                ok = answered and self._conn.recv()[0]
+                ok = answered and self._conn.recv()
             except (OSError, EOFError):
                 answered = ok = False
             if not answered:  # gone or stuck: this call and the rest run here

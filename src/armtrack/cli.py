@@ -15,6 +15,7 @@ command leaves the previous output whole, or nothing.
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import os
 import shutil
@@ -323,12 +324,25 @@ def _plan_time_optimal_cmd(args, robot, Q, out, plot_path) -> int:
     return 0
 
 
+def _compile_early():
+    """On a first run, compile the dynamics kernels in a helper process from now on, before
+    the imports and the planning (armtrack.sim._precompile); a context manager."""
+    from armtrack.sim import _precompile
+
+    return _precompile.early()
+
+
+def _compiles_early(cmd):
+    """A command that simulates: its first run finds the dynamics compiling already."""
+    @functools.wraps(cmd)
+    def wrapped(args) -> int:
+        with _compile_early():
+            return cmd(args)
+    return wrapped
+
+
+@_compiles_early
 def cmd_rectangle(args) -> int:
-    with _compile_early():
-        return _rectangle(args)
-
-
-def _rectangle(args) -> int:
     from armtrack._outdir import OutputDir
     from armtrack.experiments import rectangle
     from armtrack.report.figures import plot_rectangle_cartesian_error, plot_rectangle_joint1
@@ -474,14 +488,6 @@ def cmd_simulate(args) -> int:
         return _simulate(args, figures)
 
 
-def _compile_early():
-    """On a first run, compile the dynamics kernels in a helper process from now on, before
-    the imports and the planning (armtrack.sim._precompile); a context manager."""
-    from armtrack.sim import _precompile
-
-    return _precompile.early()
-
-
 def _simulate(args, figures) -> int:
     from armtrack import _background, control
     from armtrack._outdir import OutputDir, check_memory
@@ -562,12 +568,8 @@ def _parse_controllers(text: str) -> list[str]:
     return names
 
 
+@_compiles_early
 def cmd_compare(args) -> int:
-    with _compile_early():
-        return _compare(args)
-
-
-def _compare(args) -> int:
     from armtrack._outdir import OutputDir, check_memory
     from armtrack.experiments.compare import compare, comparison_rows, published_beside
     from armtrack.report.figures import plot_comparison
@@ -648,12 +650,8 @@ def _fmt_any(v) -> str:
     return f"{v:.2g}"
 
 
+@_compiles_early
 def cmd_bench(args) -> int:
-    with _compile_early():
-        return _bench(args)
-
-
-def _bench(args) -> int:
     from armtrack.experiments.bench import format_bench, run_bench
 
     rows = run_bench(quick=args.quick, repeat=args.repeat)

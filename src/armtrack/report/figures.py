@@ -21,8 +21,8 @@ from matplotlib.figure import Figure
 
 # What the figures draw is computed without matplotlib (armtrack.report.series), so that a
 # helper process can draw it while this one goes on (armtrack._background).
-from armtrack.report.series import (E_FLOOR_RAD, MAX_POINTS, _abs_e, _status_note, envelope_max,  # noqa: F401
-                                    envelope_min_max, event_labels, tracking_series)
+from armtrack.report.series import _abs_e, _status_note, envelope_max, event_labels, event_marks, tracking_series
+from armtrack.report.series import E_FLOOR_RAD, MAX_POINTS, envelope_min_max  # noqa: F401  (figures' names too)
 
 __all__ = [
     "plot_trajectory",
@@ -88,8 +88,7 @@ def _fixed_margins(fig, *, left, right, bottom, top, wspace=0.0, hspace=0.0, row
 # ------------------------------------------------------------------------------ helpers
 def _mark_events(axes_rows, result, *, label_row=0) -> None:
     """Dotted lines at every event on every axis; labels on the axes of ``label_row``."""
-    _draw_events(axes_rows, sorted(result.events, key=lambda e: e["time_s"]),
-                 event_labels(result.events, result.info.get("plant_initial")), label_row=label_row)
+    _draw_events(axes_rows, *event_marks(result), label_row=label_row)
 
 
 def _draw_events(axes_rows, events, labels, *, label_row=0) -> None:

@@ -11,7 +11,8 @@ import math
 
 import numpy as np
 
-__all__ = ["MAX_POINTS", "E_FLOOR_RAD", "envelope_max", "envelope_min_max", "event_labels", "tracking_series"]
+__all__ = ["MAX_POINTS", "E_FLOOR_RAD", "envelope_max", "envelope_min_max", "event_labels", "event_marks",
+           "tracking_series"]
 
 #: Most points drawn per curve; longer logs are drawn as their envelope over bins.
 MAX_POINTS = 4000
@@ -96,6 +97,12 @@ def _status_note(result) -> str:
     return "" if result.status == "ok" else f" [{result.status}]"
 
 
+def event_marks(result) -> tuple[list[dict], list[str]]:
+    """``result``'s events in time order and their labels (:func:`event_labels`)."""
+    return (sorted(result.events, key=lambda e: e["time_s"]),
+            event_labels(result.events, result.info.get("plant_initial")))
+
+
 def tracking_series(result, *, scenario: str = "") -> dict:
     """Everything :func:`armtrack.report.figures.plot_tracking` draws of ``result``: the
     envelopes of |e| and τ (at most :data:`MAX_POINTS` bins each), the joints' names, the
@@ -106,9 +113,9 @@ def tracking_series(result, *, scenario: str = "") -> dict:
     names = [result.joint_names[j] if len(result.joint_names) == n else f"joint {j + 1}" for j in range(n)]
     head = f"{scenario}: " if scenario else ""
     stopped = "" if result.completed else ", stopped early"
+    events, labels = event_marks(result)
     return {
         "n": n, "te": te, "ae": ae, "tt": tt, "tau": tau, "joint_names": names,
-        "events": sorted(result.events, key=lambda e: e["time_s"]),
-        "event_labels": event_labels(result.events, result.info.get("plant_initial")),
+        "events": events, "event_labels": labels,
         "title": f"{head}{result.controller} on {n} joints{_status_note(result)}{stopped}",
     }

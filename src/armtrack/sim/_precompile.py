@@ -105,16 +105,17 @@ def stop(helper: subprocess.Popen | None) -> None:
 
 
 def finish(helper: subprocess.Popen | None) -> None:
-    """Wait for ``helper`` (stopping it after :data:`HELPER_TIMEOUT_S`); never raises."""
+    """Wait for ``helper``, stopping it after :data:`HELPER_TIMEOUT_S` (the caller then
+    compiles the kernels itself); Ctrl-C here stops it too, and propagates."""
     if helper is None:
         return
     try:
         helper.wait(timeout=HELPER_TIMEOUT_S)
-    except BaseException:  # a timeout, or Ctrl-C here: leave no process behind
-        helper.kill()
-        helper.wait()
-        if not isinstance(sys.exc_info()[1], subprocess.TimeoutExpired):
-            raise
+    except subprocess.TimeoutExpired:
+        stop(helper)
+    except BaseException:
+        stop(helper)
+        raise
 
 
 def main() -> None:
