@@ -7,10 +7,11 @@ from outside::
     python benchmarks/bench_startup.py                  # simulate, compare, bench --quick
     python benchmarks/bench_startup.py --rounds 5       # warm runs per command (min, median)
     python benchmarks/bench_startup.py --compile-profile
+    python benchmarks/bench_startup.py --src OTHER_CHECKOUT/src   # another tree, same sitting
 
-``--compile-profile`` compiles everything in one process (the dynamics helper of
-``armtrack.sim._precompile`` off) and prints, per compiled function, numba's compile time:
-self (without the compiles it triggered), LLVM's part of that, and inclusive.
+``--compile-profile`` compiles everything in one process and prints, per compiled
+function, numba's compile time: self (without the compiles it triggered), LLVM's part of
+that, and inclusive.
 """
 
 from __future__ import annotations
@@ -34,7 +35,7 @@ def _wall(argv, env) -> float:
     return time.perf_counter() - t0
 
 
-def startup(rounds: int) -> None:
+def startup(rounds: int, src: str | None) -> None:
     commands = {
         "simulate": ["simulate", EXAMPLE, "--out", "{out}", "--force"],
         "compare": ["compare", EXAMPLE, "--out", "{out}", "--force"],
@@ -45,6 +46,8 @@ def startup(rounds: int) -> None:
         for name, args in commands.items():
             cache = tempfile.mkdtemp(dir=tmp)
             env = dict(os.environ, NUMBA_CACHE_DIR=cache, MPLBACKEND="Agg")
+            if src:
+                env["PYTHONPATH"] = src
             argv = [sys.executable, "-m", "armtrack.cli"] + [a.format(out=f"{tmp}/out") for a in args]
             cold = _wall(argv, env)
             warm = [_wall(argv, env) for _ in range(rounds)]
@@ -54,9 +57,6 @@ def startup(rounds: int) -> None:
 _PROFILE = r'''
 import collections, sys, time
 from numba.core import event as ev
-import armtrack.sim._precompile as P
-P.start = lambda sigs: None                 # everything in this process
-P.early = __import__("contextlib").nullcontext
 stack, lstack = [], []
 rows = collections.defaultdict(lambda: [0.0, 0.0, 0.0])  # self, llvm, inclusive
 class L(ev.Listener):
@@ -102,11 +102,12 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--rounds", type=int, default=3, help="warm runs per command (default 3)")
     ap.add_argument("--compile-profile", action="store_true", help="per-function compile time, one process")
+    ap.add_argument("--src", help="run armtrack from this source folder (PYTHONPATH), e.g. another checkout's src")
     args = ap.parse_args()
     if args.compile_profile:
         compile_profile()
     else:
-        startup(args.rounds)
+        startup(args.rounds, args.src)
 
 
 if __name__ == "__main__":

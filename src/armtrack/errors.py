@@ -34,3 +34,8 @@ class SimulationError(ArmtrackError, RuntimeError):
     def __init__(self, message: str, partial=None):
         super().__init__(message)
         self.partial = partial
+
+
+class InfrastructureError(ArmtrackError, RuntimeError):
+    """A study lost the processes it ran on (a worker, the pool, the scheduler): not the
+    user's mistake and not a controller's failure; the command line exits 1."""

@@ -188,9 +188,7 @@ def test_sweep_files_load_in_an_ascii_locale(tmp_path):
 
 
 def test_plan_refuses_a_sampling_that_would_not_fit_in_memory(tmp_path, capsys, monkeypatch):
-    import armtrack._memory as mem
-
-    monkeypatch.setattr(mem, "available_bytes", lambda: 1_000_000)  # 1 MB free
+    monkeypatch.setattr("armtrack.cli._output.available_memory_bytes", lambda: 1_000_000)  # 1 MB free
     code, text, err, out = plan(capsys, tmp_path, b"0,0\n0.5,-0.3\n1,0\n", "--times", "0,5,10")
     # 10001 samples x (1 + 4 x 2) columns x 8 bytes x 3 copies = 2.16 MB > half of 1 MB
     assert code == 2 and text == "" and not out.exists()
@@ -201,11 +199,11 @@ def test_plan_refuses_a_sampling_that_would_not_fit_in_memory(tmp_path, capsys, 
 
 
 def test_memory_helpers():
-    from armtrack._memory import available_bytes, check_fits, fmt_bytes
+    from armtrack.cli._output import available_memory_bytes, check_memory, format_bytes
 
-    avail = available_bytes()
+    avail = available_memory_bytes()
     assert isinstance(avail, int) and avail > 0  # Linux: /proc/meminfo
-    assert [fmt_bytes(x) for x in (512, 2.16e6, 7.9e9)] == ["512 B", "2.16 MB", "7.9 GB"]
-    check_fits(499, "x", "--n", "less", available=1000)
+    assert [format_bytes(x) for x in (512, 2.16e6, 7.9e9)] == ["512 B", "2.16 MB", "7.9 GB"]
+    check_memory(499, "x", arg="--n", hint="less", available=1000)
     with pytest.raises(Exception, match=r"^--n: x would need about 501 B of memory, more than half of the 1 kB available; less$"):
-        check_fits(501, "x", "--n", "less", available=1000)
+        check_memory(501, "x", arg="--n", hint="less", available=1000)

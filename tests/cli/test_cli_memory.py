@@ -14,7 +14,8 @@ SCRIPT = r"""
 import json, sys
 from pathlib import Path
 import numpy as np, tomli_w
-from armtrack.cli import _run_memory_bytes, main
+from armtrack.cli import main
+from armtrack.cli.simulate import run_memory_bytes as _run_memory_bytes
 from armtrack.scenario import load_scenario
 
 cmd, duration, tmp = sys.argv[1], float(sys.argv[2]), Path(sys.argv[3])

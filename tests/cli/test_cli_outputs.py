@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 import tomli_w
 
-import armtrack.cli as cli
-from armtrack._outdir import MARKER, OutputDir
+from armtrack.cli.compare import default_controllers
+from armtrack.cli._output import MARKER, OutputDir
 from armtrack.cli import main
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -169,7 +169,7 @@ def test_an_unwritable_out_is_reported_before_any_computation(tmp_path, capsys, 
     locked.mkdir()
     real_access = os.access
     # (the tests may run as root, for whom every folder is writable: simulate the permission)
-    monkeypatch.setattr("armtrack._outdir.os.access", lambda p, mode: False if Path(p) == locked else real_access(p, mode))
+    monkeypatch.setattr("armtrack.cli._output.os.access", lambda p, mode: False if Path(p) == locked else real_access(p, mode))
     monkeypatch.setattr("armtrack.scenario.core.Scenario.run",
                         lambda *a, **k: pytest.fail("the run started before --out was checked"))
     code, _, err = run(capsys, "simulate", write(tmp_path, scenario()), "--out", locked / "run")
@@ -369,13 +369,13 @@ def test_status_lines_and_exit_codes(tmp_path, capsys):
 
 
 def test_memory_estimate_refuses_a_run_too_big_for_this_machine(tmp_path, capsys, monkeypatch):
-    monkeypatch.setattr("armtrack._outdir.available_memory_bytes", lambda: 40_000_000)
+    monkeypatch.setattr("armtrack.cli._output.available_memory_bytes", lambda: 40_000_000)
     src = ROOT / "examples" / "planar2_load_change.toml"
     monkeypatch.setattr("armtrack.scenario.core.Scenario.run", lambda *a, **k: pytest.fail("allocated anyway"))
     code, _, err = run(capsys, "compare", src, "--out", tmp_path / "c")
     assert code == 2
     line = error_line(err)
-    n_runs = len(cli._default_controllers())  # every registered controller (6 built in)
+    n_runs = len(default_controllers())  # every registered controller (6 built in)
     assert n_runs >= 6
     assert line.startswith(f"armtrack: error: compare: {n_runs} runs of 22 s at 0.001 s steps would need about ")
     assert "MB of memory, more than half of the 40 MB available" in line
@@ -391,3 +391,93 @@ def test_main_writes_to_text_streams_without_an_encoding():
     with contextlib.redirect_stdout(buf):
         assert main(["robots"]) == 0
     assert "planar2" in buf.getvalue()
+
+
+# ---- every output path checked before any work; no folder of the user's taken over
+def test_sweep_refuses_a_folder_that_is_not_armtrack_output_unless_forced(tmp_path, capsys, monkeypatch):
+    from armtrack.scenario import builtin_scenario_path
+
+    mine = tmp_path / "examples"
+    mine.mkdir()
+    (mine / "notes.txt").write_text("keep me")
+    (tmp_path / "sw.toml").write_text(tomli_w.dumps({
+        "base": str(builtin_scenario_path("planar2_load_change")), "controllers": ["pd"],
+        "overrides": {"duration_s": 0.05, "events": [], "metrics.steady_state_window_s": [0.0, 0.05],
+                      "metrics.band_window_s": [0.0, 0.05]}}))
+    monkeypatch.setattr("armtrack.studies.run", lambda *a, **k: pytest.fail("ran before --out was checked"))
+    code, _, err = run(capsys, "sweep", tmp_path / "sw.toml", "--out", mine, "--workers", "1")
+    assert code == 2 and "does not hold armtrack output" in error_line(err) and "--force" in err
+    assert sorted(p.name for p in mine.iterdir()) == ["notes.txt"]
+    monkeypatch.undo()
+    code, _, err = run(capsys, "sweep", tmp_path / "sw.toml", "--out", mine, "--workers", "1", "--force")
+    assert code == 0, err
+    assert (mine / "runs.sqlite").is_file() and (mine / "notes.txt").read_text() == "keep me"
+    # a folder written by another armtrack command is not a sweep's either
+    other = tmp_path / "sim"
+    other.mkdir()
+    (other / MARKER).write_text("simulate\n")
+    (other / "metrics.json").write_text("{}")
+    code, _, err = run(capsys, "sweep", tmp_path / "sw.toml", "--out", other, "--workers", "1")
+    assert code == 2 and "'armtrack simulate'" in error_line(err)
+
+
+@pytest.mark.parametrize("option", ["--save", "--ros-yaml", "--plot"])
+def test_plan_refuses_an_output_that_is_a_folder_before_planning(tmp_path, capsys, monkeypatch, option):
+    wp = tmp_path / "wp.csv"
+    wp.write_text("0,0\n0.5,-0.3\n1,0\n")
+    folder = tmp_path / "existing"
+    folder.mkdir()
+    monkeypatch.setattr("armtrack.planning.plan", lambda *a, **k: pytest.fail("planned before the outputs were checked"))
+    code, _, err = run(capsys, "plan", "--robot", "planar2", "--waypoints", wp, "--out", tmp_path / "p.csv",
+                       option, folder)
+    assert code == 2
+    assert error_line(err) == f"armtrack: error: {option}: {str(folder)!r} is a folder; give a file name"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["existing", "wp.csv"]
+
+
+def test_reproduce_quick_never_replaces_a_full_report(tmp_path, capsys, monkeypatch):
+    import armtrack.experiments.reproduce as R
+
+    monkeypatch.chdir(tmp_path)
+    full = tmp_path / "armtrack-report"
+    full.mkdir()
+    (full / MARKER).write_text("reproduce\n")
+    (full / "index.html").write_text("the full report")
+    code, _, err = run(capsys, "reproduce", "--quick", "--out", full)
+    assert code == 2 and "holds a full report" in error_line(err) and "--force" in err
+
+    def interrupted(*a, **k):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(R, "run", interrupted)
+    code, _, err = run(capsys, "reproduce", "--quick")  # its own default folder
+    assert code == 130
+    assert (full / "index.html").read_text() == "the full report"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["armtrack-report"]
+
+
+def test_reproduce_onto_a_read_only_folder_is_refused_before_any_work(tmp_path, capsys, monkeypatch):
+    import armtrack.experiments.reproduce as R
+
+    ro = tmp_path / "ro"
+    ro.mkdir()
+    real_access = os.access
+    monkeypatch.setattr("armtrack.cli._output.os.access", lambda p, mode: False if Path(p) == ro else real_access(p, mode))
+    monkeypatch.setattr(R, "run", lambda *a, **k: pytest.fail("computed before --out was checked"))
+    code, _, err = run(capsys, "reproduce", "--out", ro)
+    assert code == 2 and error_line(err) == f"armtrack: error: --out: folder {str(ro)!r} is not writable"
+    assert [p.name for p in tmp_path.iterdir()] == ["ro"]
+
+
+def test_staging_folders_a_killed_command_left_are_removed_by_the_next(tmp_path, capsys):
+    import subprocess
+    import sys
+
+    dead = subprocess.Popen([sys.executable, "-c", "pass"])
+    dead.wait()
+    for kind in ("partial", "old"):
+        (tmp_path / f".run.{kind}-{dead.pid}-abc123").mkdir()
+    (tmp_path / ".run.partial-notapid").mkdir()  # not one of ours: left alone
+    code, _, err = run(capsys, "simulate", write(tmp_path, scenario()), "--out", tmp_path / "run")
+    assert code == 0, err
+    assert sorted(p.name for p in tmp_path.iterdir()) == [".run.partial-notapid", "run", "sc.toml"]

@@ -191,13 +191,14 @@ def diverging(duration_s=1.0):
 @pytest.fixture
 def progress_shown_at_once(monkeypatch):
     """Show the progress bar from the first step (normally only after ~1 s of run)."""
-    import armtrack.cli as cli
+    from armtrack.cli import _shared, compare, simulate
 
-    class Immediate(cli._Progress):
+    class Immediate(_shared.Progress):
         def __init__(self, label, *, delay_s=0.0):
             super().__init__(label, delay_s=0.0)
 
-    monkeypatch.setattr(cli, "_Progress", Immediate)
+    monkeypatch.setattr(simulate, "Progress", Immediate)
+    monkeypatch.setattr(compare, "Progress", Immediate)
 
 
 def test_simulate_diverging_error_gets_its_own_line_after_a_progress_bar(tmp_path, capsys, progress_shown_at_once):
@@ -218,12 +219,12 @@ def test_compare_with_a_diverging_controller_keeps_going_and_exits_1(tmp_path, c
     assert code == 1
     assert err.endswith("\n")
     lines = err.split("\n")[:-1]
-    bars = [ln for ln in lines if ln.startswith("\r")]
-    assert len(bars) == 2
-    for bar in bars:  # one line per controller's bar, nothing glued to it
-        assert bar.rstrip().endswith("%"), repr(bar)
+    # stderr is not a terminal here: one progress line per run, no frames
+    assert "\r" not in err
+    assert [ln.split(":")[0] for ln in lines[:2]] == ["pd", "ctc"]
+    assert all("%" in ln for ln in lines[:2]), err
     # then one line per diverged run (both diverge: the plant is flung off at 100 rad/s)
-    assert lines[2:] == [ln for ln in lines if not ln.startswith("\r")]
+    assert len(lines) == 4
     assert [ln.split(":")[2].strip() for ln in lines[2:]] == ["pd", "ctc"]
     for ln in lines[2:]:
         assert ln.startswith("armtrack: error: ") and "simulation diverged at t = " in ln and "partial run kept in" in ln

@@ -117,7 +117,7 @@ def test_foreign_folder_refused_then_force_keeps_the_users_files(tmp_path, capsy
     (mine / "notes.txt").write_text("keep me")
     assert cli.main(["reproduce", "--quick", "--out", str(mine)]) == 2
     err = capsys.readouterr().err
-    assert "not an armtrack report" in err and "--force" in err and err.count("\n") == 1
+    assert "does not hold armtrack output" in err and "--force" in err and err.count("\n") == 1
     assert sorted(p.name for p in mine.iterdir()) == ["notes.txt"]
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]
     (tmp_path / "file").write_text("x")

@@ -1,4 +1,4 @@
-"""armtrack.control: joint-space tracking controllers (docs/method.md §5).
+"""armtrack.control: joint-space tracking controllers.
 
 Controllers are frozen dataclasses of parameters with explicit, caller-owned state
 (see :mod:`armtrack.control.base`).  Use the registry::
@@ -10,8 +10,7 @@ Controllers are frozen dataclasses of parameters with explicit, caller-owned sta
     kern, p = ctrl.kernel(), ctrl.params_vector()                         # numba
 
 Built-in names: ``pd``, ``ctc``, ``smc``, ``ntsm``, ``rbf``, ``afnnc``. A controller is its
-module plus one registry line (``armtrack._catalog.BUILTIN_CONTROLLERS``, registered by
-:mod:`armtrack.control.registry`); your own controller
+module plus one registry line (:data:`armtrack.control.registry.BUILTIN_CONTROLLERS`); your own controller
 joins with :func:`register` and is checked by :func:`check_controller`.
 """
 
@@ -26,7 +25,7 @@ from armtrack.control.conformance import check_controller
 from armtrack.control.ntsm import NTSM
 from armtrack.control.rbf import RBF
 from armtrack.control.registry import Array, ControllerEntry, ParamLayout, Scalar, entries, entry, register
-from armtrack.control.registry import _register_builtins
+from armtrack.control.registry import register_builtins
 from armtrack.errors import InputError, InputTypeError
 
 __all__ = ["AFNNC", "CTC", "NTSM", "PD", "RBF", "SMC", "Array", "Controller", "ControllerBase", "DEFAULT_CONTROLLER",
@@ -37,7 +36,7 @@ __all__ = ["AFNNC", "CTC", "NTSM", "PD", "RBF", "SMC", "Array", "Controller", "C
 #: The controller a scenario runs when it names none: the paper's AFNNC.
 DEFAULT_CONTROLLER = "afnnc"
 
-_register_builtins()
+register_builtins()
 
 
 def names(*, builtin: bool | None = None) -> tuple[str, ...]:

@@ -21,9 +21,8 @@ Parameter vector (``n = n_dof``)::
     p[5n:5n+k]         one slot per declared field: the scalar's value, or the array's offset in p
     p[5n+k:]           the arrays, in declaration order
 
-The built-in controllers are registered from one line each of
-:data:`armtrack._catalog.BUILTIN_CONTROLLERS` (a table the command line also reads without
-importing numba); a user registers their own with :func:`register` (``armtrack.control.register``), from their own script or
+The built-in controllers are registered from one line each of :data:`BUILTIN_CONTROLLERS`;
+a user registers their own with :func:`register` (``armtrack.control.register``), from their own script or
 package. The registry is process-wide, like Gymnasium's environment registry.
 """
 
@@ -251,17 +250,27 @@ def kernel_key(kernel) -> str:
     return h.hexdigest()[:12]
 
 
-def _register_builtins() -> None:
-    """Register the built-in controllers of :data:`armtrack._catalog.BUILTIN_CONTROLLERS`
-    (one line each there: name, module, class, kernel, layout)."""
-    import importlib
+#: The built-in controllers, one line each: name, module of ``armtrack.control``, and in
+#: it the class, the kernel and the parameter layout (``None``: no own parameters). A new
+#: built-in controller is its module plus one line here.
+BUILTIN_CONTROLLERS = (
+    ("pd", "classical", "PD", "pd_kernel", "PD_LAYOUT"),
+    ("ctc", "classical", "CTC", "ctc_kernel", None),
+    ("smc", "classical", "SMC", "smc_kernel", None),
+    ("ntsm", "ntsm", "NTSM", "ntsm_kernel", "LAYOUT"),
+    ("rbf", "rbf", "RBF", "rbf_kernel", "LAYOUT"),
+    ("afnnc", "afnnc", "AFNNC", "afnnc_kernel", "LAYOUT"),
+)
 
-    from armtrack._catalog import BUILTIN_CONTROLLERS
+
+def register_builtins() -> None:
+    """Register the built-in controllers of :data:`BUILTIN_CONTROLLERS`."""
+    import importlib
 
     for name, module, cls_name, kernel_name, layout_name in BUILTIN_CONTROLLERS:
         mod = importlib.import_module(f"armtrack.control.{module}")
         cls = getattr(mod, cls_name)
         if cls.name != name:
-            raise RuntimeError(f"armtrack._catalog: {module}.{cls_name}.name is {cls.name!r}, listed as {name!r}")
+            raise RuntimeError(f"BUILTIN_CONTROLLERS: {module}.{cls_name}.name is {cls.name!r}, listed as {name!r}")
         register(cls, kernel=getattr(mod, kernel_name),
                  layout=EMPTY if layout_name is None else getattr(mod, layout_name), _builtin=True)

@@ -24,7 +24,7 @@ MAGNITUDE_FACTOR = 2.0
 ACC_JUMP_TOL = 1e-3
 CONFIRMED, NOT_CONFIRMED, NOT_JUDGED = "confirmed", "not confirmed", "not judged"
 PLANNERS = published.PLANNERS
-FOUR = ("afnnc", "rbf", "ntsm", "smc")
+FOUR = published.PAPER_CONTROLLERS
 
 
 def _verdict(ok) -> str:

@@ -25,7 +25,9 @@ from importlib import resources
 __all__ = [
     "DATA_FILE",
     "CONTROLLERS",
+    "PAPER_CONTROLLERS",
     "PLANNERS",
+    "REFERENCE_CONTROLLERS",
     "load",
     "get",
     "source",
@@ -41,7 +43,12 @@ __all__ = [
 
 #: Name of the data file inside ``armtrack.experiments``.
 DATA_FILE = "published_values.toml"
-#: The paper's four compared controllers, in Table 3's order of rows (armtrack names).
+#: The paper's four controllers (armtrack names), its own (AFNNC) first: the one list that
+#: ``compare``, ``reproduce`` and the claims use.
+PAPER_CONTROLLERS = ("afnnc", "rbf", "ntsm", "smc")
+#: Our reference controllers, run beside the paper's four (not in the paper).
+REFERENCE_CONTROLLERS = ("ctc", "pd")
+#: The paper's four in Table 3's order of rows.
 CONTROLLERS = ("rbf", "afnnc", "ntsm", "smc")
 #: The paper's three planners (armtrack names).
 PLANNERS = ("cubic", "quintic", "bspline5")

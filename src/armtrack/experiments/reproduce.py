@@ -55,9 +55,9 @@ __all__ = [
 
 #: Every controller of the friction-step and load-change experiments (docs/method.md §7):
 #: the paper's four, then two references.
-CONTROLLERS = ("afnnc", "rbf", "ntsm", "smc", "ctc", "pd")
+CONTROLLERS = published.PAPER_CONTROLLERS + published.REFERENCE_CONTROLLERS
 #: The four the paper compares (its AFNNC, RBF, NTS, MAC).
-COMPARED = ("afnnc", "rbf", "ntsm", "smc")
+COMPARED = published.PAPER_CONTROLLERS
 #: Waypoint spacings of the spacing study [cm].
 SPACINGS_CM = (10.0, 5.0, 2.0, 1.0, 0.5, 0.2)
 #: Study folders under ``studies/``.
@@ -409,20 +409,21 @@ class Reproduction:
 
 
 class _Progress:
-    """One progress bar over every unit of work (rectangle runs and study runs)."""
+    """One progress bar over every unit of work (rectangle runs and study runs); the
+    callback gets ``(done, total, stage)``, the stage that last advanced."""
 
-    def __init__(self, total: int, callback: Callable[[int, int], None] | None):
+    def __init__(self, total: int, callback: Callable[[int, int, str], None] | None):
         self.total, self.done, self._cb, self._lock = total, 0, callback, threading.Lock()
         self._study_done: dict[str, int] = {}
 
-    def _emit(self):
+    def _emit(self, stage: str):
         if self._cb:
-            self._cb(self.done, self.total)
+            self._cb(self.done, self.total, stage)
 
-    def step(self, n: int = 1):
+    def step(self, n: int = 1, stage: str = "rectangle"):
         with self._lock:
             self.done += n
-            self._emit()
+            self._emit(stage)
 
     def reset_study(self, name: str):
         with self._lock:
@@ -434,7 +435,7 @@ class _Progress:
                 prev = self._study_done.get(name, 0)
                 self._study_done[name] = done
                 self.done += done - prev
-                self._emit()
+                self._emit(name.replace("_", " "))
         return cb
 
 
@@ -458,29 +459,17 @@ def make_executor(workers: int | None = None) -> ProcessPoolExecutor:
     Pinocchio and loading the compiled kernels before its first run)."""
     import os
 
-    from armtrack.studies import warm_worker
-
     n = workers or min(4, os.cpu_count() or 1)
     if "fork" in mp.get_all_start_methods():
-        warm_worker()
-        _warm_controllers()
+        # every controller's loop loaded once, before the workers fork (each forked worker
+        # would otherwise load them from numba's cache on its first run of each)
+        from armtrack.sim import warm_up
+
+        warm_up(CONTROLLERS)
         return ProcessPoolExecutor(max_workers=n, mp_context=mp.get_context("fork"), initializer=_worker_init,
                                    initargs=(False,))
     return ProcessPoolExecutor(max_workers=n, mp_context=mp.get_context("spawn"), initializer=_worker_init,
                                initargs=(True,))
-
-
-def _warm_controllers() -> None:
-    """Load every controller's compiled loop once, before the workers fork (each forked
-    worker would otherwise load them from numba's cache on its first run of each)."""
-    from armtrack.scenario import parse_scenario, resolve
-
-    d = _shipped("planar2_friction_step")
-    d.update(duration_s=0.01, events=[])
-    d["metrics"] = {}
-    sc = resolve(parse_scenario(d))
-    for c in CONTROLLERS:
-        sc.with_controller(c).run()
 
 
 def _worker_init(warm: bool) -> None:
@@ -500,7 +489,7 @@ def run(
     *,
     workers: int | None = None,
     executor: Executor | None = None,
-    progress: Callable[[int, int], None] | None = None,
+    progress: Callable[[int, int, str], None] | None = None,
 ) -> Reproduction:
     """Run the whole evaluation; studies are stored (and resumed) under ``studies_dir``.
 
@@ -510,7 +499,7 @@ def run(
     settings : Settings
     workers : int, optional, processes of the local pool (default: cores, at most 4)
     executor : concurrent.futures.Executor, optional, used instead of a local pool
-    progress : callable ``(done, total)``, optional, one bar over all the work
+    progress : callable ``(done, total, stage)``, optional, one bar over all the work
 
     Returns
     -------

@@ -11,14 +11,13 @@ from __future__ import annotations
 import numpy as np
 from scipy.interpolate import BPoly, CubicHermiteSpline, make_interp_spline
 
-from armtrack._catalog import PLANNERS
 from armtrack._validate import as_array, as_float_array, increasing_times, joint_vector, waypoint_array
 from armtrack.errors import InputError
 from armtrack.planning.trajectory import Trajectory
 
 __all__ = ["plan", "allocate_times", "heuristic_via_slopes", "METHODS"]
 
-METHODS = PLANNERS  # one table, which the CLI reads without importing scipy (armtrack._catalog)
+METHODS = ("cubic", "quintic", "bspline5")
 
 
 # --------------------------------------------------------------------------- validation

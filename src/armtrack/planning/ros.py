@@ -17,7 +17,7 @@ import numpy as np
 from armtrack.errors import InputError
 from armtrack.planning.trajectory import Trajectory
 
-__all__ = ["JOINT_TRAJECTORY", "write_ros_bag", "joint_trajectory_yaml", "ros_typestore", "DEFAULT_TOPIC"]
+__all__ = ["DEFAULT_TOPIC", "JOINT_TRAJECTORY", "check_topic", "joint_trajectory_yaml", "ros_typestore", "write_ros_bag"]
 
 JOINT_TRAJECTORY = "trajectory_msgs/msg/JointTrajectory"
 DEFAULT_TOPIC = "/joint_trajectory"
@@ -53,7 +53,8 @@ def ros_typestore(store=None):
     return ts
 
 
-def _topic(topic: str) -> str:
+def check_topic(topic: str) -> str:
+    """``topic`` if it is a valid ROS 2 topic name, else an InputError."""
     if not isinstance(topic, str) or not topic.startswith("/") or len(topic) < 2 or any(
         not (ch.isalnum() or ch in "_/") for ch in topic
     ) or "//" in topic or topic.endswith("/"):
@@ -103,7 +104,7 @@ def write_ros_bag(traj: Trajectory, path, joint_names, dt: float, topic: str = D
     """
     from rosbags.rosbag2 import StoragePlugin, Writer
 
-    topic = _topic(topic)
+    topic = check_topic(topic)
     path = Path(path)
     if path.exists():
         raise InputError(f"path: must name a new folder (rosbag2 writes into a new folder), got existing {str(path)!r}")

@@ -19,8 +19,7 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-# What the figures draw is computed without matplotlib (armtrack.report.series), so that a
-# helper process can draw it while this one goes on (armtrack._background).
+# What the figures draw is computed without matplotlib (armtrack.report.series).
 from armtrack.report.series import _abs_e, _status_note, envelope_max, event_labels, event_marks, tracking_series
 from armtrack.report.series import E_FLOOR_RAD, MAX_POINTS, envelope_min_max  # noqa: F401  (figures' names too)
 

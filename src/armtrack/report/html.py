@@ -411,7 +411,7 @@ def headline_markdown(d: dict) -> str:
     slash = lambda xs: " / ".join(f(x) for x in xs)  # noqa: E731
     fr_runs, ld = d["friction_step"]["runs"], d["load_change"]["runs"]
     m = lambda runs, c, k: runs.get(c, {}).get("metrics", {}).get(k)  # noqa: E731
-    four = ("afnnc", "rbf", "ntsm", "smc")
+    four = published.PAPER_CONTROLLERS
     n_ok = sum(c["verdict"] == "confirmed" for c in d["claims"])
     rows = [
         (f"max Cartesian error, cubic / quintic / 5-B [cm] ({d['rectangle']['spacing_cm']:g} cm spacing)",

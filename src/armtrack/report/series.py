@@ -1,8 +1,7 @@
 """What the figures draw, computed with numpy alone (no matplotlib).
 
-:mod:`armtrack.report.figures` draws from these. Kept apart so that a command can reduce a
-run to the little a figure needs, and hand that to a helper process that has matplotlib
-imported already (:mod:`armtrack._background`), without importing matplotlib itself.
+:mod:`armtrack.report.figures` (matplotlib) and the interactive pages draw from these: a
+run reduced to the little a figure needs, once, whatever draws it.
 """
 
 from __future__ import annotations

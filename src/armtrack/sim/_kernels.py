@@ -38,7 +38,6 @@ from armtrack import _jit  # noqa: F401  (a writable numba cache folder, before 
 from armtrack.control._kernels import KERNEL_TYPE, compile_kernel
 from armtrack.robots._kernels import (_INTERNAL, Chain, WORK_BASE, _cholesky_solve, chain_from_model, dynamics_terms,
                                       dynamics_terms_payload, forward_dynamics)
-from armtrack.sim import _precompile
 from armtrack.sim.plant import (EVENT_KINDS, VECTOR_EVENT_KINDS, disturbance_closed_form, friction_closed_form,
                                 true_robot)
 
@@ -414,23 +413,15 @@ def _loop_entry(kernel, controller_name, args):
     its own dispatcher, which numba compiles once per kernel and cannot cache. Calling the
     dynamics through function pointers also keeps them out of the loop's compiled library
     (numba optimises and generates machine code for a function together with everything it
-    calls directly, so each caller of forward dynamics compiled it again), and makes the
-    two independent: on a first run a helper process compiles the dynamics while this one
-    compiles the loop (:mod:`armtrack.sim._precompile`).
+    calls directly, so each caller of forward dynamics compiled it again).
     """
     dynamics = dynamics_signatures(typeof(args[0].nominal))
-    helper = _precompile.start(dynamics) if dynamics[0][1].args[0] == CHAIN_TYPE else None
     with _jit.kernel_compile_settings():
-        try:
-            compile_kernel(kernel, controller_name)  # or load it from the cache
-            sig = (KERNEL_TYPE,) + tuple(FunctionType(s) for _, s in dynamics) + tuple(typeof(a) for a in args)
-            loop = _loop.compile(sig)
-        except BaseException:  # a kernel refused, Ctrl-C: report it now, not after the helper
-            _precompile.stop(helper)
-            raise
-        _precompile.finish(helper)
+        compile_kernel(kernel, controller_name)  # or load it from the cache
+        sig = (KERNEL_TYPE,) + tuple(FunctionType(s) for _, s in dynamics) + tuple(typeof(a) for a in args)
+        loop = _loop.compile(sig)
         for dispatcher, s in dynamics:
-            dispatcher.compile(s.args)  # loaded from the cache the helper filled, or compiled here
+            dispatcher.compile(s.args)  # or load them from the cache
     return loop, tuple(d for d, _ in dynamics)
 
 

@@ -384,3 +384,30 @@ def _run_reference(robot, controller, plant, ev_steps, t, qd, dqd, ddqd, q, dq, 
     if progress is not None:
         progress(1.0)
     return logs, K, 0, -1
+
+
+def warm_up(controllers=None) -> list[str]:
+    """Compile (or load from numba's cache) the compiled loop with each controller's kernel:
+    a 10 ms planar2 run each, so that later runs in this process, and later processes once
+    the cache holds them, start warm.
+
+    Parameters
+    ----------
+    controllers : sequence of str, optional
+        Registered controller names; default every registered one that has a kernel.
+
+    Returns
+    -------
+    list of str
+        The controllers warmed.
+    """
+    from armtrack import control, robots
+    from armtrack.planning import plan
+
+    names = [n for n in control.names() if control.entry(n).kernel is not None] if controllers is None else list(controllers)
+    robot = robots.load("planar2")
+    ref = plan([0.0, 0.01], [[0.0, 0.0], [0.0, 0.0]], "cubic")
+    for name in names:
+        simulate(robot, ref, control.make(name, 2), plant=PlantSpec(2, coulomb_nm=1.0),
+                 options=SimOptions(duration_s=0.01))
+    return names

@@ -37,13 +37,9 @@ __all__ = ["run", "run_one", "warm_worker", "SweepSummary", "dask_executor"]
 def warm_worker() -> None:
     """Import and compile (or load from numba's cache) the simulation kernels once per
     worker process, before its first task: a 10 ms planar2 run."""
-    from armtrack import control, robots
-    from armtrack.planning import plan
-    from armtrack.sim import PlantSpec, SimOptions, simulate
+    from armtrack.sim import warm_up
 
-    ref = plan([0.0, 0.01], [[0.0, 0.0], [0.0, 0.0]], "cubic")
-    simulate(robots.load("planar2"), ref, control.make("afnnc", 2), plant=PlantSpec(2, coulomb_nm=1.0),
-             options=SimOptions(duration_s=0.01))
+    warm_up(["afnnc"])
 
 
 def run_one(spec: RunSpec, metric_entries: dict, base_dir: str | None, series_dir: str | None) -> dict:

@@ -1,7 +1,8 @@
 """Output safety for the command line: whole output folders, checked before any work.
 
-Every command that writes a folder (``rectangle``, ``simulate``, ``compare``, …; not
-``sweep``, which writes in place and resumes) goes through :class:`OutputDir`:
+Every command that writes a folder (``rectangle``, ``simulate``, ``compare``,
+``reproduce``; ``sweep`` only through :func:`check_folder_target`, since it writes in
+place and resumes) goes through :class:`OutputDir`:
 
 * the target is checked *before* any computation: it must not be a file, its parent
   must be writable, and an existing folder must be empty or hold armtrack output (a
@@ -26,7 +27,8 @@ from pathlib import Path
 
 from armtrack.errors import InputError
 
-__all__ = ["MARKER", "OutputDir", "check_file_target", "available_memory_bytes", "check_memory", "format_bytes"]
+__all__ = ["MARKER", "OutputDir", "available_memory_bytes", "check_disk", "check_file_target", "check_folder_target",
+           "check_memory", "format_bytes", "marker_command", "write_atomic"]
 
 #: Name of the file, in every output folder armtrack writes, that says so (it holds the command).
 MARKER = ".armtrack-output"
@@ -60,6 +62,96 @@ def check_file_target(path, arg: str = "--out") -> Path:
 
 def is_armtrack_output(folder: Path) -> bool:
     return (Path(folder) / MARKER).is_file()
+
+
+def marker_command(folder) -> str | None:
+    """The command line (e.g. ``reproduce --quick``) that wrote ``folder``, or None."""
+    m = Path(folder) / MARKER
+    return m.read_text(encoding="utf-8", errors="replace").strip() if m.is_file() else None
+
+
+def check_folder_target(path, command: str, *, force: bool = False, arg: str = "--out") -> Path:
+    """For a command that writes in place (``sweep``): before any work, check that ``path``
+    is not a file, that it (or the folder it will be made in) is writable, and that an
+    existing non-empty folder holds armtrack output of the same command, unless ``force``.
+    Creates the folder with its marker; returns it."""
+    t = Path(path)
+    if t.exists() and not t.is_dir():
+        raise InputError(f"{arg}: {str(t)!r} exists and is not a folder")
+    if t.is_dir():
+        _writable_dir(t, arg)
+        held = marker_command(t)
+        if any(t.iterdir()) and held is None and not force:
+            raise InputError(f"{arg}: folder {str(t)!r} exists and does not hold armtrack output (no {MARKER} file); "
+                             f"choose a new folder, or pass --force to write into it")
+        if held is not None and held.split()[0] != command and not force:
+            raise InputError(f"{arg}: folder {str(t)!r} holds the output of 'armtrack {held}', not of "
+                             f"'armtrack {command}'; choose another folder, or pass --force")
+    else:
+        anc = _existing_ancestor(t.parent)
+        if not anc.is_dir():
+            raise InputError(f"{arg}: {str(anc)!r} is not a folder")
+        _writable_dir(anc, arg)
+        t.mkdir(parents=True)
+    if marker_command(t) is None and not any(t.iterdir()):
+        (t / MARKER).write_text(command + "\n", encoding="utf-8")
+    return t
+
+
+def write_atomic(path, writer, arg: str = "--out") -> Path:
+    """Write a file through a temporary file in the same folder, then rename it into place:
+    ``writer(tmp_path)`` writes; an error or Ctrl-C leaves the previous file whole."""
+    path = Path(path)
+    check_file_target(path, arg)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=path.suffix)
+    os.close(fd)
+    try:
+        writer(Path(tmp))
+        umask = os.umask(0)  # mkstemp makes 0600 files; give the usual mode instead
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+    return path
+
+
+def check_disk(size_bytes: float, what: str, path, arg: str = "--out") -> None:
+    """Refuse ``size_bytes`` of output that would not fit on the disk of ``path``; warn
+    (stderr) above 1 GB."""
+    import sys
+
+    if size_bytes <= 0:
+        return
+    free = shutil.disk_usage(_existing_ancestor(Path(path))).free
+    if size_bytes > free:
+        raise InputError(f"{arg}: {what} would take about {format_bytes(size_bytes)}, "
+                         f"more than the {format_bytes(free)} free there")
+    if size_bytes > 1e9:
+        print(f"armtrack: warning: {what} will take about {format_bytes(size_bytes)} on disk", file=sys.stderr)
+
+
+def _stale_siblings(parent: Path, name: str) -> None:
+    """Remove staging folders of ``name`` left by a killed armtrack (their PID is dead)."""
+    for kind in ("partial", "old"):
+        for p in parent.glob(f".{name}.{kind}-*-*"):
+            try:
+                pid = int(p.name[len(f".{name}.{kind}-"):].split("-")[0])
+            except ValueError:
+                continue
+            if pid != os.getpid() and not _alive(pid):
+                shutil.rmtree(p, ignore_errors=True)
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
 
 
 class OutputDir:
@@ -111,8 +203,9 @@ class OutputDir:
         for m in reversed(missing):
             m.mkdir()
             self._created.append(m)
+        _stale_siblings(parent, t.name or "out")
         try:
-            self.path = Path(tempfile.mkdtemp(prefix=f".{t.name or 'out'}.partial-", dir=parent))
+            self.path = Path(tempfile.mkdtemp(prefix=f".{t.name or 'out'}.partial-{os.getpid()}-", dir=parent))
         except OSError as exc:
             self._remove_created()
             raise InputError(f"{arg}: cannot write in {str(parent)!r}: {exc.strerror}") from None
@@ -156,7 +249,7 @@ class OutputDir:
                 # Swap: the old output is renamed aside, the new one in, the old removed.
                 # Between the two renames (microseconds) the target is absent: "the
                 # previous output whole, or nothing", never a mix of two runs.
-                old = Path(tempfile.mkdtemp(prefix=f".{t.name}.old-", dir=t.absolute().parent))
+                old = Path(tempfile.mkdtemp(prefix=f".{t.name}.old-{os.getpid()}-", dir=t.absolute().parent))
                 os.rmdir(old)
                 os.rename(t, old)
                 os.rename(self.path, t)
@@ -228,12 +321,18 @@ def format_bytes(n: float) -> str:
     return f"{n:.3g} TB"  # pragma: no cover
 
 
-def check_memory(estimate_bytes: float, what: str, *, available: int | None = None) -> None:
-    """Refuse (one-line :class:`InputError`) a run estimated to need more than half the
-    available memory; ``available`` defaults to :func:`available_memory_bytes`."""
+def check_memory(estimate_bytes: float, what: str, *, arg: str | None = None,
+                 hint: str = "shorten duration_s, or raise control_dt_s", available: int | None = None) -> None:
+    """Refuse (one-line :class:`InputError`) work estimated to need more than half the
+    available memory (:func:`available_memory_bytes`, which respects a container's limit).
+
+    ``what`` is the work, ``arg`` the argument to change (first in the message, if given),
+    ``hint`` how to need less; ``available`` overrides the measured figure (tests).
+    """
     avail = available_memory_bytes() if available is None else available
     if avail is not None and estimate_bytes > 0.5 * avail:
+        lead = f"{arg}: " if arg else ""
         raise InputError(
-            f"{what} would need about {format_bytes(estimate_bytes)} of memory, more than half of the "
-            f"{format_bytes(avail)} available; shorten duration_s, or raise control_dt_s"
+            f"{lead}{what} would need about {format_bytes(estimate_bytes)} of memory, more than half of the "
+            f"{format_bytes(avail)} available; {hint}"
         )

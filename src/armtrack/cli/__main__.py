@@ -1,0 +1,5 @@
+import sys
+
+from armtrack.cli import main
+
+sys.exit(main())

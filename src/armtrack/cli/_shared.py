@@ -1,0 +1,185 @@
+"""What the command modules share: the parser's conventions, robots and numbers from the
+command line, progress lines, run status lines (private to :mod:`armtrack.cli`).
+
+Nothing here imports Pinocchio, scipy, numba or matplotlib at module level: building the
+parser and refusing a mistyped option stay fast; a command imports what it runs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import difflib
+import os
+import sys
+import time
+from pathlib import Path
+
+from armtrack.errors import InputError
+
+__all__ = ["EXIT_USAGE", "HelpFormatter", "Parser", "Progress", "add_force_option", "add_urdf_options",
+           "closest", "float_list", "fmt_vec", "load_robot", "robot_of", "status_lines"]
+
+#: Exit status of a user mistake (bad arguments, bad files, unreachable targets).
+EXIT_USAGE = 2
+
+#: Placeholders a help text may use, filled in only when help is printed (they import
+#: the package that is the authority for the names).
+_NAME_TABLES = {
+    "{robots}": lambda: __import__("armtrack.robots", fromlist=["names"]).names(),
+    "{planners}": lambda: __import__("armtrack.planning", fromlist=["METHODS"]).METHODS,
+    "{controllers}": lambda: __import__("armtrack.control", fromlist=["names"]).names(),
+    "{controllers_paper_first}": lambda: [",".join(
+        __import__("armtrack.cli.compare", fromlist=["default_controllers"]).default_controllers())],
+}
+
+
+class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
+    """Help that shows each option's default where it has one worth showing, and the
+    names of robots, planners and controllers from their registries."""
+
+    def _get_help_string(self, action):
+        text = action.help or ""
+        for key, names in _NAME_TABLES.items():
+            if key in text:
+                text = text.replace(key, ", ".join(names()))
+        action.help = text
+        if action.required or action.default in (None, False) or action.default is argparse.SUPPRESS:
+            return text
+        return super()._get_help_string(action)
+
+
+class Parser(argparse.ArgumentParser):
+    def __init__(self, *args, **kwargs):
+        kwargs.setdefault("formatter_class", HelpFormatter)
+        super().__init__(*args, **kwargs)
+
+    def error(self, message):  # one line, status 2 (argparse would print usage + message)
+        prog = self.prog.removeprefix("armtrack").strip()
+        raise InputError(f"{prog}: {message}" if prog else message)
+
+
+def add_force_option(s) -> None:
+    s.add_argument("--force", action="store_true",
+                   help="write into an existing --out folder that does not hold armtrack output")
+
+
+def add_urdf_options(s) -> None:
+    s.add_argument("--tool-frame", help="URDF robots: name of the tool frame (default: the flange/hand/TCP link rule)")
+    s.add_argument("--joints", help="URDF robots: comma-separated chain joints, base to tip (others are locked)")
+
+
+def load_robot(name_or_path: str, tool_frame: str | None = None, joints: str | None = None):
+    """A built-in robot by name, or a URDF arm (``--tool-frame``, ``--joints`` apply to URDFs)."""
+    from armtrack import robots
+
+    if name_or_path.endswith(".urdf") or os.sep in name_or_path:
+        names = None if joints is None else [j.strip() for j in joints.split(",") if j.strip()]
+        return robots.from_urdf(name_or_path, tool_frame=tool_frame, joints=names)
+    for opt, v in (("--tool-frame", tool_frame), ("--joints", joints)):
+        if v is not None:
+            raise InputError(f"{opt}: must be used with a URDF --robot, got {v!r} with built-in robot {name_or_path!r}")
+    return robots.load(name_or_path)
+
+
+def robot_of(args):
+    return load_robot(args.robot, getattr(args, "tool_frame", None), getattr(args, "joints", None))
+
+
+def float_list(text: str, name: str):
+    """``"1, 2.5,3"`` -> float array; an InputError naming ``name`` otherwise."""
+    import numpy as np
+
+    try:
+        return np.array([float(x) for x in text.split(",") if x.strip()])
+    except ValueError:
+        raise InputError(f"{name}: must be comma-separated numbers, got {text!r}") from None
+
+
+def closest(name: str, valid, what: str, arg: str, tail: str = "") -> None:
+    """Raise InputError for an unknown ``name``, with a "did you mean" when one is close."""
+    valid = list(valid)
+    hint = difflib.get_close_matches(name, valid, n=1)
+    tip = f" (did you mean {hint[0]!r}?)" if hint else ""
+    raise InputError(f"{arg}: unknown {what} {name!r}{tip}; valid: {', '.join(valid)}{' ' + tail if tail else ''}")
+
+
+def fmt_vec(v, fmt="{:.3g}") -> str:
+    if v is None:
+        return "-"
+    return "/".join("nan" if x is None else fmt.format(x) for x in v)
+
+
+class Progress:
+    """A one-line progress bar on stderr, shown once a run has taken ``delay_s``.
+
+    On a terminal the line is redrawn in place; when stderr is a file or a pipe, a line is
+    written only when ``label`` changes (a stage starts) and at the end, never frames.
+    """
+
+    def __init__(self, label: str, *, delay_s: float = 1.0, stream=None):
+        self.stream = stream or sys.stderr
+        self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
+        self.label, self.t0, self.delay, self.shown = label, time.perf_counter(), delay_s, False
+        self.finished = False
+        self._last_draw = 0.0
+
+    def __call__(self, fraction: float, *, stage: str | None = None, done: int | None = None,
+                 total: int | None = None) -> None:
+        now = time.perf_counter()
+        if self.finished or (not self.shown and now - self.t0 < self.delay):
+            return
+        fraction = min(max(fraction, 0.0), 1.0)
+        new_stage = stage is not None and stage != getattr(self, "_stage", None)
+        self._stage = stage if stage is not None else getattr(self, "_stage", None)
+        counts = f" {done}/{total}" if done is not None and total is not None else ""
+        elapsed = now - self.t0
+        eta = f", ETA {_clock(elapsed * (1 - fraction) / fraction)}" if 0.02 < fraction < 1.0 else ""
+        where = f" {self._stage}" if self._stage else ""
+        if self.tty:
+            if fraction < 1.0 and now - self._last_draw < 0.1 and not new_stage:
+                return
+            self._last_draw = now
+            width = 30
+            k = int(round(width * fraction))
+            self.stream.write(f"\r{self.label:<12} [{'#' * k}{'.' * (width - k)}] {100 * fraction:5.1f}%"
+                              f"{where}{counts}{eta}\033[K")
+            self.shown = True
+            if fraction >= 1.0:
+                self.stream.write("\n")
+                self.shown, self.finished = False, True
+        elif new_stage or fraction >= 1.0 or not self.shown:
+            self.stream.write(f"{self.label}: {100 * fraction:.0f}%{where}{counts}{eta}\n")
+            self.shown = True
+            if fraction >= 1.0:
+                self.finished = True
+        self.stream.flush()
+
+    def end(self) -> None:
+        """End a bar a stopped run left unfinished, so the next message gets its own line."""
+        if self.shown and self.tty and not self.finished:
+            self.stream.write("\n")
+            self.stream.flush()
+        self.shown = False
+
+
+def _clock(seconds: float) -> str:
+    s = int(round(seconds))
+    return f"{s // 3600}:{s % 3600 // 60:02d}:{s % 60:02d}" if s >= 3600 else f"{s // 60}:{s % 60:02d}"
+
+
+def status_lines(name: str, result, out_dir) -> tuple[list[str], int]:
+    """stderr lines and exit status for one run's status."""
+    if result.status == "diverged":
+        return [f"armtrack: error: {name}: {result.message} (partial run kept in {out_dir})"], 1
+    if result.status == "limits_exceeded":
+        return [f"armtrack: warning: {name}: {result.message}"], 0
+    return [], 0
+
+
+def user_paths(args) -> list[Path]:
+    """Every path the user gave on the command line (for telling their OSErrors from ours)."""
+    paths = []
+    for key, value in vars(args).items():
+        if isinstance(value, str) and key not in ("func", "command") and value:
+            paths.append(Path(value).absolute())
+    return paths

@@ -1,0 +1,179 @@
+"""``armtrack plan``: a joint trajectory through waypoints from a CSV file, its CSV,
+figure, exact JSON and ROS 2 outputs."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from armtrack.cli._output import check_file_target, check_memory, write_atomic
+from armtrack.cli._shared import add_urdf_options, float_list, robot_of
+from armtrack.errors import ArmtrackError, InputError
+
+
+def add_parser(sub) -> None:
+    s = sub.add_parser("plan", help="plan a joint trajectory through waypoints from a CSV file")
+    s.add_argument("--robot", required=True, help="built-in robot name ({robots}) or URDF path")
+    add_urdf_options(s)
+    s.add_argument("--waypoints", required=True, help="CSV: one waypoint per row (joint angles [rad], or x,y,z [m] with --cartesian)")
+    s.add_argument("--method", default="bspline5", help="planner, one of: {planners}")
+    s.add_argument("--times", help="comma-separated waypoint times [s]; default: from --max-velocity")
+    s.add_argument("--max-velocity", help="comma-separated max joint speeds [rad/s] (one for all joints, or one per joint): "
+                   "waypoint times are chosen so that the planned peak |dq| of every joint is within them")
+    s.add_argument("--speed-fraction", type=float, default=0.5, help="without --max-velocity and --times: cap every joint's "
+                   "planned peak |dq| at this fraction of the robot's velocity limit")
+    s.add_argument("--allow-limit-violation", action="store_true", help="write a plan that exceeds the robot's "
+                   "velocity limits (with a warning) instead of refusing it")
+    s.add_argument("--cartesian", action="store_true", help="waypoints are tool positions [m], mapped through IK")
+    s.add_argument("--q0", help="comma-separated IK seed for the first Cartesian waypoint (default 0, or mid-range where 0 is outside the limits)")
+    s.add_argument("--dt", type=float, default=0.001, help="sampling step of the output CSV [s]")
+    s.add_argument("--out", required=True, help="output CSV (t, q, dq, ddq, dddq)")
+    s.add_argument("--plot", help="optional PNG of position, velocity, acceleration and jerk")
+    s.add_argument("--time-optimal", action="store_true", help="choose the waypoint times: fastest bspline5 plan within --max-velocity (default: the robot's velocity limits), --max-acceleration and --max-jerk")
+    s.add_argument("--max-acceleration", help="with --time-optimal: max |acceleration| [rad/s²], per joint (comma-separated) or one value")
+    s.add_argument("--max-jerk", help="with --time-optimal: max |jerk| [rad/s³], per joint or one value (default: none)")
+    s.add_argument("--jerk-weight", type=float, default=0.0, help="with --time-optimal: weight of ∫jerk² against the duration [s⁵/rad²]; 0 is the fastest plan")
+    s.add_argument("--knots-per-segment", type=int, default=1, help="with --time-optimal: 1 puts knots at the waypoints only; 2 or more adds free knots inside each segment (shorter plans, slower planning)")
+    s.add_argument("--ros-bag", help="also write a ROS 2 bag folder (MCAP) with one trajectory_msgs/msg/JointTrajectory, points every --dt")
+    s.add_argument("--topic", default="/joint_trajectory", help="topic of the --ros-bag message")
+    s.add_argument("--ros-yaml", help="also write the JointTrajectory message as YAML for `ros2 topic pub`")
+    s.add_argument("--save", help="also write the exact trajectory (knots, coefficients) as JSON (Trajectory.load reads it)")
+    s.set_defaults(func=run)
+
+
+def check_outputs(args) -> None:
+    """Every output path, and the numbers of the options, before anything is computed."""
+    from armtrack.planning.ros import check_topic
+
+    check_file_target(Path(args.out), "--out")
+    if args.plot is not None:
+        check_file_target(Path(args.plot), "--plot")
+        if Path(args.plot).suffix.lower() != ".png":
+            raise InputError(f"--plot: must name a .png file, got {args.plot!r}")
+    for value, name in ((args.ros_yaml, "--ros-yaml"), (args.save, "--save")):
+        if value is not None:
+            check_file_target(Path(value), name)
+    check_topic(args.topic)
+    if args.ros_bag is not None:
+        bag = Path(args.ros_bag)
+        if bag.exists():
+            raise InputError(f"--ros-bag: must name a new folder (a bag is written into a new folder), got existing {args.ros_bag!r}")
+        check_file_target(bag, "--ros-bag")
+    if not (np.isfinite(args.speed_fraction) and args.speed_fraction > 0):
+        raise InputError(f"--speed-fraction: must be > 0, got {args.speed_fraction!r}")
+    if not (np.isfinite(args.dt) and args.dt > 0):
+        raise InputError(f"--dt: must be > 0, got {args.dt!r}")
+
+
+def read_waypoints(args, robot) -> np.ndarray:
+    """The joint waypoints of ``--waypoints`` (through IK with ``--cartesian``), (m, n) [rad]."""
+    from armtrack._files import read_number_table
+    from armtrack._validate import joint_vector
+
+    if args.cartesian:
+        data, lines = read_number_table(args.waypoints, "--waypoints", [("x",), ("y",), ("z",)],
+                                        "a tool position x,y,z [m] with --cartesian", with_lines=True)
+        from armtrack.robots.ik import default_seed
+
+        q = default_seed(robot) if args.q0 is None else joint_vector(float_list(args.q0, "--q0"), "--q0", robot.dof)
+        Q = []
+        for line, p in zip(lines, data):
+            try:  # seeded by the previous solution; restarts keep the nearest (branch continuity)
+                q = robot.ik(p, q0=q)
+            except ArmtrackError as exc:
+                raise InputError(f"--waypoints: {args.waypoints!r} row {line}: {exc}") from None
+            Q.append(q)
+        Q = np.array(Q)
+    else:
+        # a header may name the columns by the robot's joint names or q1..qn
+        names = [(jn, f"q{j + 1}") for j, jn in enumerate(robot.joint_names)]
+        Q = read_number_table(args.waypoints, "--waypoints", names,
+                              f"one angle [rad] per joint of robot {robot.name}")
+    robot.check_joint_positions(Q, name="--waypoints")
+    return Q
+
+
+def run(args) -> int:
+    from armtrack.planning import plan
+
+    check_outputs(args)
+    robot = robot_of(args)
+    Q = read_waypoints(args, robot)
+    if args.time_optimal:
+        from armtrack.cli.plan_time_optimal import run_time_optimal
+
+        return run_time_optimal(args, robot, Q)
+    from armtrack._validate import joint_vector
+
+    times = None if args.times is None else float_list(args.times, "--times")
+    if times is not None and args.max_velocity is not None:
+        raise InputError("--max-velocity: allocates the waypoint times, so it cannot be given with --times")
+    if args.max_velocity is None:
+        vmax = robot.velocity_limit * args.speed_fraction
+        if times is None and not np.any(np.isfinite(vmax)):
+            raise InputError("--times: not given and the robot has no finite velocity limits; pass --max-velocity")
+    else:
+        v = float_list(args.max_velocity, "--max-velocity")
+        vmax = joint_vector(v[0] if len(v) == 1 else v, "--max-velocity", robot.dof)
+    # without --times, planning.plan stretches the times until every joint's exact peak
+    # speed is within vmax (planning.timing.plan_within_velocity)
+    traj = plan(times, Q, args.method, max_velocity=vmax if times is None else None)
+    try:  # before anything is written: a plan the robot cannot follow is a user error
+        traj.check_limits(robot.velocity_limit)
+        over_limits = None
+    except ArmtrackError as exc:
+        if not args.allow_limit_violation:
+            raise InputError(f"{exc}; slow it down (--speed-fraction, --max-velocity, --times) "
+                             "or pass --allow-limit-violation") from None
+        over_limits = exc
+    write_outputs(args, traj, robot)
+    m = traj.measures()
+    print(f"{args.method}: {len(traj.times)} waypoints, {traj.duration:.6g} s, {robot.dof} joints -> {args.out}")
+    print("joint  max|v| [rad/s]  max|a| [rad/s²]  max|jerk| [rad/s³]  ∫jerk² [rad²/s⁵]")
+    for j in range(robot.dof):
+        print(f"{j + 1:>5}  {m.max_velocity[j]:14.6g}  {m.max_acceleration[j]:15.6g}  {m.max_jerk[j]:18.6g}  {m.jerk_squared_integral[j]:16.6g}")
+    if over_limits is not None:
+        print(f"armtrack: warning: {over_limits} (allowed by --allow-limit-violation)", file=sys.stderr)
+    return 0
+
+
+def write_outputs(args, traj, robot) -> None:
+    """The CSV, figure, JSON and ROS outputs of a checked plan, each written whole."""
+    from armtrack.planning.trajectory import MAX_SAMPLES
+
+    n_samples = traj.duration / args.dt + 1
+    if n_samples > MAX_SAMPLES:  # refused before any array is allocated
+        raise InputError(
+            f"--dt: {args.dt!r} s over the {traj.duration:.6g} s plan gives {n_samples:.3g} samples; "
+            f"must give at most {MAX_SAMPLES} (use a larger --dt or shorter --times)"
+        )
+    # t and four (samples, n) derivative arrays, stacked into one table: about three copies
+    check_memory(3 * 8 * n_samples * (1 + 4 * robot.dof), f"sampling the {traj.duration:.6g} s plan every {args.dt!r} s "
+                 f"({n_samples:.3g} samples)", arg="--dt", hint="use a larger --dt or shorter --times")
+    write_atomic(Path(args.out), lambda p: traj.to_csv(p, dt=args.dt))
+    if args.plot is not None:
+        from armtrack.report.figures import plot_trajectory
+
+        write_atomic(Path(args.plot), lambda p: plot_trajectory(traj, p), arg="--plot")
+    from armtrack.planning.ros import joint_trajectory_yaml, write_ros_bag
+
+    if args.save is not None:
+        write_atomic(Path(args.save), traj.save, arg="--save")
+    if args.ros_yaml is not None:
+        text = joint_trajectory_yaml(traj.to_joint_trajectory(robot.joint_names, args.dt))
+        write_atomic(Path(args.ros_yaml), lambda p: p.write_text(text), arg="--ros-yaml")
+    if args.ros_bag is not None:
+        bag = Path(args.ros_bag)
+        # Written in a temporary sibling folder, then renamed: no half-written bag.
+        tmp = Path(tempfile.mkdtemp(dir=bag.parent if str(bag.parent) else ".", prefix=f".{bag.name}."))
+        try:
+            write_ros_bag(traj, tmp / bag.name, robot.joint_names, args.dt, topic=args.topic)
+            os.replace(tmp / bag.name, bag)
+        finally:
+            shutil.rmtree(tmp, ignore_errors=True)
+        print(f"wrote ROS 2 bag {args.ros_bag} (MCAP, topic {args.topic}, {len(traj.sample(args.dt).t)} points)")

@@ -1,0 +1,97 @@
+"""``armtrack reproduce``: the paper's whole evaluation as one report folder."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import time
+from pathlib import Path
+
+from armtrack.cli._output import OutputDir, marker_command
+from armtrack.cli._shared import Progress
+from armtrack.errors import InputError
+
+#: Default report folders: a --quick run never replaces a full report by default.
+DEFAULT_OUT = "armtrack-report"
+DEFAULT_OUT_QUICK = "armtrack-report-quick"
+
+
+def add_parser(sub) -> None:
+    s = sub.add_parser("reproduce", help="the paper's whole evaluation: an HTML report with computed verdicts")
+    s.add_argument("--out", help=f"report folder (default {DEFAULT_OUT}, with --quick {DEFAULT_OUT_QUICK})")
+    s.add_argument("--quick", action="store_true", help="the same pipeline, shortened (a coarser rectangle, shorter runs)")
+    s.add_argument("--workers", type=int, help="worker processes (default: cores, at most 4)")
+    s.add_argument("--open", action="store_true", help="open the report in a browser when done")
+    s.add_argument("--force", action="store_true", help="write into an existing folder that is not an armtrack "
+                   "report, or replace a full report by a --quick one")
+    s.set_defaults(func=run)
+
+
+def run(args) -> int:
+    t0 = time.perf_counter()
+    if args.workers is not None and args.workers < 1:
+        raise InputError(f"--workers: must be an integer >= 1, got {args.workers}")
+    out = Path(args.out or (DEFAULT_OUT_QUICK if args.quick else DEFAULT_OUT))
+    command = "reproduce --quick" if args.quick else "reproduce"
+    held = marker_command(out) if out.is_dir() else None
+    if args.quick and held == "reproduce" and not args.force:
+        raise InputError(f"--out: folder {str(out)!r} holds a full report, which --quick would replace; "
+                         f"choose another folder (the default for --quick is {DEFAULT_OUT_QUICK}), or pass --force")
+    from armtrack.experiments import reproduce as R
+
+    with OutputDir(out, command, force=args.force) as stage:
+        bar = Progress("reproduce", delay_s=0.0)
+        studies, moved = out / "studies", False
+        try:
+            if studies.is_dir() and not stage.merge:
+                os.replace(studies, stage / "studies")  # resume: the stores travel with the report
+                moved = True
+            elif studies.is_dir():
+                shutil.copytree(studies, stage / "studies")
+            rep, report_s = _run_pipeline(R, stage.path, args, bar)
+            timings = {
+                "total_wall_s": time.perf_counter() - t0,
+                "report_wall_s": report_s,
+                "parts_wall_s": rep.wall_s,
+                "load_average_1_5_15": list(os.getloadavg()) if hasattr(os, "getloadavg") else None,
+                "cpu_count": os.cpu_count(),
+                "workers": args.workers,
+                "quick": args.quick,
+            }
+            (stage / "timings.json").write_text(json.dumps(timings, indent=1) + "\n", encoding="utf-8")
+            stage.commit()
+        except BaseException:
+            bar.end()
+            if moved and (stage / "studies").is_dir() and out.is_dir() and not studies.exists():
+                os.replace(stage / "studies", studies)  # keep the finished runs for a resume
+            raise
+    from armtrack.report.html import headline_markdown
+
+    d = rep.data
+    n_ok = sum(c["verdict"] == "confirmed" for c in d["claims"])
+    print(headline_markdown(d))
+    print(f"{n_ok} of {len(d['claims'])} claims confirmed; {len(d['failures'])} failed runs")
+    print(f"wrote {out / 'index.html'} (results.json, figures/, scenarios/, studies/) in {time.perf_counter() - t0:.1f} s")
+    if args.open:
+        import webbrowser
+
+        webbrowser.open((out / "index.html").absolute().as_uri())
+    return 0
+
+
+def _run_pipeline(R, stage: Path, args, bar):
+    from armtrack.report.reproduction import write_report
+
+    settings = R.Settings(quick=args.quick)
+    pool = R.make_executor(args.workers)
+    try:
+        rep = R.run(stage / "studies", settings, executor=pool, workers=args.workers,
+                    progress=lambda done, total, where: bar(done / max(total, 1), stage=where, done=done, total=total))
+        bar(1.0, stage="report")
+        bar.end()
+        t_report = time.perf_counter()
+        write_report(stage, rep, executor=pool)
+        return rep, time.perf_counter() - t_report
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)

@@ -1,0 +1,134 @@
+"""``armtrack sweep`` and ``armtrack sweep-report``: gain grids and Monte Carlo studies
+into a resumable run store, and their summary."""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+from armtrack.cli._output import check_folder_target
+from armtrack.cli._shared import add_force_option
+from armtrack.errors import InputError
+
+
+def add_parsers(sub) -> None:
+    s = sub.add_parser("sweep", help="run a sweep file (grid / Monte Carlo) into DIR/runs.sqlite; resumable")
+    s.add_argument("sweep", help="sweep TOML file (see examples/sweep_gains.toml)")
+    s.add_argument("--out", required=True, help="output folder (runs.sqlite; re-running resumes)")
+    s.add_argument("--workers", type=int, help="local worker processes (default: all cores)")
+    s.add_argument("--dask-local", type=int, metavar="N", help="start a Dask LocalCluster of N workers")
+    s.add_argument("--scheduler", metavar="URL", help="Dask scheduler of an existing cluster, tcp://HOST:PORT")
+    add_force_option(s)
+    s.set_defaults(func=run_sweep)
+
+    s = sub.add_parser("sweep-report", help="summary tables, figures and worst-case scenarios of a sweep")
+    s.add_argument("dir", help="a sweep's output folder")
+    s.add_argument("--out", help="report folder (default DIR/report)")
+    s.add_argument("--no-figures", action="store_true", help="tables and scenarios only")
+    s.set_defaults(func=run_report)
+
+
+class SweepBar:
+    """One progress line for a sweep: runs done / failed / remaining and an ETA (from the
+    rate of the runs finished in this session); on a pipe, one line every 10 %."""
+
+    def __init__(self, *, stream=None):
+        self.t0 = time.perf_counter()
+        self.start_done = None
+        self.stream = stream or sys.stderr
+        self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
+        self.last = 0.0
+        self.last_decile = -1
+        self.shown = False
+
+    def __call__(self, done: int, failed: int, total: int) -> None:
+        now = time.perf_counter()
+        if self.start_done is None:
+            self.start_done = done
+        decile = int(10 * done / total) if total else 10
+        if self.tty and done < total and now - self.last < 0.2:
+            return
+        if not self.tty and decile == self.last_decile and done < total:
+            return
+        self.last, self.last_decile = now, decile
+        new = done - self.start_done
+        rate = new / (now - self.t0) if new and now > self.t0 else 0.0
+        eta = (total - done) / rate if rate else None
+        eta_s = "--:--" if eta is None else (f"{int(eta // 3600)}:{int(eta % 3600 // 60):02d}:{int(eta % 60):02d}")
+        text = f"{done}/{total} done, {failed} failed, {total - done} remaining, ETA {eta_s}"
+        if self.tty:
+            width = 30
+            k = int(width * done / total) if total else width
+            self.stream.write(f"\rsweep [{'#' * k}{'.' * (width - k)}] {text}   ")
+            self.shown = True
+            if done >= total:
+                self.stream.write("\n")
+                self.shown = False
+        else:
+            self.stream.write(f"sweep: {text}\n")
+        self.stream.flush()
+
+    def end(self) -> None:
+        if self.shown:
+            self.stream.write("\n")
+            self.stream.flush()
+            self.shown = False
+
+
+def run_sweep(args) -> int:
+    chosen = [name for name, v in (("--workers", args.workers), ("--dask-local", args.dask_local),
+                                   ("--scheduler", args.scheduler)) if v is not None]
+    if len(chosen) > 1:
+        raise InputError(f"{' and '.join(chosen)}: give one of --workers, --dask-local, --scheduler")
+    for name, v in (("--workers", args.workers), ("--dask-local", args.dask_local)):
+        if v is not None and v < 1:
+            raise InputError(f"{name}: must be >= 1, got {v}")
+    from armtrack.studies import Sweep, dask_executor, run
+
+    sweep = Sweep.from_toml(args.sweep)
+    check_folder_target(args.out, "sweep", force=args.force)
+    client = None
+    if args.scheduler is not None or args.dask_local is not None:
+        client = dask_executor(scheduler=args.scheduler, local_workers=args.dask_local)
+    bar = SweepBar()
+    try:
+        summary = run(sweep, args.out, client, workers=args.workers, progress=bar)
+    finally:
+        bar.end()
+        if client is not None:
+            cluster = getattr(client, "cluster", None)
+            client.close()
+            if cluster is not None:
+                cluster.close()
+    print(f"{summary['done']} of {summary['total']} runs in {args.out}/runs.sqlite "
+          f"({summary['skipped']} from before; this session: {summary['ok']} ok, {summary['limits_exceeded']} "
+          f"limits_exceeded, {summary['diverged']} diverged, {summary['failed']} failed; {summary['wall_s']:.1f} s)")
+    return 0
+
+
+def run_report(args) -> int:
+    from armtrack.studies import load_results
+    from armtrack.studies.summary import controller_stats, failure_table, win_rates, write_report
+
+    res = load_results(args.dir)
+    if not len(res):
+        raise InputError(f"{args.dir}: the run store holds no finished run yet")
+    out = Path(args.out) if args.out else Path(args.dir) / "report"
+    written = write_report(res, out, figures=not args.no_figures)
+    prim = res.primary
+    stats = {(r["controller"], r["metric"]): r for r in controller_stats(res)}
+    fails = {r["controller"]: r for r in failure_table(res)}
+    print(f"{len(res)} runs, primary metric {prim} (lower is better)")
+    print(f"  {'controller':<11}{'runs':>6}{'fail %':>8}{'median':>11}{'p95':>11}{'worst':>11}")
+    g = lambda v: "-" if v is None else f"{v:.3g}"  # noqa: E731
+    for c in res.controllers:
+        st, f = stats.get((c, prim), {}), fails[c]
+        print(f"  {c:<11}{f['runs']:>6}{100 * (f['failure_rate'] or 0):>8.1f}{g(st.get('median')):>11}"
+              f"{g(st.get('p95')):>11}{g(st.get('worst')):>11}")
+    wr = [r for r in win_rates(res) if r["controller"] == res.controllers[0]]
+    if wr:
+        print(f"  paired win rate of {res.controllers[0]} on {prim}: "
+              + ", ".join(f"vs {r['versus']} {g(r['win_rate'])} ({r['pairs']} pairs)" for r in wr))
+    print(f"wrote {len(written)} files to {out}")
+    return 0

@@ -1,0 +1,33 @@
+"""Progress lines: frames redrawn in place on a terminal, a line per stage on a pipe."""
+
+import io
+
+from armtrack.cli._shared import Progress
+
+
+class Terminal(io.StringIO):
+    def isatty(self):
+        return True
+
+
+def test_on_a_pipe_progress_writes_a_line_per_stage_and_the_end_never_frames():
+    out = io.StringIO()
+    bar = Progress("reproduce", delay_s=0.0, stream=out)
+    for k in range(200):
+        bar(k / 400, stage="rectangle" if k < 100 else "friction step", done=k, total=400)
+    bar(1.0, stage="report", done=400, total=400)
+    lines = out.getvalue().splitlines()
+    assert "\r" not in out.getvalue()
+    assert [ln.split("%")[1].split()[0] for ln in lines] == ["rectangle", "friction", "report"]
+    assert lines[1].startswith("reproduce: 25% friction step 100/400, ETA ")
+    assert lines[-1] == "reproduce: 100% report 400/400"
+
+
+def test_on_a_terminal_progress_redraws_one_line_with_stage_counts_and_eta():
+    out = Terminal()
+    bar = Progress("reproduce", delay_s=0.0, stream=out)
+    bar(0.5, stage="load change", done=5, total=10)
+    bar(1.0, stage="load change", done=10, total=10)
+    text = out.getvalue()
+    assert text.startswith("\rreproduce    [###############...............]  50.0% load change 5/10, ETA ")
+    assert text.endswith("100.0% load change 10/10\x1b[K\n")
