@@ -49,7 +49,7 @@ def test_sweep_and_report(tmp_path, capsys):
     rep = out / "report"
     rows = list(csv.DictReader(open(rep / "summary.csv")))
     assert {r["controller"] for r in rows} == {"afnnc", "smc"}
-    ss = {r["controller"]: r for r in rows if r["metric"] == "steady_state"}
+    ss = {r["controller"]: r for r in rows if r["metric"] == "steady_state_error_rad"}
     assert int(ss["afnnc"]["n"]) == 8 and int(ss["smc"]["n"]) == 4
     assert float(ss["afnnc"]["median"]) <= float(ss["afnnc"]["p95"]) <= float(ss["afnnc"]["worst"])
     wins = list(csv.DictReader(open(rep / "win_rates.csv")))
@@ -61,7 +61,7 @@ def test_sweep_and_report(tmp_path, capsys):
     assert [f["failure_rate"] for f in fails] == ["0", "0"]
     grid = list(csv.DictReader(open(rep / "grid_afnnc.csv")))
     assert len(grid) == 2 and set(grid[0]) == {"gains.lam", "controller.gamma_w=10000.0", "controller.gamma_w=100000.0"}
-    for name in ("box_steady_state.png", "heatmap_afnnc.png"):
+    for name in ("box_steady_state_error_rad.png", "heatmap_afnnc.png"):
         assert (rep / name).read_bytes()[:4] == b"\x89PNG"
     assert not (rep / "heatmap_smc.png").exists()  # smc has one grid key only
     assert "paired win rate of afnnc" in stdout
@@ -70,7 +70,7 @@ def test_sweep_and_report(tmp_path, capsys):
     code, _, err = run(capsys, "simulate", rep / "worst_smc.toml", "--out", tmp_path / "sim")
     assert code == 0, err
     m = json.loads((tmp_path / "sim" / "metrics.json").read_text())
-    assert max(m["steady_state_error_rad"]) == float(worst["smc"]["steady_state"])
+    assert max(m["steady_state_error_rad"]) == float(worst["smc"]["steady_state_error_rad"])
 
 
 def test_sweep_errors(tmp_path, capsys, monkeypatch):

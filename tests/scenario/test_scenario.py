@@ -370,7 +370,7 @@ def test_scenario_runs_log_saturation_although_controllers_clip_at_the_effort_li
     res = sc.run()
     assert res.saturated[0].all()
     np.testing.assert_array_equal(np.abs(res.tau[0]), sc.robot.effort_limit)
-    from armtrack.experiments.compare import run_metrics
+    from armtrack.scenario.metrics import run_metrics
 
     assert run_metrics(res, sc)["saturated_fraction"] > 0
 

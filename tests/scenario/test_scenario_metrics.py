@@ -8,7 +8,7 @@ import pytest
 
 from armtrack.errors import InputError
 from armtrack.scenario import builtin_scenario_path, parse_scenario, resolve
-from armtrack.scenario.metrics import MetricSpec, default_metric_specs, measure, resolve_specs
+from armtrack.scenario.metrics import DEFAULT_METRICS, MetricSpec, default_metric_specs, measure, resolve_specs
 from armtrack.sim import SimResult
 
 
@@ -61,9 +61,15 @@ def test_defaults_from_the_scenario():
     d = tomllib.loads(builtin_scenario_path("planar2_load_change").read_text())
     sc = resolve(parse_scenario(d))
     specs = {s.name: s for s in default_metric_specs(sc)}
-    assert specs["steady_state"].window_s == (13.0, 17.0)
-    assert specs["band"].window_s == (1.0, 22.0)
-    assert specs["jump_5s"].event_s == 5.0 and specs["jump_17s"].span_s == 0.5
-    assert specs["convergence_time"].threshold_rad == 1e-3
+    assert specs["steady_state_error_rad"].window_s == (13.0, 17.0)
+    assert specs["band_rad"].window_s == (1.0, 22.0)
+    assert specs["max_abs_error_rad"].window_s == (1.0, None)  # after the settling time
+    assert specs["max_abs_error_whole_run_rad"].window_s is None
+    assert specs["jump_error_rad@5s"].event_s == 5.0 and specs["jump_error_rad@17s"].span_s == 0.5
+    assert specs["convergence_time_s"].threshold_rad == 1e-3
+    # every default name is documented, and every documented name is made
+    documented = {k.replace("<t>", "5") for k in DEFAULT_METRICS} | {k.replace("<t>", "17") for k in DEFAULT_METRICS}
+    assert set(specs) <= documented
+    assert {k for k in DEFAULT_METRICS if "<t>" not in k} <= set(specs)
     with pytest.raises(InputError, match="metrics.e.joints: joint 3 does not exist"):
         resolve_specs([MetricSpec("e", "band", joints=(3,))], sc)

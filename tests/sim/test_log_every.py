@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from armtrack.experiments.compare import run_metrics
+from armtrack.scenario.metrics import run_metrics
 from armtrack.scenario import builtin_scenario_path, load_scenario, resolve
 from armtrack.sim import metrics as M
 

@@ -61,7 +61,7 @@ def test_diverging_run_is_recorded_and_others_complete(tmp_path):
     assert summary["diverged"] == 2 and summary["done"] == 4
     bad = next(r for r in res if r.status == "diverged")
     assert "diverged at t =" in bad.error and "left its position limits" in bad.error
-    assert bad.metrics["steady_state"] is None  # its window was never reached
+    assert bad.metrics["steady_state_error_rad"] is None  # its window was never reached
 
 
 def test_failed_run_is_recorded_with_its_error(tmp_path):
@@ -139,7 +139,7 @@ def test_to_pandas(sweep, tmp_path):
         run(sweep, tmp_path, ex)
     df = load_results(tmp_path).to_pandas()
     assert len(df) == 8
-    assert {"run_id", "controller", "status", "wall_s", "draw", "gains.lam", "steady_state", "steady_state.j1"} <= set(df.columns)
+    assert {"run_id", "controller", "status", "wall_s", "draw", "gains.lam", "steady_state_error_rad", "steady_state_error_rad.j1"} <= set(df.columns)
     assert sorted(df["controller"].unique()) == ["afnnc", "smc"]
 
 

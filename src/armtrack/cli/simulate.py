@@ -47,7 +47,7 @@ def run(args) -> int:
 
     if args.controller is not None and args.controller not in control.names():
         closest(args.controller, control.names(), "controller", "--controller")
-    from armtrack.experiments.compare import run_metrics
+    from armtrack.scenario.metrics import run_metrics
     from armtrack.report.figures import plot_tracking
     from armtrack.scenario import load_scenario
 

@@ -1,4 +1,4 @@
-"""Run one scenario per controller and measure each run (docs/method.md §6 metrics).
+"""Run one scenario per controller and measure each run (:func:`armtrack.scenario.metrics.run_metrics`).
 
 Every controller of a comparison shares the scenario's ``[gains]`` (Λ, K_D, K_s, φ,
 τ_limit) and control rate; only what makes it that controller differs. When the scenario
@@ -8,105 +8,16 @@ puts the paper's published values (:mod:`armtrack.experiments.published`) beside
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from armtrack.errors import ArmtrackError, SimulationError
 from armtrack.experiments import published
-from armtrack.scenario.metrics import default_windows
-from armtrack.sim import metrics as M
+from armtrack.scenario.metrics import DEFAULT_METRICS, SCALAR_METRICS, run_metrics
 from armtrack.sim.result import SimResult
 
-__all__ = ["ControllerRun", "run_metrics", "compare", "comparison_rows", "paper_experiment", "published_beside"]
-
-
-def _settle_s(scenario, t_end: float) -> float:
-    """Start of the settled part of a run: the start offset has decayed by then."""
-    s = scenario.model.metrics.settling_time_s
-    return min(1.0, 0.5 * t_end) if s is None else float(s)
-
-
-def _windows(scenario, t_end: float):
-    # one rule for every consumer (studies record the same windows)
-    return default_windows(scenario)
-
-
-def _safe(fn, *args, **kw):
-    """A metric over a window a stopped run never reached is NaN, not an error."""
-    try:
-        v = fn(*args, **kw)
-    except ArmtrackError:
-        return None
-    return v
-
-
-def _list(v):
-    if v is None:
-        return None
-    if isinstance(v, np.ndarray):
-        return [None if not math.isfinite(x) else float(x) for x in v]
-    return None if not math.isfinite(v) else float(v)
-
-
-def _saturated_fraction(result: SimResult):
-    """Fraction of control steps with any joint's torque at its limit."""
-    if not len(result):
-        return None
-    cs = result.control_stats
-    if cs is not None:
-        return float(np.sum(cs["any_saturated"]) / np.sum(cs["count"]))
-    return float(result.saturated.any(axis=1).mean())
-
-
-def run_metrics(result: SimResult, scenario) -> dict:
-    """Every docs/method.md §6 metric of one run, as a JSON-ready dict (per-joint lists).
-
-    ``max_abs_error_rad`` is max |e| after the settling time (``[metrics]
-    settling_time_s``, default 1 s or half the run), so that it measures tracking and not
-    the start offset; ``initial_abs_error_rad`` is |e(0)|, ``max_abs_error_whole_run_rad``
-    includes the start.
-    """
-    m = scenario.model.metrics
-    t_end = scenario.options.duration_s
-    band_w, ss_w = _windows(scenario, t_end)
-    settle = _settle_s(scenario, t_end)
-    out = {
-        "controller": result.controller,
-        "status": result.status.value,
-        "message": result.message,
-        "windows_s": {"band": list(band_w), "steady_state": list(ss_w), "jump_span": m.jump_span_s,
-                      "settled": [settle, None]},
-        "max_abs_error_rad": _list(_safe(M.max_abs_error, result, (settle, None))),
-        "initial_abs_error_rad": _list(np.abs(result.e[0])) if len(result) else None,
-        "max_abs_error_whole_run_rad": _list(_safe(M.max_abs_error, result)),
-        "rms_error_rad": _list(_safe(M.rms_error, result, band_w)),
-        "band_rad": _list(_safe(M.band, result, band_w)),
-        "jump_error_rad": {
-            f"{e.time_s:g}": _list(_safe(M.jump_error, result, e.time_s, m.jump_span_s)) for e in scenario.events
-        },
-        "steady_state_error_rad": _list(_safe(M.steady_state_error, result, ss_w)),
-        "convergence_time_s": _list(_safe(M.convergence_time, result, m.convergence_threshold_rad)),
-        "convergence_threshold_rad": m.convergence_threshold_rad,
-        "control_effort_n2m2s": _list(_safe(M.control_effort, result)),
-        "chattering_nm_per_s": _list(_safe(M.chattering, result)),
-        "saturated_fraction": _saturated_fraction(result),
-    }
-    if result.has_estimate:
-        mask = _safe(M.window_mask, result, band_w)
-        if mask is None:
-            out["approximation_error_max_nm"] = None
-        elif result.control_stats is not None:  # at the control rate (see sim.metrics)
-            out["approximation_error_max_nm"] = _list(np.nanmax(result.control_stats["max_abs_f_err"][mask], axis=0))
-        else:
-            err = np.abs(M.approximation_error(result))
-            out["approximation_error_max_nm"] = _list(np.nanmax(err[mask], axis=0))
-        out["approximation_response_time_s"] = {
-            f"{e.time_s:g}": _list(M.response_time(result, e.time_s, m.approximation_band_nm)) for e in scenario.events
-        }
-        out["approximation_band_nm"] = m.approximation_band_nm
-    return out
+__all__ = ["ControllerRun", "compare", "comparison_rows", "paper_experiment", "published_beside"]
 
 
 # ------------------------------------------------------------------ the paper's values
@@ -204,24 +115,27 @@ def compare(scenario, controllers, *, progress_factory=None) -> list[ControllerR
 
 
 def comparison_rows(runs: list[ControllerRun], n_dof: int) -> tuple[list[str], list[list]]:
-    """Flatten the comparison into CSV columns: one row per controller."""
+    """Flatten the comparison into CSV columns, one row per controller, named as the
+    metric vocabulary names them (``band_rad.j1``, ``jump_error_rad@5s.j2``,
+    ``control_effort_n2m2s``; :data:`armtrack.scenario.metrics.DEFAULT_METRICS`)."""
+    columns: list[tuple[str, str, str | None]] = []  # (column, metric, event time)
+    for key in DEFAULT_METRICS:
+        name = key.partition("@")[0]
+        v = runs[0].metrics.get(name)
+        if name in runs[0].metrics:
+            columns += [(f"{name}@{t}s", name, t) for t in v] if isinstance(v, dict) else [(name, name, None)]
     header = ["controller", "status"]
-    first = runs[0].metrics
-    per_joint = [("max_abs_e", "max_abs_error_rad"), ("rms_e", "rms_error_rad"), ("band", "band_rad")]
-    for t in first["jump_error_rad"]:
-        per_joint.append((f"jump_{t}s", ("jump_error_rad", t)))
-    per_joint += [("steady_state_e", "steady_state_error_rad"), ("convergence_time_s", "convergence_time_s"),
-                  ("chattering", "chattering_nm_per_s")]
-    for label, _ in per_joint:
-        header += [f"{label}{j + 1}" for j in range(n_dof)]
-    header += ["control_effort"]
+    for col, name, _ in columns:
+        header += [col] if name in SCALAR_METRICS else [f"{col}.j{j + 1}" for j in range(n_dof)]
     rows = []
     for run in runs:
-        m = run.metrics
-        row = [run.name, m["status"]]
-        for _, key in per_joint:
-            v = m[key[0]][key[1]] if isinstance(key, tuple) else m[key]
-            row += list(v) if v is not None else [None] * n_dof
-        row.append(m["control_effort_n2m2s"])
+        row = [run.name, run.metrics["status"]]
+        for _, name, t in columns:
+            v = run.metrics.get(name)
+            v = v.get(t) if isinstance(v, dict) else v
+            if name in SCALAR_METRICS:
+                row.append(v)
+            else:
+                row += list(v) if v is not None else [None] * n_dof
         rows.append(row)
     return header, rows

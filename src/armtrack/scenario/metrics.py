@@ -1,11 +1,14 @@
-"""Named metrics of a scenario's run: what to measure, over which window, on which joints.
+"""The one metric vocabulary: what to measure of a run, over which window, on which joints.
 
-A study records, for every run, a set of *named metrics*; each has a ``kind`` (one of
-:data:`METRIC_KINDS`, each a function of :mod:`armtrack.sim.metrics`, docs/method.md §6),
-its window or event, and the joints it looks at. :func:`measure` evaluates them on one
+Every command measures a run here: ``simulate``'s ``metrics.json``, ``compare``, the
+studies' run records and ``reproduce``. A *named metric* has a ``kind`` (one of
+:data:`METRIC_KINDS`, each a function of :mod:`armtrack.sim.metrics`), its window or
+event, and the joints it looks at. :func:`default_metric_specs` is the set every run is
+measured with when nothing else is named; its names carry their unit
+(:data:`DEFAULT_METRICS` documents them). :func:`measure` evaluates specs on one
 :class:`~armtrack.sim.SimResult` and returns a flat, JSON-ready dict::
 
-    {"e1_3s": 1.2e-4, "e1_3s.j1": 1.2e-4, ...}
+    {"band_rad": 1.2e-4, "band_rad.j1": 1.2e-4, "band_rad.j2": 3.0e-5, ...}
 
 ``name`` is the max over the selected joints (a scalar metric such as ``control_effort``
 has only that entry) and ``name.j<k>`` the value on joint ``k`` (1-based). A value that
@@ -18,6 +21,7 @@ Kinds and their keys (``window_s = [start, end]`` in s; omitted: the default bel
 ==================== ================================================ =====================
 kind                 keys                                             default window
 ==================== ================================================ =====================
+initial_abs_error    (none: |e(0)|)                                   first sample
 max_abs_error        window_s                                         whole run
 mean_abs_error       window_s                                         whole run
 rms_error            window_s                                         scenario band window
@@ -48,10 +52,11 @@ import numpy as np
 from armtrack.errors import ArmtrackError, InputError
 from armtrack.sim import metrics as M
 
-__all__ = ["METRIC_KINDS", "MetricSpec", "default_windows", "default_metric_specs", "measure", "resolve_specs"]
+__all__ = ["DEFAULT_METRICS", "METRIC_KINDS", "SCALAR_METRICS", "MetricSpec", "default_windows", "default_metric_specs", "measure",
+           "resolve_specs", "run_metrics", "settling_time"]
 
 METRIC_KINDS = (
-    "max_abs_error", "mean_abs_error", "rms_error", "band", "steady_state", "jump_error",
+    "initial_abs_error", "max_abs_error", "mean_abs_error", "rms_error", "band", "steady_state", "jump_error",
     "convergence_time", "approx_response_time", "approx_error_max", "control_effort", "chattering",
     "saturated_fraction",
 )
@@ -88,17 +93,21 @@ class MetricSpec:
         return out
 
 
+def settling_time(scenario) -> float:
+    """Start of the settled part of a run [s]: ``[metrics] settling_time_s``, default
+    min(1 s, half the run); the start offset has decayed by then."""
+    s = getattr(scenario.model.metrics, "settling_time_s", None)
+    return min(1.0, 0.5 * scenario.options.duration_s) if s is None else float(s)
+
+
 def default_windows(scenario) -> tuple[tuple, tuple]:
-    """``(band_window, steady_state_window)`` of a scenario (docs/method.md §6): its
-    ``[metrics]`` windows, else band from ``settling_time_s`` (default min(1 s, half the
-    run)) to the end, and the
-    steady state over the 4 s before the last event (or the last quarter of the run)."""
+    """``(band_window, steady_state_window)`` of a scenario: its ``[metrics]`` windows,
+    else band from the settling time (:func:`settling_time`) to the end, and the steady
+    state over the 4 s before the last event (or the last quarter of the run)."""
     m = scenario.model.metrics
     t_end = scenario.options.duration_s
     ev = sorted(e.time_s for e in scenario.events)
-    settle = getattr(m, "settling_time_s", None)
-    settle = min(1.0, 0.5 * t_end) if settle is None else float(settle)
-    band_w = tuple(m.band_window_s) if m.band_window_s else (settle, None)
+    band_w = tuple(m.band_window_s) if m.band_window_s else (settling_time(scenario), None)
     if m.steady_state_window_s:
         ss_w = tuple(m.steady_state_window_s)
     elif ev:
@@ -108,23 +117,49 @@ def default_windows(scenario) -> tuple[tuple, tuple]:
     return band_w, ss_w
 
 
-def default_metric_specs(scenario) -> tuple[MetricSpec, ...]:
-    """The metrics a study records when its ``[metrics]`` names none: the tracking errors,
-    the steady state, the jump at every event, convergence, effort and chattering."""
+#: The default metrics, by name: what each measures. ``@<t>s`` names one per event time.
+DEFAULT_METRICS = {
+    "initial_abs_error_rad": "|e(0)|, the start offset",
+    "max_abs_error_rad": "max |e| after the settling time",
+    "max_abs_error_whole_run_rad": "max |e| over the whole run, the start included",
+    "rms_error_rad": "RMS of e over the band window",
+    "band_rad": "max |e| over the band window",
+    "steady_state_error_rad": "max |e| over the steady-state window",
+    "jump_error_rad@<t>s": "max |e| over [t, t + jump_span_s] after the event at t",
+    "convergence_time_s": "first time |e| stays below convergence_threshold_rad",
+    "control_effort_n2m2s": "∫‖τ‖² dt over the whole run (scalar)",
+    "chattering_nm_per_s": "total variation of τ per second, whole run",
+    "saturated_fraction": "share of control steps with a torque at its limit, whole run (scalar)",
+    "approximation_error_max_nm": "max |F − F̂| over the band window (estimating controllers)",
+    "approximation_response_time_s@<t>s": "time after the event at t until |F − F̂| stays within approximation_band_nm",
+}
+
+
+#: The default metrics with one value per run (the others have one per joint).
+SCALAR_METRICS = ("control_effort_n2m2s", "saturated_fraction")
+
+
+def default_metric_specs(scenario, *, estimate: bool = True) -> tuple[MetricSpec, ...]:
+    """The metrics every run is measured with when nothing else is named
+    (:data:`DEFAULT_METRICS`); ``estimate=False`` leaves out the two about F̂."""
+    events = sorted({e.time_s for e in scenario.events})
     specs = [
-        MetricSpec("steady_state", "steady_state"),
-        MetricSpec("max_abs_error", "max_abs_error"),
-        MetricSpec("rms_error", "rms_error"),
-        MetricSpec("band", "band"),
-    ]
-    for t in sorted({e.time_s for e in scenario.events}):
-        specs.append(MetricSpec(f"jump_{t:g}s", "jump_error", event_s=t))
-    specs += [
-        MetricSpec("convergence_time", "convergence_time"),
-        MetricSpec("control_effort", "control_effort"),
-        MetricSpec("chattering", "chattering"),
+        MetricSpec("initial_abs_error_rad", "initial_abs_error"),
+        MetricSpec("max_abs_error_rad", "max_abs_error", window_s=(settling_time(scenario), None)),
+        MetricSpec("max_abs_error_whole_run_rad", "max_abs_error"),
+        MetricSpec("rms_error_rad", "rms_error"),
+        MetricSpec("band_rad", "band"),
+        MetricSpec("steady_state_error_rad", "steady_state"),
+        *(MetricSpec(f"jump_error_rad@{t:g}s", "jump_error", event_s=t) for t in events),
+        MetricSpec("convergence_time_s", "convergence_time"),
+        MetricSpec("control_effort_n2m2s", "control_effort"),
+        MetricSpec("chattering_nm_per_s", "chattering"),
         MetricSpec("saturated_fraction", "saturated_fraction"),
     ]
+    if estimate:
+        specs.append(MetricSpec("approximation_error_max_nm", "approx_error_max"))
+        specs += [MetricSpec(f"approximation_response_time_s@{t:g}s", "approx_response_time", event_s=t)
+                  for t in events]
     return resolve_specs(specs, scenario)
 
 
@@ -163,6 +198,8 @@ def _evaluate(result, s: MetricSpec):
     """Per-joint array (n,) or a float."""
     w = s.window_s
     k = s.kind
+    if k == "initial_abs_error":
+        return M.initial_abs_error(result)
     if k == "max_abs_error":
         return M.max_abs_error(result, w)
     if k == "mean_abs_error":
@@ -182,17 +219,13 @@ def _evaluate(result, s: MetricSpec):
             return np.full(result.n_dof, np.nan)
         return M.response_time(result, s.event_s, s.band_nm, s.hold_s)
     if k == "approx_error_max":
-        if not result.has_estimate:
-            return np.full(result.n_dof, np.nan)
-        mask = M.window_mask(result, w)
-        return np.max(np.abs(M.approximation_error(result))[mask], axis=0)
+        return M.approximation_error_max(result, w)
     if k == "control_effort":
         return M.control_effort(result, w)
     if k == "chattering":
         return M.chattering(result, w)
     if k == "saturated_fraction":
-        mask = M.window_mask(result, w)
-        return float(result.saturated[mask].any(axis=1).mean())
+        return M.saturated_fraction(result, w)
     raise InputError(f"metric kind {k!r} unknown; valid: {', '.join(METRIC_KINDS)}")
 
 
@@ -216,4 +249,46 @@ def measure(result, specs) -> dict[str, float | None]:
         out[s.name] = None if any(x is None for x in vals) else max(vals)
         for j, x in zip(joints, vals):
             out[f"{s.name}.j{j}"] = x
+    return out
+
+
+def run_metrics(result, scenario) -> dict:
+    """The default metrics of one run (:func:`default_metric_specs`) as a JSON-ready dict
+    of per-joint lists, as ``simulate``'s ``metrics.json`` and ``compare`` write them.
+
+    Each value is the per-joint view of the metric of the same name in a study's run
+    record: ``out["band_rad"][k - 1] == measure(...)["band_rad.j<k>"]``; a scalar metric
+    is the same float. Per-event metrics are grouped by event time:
+    ``out["jump_error_rad"]["5"]`` is ``jump_error_rad@5s``.
+    """
+    specs = default_metric_specs(scenario, estimate=result.has_estimate)
+    flat = measure(result, specs)
+    n = scenario.robot.dof
+
+    def view(name):
+        if f"{name}.j1" not in flat:
+            return flat.get(name)
+        return [flat[f"{name}.j{j}"] for j in range(1, n + 1)]
+
+    m = scenario.model.metrics
+    band_w, ss_w = default_windows(scenario)
+    events = sorted({e.time_s for e in scenario.events})
+    out = {
+        "controller": result.controller,
+        "status": result.status.value,
+        "message": result.message,
+        "windows_s": {"band": list(band_w), "steady_state": list(ss_w), "jump_span": m.jump_span_s,
+                      "settled": [settling_time(scenario), None]},
+        "convergence_threshold_rad": m.convergence_threshold_rad,
+    }
+    for spec in specs:
+        name, at, _ = spec.name.partition("@")
+        if at:
+            out.setdefault(name, {})[f"{spec.event_s:g}"] = view(spec.name)
+        else:
+            out[name] = view(name)
+    for name in ("jump_error_rad",) + (("approximation_response_time_s",) if result.has_estimate else ()):
+        out.setdefault(name, {f"{t:g}": None for t in events})
+    if result.has_estimate:
+        out["approximation_band_nm"] = m.approximation_band_nm
     return out

@@ -31,6 +31,9 @@ __all__ = [
     "response_time",
     "control_effort",
     "chattering",
+    "saturated_fraction",
+    "approximation_error_max",
+    "initial_abs_error",
 ]
 
 
@@ -171,3 +174,32 @@ def chattering(result: SimResult, window=None) -> np.ndarray:
     if len(t) < 2:
         return np.zeros(result.n_dof)
     return np.sum(np.abs(np.diff(tau, axis=0)), axis=0) / (t[-1] - t[0])
+
+
+def saturated_fraction(result: SimResult, window=None) -> float:
+    """Fraction of the control steps in the window with any joint's torque at its limit
+    (at the control rate, also when only every N-th step is logged)."""
+    m = window_mask(result, window)
+    st = _stats(result, m)
+    if st is not None:
+        return float(np.sum(st["any_saturated"]) / np.sum(st["count"]))
+    return float(result.saturated[m].any(axis=1).mean())
+
+
+def approximation_error_max(result: SimResult, window=None) -> np.ndarray:
+    """max |F − F̂| over the window, per joint [N·m] (at the control rate); NaN for a
+    controller without an estimate."""
+    if not result.has_estimate:
+        return np.full(result.n_dof, np.nan)
+    m = window_mask(result, window)
+    st = _stats(result, m)
+    if st is not None:
+        return np.nanmax(st["max_abs_f_err"], axis=0)
+    return np.nanmax(np.abs(approximation_error(result))[m], axis=0)
+
+
+def initial_abs_error(result: SimResult) -> np.ndarray:
+    """|e(0)| per joint [rad]: the start offset the other errors are measured after."""
+    if not len(result):
+        raise InputError("initial_abs_error: the run logged no sample")
+    return np.abs(result.e[0])

@@ -24,7 +24,10 @@ from armtrack.scenario.metrics import KIND_KEYS, METRIC_KINDS, MetricSpec
 __all__ = ["Sweep", "SweepError", "RunSpec", "SCHEMA_VERSION", "MC_PARAMETERS"]
 
 #: Version of the sweep semantics and of the run store; a store of another version is refused.
-SCHEMA_VERSION = 2
+#: 3: the default metrics are named as the one metric vocabulary names them (``band_rad``…).
+SCHEMA_VERSION = 3
+#: The metric that ranks runs when a sweep names none (one of the default metrics).
+DEFAULT_PRIMARY = "steady_state_error_rad"
 
 #: Monte Carlo parameters, each with its own random stream id (adding one distribution
 #: never changes the draws of another) and whether it is drawn per joint/link.
@@ -431,12 +434,12 @@ class Sweep:
 
         # -- metrics
         specs = _metric_specs(metrics, scen_metric_keys)
-        metrics_norm = {"primary": metrics.get("primary", "steady_state"), "named": {s.name: s.as_dict() for s in specs}}
+        metrics_norm = {"primary": metrics.get("primary", DEFAULT_PRIMARY), "named": {s.name: s.as_dict() for s in specs}}
         if metrics_norm["primary"] not in metrics_norm["named"] and specs:
-            if metrics_norm["primary"] != "steady_state":
+            if metrics_norm["primary"] != DEFAULT_PRIMARY:
                 raise SweepError(f"metrics.primary: {metrics_norm['primary']!r} is not one of the named metrics "
                                  f"({', '.join(metrics_norm['named'])})")
-            metrics_norm["named"]["steady_state"] = {"kind": "steady_state"}
+            metrics_norm["named"][DEFAULT_PRIMARY] = {"kind": "steady_state"}
 
         sweep = cls(name, tuple(ctrls), base, grid, mode, mc, metrics_norm, series, scen_dir)
         sweep._prepare(base_sc)
