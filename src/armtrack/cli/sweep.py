@@ -115,7 +115,11 @@ def run_report(args) -> int:
     if not len(res):
         raise InputError(f"{args.dir}: the run store holds no finished run yet")
     out = Path(args.out) if args.out else Path(args.dir) / "report"
-    written = write_report(res, out, figures=not args.no_figures)
+    written = write_report(res, out)
+    if not args.no_figures:
+        from armtrack.report.studies import write_figures
+
+        written += write_figures(res, out)
     prim = res.primary
     stats = {(r["controller"], r["metric"]): r for r in controller_stats(res)}
     fails = {r["controller"]: r for r in failure_table(res)}

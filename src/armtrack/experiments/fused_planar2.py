@@ -146,17 +146,17 @@ def _fused_for(kernel):
 def run_fused_planar2(scenario):
     """Run ``scenario`` (planar2, payload events only, one RK4 substep, saturating plant)
     through the fused loop; returns the logs as a dict of (K, 2) arrays."""
-    from armtrack.sim.simulator import _event_steps, _initial_state, _reference
+    from armtrack.sim.simulator import event_steps, initial_state, sample_reference
 
     robot, plant, opts, ctrl = scenario.robot, scenario.plant, scenario.options, scenario.controller
     if robot.name != "planar2" or opts.substeps != 1 or not plant.saturate or plant.has_model_error:
         raise ValueError("the fused reference covers planar2, one substep, a saturating plant, no model error")
     dt, N = opts.control_dt_s, opts.n_steps
-    t, qd, dqd, ddqd = _reference(scenario.reference, N, dt, 2)
-    q, dq = _initial_state(scenario.q0, scenario.dq0, qd[0], 2)
+    t, qd, dqd, ddqd = sample_reference(scenario.reference, N, dt, 2)
+    q, dq = initial_state(scenario.q0, scenario.dq0, qd[0], 2)
     ps = plant.initial_state(robot.payload_mass_kg)
     mp_at = np.full(len(t), ps.payload_mass_kg)
-    for k, ev in _event_steps(scenario.events, dt, N, 2):
+    for k, ev in event_steps(scenario.events, dt, N, 2):
         if ev.kind != "payload_mass_kg":
             raise ValueError("the fused reference handles payload events only")
         mp_at[k:] = ev.value

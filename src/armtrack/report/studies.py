@@ -11,7 +11,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-__all__ = ["plot_boxes", "plot_heatmap"]
+__all__ = ["plot_boxes", "plot_heatmap", "write_figures"]
 
 _SAVE = dict(dpi=110, metadata={"Software": None})
 
@@ -65,3 +65,17 @@ def plot_heatmap(grid, title: str, path) -> Path:
     ax.set_title(title)
     fig.tight_layout()
     return _save(fig, path)
+
+
+def write_figures(res, out_dir) -> list[Path]:
+    """A sweep's figures: a box plot per metric, a heat map per controller with a 2-D grid."""
+    from armtrack.studies.summary import grid_table, metric_names
+
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    written = [plot_boxes(res, m, out / f"box_{m}.png") for m in metric_names(res, per_joint=False)]
+    for c in res.controllers:
+        g = grid_table(res, c)
+        if g is not None:
+            written.append(plot_heatmap(g, f"{c}: median {res.primary}", out / f"heatmap_{c}.png"))
+    return written

@@ -232,7 +232,7 @@ _KERNEL = dict(cache=True, fastmath=False, _nrt=False, error_model="numpy")
 # ordinary calls, not numba-inlined: numba's IR inlining re-types a copy of the helper at
 # every call site, which made compiling the kernels several times slower, while LLVM
 # inlines the calls anyway when it optimises the linked module (no runtime cost).
-_INTERNAL = dict(_KERNEL, no_cpython_wrapper=True, no_cfunc_wrapper=True)
+INTERNAL_KERNEL = dict(_KERNEL, no_cpython_wrapper=True, no_cfunc_wrapper=True)
 
 
 # --------------------------------------------------------------------------
@@ -269,13 +269,13 @@ def make_workspace(chain: Chain) -> np.ndarray:
     return np.zeros((n, WORK_BASE + n))
 
 
-@njit(**_INTERNAL)
+@njit(**INTERNAL_KERNEL)
 def _vec3(w, o):
     """The 3-vector stored in ``w[o:o+3]``, as a tuple."""
     return w[o + 0], w[o + 1], w[o + 2]
 
 
-@njit(**_INTERNAL)
+@njit(**INTERNAL_KERNEL)
 def _set3(w, o, x, y, z):
     """Store the 3-vector (x, y, z) into ``w[o:o+3]``."""
     w[o + 0] = x
@@ -283,13 +283,13 @@ def _set3(w, o, x, y, z):
     w[o + 2] = z
 
 
-@njit(**_INTERNAL)
+@njit(**INTERNAL_KERNEL)
 def _cross(ax, ay, az, bx, by, bz):
     """Cross product a x b of two 3-vectors."""
     return ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
 
 
-@njit(**_INTERNAL)
+@njit(**INTERNAL_KERNEL)
 def _mat3_vec(w, o, x, y, z):
     """Matrix-vector product A x for the 3x3 matrix A stored row-major in ``w[o:o+9]``."""
     return (
@@ -299,7 +299,7 @@ def _mat3_vec(w, o, x, y, z):
     )
 
 
-@njit(**_INTERNAL)
+@njit(**INTERNAL_KERNEL)
 def _inertia_times(m, hx, hy, hz, w, o, ux, uy, uz, vx, vy, vz):
     """Spatial inertia times motion: I (u, v) = (m u - h x v, I_O v + h x u), h = m c, I_O in ``w[o:o+9]``."""
     c1, c2, c3 = _cross(hx, hy, hz, vx, vy, vz)
@@ -308,7 +308,7 @@ def _inertia_times(m, hx, hy, hz, w, o, ux, uy, uz, vx, vy, vz):
     return m * ux - c1, m * uy - c2, m * uz - c3, a1 + d1, a2 + d2, a3 + d3
 
 
-@njit(**_INTERNAL)
+@njit(**INTERNAL_KERNEL)
 def _motion_dot_force(w, ou, ow, fl0, fl1, fl2, fa0, fa1, fa2):
     """Power pairing s . f of the motion s = (w[ou:ou+3], w[ow:ow+3]) with the force f = (fl, fa)."""
     return (
@@ -321,7 +321,7 @@ def _motion_dot_force(w, ou, ow, fl0, fl1, fl2, fa0, fa1, fa2):
     )
 
 
-@njit(**_INTERNAL)
+@njit(**INTERNAL_KERNEL)
 def _place_point(w, px, py, pz, x, y, z):
     """Rigid placement p + R r of the joint-frame point r, with R row-major in ``w[_R:_R+9]``."""
     return (
@@ -331,7 +331,7 @@ def _place_point(w, px, py, pz, x, y, z):
     )
 
 
-@njit(**_INTERNAL)
+@njit(**INTERNAL_KERNEL)
 def _add_point_inertia(w, m, x, y, z):
     """Parallel axis: add m (|r|^2 E - r r^T) to the upper triangle of I_O in ``w[_IO:_IO+9]``."""
     rr = x * x + y * y + z * z
@@ -343,7 +343,7 @@ def _add_point_inertia(w, m, x, y, z):
     w[_IO + 8] += m * (rr - z * z)
 
 
-@njit(**_INTERNAL)
+@njit(**INTERNAL_KERNEL)
 def _kinematics(ch, q, dq, payload_mass, work, need_rot, need_vel):
     """Forward pass: world placements, S, link inertias (+payload) and (optionally) v, dS/dt."""
     n = ch.mass.shape[0]
@@ -476,7 +476,7 @@ def _kinematics(ch, q, dq, payload_mass, work, need_rot, need_vel):
             _set3(w, _DSW, e1, e2, e3)
 
 
-@njit(**_INTERNAL)
+@njit(**INTERNAL_KERNEL)
 def _crba(work, M_out):
     """Composite inertias (backward sums) and the mass matrix (needs _kinematics(need_rot))."""
     n = work.shape[0]
@@ -507,7 +507,7 @@ def _crba(work, M_out):
             M_out[j, i] = v
 
 
-@njit(**_INTERNAL)
+@njit(**INTERNAL_KERNEL)
 def _rnea_pass(ch, dq, ddq, use_ddq, work, tau_out):
     """RNEA on top of _kinematics(need_rot, need_vel); ddq ignored if not use_ddq."""
     n = work.shape[0]
@@ -558,7 +558,7 @@ def _rnea_pass(ch, dq, ddq, use_ddq, work, tau_out):
         )
 
 
-@njit(**_INTERNAL)
+@njit(**INTERNAL_KERNEL)
 def _gravity_pass(ch, work, g_out):
     """g_i = S_i . (Ic_i a0), a0 = (-gravity, 0); needs only composite mass and first moment."""
     n = work.shape[0]
@@ -584,7 +584,7 @@ def _gravity_pass(ch, work, g_out):
         )
 
 
-@njit(**_INTERNAL)
+@njit(**INTERNAL_KERNEL)
 def _coriolis_pass(work, C_out):
     """Pinocchio's computeCoriolisMatrix (Echeandia & Wensing) for a serial chain.
 
@@ -686,8 +686,8 @@ def _coriolis_pass(work, C_out):
             )
 
 
-@njit(**_INTERNAL)
-def _cholesky_solve(A, b, x):
+@njit(**INTERNAL_KERNEL)
+def cholesky_solve(A, b, x):
     """Solve A x = b for SPD A (n x n), factorising A in place (lower triangle). b and x may alias."""
     n = A.shape[0]
     for j in range(n):
@@ -716,7 +716,7 @@ def _cholesky_solve(A, b, x):
 # --------------------------------------------------------------------------
 # Public kernels
 #
-# The (n, n) outputs reach _crba, _add_armature and _cholesky_solve as 'A'-layout views
+# The (n, n) outputs reach _crba, _add_armature and cholesky_solve as 'A'-layout views
 # (``M_out[:, :]``): forward_dynamics' matrix scratch is a strided slice of the
 # workspace, and one layout keeps each of them at one compiled specialisation.
 
@@ -729,7 +729,7 @@ def mass_matrix(ch, q, payload_mass, M_out, work):
     _add_armature(ch, M_out[:, :])
 
 
-@njit(**_INTERNAL)
+@njit(**INTERNAL_KERNEL)
 def _add_armature(ch, M):
     for i in range(ch.armature.shape[0]):
         M[i, i] += ch.armature[i]
@@ -770,7 +770,7 @@ def dynamics_terms(ch, q, dq, payload_mass, M_out, C_out, g_out, work):
     _add_armature(ch, M_out[:, :])
 
 
-@njit(**_INTERNAL)
+@njit(**INTERNAL_KERNEL)
 def _payload_pass(ch, work, Mp_out, Cp_out, gp_out):
     """∂M/∂m_p, ∂C/∂m_p, ∂g/∂m_p of the payload point mass (needs _kinematics(need_vel)).
 
@@ -837,7 +837,7 @@ def forward_dynamics(ch, q, dq, tau, payload_mass, ddq_out, work):
     _rnea_pass(ch, dq, dq, False, work, ddq_out)
     for i in range(n):
         ddq_out[i] = tau[i] - ddq_out[i]
-    _cholesky_solve(A, ddq_out, ddq_out)
+    cholesky_solve(A, ddq_out, ddq_out)
 
 
 # --------------------------------------------------------------------------

@@ -59,7 +59,7 @@ from armtrack.sim import metrics as _metrics
 from armtrack.sim.plant import EVENT_KINDS, VECTOR_EVENT_KINDS, Event, PlantSpec
 from armtrack.sim.simulator import ENGINES, SimOptions, simulate
 
-__all__ = ["Scenario", "ScenarioError", "load_scenario", "parse_scenario", "resolve", "SHARED_GAINS"]
+__all__ = ["Scenario", "ScenarioError", "load_scenario", "parse_scenario", "resolve", "SHARED_GAINS", "toml_safe"]
 
 #: Gains every controller of one comparison shares (docs/method.md §5 "fair comparison").
 SHARED_GAINS = ("lam", "kd", "ks", "phi", "tau_limit")
@@ -474,14 +474,15 @@ class Scenario:
     def to_toml(self) -> str:
         import tomli_w
 
-        return tomli_w.dumps(_toml_safe(self.resolved_dict()))
+        return tomli_w.dumps(toml_safe(self.resolved_dict()))
 
 
-def _toml_safe(obj):
+def toml_safe(obj):
+    """``obj`` with what TOML cannot hold made TOML-safe (recursively)."""
     if isinstance(obj, dict):
-        return {k: _toml_safe(v) for k, v in obj.items()}
+        return {k: toml_safe(v) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):
-        return [_toml_safe(v) for v in obj]
+        return [toml_safe(v) for v in obj]
     if isinstance(obj, (np.floating, np.integer)):
         return obj.item()
     if isinstance(obj, float) and math.isinf(obj):

@@ -36,7 +36,7 @@ from numba.core.types import FunctionType
 
 from armtrack import _jit  # noqa: F401  (a writable numba cache folder, before any @njit)
 from armtrack.control._kernels import KERNEL_TYPE, compile_kernel
-from armtrack.robots._kernels import (_INTERNAL, Chain, WORK_BASE, _cholesky_solve, chain_from_model, dynamics_terms,
+from armtrack.robots._kernels import (INTERNAL_KERNEL, Chain, WORK_BASE, cholesky_solve, chain_from_model, dynamics_terms,
                                       dynamics_terms_payload, forward_dynamics)
 from armtrack.sim.plant import (EVENT_KINDS, VECTOR_EVENT_KINDS, disturbance_closed_form, friction_closed_form,
                                 true_robot)
@@ -46,8 +46,8 @@ __all__ = ["run_compiled", "chain_of", "plant_state_slots", "stats_dict", "COMPI
 COMPILING_MESSAGE = "compiling the simulation kernels (first run only) …"
 
 # The closed forms of sim/plant.py, compiled for per-joint scalars.
-_friction = njit(**_INTERNAL)(friction_closed_form)
-_disturbance = njit(**_INTERNAL)(disturbance_closed_form)
+_friction = njit(**INTERNAL_KERNEL)(friction_closed_form)
+_disturbance = njit(**INTERNAL_KERNEL)(disturbance_closed_form)
 
 # Plant-state vector: one slot per scalar event kind, then n slots per vector kind, in the
 # order of EVENT_KINDS (the one list of kinds). The loop applies an event by writing its
@@ -139,7 +139,7 @@ _DSTEP_BASE = len(_SCALAR_KINDS)
 _DSTEP_N = VECTOR_EVENT_KINDS.index("disturbance_step_nm")
 
 
-@njit(**_INTERNAL)  # allocates nothing; no Python wrapper (see robots/_kernels.py)
+@njit(**INTERNAL_KERNEL)  # allocates nothing; no Python wrapper (see robots/_kernels.py)
 def _stage(fd, plant, t, q, v, tau, ps, tau_eff, acc, work):
     """RK4 stage: ddq of the true plant at (t, q, v) under the held torque ``tau``."""
     n = q.shape[0]
@@ -187,7 +187,7 @@ def make_scratch(n: int) -> Scratch:
                      for f in Scratch._fields))
 
 
-@njit(**_INTERNAL)  # allocates nothing; no Python wrapper (see robots/_kernels.py)
+@njit(**INTERNAL_KERNEL)  # allocates nothing; no Python wrapper (see robots/_kernels.py)
 def _apply_events(events, ps, k, ev):
     """Write the values of the events due at step ``k`` into their plant-state slots."""
     while ev < events.step.shape[0] and events.step[ev] <= k:
@@ -198,7 +198,7 @@ def _apply_events(events, ps, k, ev):
     return ev
 
 
-@njit(**_INTERNAL)  # allocates nothing; no Python wrapper (see robots/_kernels.py)
+@njit(**INTERNAL_KERNEL)  # allocates nothing; no Python wrapper (see robots/_kernels.py)
 def _model(terms_payload, terms, plant, ps, q, dq, S):
     """M̂, Ĉ, Ĝ of the nominal model (for the controller) and M, C, G of the plant."""
     n = q.shape[0]
@@ -214,7 +214,7 @@ def _model(terms_payload, terms, plant, ps, q, dq, S):
         terms(plant.true, q, dq, ps[_MP], S.M, S.C, S.G, S.work)
 
 
-@njit(**_INTERNAL)  # allocates nothing; no Python wrapper (see robots/_kernels.py)
+@njit(**INTERNAL_KERNEL)  # allocates nothing; no Python wrapper (see robots/_kernels.py)
 def _record(plant, ref, ctl, logs, ps, S, k, t, q, dq):
     """Saturate the command, evaluate friction + disturbance, log and reduce step ``k``."""
     n = q.shape[0]
@@ -297,7 +297,7 @@ def _record(plant, ref, ctl, logs, ps, S, k, t, q, dq):
             logs.counts[r, 1] += 1.0 if any_sat else 0.0
 
 
-@njit(**_INTERNAL)  # allocates nothing; no Python wrapper (see robots/_kernels.py)
+@njit(**INTERNAL_KERNEL)  # allocates nothing; no Python wrapper (see robots/_kernels.py)
 def _integrate(fd, plant, ps, S, t, q, dq):
     """Advance (q, dq) over one control period under the held torque (RK4, ``substeps``)."""
     n = q.shape[0]
@@ -314,7 +314,7 @@ def _integrate(fd, plant, ps, S, t, q, dq):
                     acc -= S.C[i, j] * dq[j]
                     S.A[i, j] = S.M[i, j]
                 k1v[i] = acc
-            _cholesky_solve(S.A[:, :], k1v, k1v)  # 'A' layout, as forward_dynamics calls it
+            cholesky_solve(S.A[:, :], k1v, k1v)  # 'A' layout, as forward_dynamics calls it
         else:
             _stage(fd, plant, ts, q, dq, tau, ps, S.tau_eff, k1v, S.work)
         for i in range(n):
@@ -337,7 +337,7 @@ def _integrate(fd, plant, ps, S, t, q, dq):
             dq[i] += (h / 6.0) * (k1v[i] + 2.0 * k2v[i] + 2.0 * k3v[i] + k4v[i])
 
 
-@njit(**_INTERNAL)  # allocates nothing; no Python wrapper (see robots/_kernels.py)
+@njit(**INTERNAL_KERNEL)  # allocates nothing; no Python wrapper (see robots/_kernels.py)
 def _check(plant, q, dq):
     """``(status, joint)``: 1 non-finite state, 2 a position bound left, else ``(0, -1)``."""
     for i in range(q.shape[0]):

@@ -33,7 +33,7 @@ from armtrack.errors import InputError, SimulationError
 from armtrack.sim.plant import VECTOR_EVENT_KINDS, Event, PlantSpec, disturbance_torque, friction_torque, true_robot
 from armtrack.sim.result import RunStatus, SimResult
 
-__all__ = ["simulate", "SimOptions", "ENGINES"]
+__all__ = ["ENGINES", "SimOptions", "event_steps", "initial_state", "sample_reference", "simulate", "warm_up"]
 
 #: The two loops :func:`simulate` can run (see the module docstring).
 ENGINES = ("compiled", "reference")
@@ -118,7 +118,9 @@ class SimOptions:
         return int(round(self.duration_s / self.control_dt_s))
 
 
-def _event_steps(events: Sequence[Event], dt: float, n_steps: int, n: int) -> list[tuple[int, Event]]:
+def event_steps(events: Sequence[Event], dt: float, n_steps: int, n: int) -> list[tuple[int, Event]]:
+    """``(control step, event)`` pairs, sorted: an event takes effect at the first control
+    instant at or after its time; events after the run's end are refused."""
     out = []
     for i, ev in enumerate(events):
         if ev.time_s > n_steps * dt + 1e-9:
@@ -131,7 +133,8 @@ def _event_steps(events: Sequence[Event], dt: float, n_steps: int, n: int) -> li
     return sorted(out, key=lambda x: x[0])
 
 
-def _reference(reference, n_steps: int, dt: float, n: int):
+def sample_reference(reference, n_steps: int, dt: float, n: int):
+    """``(t, q_d, dq_d, ddq_d)`` of ``reference`` at the ``n_steps + 1`` control instants."""
     t = dt * np.arange(n_steps + 1)
     if reference.n_dof != n:
         raise InputError(f"reference: has {reference.n_dof} joints, the robot has {n}")
@@ -144,7 +147,8 @@ def _reference(reference, n_steps: int, dt: float, n: int):
     return t, reference(t, 0, clamp=True), reference(t, 1, clamp=True), reference(t, 2, clamp=True)
 
 
-def _initial_state(q0, dq0, qd0, n):
+def initial_state(q0, dq0, qd0, n):
+    """Initial ``(q, dq)``: the given values, or the reference's start and rest."""
     q = qd0.copy() if q0 is None else joint_vector(q0, "q0", n)
     dq = np.zeros(n) if dq0 is None else joint_vector(dq0, "dq0", n)
     return q, dq
@@ -206,9 +210,9 @@ def simulate(
     if getattr(controller, "n_dof", n) != n:
         raise InputError(f"controller: built for {controller.n_dof} joints, the robot has {n}")
     dt, N = options.control_dt_s, options.n_steps
-    t, qd, dqd, ddqd = _reference(reference, N, dt, n)
-    q, dq = _initial_state(q0, dq0, qd[0], n)
-    ev_steps = _event_steps(events, dt, N, n)
+    t, qd, dqd, ddqd = sample_reference(reference, N, dt, n)
+    q, dq = initial_state(q0, dq0, qd[0], n)
+    ev_steps = event_steps(events, dt, N, n)
     if engine == "reference":
         run = _run_reference
     elif engine == "compiled":

@@ -163,11 +163,12 @@ def _write_csv(path: Path, rows: list[dict]) -> Path:
     return path
 
 
-def write_report(res: Results, out_dir, *, figures: bool = True) -> list[Path]:
-    """Write the summary tables (CSV), figures (PNG) and worst-case scenarios (TOML)."""
+def write_report(res: Results, out_dir) -> list[Path]:
+    """Write the summary tables (CSV) and worst-case scenarios (TOML); the figures are
+    :func:`armtrack.report.studies.write_figures`'s."""
     import tomli_w
 
-    from armtrack.scenario.core import _toml_safe
+    from armtrack.scenario.core import toml_safe
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
@@ -191,13 +192,12 @@ def write_report(res: Results, out_dir, *, figures: bool = True) -> list[Path]:
         path = out / f"worst_{c}.toml"
         path.write_text(
             f"# Worst-case plant of {c} in sweep {res.sweep_hash[:12]} ({res.primary} = {rec.metrics.get(res.primary)}, "
-            f"status {rec.status}).\n# Re-run: armtrack simulate {path.name} --out DIR\n" + note + tomli_w.dumps(_toml_safe(d)))
+            f"status {rec.status}).\n# Re-run: armtrack simulate {path.name} --out DIR\n" + note + tomli_w.dumps(toml_safe(d)))
         written.append(path)
         worst_rows.append({"controller": c, "run_id": rec.run_id, "status": rec.status,
                            res.primary: rec.metrics.get(res.primary), "file": path.name,
                            "params": json.dumps(rec.params, sort_keys=True)})
     written.append(_write_csv(out / "worst_cases.csv", worst_rows))
-    grids = {}
     for c in res.controllers:
         g = grid_table(res, c)
         if g is not None:
@@ -205,13 +205,4 @@ def write_report(res: Results, out_dir, *, figures: bool = True) -> list[Path]:
             rows = [{ky: y, **{f"{kx}={x}": (None if not math.isfinite(Z[i, j]) else float(Z[i, j]))
                                for j, x in enumerate(xs)}} for i, y in enumerate(ys)]
             written.append(_write_csv(out / f"grid_{c}.csv", rows))
-            grids[c] = g
-    if figures:
-        from armtrack.report.studies import plot_boxes, plot_heatmap
-
-        names = metric_names(res, per_joint=False)
-        for m in names:
-            written.append(plot_boxes(res, m, out / f"box_{m}.png"))
-        for c, g in grids.items():
-            written.append(plot_heatmap(g, f"{c}: median {res.primary}", out / f"heatmap_{c}.png"))
     return written
