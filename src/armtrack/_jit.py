@@ -63,9 +63,9 @@ def kernel_compile_settings():
     """numba's settings while armtrack's kernels compile (or load from the cache); restored after.
 
     LLVM's loop vectorizer is off: the kernels' loops run over a few joints (2 to 7), where
-    vector code only adds its runtime checks and remainder loops, and the vectorizer was a
-    quarter of LLVM's time in a first run (``armtrack simulate``, cold: parent's LLVM
-    2.9-3.5 s -> 2.4-2.6 s; ``armtrack bench`` unchanged or faster). numba reads the
+    vector code only adds its runtime checks and remainder loops, and the vectorizer is a
+    good part of LLVM's time in a first run (``benchmarks/bench_startup.py
+    --compile-profile`` measures it). numba reads the
     setting at each compile, so code compiled outside this block keeps the user's. An
     explicit ``NUMBA_LOOP_VECTORIZE`` in the environment is left alone.
     """

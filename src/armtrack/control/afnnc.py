@@ -268,7 +268,7 @@ def afnnc_kernel(t, dt, q, dq, qd, dqd, ddqd, Mh, Ch, Gh, p, state, tau_out, fha
     oc = n * n2           # state offset of c
     ok = oc + nf          # state offset of kappa
     # Scratch (small arrays per call): computing x, z and L once instead of once per use
-    # is ~4x faster for n = 6 than the allocation-free form, which recomputed them.
+    # beats the allocation-free form, which recomputed them (benchmarks/bench_kernels.py).
     x = np.empty(n1)
     for a in range(n1):
         x[a] = _input(mode, a, n, p, q, dq, qd, dqd)

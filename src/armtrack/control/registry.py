@@ -177,7 +177,7 @@ def register(cls: type, *, kernel: Callable | None = None, layout: ParamLayout |
         doing what ``cls.step`` does, with ``p = ctrl.params_vector()``. With a kernel the
         controller runs in the compiled loop (compiled once, then cached on disk like the
         built-in ones; use ``@njit(cache=True)`` in a module file). Without one, it runs on
-        the plain-Python engine (``engine="reference"``), about 100 µs per control step.
+        the plain-Python engine (``engine="reference"``), far slower (``armtrack bench``).
     layout : ParamLayout, optional
         The controller's own parameters in ``p`` after the shared header; default none.
     replace : bool

@@ -49,7 +49,7 @@ LIMIT_RTOL = 1e-9
 #: Absolute tolerance of the joint position limits between waypoints [rad].
 POSITION_ATOL = 1e-9
 #: SLSQP iterations of the second stage (``knots_per_segment > 1``; its first iterations
-#: give most of the gain, each costs ~10× a first-stage one).
+#: give most of the gain, and each costs far more than a first-stage one).
 REFINE_ITERATIONS = 25
 
 # ------------------------------------------------------------------ quintic Hermite basis

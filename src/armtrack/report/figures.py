@@ -57,7 +57,7 @@ _SUPERSCRIPT = str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹")
 
 class _PowerOfTen(mticker.LogFormatter):
     """Log-axis tick labels in plain text, ``10⁻⁵`` and ``2×10⁻⁵``: the same labels as
-    matplotlib's default, without its mathtext, whose parsing took ~0.3 s per figure."""
+    matplotlib's default, without its mathtext, whose parsing is slow."""
 
     def _num_to_string(self, x, vmin, vmax):
         fx = math.log10(x)
@@ -76,7 +76,7 @@ def _log_y(ax) -> None:
 
 def _fixed_margins(fig, *, left, right, bottom, top, wspace=0.0, hspace=0.0, rows=1, cols=1) -> None:
     """Place a grid of axes by margins and gaps given in inches: the layout of a figure of
-    known contents, instead of measuring every text as ``tight_layout`` does (~0.7 s)."""
+    known contents, instead of measuring every text as ``tight_layout`` does (slow)."""
     w, h = fig.get_size_inches()
     ax_w = (w - left - right - (cols - 1) * wspace) / cols
     ax_h = (h - bottom - top - (rows - 1) * hspace) / rows

@@ -4,8 +4,8 @@ Why this exists
 ---------------
 The closed-loop simulator runs tens of thousands of 1 kHz control steps, each
 needing several forward-dynamics evaluations (RK4) plus M, C, g for the
-controller and for logging.  A Python -> Pinocchio call costs 1-2 us of
-overhead, which alone blows the time budget, so the whole loop is an ``@njit``
+controller and for logging.  A Python -> Pinocchio call's overhead alone
+blows the time budget, so the whole loop is an ``@njit``
 function and needs dynamics it can call without leaving machine code.  This
 module provides them.  **Pinocchio stays the source of truth**: a
 :class:`Chain` is extracted once from a ``pin.Model`` and every kernel is
@@ -70,10 +70,9 @@ true plant) have the same numba type, so one compiled loop serves both.
 Outputs of a kernel are fully overwritten; ``work`` contents are meaningless
 between calls.
 
-Cost (one core, ``benchmarks/bench_kernels.py``, called from an ``@njit``
-loop): 2-DoF forward_dynamics ~0.4 us, M+C+g ~0.4 us; 6-DoF forward_dynamics
-~0.9 us, M+C+g ~0.9 us.  Calling a kernel from Python costs ~2-3 us of
-dispatch overhead, so only call them from compiled code in hot loops.
+Their cost is measured by ``benchmarks/bench_kernels.py``. Calling a kernel from Python
+costs more in dispatch than the kernel itself, so only call them from compiled code in
+hot loops.
 
 :class:`ChainDynamics` is an allocating Python convenience wrapper (tests,
 notebooks); do not use it inside hot loops.
@@ -220,17 +219,16 @@ def chain_from_model(model, payload_joint_id: int, payload_point, gravity=None) 
 # Options of every non-inlined kernel below. ``_nrt=False`` compiles them without numba's
 # reference counting: they allocate nothing and only read and write arrays their caller
 # owns, and the atomic reference-count updates of every array argument (the Chain alone
-# holds a dozen) were most of the cost of a small chain's call (planar2 forward dynamics
-# 1.3 -> 0.55 us in benchmarks/bench_kernels.py).
+# holds a dozen) were most of the cost of a small chain's call (benchmarks/bench_kernels.py).
 # ``error_model="numpy"``: a division by zero gives inf or nan, as IEEE 754 says, instead of
 # a branch before every division that raises ZeroDivisionError; a singular mass matrix then
-# shows as a non-finite state, which the loop reports as a diverged run (PUMA 560 ~2 % faster).
+# shows as a non-finite state, which the loop reports as a diverged run (and the loop runs faster).
 _KERNEL = dict(cache=True, fastmath=False, _nrt=False, error_model="numpy")
 # Internal kernels and helpers, called only from compiled code: no Python or C wrapper is
 # generated for them (numba builds both for every function by default; for arguments
 # like the Chain tuple they are a good part of the compile time). The small helpers are
 # ordinary calls, not numba-inlined: numba's IR inlining re-types a copy of the helper at
-# every call site, which made compiling the kernels several times slower, while LLVM
+# every call site, which makes compiling the kernels much slower, while LLVM
 # inlines the calls anyway when it optimises the linked module (no runtime cost).
 INTERNAL_KERNEL = dict(_KERNEL, no_cpython_wrapper=True, no_cfunc_wrapper=True)
 

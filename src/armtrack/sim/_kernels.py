@@ -1,7 +1,7 @@
 """The compiled closed-loop engine: the simulator's whole control loop in one numba function.
 
-Python overhead per control step is what limits a 1 kHz simulation in Python (a
-Pinocchio call costs 1–2 µs, a numpy call on a 2-vector ~1 µs), so the loop runs in
+Python overhead per control step is what limits a 1 kHz simulation in Python (every
+Pinocchio or numpy call on a small vector costs microseconds), so the loop runs in
 machine code: rigid-body dynamics from :mod:`armtrack.robots._kernels` (tested against
 Pinocchio), the controller's own compiled kernel (tested against its numpy ``step``),
 friction and disturbance from the closed forms of :mod:`armtrack.sim.plant` (the same
@@ -359,11 +359,10 @@ def _loop(control, fd, terms_payload, terms, plant, ref, ctl, events, logs, ps, 
     (:data:`armtrack.control._kernels.KERNEL_TYPE`): the loop is compiled (and cached) once
     for every controller, built-in or a user's, and each kernel once on its own. Without
     the GIL: the loop touches no Python object, and a Dask worker runs its task in a
-    thread beside its event loop, which otherwise fought the task for the GIL (runs took
-    2x as long with two workers on two cores, benchmarks/bench_studies.py). Without
-    numba's reference counting, like the kernels: it allocates nothing, and counting the
-    references of the reference rows it hands the controller cost atomic operations every
-    step (PUMA 560 6.6 -> 6.2 µs per step in ``armtrack bench``).
+    thread beside its event loop, which otherwise fights the task for the GIL
+    (benchmarks/bench_studies.py measures it). Without numba's reference counting, like
+    the kernels: it allocates nothing, and counting the references of the reference rows
+    it hands the controller costs atomic operations every step (``armtrack bench``).
     """
     n = q.shape[0]
     K = ref.q.shape[0]

@@ -159,7 +159,7 @@ class SimResult:
                                       self.q[a:b] - self.q_ref[a:b], self.tau[a:b], self.f_true[a:b],
                                       self.f_hat[a:b]], axis=2)
                 data = np.column_stack([self.t[a:b], per_joint.reshape(b - a, n * 8)])
-                # One % per block, on Python floats: ~40 % faster than one per row on numpy
+                # One % per block, on Python floats: faster than one per row on numpy
                 # scalars, same bytes. NaN (no estimate) becomes an empty field, as the column
                 # contract says ("nan" cannot straddle two rows).
                 fh.write(((row * (b - a)) % tuple(data.ravel().tolist())).replace("nan", ""))

@@ -90,7 +90,7 @@ def run_batch(sweep_json: str, items: list, metric_entries: dict, base_dir: str 
     ``items``: ``(controller, grid index, draw index, run id)`` of each run of ``sweep_json`` (the
     sweep's :meth:`~Sweep.normalized` form as JSON). A task carries these instead of every
     run's scenario: a Dask scheduler in the coordinating process (``--dask-local``) keeps
-    what it was sent, and full scenarios made it grow by ~20 MB per 1000 runs.
+    what it was sent, and full scenarios made it grow with every run.
     """
     sweep = _worker_sweep(sweep_json, base_dir)
     records = []

@@ -455,7 +455,7 @@ class Sweep:
                 sc = base_sc.with_controller(c)
             except ScenarioError as exc:
                 raise SweepError(f"controllers: {c}: {exc}") from None
-            # kept as JSON: json.loads copies a scenario ~20x faster than deepcopy, and
+            # kept as JSON: json.loads copies a scenario much faster than deepcopy, and
             # the hash of these bytes stands for the base in every run_id
             text = canonical_json(_plain(sc.resolved_dict()))
             per[c] = (text, hashlib.sha256(text.encode()).hexdigest())
