@@ -22,14 +22,14 @@ GRAMMAR = re.compile(r"^[A-Za-z_][\w.\-]*(\[\d+(, \d+)*\])?( \(joint \d+\))?: mu
     (lambda: as_array(np.zeros(5), "q", (6,)), "q: must have shape (6,), got shape (5,)"),
     (lambda: as_limit_array([1.0, np.nan], "velocity_limit", 2), "velocity_limit[1] (joint 2): must be a number (inf for none), got nan"),
     (lambda: as_scalar(-1.0, "mass_kg", minimum=0.0), "mass_kg: must be >= 0, got -1.0"),
-    (lambda: check_scalar("gamma_w", -1, gt=0.0), "gamma_w: must be > 0, got -1"),
-    (lambda: check_scalar("gamma_w", np.float64(np.inf), gt=0.0), "gamma_w: must be finite, got inf"),
-    (lambda: check_int("n2", 0, ge=1), "n2: must be >= 1, got 0"),
-    (lambda: check_vector("kd", [1.0, -2.0], 2, ge=0.0), "kd[1] (joint 2): must be >= 0, got -2.0"),
-    (lambda: check_vector("kd", -2.0, 2, ge=0.0), "kd: must be >= 0, got -2.0"),
-    (lambda: check_vector("width", [1.0, 0.0, 1.0], 3, gt=0.0, per_joint=False), "width[1]: must be > 0, got 0.0"),
-    (lambda: check_limit("tau_limit", [1.0, -1.0], 2), "tau_limit[1] (joint 2): must be > 0, got -1.0"),
-    (lambda: check_choice("c_init", "b-3", ("b-4", "grid")), "c_init: must be one of ['b-4', 'grid'], got 'b-3'"),
+    (lambda: check_scalar(-1, "gamma_w", gt=0.0), "gamma_w: must be > 0, got -1"),
+    (lambda: check_scalar(np.float64(np.inf), "gamma_w", gt=0.0), "gamma_w: must be finite, got inf"),
+    (lambda: check_int(0, "n2", ge=1), "n2: must be >= 1, got 0"),
+    (lambda: check_vector([1.0, -2.0], "kd", 2, ge=0.0), "kd[1] (joint 2): must be >= 0, got -2.0"),
+    (lambda: check_vector(-2.0, "kd", 2, ge=0.0), "kd: must be >= 0, got -2.0"),
+    (lambda: check_vector([1.0, 0.0, 1.0], "width", 3, gt=0.0, per_joint=False), "width[1]: must be > 0, got 0.0"),
+    (lambda: check_limit([1.0, -1.0], "tau_limit", 2), "tau_limit[1] (joint 2): must be > 0, got -1.0"),
+    (lambda: check_choice("b-3", "c_init", ("b-4", "grid")), "c_init: must be one of ['b-4', 'grid'], got 'b-3'"),
     (lambda: increasing_times([0.0, 2.0, 1.0], "times", 3), "times[2]: must be strictly increasing, got 1.0 after times[1] = 2.0"),
     (lambda: waypoint_array([[0.0, 0.0], [1.0, np.nan]]), "waypoints[1, 1] (joint 2): must be finite, got nan"),
     (lambda: waypoint_array([[0.0, 0.0]]), "waypoints: must hold at least two waypoints, got 1"),
@@ -44,8 +44,8 @@ def test_every_check_speaks_the_one_grammar(call, message):
 @pytest.mark.parametrize("call, start", [
     (lambda: joint_vector("fast", "v0", 2), "v0: must be numbers, got str 'fast'"),
     (lambda: as_scalar("2 kg", "mass_kg"), "mass_kg: must be a number, got str '2 kg'"),
-    (lambda: check_scalar("k1", True), "k1: must be a real number, got True"),
-    (lambda: check_int("p", 5.0), "p: must be an integer, got 5.0"),
+    (lambda: check_scalar(True, "k1"), "k1: must be a real number, got True"),
+    (lambda: check_int(5.0, "p"), "p: must be an integer, got 5.0"),
 ])
 def test_wrong_types_are_type_errors_in_the_same_grammar(call, start):
     with pytest.raises(InputTypeError) as info:

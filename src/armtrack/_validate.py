@@ -10,8 +10,11 @@ with the index and the 1-based joint only where they apply, for example
 Wrong types raise :class:`~armtrack.errors.InputTypeError`, everything else
 :class:`~armtrack.errors.InputError` (both caught by the CLI as one line, exit 2).
 
-The helpers keep the calling conventions their layers grew up with (``as_*`` take the
-value first, ``check_*`` the name first); the grammar and the implementation are shared.
+One calling convention: the value first, then its name, then the rule as keywords
+(``check_scalar(gamma_w, "gamma_w", gt=0.0)``, ``joint_vector(q0, "q0", n)``). ``as_*``
+convert array-likes, ``check_*`` check parameters of frozen dataclasses. File schemas
+(scenario, sweep and tune files) are pydantic models on one strict base,
+:class:`StrictModel`: extra keys forbidden, no type coercion, frozen.
 """
 
 from __future__ import annotations
@@ -190,7 +193,7 @@ def _is_real(x: Any) -> bool:
     return isinstance(x, numbers.Real) and not isinstance(x, (bool, np.bool_))
 
 
-def check_scalar(name: str, value: Any, *, gt: float | None = None, ge: float | None = None,
+def check_scalar(value: Any, name: str, *, gt: float | None = None, ge: float | None = None,
                  lt: float | None = None) -> float:
     """Validate a finite real scalar (not bool) and return it as float."""
     if isinstance(value, np.ndarray) and value.ndim == 0:
@@ -209,7 +212,7 @@ def check_scalar(name: str, value: Any, *, gt: float | None = None, ge: float | 
     return v
 
 
-def check_int(name: str, value: Any, *, ge: int | None = None) -> int:
+def check_int(value: Any, name: str, *, ge: int | None = None) -> int:
     """Validate an integer (not bool)."""
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Integral):
         raise InputTypeError(f"{name}: must be an integer, got {value!r}")
@@ -219,7 +222,7 @@ def check_int(name: str, value: Any, *, ge: int | None = None) -> int:
     return v
 
 
-def check_vector(name: str, value: Any, n: int, *, gt: float | None = None,
+def check_vector(value: Any, name: str, n: int, *, gt: float | None = None,
                  ge: float | None = None, per_joint: bool = True) -> np.ndarray:
     """Validate a scalar or length-``n`` vector; return a read-only float64 ``(n,)`` array.
 
@@ -231,7 +234,7 @@ def check_vector(name: str, value: Any, n: int, *, gt: float | None = None,
             isinstance(value, (list, tuple, np.ndarray)) and np.asarray(value).dtype == bool):
         raise InputTypeError(f"{name}: must be a number or a sequence of {n} numbers, got {value!r}")
     if _is_real(value) or (isinstance(value, np.ndarray) and value.ndim == 0):
-        arr = np.full(n, check_scalar(name, value, gt=gt, ge=ge))  # a scalar is named without index
+        arr = np.full(n, check_scalar(value, name, gt=gt, ge=ge))  # a scalar is named without index
     else:
         try:
             arr = np.array(value, dtype=np.float64)
@@ -249,7 +252,7 @@ def check_vector(name: str, value: Any, n: int, *, gt: float | None = None,
     return arr
 
 
-def check_limit(name: str, value: Any, n: int) -> np.ndarray:
+def check_limit(value: Any, name: str, n: int) -> np.ndarray:
     """Validate an optional per-joint limit: None → inf; else > 0 (inf allowed), not NaN."""
     if value is None:
         arr = np.full(n, np.inf)
@@ -268,7 +271,7 @@ def check_limit(name: str, value: Any, n: int) -> np.ndarray:
     return arr
 
 
-def check_choice(name: str, value: Any, choices: tuple[str, ...]) -> str:
+def check_choice(value: Any, name: str, choices: tuple[str, ...]) -> str:
     """Validate a string option."""
     if not isinstance(value, str):
         raise InputTypeError(f"{name}: must be one of {list(choices)}, got {value!r}")

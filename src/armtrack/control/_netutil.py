@@ -32,7 +32,7 @@ def network_input(inputs: str, lam, q, dq, qd, dqd) -> np.ndarray:
 
 def centre_rule(rule: str, m: int) -> np.ndarray:
     """Centres ``c_b`` for b = 1..m by the paper's Table 2 rules ``2b-8``, ``b-4``, ``0.5b-2``."""
-    check_choice("c_init", rule, CENTRE_RULES)
+    check_choice(rule, "c_init", CENTRE_RULES)
     b = np.arange(1, m + 1, dtype=np.float64)
     if rule == "2b-8":
         return 2.0 * b - 8.0
@@ -54,7 +54,7 @@ def check_seed(seed) -> int:
     """A seed is a non-negative int."""
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)):
         raise InputTypeError(f"seed: must be a non-negative integer, got {seed!r}")
-    return check_int("seed", int(seed), ge=0)
+    return check_int(int(seed), "seed", ge=0)
 
 
 def check_sign(value) -> float:
@@ -100,12 +100,12 @@ class LearningControllerBase(ControllerBase):
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        check_choice("inputs", self.inputs, tuple(INPUT_MODES))
-        check_choice("c_init", self.c_init, CENTRE_RULES)
-        self._set("gamma_w", check_scalar("gamma_w", self.gamma_w, gt=0.0))
-        check_choice("w_init", self.w_init, W_INITS)
+        check_choice(self.inputs, "inputs", tuple(INPUT_MODES))
+        check_choice(self.c_init, "c_init", CENTRE_RULES)
+        self._set("gamma_w", check_scalar(self.gamma_w, "gamma_w", gt=0.0))
+        check_choice(self.w_init, "w_init", W_INITS)
         self._set("seed", check_seed(self.seed))
-        self._set("leakage", check_scalar("leakage", self.leakage, ge=0.0))
+        self._set("leakage", check_scalar(self.leakage, "leakage", ge=0.0))
         self._set("adaptation_sign", check_sign(self.adaptation_sign))
 
     @property

@@ -163,11 +163,11 @@ class AFNNC(LearningControllerBase):
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        self._set("n2", check_int("n2", self.n2, ge=1))
-        self._set("gamma_c", check_scalar("gamma_c", self.gamma_c, ge=0.0))
-        self._set("gamma_kappa", check_scalar("gamma_kappa", self.gamma_kappa, ge=0.0))
-        self._set("kappa_min", check_scalar("kappa_min", self.kappa_min, gt=0.0))
-        k0 = check_scalar("kappa_init", self.kappa_init, gt=0.0)
+        self._set("n2", check_int(self.n2, "n2", ge=1))
+        self._set("gamma_c", check_scalar(self.gamma_c, "gamma_c", ge=0.0))
+        self._set("gamma_kappa", check_scalar(self.gamma_kappa, "gamma_kappa", ge=0.0))
+        self._set("kappa_min", check_scalar(self.kappa_min, "kappa_min", gt=0.0))
+        k0 = check_scalar(self.kappa_init, "kappa_init", gt=0.0)
         if k0 < self.kappa_min:
             raise InputError(f"kappa_init: must be >= kappa_min = {self.kappa_min:g}, "
                              f"got {self.kappa_init!r}")

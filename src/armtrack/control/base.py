@@ -214,13 +214,13 @@ class ControllerBase:
     tau_limit: Any = None
 
     def __post_init__(self) -> None:
-        n = check_int("n_dof", self.n_dof, ge=1)
+        n = check_int(self.n_dof, "n_dof", ge=1)
         self._set("n_dof", n)
-        self._set("lam", check_vector("lam", self.lam, n, gt=0.0))
-        self._set("kd", check_vector("kd", self.kd, n, ge=0.0))
-        self._set("ks", check_vector("ks", self.ks, n, ge=0.0))
-        self._set("phi", check_vector("phi", self.phi, n, gt=0.0))
-        self._set("tau_limit", check_limit("tau_limit", self.tau_limit, n))
+        self._set("lam", check_vector(self.lam, "lam", n, gt=0.0))
+        self._set("kd", check_vector(self.kd, "kd", n, ge=0.0))
+        self._set("ks", check_vector(self.ks, "ks", n, ge=0.0))
+        self._set("phi", check_vector(self.phi, "phi", n, gt=0.0))
+        self._set("tau_limit", check_limit(self.tau_limit, "tau_limit", n))
 
     def _set(self, field: str, value: Any) -> None:
         object.__setattr__(self, field, value)

@@ -37,7 +37,7 @@ class PD(ControllerBase):
     def __post_init__(self) -> None:
         super().__post_init__()
         if self.kp is not None:
-            self._set("kp", check_vector("kp", self.kp, self.n_dof, ge=0.0))
+            self._set("kp", check_vector(self.kp, "kp", self.n_dof, ge=0.0))
 
     @property
     def kp_gain(self) -> np.ndarray:

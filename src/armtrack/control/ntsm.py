@@ -85,8 +85,8 @@ class NTSM(ControllerBase):
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        pp = check_int("p", self.p, ge=1)
-        qq = check_int("q", self.q, ge=1)
+        pp = check_int(self.p, "p", ge=1)
+        qq = check_int(self.q, "q", ge=1)
         if pp % 2 == 0:
             raise InputError(f"p: must be an odd positive integer, got {self.p!r}")
         if qq % 2 == 0:
@@ -96,12 +96,12 @@ class NTSM(ControllerBase):
                              f"(p/q = {pp / qq:g})")
         self._set("p", pp)
         self._set("q", qq)
-        self._set("k1", check_scalar("k1", self.k1, ge=0.0))
-        self._set("k2", check_scalar("k2", self.k2, ge=0.0))
-        a1 = check_scalar("a1", self.a1, gt=0.0)
+        self._set("k1", check_scalar(self.k1, "k1", ge=0.0))
+        self._set("k2", check_scalar(self.k2, "k2", ge=0.0))
+        a1 = check_scalar(self.a1, "a1", gt=0.0)
         if not a1 < 1.0:
             raise InputError(f"a1: must satisfy 0 < a1 < 1, got {self.a1!r}")
-        a2 = check_scalar("a2", self.a2, gt=1.0)
+        a2 = check_scalar(self.a2, "a2", gt=1.0)
         self._set("a1", a1)
         self._set("a2", a2)
 

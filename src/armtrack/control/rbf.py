@@ -72,9 +72,9 @@ class RBF(LearningControllerBase):
 
     def __post_init__(self) -> None:
         super().__post_init__()
-        m = check_int("n_nodes", self.n_nodes, ge=1)
+        m = check_int(self.n_nodes, "n_nodes", ge=1)
         self._set("n_nodes", m)
-        self._set("width", check_vector("width", self.width, m, gt=0.0, per_joint=False))
+        self._set("width", check_vector(self.width, "width", m, gt=0.0, per_joint=False))
 
     @property
     def n_state(self) -> int:

@@ -548,12 +548,12 @@ def plan_time_optimal(
         Bad shapes or values, a waypoint outside the position limits, an end velocity or
         acceleration above its cap, or no feasible timing found.
     """
-    check_choice("method", method, ("bspline5",))
+    check_choice(method, "method", ("bspline5",))
     Q = waypoint_array(waypoints, "waypoints")
     m1, n = Q.shape
-    vmax = np.array(check_vector("max_velocity", max_velocity, n, gt=0))
-    amax = np.array(check_vector("max_acceleration", max_acceleration, n, gt=0))
-    jmax = None if max_jerk is None else np.array(check_limit("max_jerk", max_jerk, n))
+    vmax = np.array(check_vector(max_velocity, "max_velocity", n, gt=0))
+    amax = np.array(check_vector(max_acceleration, "max_acceleration", n, gt=0))
+    jmax = None if max_jerk is None else np.array(check_limit(max_jerk, "max_jerk", n))
     vecs = {}
     for name, val in (("v0", v0), ("vf", vf), ("a0", a0), ("af", af)):
         vecs[name] = np.zeros(n) if val is None else joint_vector(val, name, n)
@@ -564,15 +564,15 @@ def plan_time_optimal(
         ("af", amax, "max_acceleration", "rad/s²"),
     ):
         _check_boundary(vecs[name], name, cap, capname, unit)
-    time_weight = check_scalar("time_weight", time_weight, ge=0)
-    jerk_weight = check_scalar("jerk_weight", jerk_weight, ge=0)
+    time_weight = check_scalar(time_weight, "time_weight", ge=0)
+    jerk_weight = check_scalar(jerk_weight, "jerk_weight", ge=0)
     if time_weight == 0:
         raise InputError(
             f"time_weight: must be > 0 (with time_weight 0 the optimum is an endless plan), got {time_weight!r}"
         )
-    max_iterations = check_int("max_iterations", max_iterations, ge=1)
-    knots_per_segment = check_int("knots_per_segment", knots_per_segment, ge=1)
-    t0 = check_scalar("t0", t0)
+    max_iterations = check_int(max_iterations, "max_iterations", ge=1)
+    knots_per_segment = check_int(knots_per_segment, "knots_per_segment", ge=1)
+    t0 = check_scalar(t0, "t0")
     lo = _bound(position_lower, "position_lower", n, -np.inf)
     hi = _bound(position_upper, "position_upper", n, np.inf)
     bad = np.flatnonzero(lo > hi)
