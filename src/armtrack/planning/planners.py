@@ -15,9 +15,12 @@ from armtrack._validate import as_array, as_float_array, increasing_times, joint
 from armtrack.errors import InputError
 from armtrack.planning.trajectory import Trajectory
 
-__all__ = ["plan", "allocate_times", "heuristic_via_slopes", "METHODS"]
+__all__ = ["plan", "allocate_times", "heuristic_via_slopes", "METHODS", "PROFILES"]
 
 METHODS = ("cubic", "quintic", "bspline5")
+#: Velocity profiles ``plan`` also takes, resting at every waypoint; not interpolators, so
+#: not among the planners the studies, scenarios and the rectangle compare.
+PROFILES = ("trapezoidal",)
 
 
 # --------------------------------------------------------------------------- validation
@@ -107,6 +110,7 @@ def plan(
     via_accelerations=None,
     max_velocity=None,
     min_segment_s: float = 0.1,
+    max_acceleration=None,
 ) -> Trajectory:
     """Plan a smooth joint trajectory through waypoints.
 
@@ -117,9 +121,11 @@ def plan(
         :func:`allocate_times` from ``max_velocity``.
     waypoints : array_like, shape (m+1, n)
         Joint positions [rad], at least two.
-    method : {"cubic", "quintic", "bspline5"}
+    method : {"cubic", "quintic", "bspline5", "trapezoidal"}
         ``cubic``: C¹ per-segment cubics; ``quintic``: C² per-segment quintics (paper
-        Eq. 1–3); ``bspline5``: the paper's C⁴ quintic non-uniform B-spline (Eq. 4–8).
+        Eq. 1–3); ``bspline5``: the paper's C⁴ quintic non-uniform B-spline (Eq. 4–8);
+        ``trapezoidal``: a synchronised trapezoidal velocity profile resting at every
+        waypoint (:mod:`armtrack.planning.trapezoidal`; no end or via conditions).
     v0, vf : array_like, shape (n,), optional
         End velocities [rad/s], default zero.
     a0, af : array_like, shape (n,), optional
@@ -134,14 +140,26 @@ def plan(
         (:func:`armtrack.planning.timing.plan_within_velocity`).
     min_segment_s : float
         Shortest segment of the time allocation [s].
+    max_acceleration : float or array_like, shape (n,), optional
+        ``trapezoidal`` only, when ``times`` is None [rad/s²]: with ``max_velocity``, the
+        per-joint caps of the fastest profile.
 
     Returns
     -------
     Trajectory
     """
-    if not isinstance(method, str) or method not in METHODS:
-        raise InputError(f"method: unknown planner {method!r}; valid: {', '.join(METHODS)}")
+    if not isinstance(method, str) or method not in METHODS + PROFILES:
+        raise InputError(f"method: unknown planner {method!r}; valid: {', '.join(METHODS + PROFILES)}")
     Q = waypoint_array(waypoints)
+    if method in PROFILES:
+        from armtrack.planning.trapezoidal import plan_trapezoidal
+
+        ends = (("v0", v0), ("vf", vf), ("a0", a0), ("af", af), ("via_velocities", via_velocities),
+                ("via_accelerations", via_accelerations))
+        return plan_trapezoidal(times, Q, max_velocity=max_velocity, max_acceleration=max_acceleration,
+                                min_segment_s=min_segment_s, ends=ends)
+    if max_acceleration is not None:
+        raise InputError(f"max_acceleration: used only by method 'trapezoidal', not {method!r}")
     m1, n = Q.shape
     if times is None:
         if max_velocity is None:
