@@ -41,7 +41,7 @@ from armtrack.errors import InputError, LimitError
 from armtrack.planning.planners import plan
 from armtrack.planning.trajectory import Trajectory
 
-__all__ = ["plan_time_optimal", "TimeOptimalInfo", "LIMIT_RTOL", "POSITION_ATOL"]
+__all__ = ["plan_time_optimal", "TimeOptimalInfo", "LIMIT_RTOL", "POSITION_ATOL", "missing_limit_message"]
 
 #: Relative tolerance of the velocity, acceleration and jerk limits of a returned plan:
 #: ``max |d^ν q| <= limit·(1 + LIMIT_RTOL)``, measured exactly (PPoly roots).
@@ -469,10 +469,19 @@ def exact_peaks(traj: Trajectory) -> _Peaks:
 
 
 # ------------------------------------------------------------------ the planner
+def missing_limit_message(name: str, kind: str, robot=None) -> str:
+    """Why a ``kind`` cap (``"velocity"``, ``"acceleration"``, ``"jerk"``) named ``name``
+    has no value: not given and, if a robot is given, not carried by it (and why not)."""
+    if robot is None:
+        return f"{name}: must be given (per joint or one value), or pass robot= to use the robot's {kind} limits"
+    why = f" ({robot.limits_source})" if robot.limits_source else ""
+    return f"{name}: not given, and robot {robot.name!r} carries no {kind} limits{why}; give {name}"
+
+
 def plan_time_optimal(
     waypoints,
-    max_velocity,
-    max_acceleration,
+    max_velocity=None,
+    max_acceleration=None,
     max_jerk=None,
     method: str = "bspline5",
     v0=None,
@@ -488,6 +497,7 @@ def plan_time_optimal(
     max_iterations: int = 200,
     knots_per_segment: int = 1,
     return_info: bool = False,
+    robot=None,
 ):
     """The fastest (or time–jerk balanced) C⁴ quintic B-spline through the waypoints.
 
@@ -504,11 +514,13 @@ def plan_time_optimal(
     waypoints : array_like, shape (m+1, n)
         Joint positions [rad], at least two.
     max_velocity : float or array_like, shape (n,)
-        |velocity| cap per joint [rad/s], > 0 and finite.
+        |velocity| cap per joint [rad/s], > 0 and finite; default ``robot.velocity_limit``.
     max_acceleration : float or array_like, shape (n,)
-        |acceleration| cap per joint [rad/s²], > 0 and finite.
+        |acceleration| cap per joint [rad/s²], > 0 and finite; default
+        ``robot.acceleration_limit``.
     max_jerk : float or array_like, shape (n,), optional
-        |jerk| cap per joint [rad/s³], > 0 (``inf`` for none); ``None``: no jerk limit.
+        |jerk| cap per joint [rad/s³], > 0 (``inf`` for none); ``None``: the robot's
+        ``jerk_limit`` if a robot is given and has one, else no jerk limit.
     method : {"bspline5"}
         The planner whose times are optimised (only the C⁴ B-spline: the others have
         jerk discontinuities at the waypoints fixed by heuristics, docs/method.md §2).
@@ -533,6 +545,10 @@ def plan_time_optimal(
         too (more freedom of shape: shorter plans, longer planning).
     return_info : bool
         Also return a :class:`TimeOptimalInfo`.
+    robot : armtrack.robots.Robot, optional
+        Whose limits fill the caps not given: velocity, acceleration, jerk and positions.
+        A cap neither given nor carried by the robot is an error naming it (the UR5 and
+        PUMA 560 carry no acceleration limits: no source publishes them).
 
     Returns
     -------
@@ -551,6 +567,17 @@ def plan_time_optimal(
     check_choice(method, "method", ("bspline5",))
     Q = waypoint_array(waypoints, "waypoints")
     m1, n = Q.shape
+    if robot is not None:
+        if robot.dof != n:
+            raise InputError(f"waypoints: must have {robot.dof} columns (one per joint of robot {robot.name!r}), got {n}")
+        max_velocity = robot.velocity_limit if max_velocity is None else max_velocity
+        max_acceleration = robot.acceleration_limit if max_acceleration is None else max_acceleration
+        max_jerk = robot.jerk_limit if max_jerk is None else max_jerk
+        position_lower = robot.position_lower if position_lower is None else position_lower
+        position_upper = robot.position_upper if position_upper is None else position_upper
+    for name, value, attr in (("max_velocity", max_velocity, "velocity"), ("max_acceleration", max_acceleration, "acceleration")):
+        if value is None:
+            raise InputError(missing_limit_message(name, attr, robot))
     vmax = np.array(check_vector(max_velocity, "max_velocity", n, gt=0))
     amax = np.array(check_vector(max_acceleration, "max_acceleration", n, gt=0))
     jmax = None if max_jerk is None else np.array(check_limit(max_jerk, "max_jerk", n))

@@ -73,6 +73,8 @@ def _build_dh_model(name, d, a, alpha, masses, coms, inertias, lower, upper, vel
 
 
 # --------------------------------------------------------------------- planar2
+#: planar2's limits are armtrack's own (docs/method.md §1); it defines no acceleration or jerk limit.
+PLANAR2_LIMITS_SOURCE = "armtrack's own (velocity 3 rad/s per joint); no acceleration or jerk limits are defined for planar2"
 PLANAR2_SOURCE = "docs/method.md §1 planar2 (armtrack): l=(1.0, 0.8) m, m=(4.0, 3.0) kg, lc=(0.5, 0.4) m, I=m l²/12, tip payload 2.0 kg"
 
 
@@ -95,7 +97,8 @@ def planar2() -> Robot:
 
     The payload (nominal 2.0 kg, change with :meth:`Robot.with_payload`) is a
     point mass at the tool point, the tip of link 2 (0.8 m along link 2).
-    Limits: ``|q| <= π`` rad, ``|dq| <= 3`` rad/s, ``|τ| <= (300, 150)`` N·m.
+    Limits: ``|q| <= π`` rad, ``|dq| <= 3`` rad/s, ``|τ| <= (300, 150)`` N·m (ours); no
+    acceleration or jerk limit is defined (``None``).
 
     Source: the armtrack method (docs/method.md §1), whose closed-form ``M, C, G``
     this model reproduces to round-off.
@@ -124,6 +127,7 @@ def planar2() -> Robot:
     return robot_from_model(
         "planar2", model, tool, PLANAR2_SOURCE, payload_mass_kg=2.0,
         base_frame="planar2 base (joint 1 at the origin, rotating about x)", tool_frame="tip of link 2",
+        limits_source=PLANAR2_LIMITS_SOURCE,
     )
 
 
@@ -131,6 +135,12 @@ def planar2() -> Robot:
 UR5_SOURCE = (
     "Universal Robots, 'DH parameters for calculations of kinematics and dynamics' (UR5, CB-series): "
     "standard DH, masses and centres of mass; inertia tensors approximated as uniform solid cylinders"
+)
+
+#: Universal Robots publish joint speeds (UR5 datasheet: 180°/s on every joint) but no
+#: joint acceleration or jerk limits, neither in the datasheet nor in ``ur_description``.
+UR5_LIMITS_SOURCE = (
+    "velocity: UR5 datasheet, 180°/s per joint; Universal Robots publish no joint acceleration or jerk limits"
 )
 
 UR5_DH_D = (0.089159, 0.0, 0.0, 0.10915, 0.09465, 0.0823)
@@ -192,7 +202,9 @@ def ur5() -> Robot:
     the ``ur_description`` package's cylinder approximation).
 
     Limits: positions ±2π rad, speeds π rad/s (UR5 datasheet: 180°/s), torques
-    (150, 150, 150, 28, 28, 28) N·m (``ur_description`` joint limits).
+    (150, 150, 150, 28, 28, 28) N·m (``ur_description`` joint limits). Universal Robots
+    publish no joint acceleration or jerk limits: ``acceleration_limit`` and
+    ``jerk_limit`` are ``None``.
     Tool frame: DH frame 6 (flange centre), no tool offset. Payload 0 kg.
 
     Returns
@@ -207,7 +219,8 @@ def ur5() -> Robot:
         eff=[150.0, 150.0, 150.0, 28.0, 28.0, 28.0],
     )
     return robot_from_model(
-        "ur5", model, tool, UR5_SOURCE, base_frame="DH frame 0 (joint 1 axis = z)", tool_frame="DH frame 6 (flange)"
+        "ur5", model, tool, UR5_SOURCE, base_frame="DH frame 0 (joint 1 axis = z)", tool_frame="DH frame 6 (flange)",
+        limits_source=UR5_LIMITS_SOURCE,
     )
 
 
@@ -247,6 +260,12 @@ PUMA560_ROTOR_INERTIA = tuple(
     jm * g * g
     for jm, g in zip((200e-6, 200e-6, 200e-6, 33e-6, 33e-6, 33e-6), (-62.6111, 107.815, -53.7063, 76.0364, 71.923, 76.686))
 )
+#: No source publishes PUMA 560 joint acceleration or jerk limits; its speed limits are
+#: nominal values (see :func:`puma560`).
+PUMA560_LIMITS_SOURCE = (
+    "velocity: nominal values of the PUMA 560 control literature, not in the cited parameter sets; "
+    "no published joint acceleration or jerk limits"
+)
 PUMA_EFFORT = (97.6, 186.4, 89.4, 24.2, 20.1, 21.3)
 PUMA_VELOCITY = (8.0, 10.0, 10.0, 5.0, 5.0, 5.0)
 
@@ -282,7 +301,9 @@ def puma560() -> Robot:
     ±266 (toolbox ``qlim``, from Wang & Chen 1991). Torque limits
     (97.6, 186.4, 89.4, 24.2, 20.1, 21.3) N·m and speed limits
     (8, 10, 10, 5, 5, 5) rad/s are nominal values of the kind quoted in the
-    PUMA 560 control literature; they are not part of the cited parameter sets.
+    PUMA 560 control literature; they are not part of the cited parameter sets. No
+    acceleration or jerk limits are published: ``acceleration_limit`` and ``jerk_limit``
+    are ``None``.
     Tool frame: DH frame 6 (wrist flange), no tool offset. Payload 0 kg.
 
     Returns
@@ -296,7 +317,8 @@ def puma560() -> Robot:
         vel=PUMA_VELOCITY, eff=PUMA_EFFORT,
     )
     return robot_from_model(
-        "puma560", model, tool, PUMA560_SOURCE, base_frame="DH frame 0 (joint 1 axis = z)", tool_frame="DH frame 6 (flange)"
+        "puma560", model, tool, PUMA560_SOURCE, base_frame="DH frame 0 (joint 1 axis = z)", tool_frame="DH frame 6 (flange)",
+        limits_source=PUMA560_LIMITS_SOURCE,
     )
 
 

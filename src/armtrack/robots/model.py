@@ -44,6 +44,12 @@ class Robot:
         Joint speed limits [rad/s], shape ``(dof,)``, read-only.
     effort_limit : numpy.ndarray
         Joint torque limits [N·m], shape ``(dof,)``, read-only.
+    acceleration_limit, jerk_limit : numpy.ndarray or None
+        Joint acceleration [rad/s²] and jerk [rad/s³] limits, shape ``(dof,)``, read-only
+        (``inf`` for a joint without one); ``None`` where the source publishes none.
+    limits_source : str
+        Where the velocity, acceleration and jerk limits come from, and which are not
+        published.
     source : str
         Where the parameters come from (paper, datasheet or URDF path).
     payload_mass_kg : float
@@ -81,6 +87,9 @@ class Robot:
     gravity_vector: np.ndarray = field(default=None, repr=False)  # type: ignore[assignment]
     base_frame: str = field(default="base", repr=False)
     tool_frame: str = field(default="tool", repr=False)
+    acceleration_limit: np.ndarray | None = field(default=None, repr=False)
+    jerk_limit: np.ndarray | None = field(default=None, repr=False)
+    limits_source: str = field(default="", repr=False)
     model: pin.Model = field(init=False, repr=False, compare=False)
     _data: pin.Data = field(init=False, repr=False, compare=False)
     _tool_frame_id: int = field(init=False, repr=False, compare=False)
@@ -104,6 +113,15 @@ class Robot:
             raise InputError(f"joint_names: must hold {n} names, got {len(self.joint_names)}")
         for attr in ("position_lower", "position_upper", "velocity_limit", "effort_limit"):
             set_(attr, readonly(as_limit_array(getattr(self, attr), attr, n)))
+        for attr in ("acceleration_limit", "jerk_limit"):
+            if getattr(self, attr) is not None:
+                lim = as_limit_array(getattr(self, attr), attr, n)
+                bad = np.flatnonzero(~(lim > 0))
+                if bad.size:
+                    j = int(bad[0])
+                    raise InputError(f"{attr}[{j}] (joint {j + 1}): must be > 0 (inf for none), got {float(lim[j])!r}")
+                set_(attr, readonly(lim))
+        set_("limits_source", str(self.limits_source))
         bad = np.flatnonzero(self.position_lower > self.position_upper)
         if bad.size:
             j = int(bad[0])
@@ -310,9 +328,13 @@ def robot_from_model(
     *,
     base_frame: str = "base",
     tool_frame: str = "tool",
+    acceleration_limit=None,
+    jerk_limit=None,
+    limits_source: str = "",
 ) -> Robot:
     """A :class:`Robot` whose limits, joint names and gravity are read from ``model``,
-    the payload and tool on its last joint at placement ``tool``."""
+    the payload and tool on its last joint at placement ``tool``; the acceleration and
+    jerk limits (which a Pinocchio model does not hold) are given."""
     return Robot(
         name=name,
         base_model=model,
@@ -329,4 +351,7 @@ def robot_from_model(
         gravity_vector=np.array(model.gravity.linear),
         base_frame=base_frame,
         tool_frame=tool_frame,
+        acceleration_limit=acceleration_limit,
+        jerk_limit=jerk_limit,
+        limits_source=limits_source,
     )

@@ -15,6 +15,8 @@ What :func:`from_urdf` does, in order:
    bodies' inertias are merged into the chain, so a locked gripper's mass is carried.
 4. **Check limits**: every chain joint needs a position range (``lower < upper``) and
    positive finite velocity and effort limits, from the URDF ``<limit>`` or ``limits=``.
+   A URDF has no acceleration or jerk limits; ``limits=`` may give them per joint, and the
+   shipped Panda carries the ones Franka publishes (``data/panda/limits.toml``).
 5. **Choose the tool frame** (:func:`default_tool_frame`): ``tool_frame=`` names any frame;
    by default it is a link rigidly attached to the last chain joint (never one below a
    locked joint, so never a finger), preferring by name ``tcp``/``tool*``, then
@@ -281,7 +283,8 @@ def _base_frame(model: pin.Model) -> str:
 
 
 # --------------------------------------------------------------------------- limits
-_LIMIT_KEYS = ("lower", "upper", "velocity", "effort")
+_LIMIT_KEYS = ("lower", "upper", "velocity", "effort", "acceleration", "jerk")
+_RATE_KEYS = ("acceleration", "jerk")  # not in a Pinocchio model: Robot.acceleration_limit, jerk_limit
 
 
 def _apply_limits(model: pin.Model, limits, chain_names: list[str]):
@@ -305,8 +308,41 @@ def _apply_limits(model: pin.Model, limits, chain_names: list[str]):
                 raise InputError(f"limits[{jname!r}]: keys must be among {', '.join(_LIMIT_KEYS)}, got {key!r}")
             if isinstance(value, (bool, str)) or not isinstance(value, (int, float, np.floating, np.integer)):
                 raise InputTypeError(f"limits[{jname!r}].{key}: must be a number, got {value!r}")
-            {"lower": lo, "upper": hi, "velocity": vel, "effort": eff}[key][k] = float(value)
+            if key not in _RATE_KEYS:
+                {"lower": lo, "upper": hi, "velocity": vel, "effort": eff}[key][k] = float(value)
     return lo, hi, vel, eff
+
+
+def _rate_limits(p: Path, limits, chain_names: list[str]):
+    """``(acceleration, jerk, source)``: each ``(n,)`` with inf where none, or None when no
+    joint has one; the shipped Panda's published values, then ``limits=`` overrides."""
+    n = len(chain_names)
+    rates = {key: np.full(n, np.inf) for key in _RATE_KEYS}
+    source = "URDF: velocity only (a URDF holds no acceleration or jerk limits)"
+    from . import panda_urdf_path  # the package's own file, so resolved paths compare
+
+    if p.resolve() == panda_urdf_path().resolve():
+        from armtrack._files import read_toml
+
+        data = read_toml(panda_urdf_path().parent / "limits.toml", "limits.toml")
+        for key, table in (("acceleration", "acceleration_rad_s2"), ("jerk", "jerk_rad_s3")):
+            for k, jname in enumerate(chain_names):
+                if jname in data[table]:
+                    rates[key][k] = float(data[table][jname])
+        source = data["source"]
+    given = []
+    for jname, spec in (limits or {}).items():
+        for key in _RATE_KEYS:
+            if key in spec:
+                value = float(spec[key])
+                if not value > 0:
+                    raise InputError(f"limits[{jname!r}].{key}: must be > 0 (inf for none), got {value!r}")
+                rates[key][chain_names.index(jname)] = value
+                given.append(key)
+    if given:
+        source += "; " + " and ".join(sorted(set(given))) + " limits overridden by limits="
+    acc, jerk = (rates[key] if np.isfinite(rates[key]).any() else None for key in _RATE_KEYS)
+    return acc, jerk, source
 
 
 def _check_limits(p: Path, chain_names, kinds, lo, hi, vel, eff) -> None:
@@ -353,8 +389,10 @@ def from_urdf(
         ``joint name -> position`` [rad or m] for joints outside the chain; joints not
         listed are locked at neutral (0, or the middle of their range if 0 is outside).
     limits : dict, optional
-        ``joint name -> {lower, upper, velocity, effort}`` overriding the URDF limits of
-        chain joints (any subset of the keys).
+        ``joint name -> {lower, upper, velocity, effort, acceleration, jerk}`` overriding
+        the URDF limits of chain joints (any subset of the keys; acceleration [rad/s²] and
+        jerk [rad/s³], which a URDF cannot hold, become :attr:`Robot.acceleration_limit`
+        and :attr:`Robot.jerk_limit`).
     name : str, optional
         Robot name; default the URDF file name (e.g. ``"panda.urdf"``), so that outputs
         never confuse it with a built-in robot.
@@ -462,6 +500,8 @@ def from_urdf(
         f"URDF {p.resolve()} (robot {full.name!r}; chain {chain_names[0]}..{chain_names[-1]}; tool {tool_name}; "
         f"base frame {base}" + (f"; locked {lock_text}" if lock_text else "") + ")"
     )
+    acc, jerk, limits_source = _rate_limits(p, limits, chain_names)
     return robot_from_model(
-        name or p.name, reduced, tool, source, payload_mass_kg, base_frame=base, tool_frame=tool_name
+        name or p.name, reduced, tool, source, payload_mass_kg, base_frame=base, tool_frame=tool_name,
+        acceleration_limit=acc, jerk_limit=jerk, limits_source=limits_source,
     )
