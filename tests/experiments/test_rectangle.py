@@ -124,3 +124,50 @@ def test_rectangle_on_a_urdf_arm_states_its_base_frame_and_follows_the_offset():
     assert res.max_waypoint_step_rad < 1.0  # branch kept between neighbours
     with pytest.raises(InputError, match=r"^base_offset: must be a homogeneous rigid transform"):
         rectangle.run(urdf, base_offset=np.diag([2.0, 1.0, 1.0, 1.0]))
+
+
+# ------------------------------------------------------------- the Cartesian straight-line row
+def test_path_error_is_the_distance_from_the_rectangle():
+    corners = rectangle.CORNERS_CM / 100
+    on = np.array([corners[0], 0.5 * (corners[0] + corners[1]), corners[3] + [0.1, 0.0, 0.0]])
+    np.testing.assert_allclose(rectangle.path_error_m(on, corners), 0.0, atol=1e-15)
+    off = np.array([[0.4, 0.1, 0.501], [0.5, 0.3, 0.401]])  # 10 cm above edge p1-p2; beyond corner p2
+    np.testing.assert_allclose(rectangle.path_error_m(off, corners), [0.1, np.hypot(0.1, 0.05)], rtol=1e-12)
+
+
+def test_jerk_integral_over_the_whole_plan_is_the_measures_one(result):
+    traj = result.methods["quintic"].trajectory
+    whole = rectangle.jerk_squared_integral_between(traj, traj.t0, traj.tf)
+    np.testing.assert_allclose(whole, traj.measures().jerk_squared_integral, rtol=1e-12)
+    part = rectangle.jerk_squared_integral_between(traj, result.t_start_s, traj.tf)
+    np.testing.assert_allclose(part, result.methods["quintic"].jerk_squared_integral_rectangle, rtol=1e-12)
+    assert np.all(part < whole)
+
+
+def test_the_cartesian_line_row_is_on_the_rectangle_timed_like_the_others(ur5, result):
+    line = result.cartesian_line
+    assert line.fraction == 1.0 and line.stop is None
+    np.testing.assert_allclose(line.segment_durations_s, result.edge_s)  # 2 s per edge, like the others
+    assert line.trajectory.t0 == result.t_start_s and line.trajectory.tf == pytest.approx(result.t_start_s + 4 * result.edge_s)
+    assert line.max_sample_error_m <= 1e-6 and line.max_orientation_error_rad <= 1e-6
+    assert line.max_path_error_cm <= 1e-2  # 1e-4 m between the 5 mm samples
+    corners = rectangle.CORNERS_CM / 100
+    t = np.linspace(line.trajectory.t0, line.trajectory.tf, 777)
+    p = np.array([ur5.tool_position(q) for q in line.trajectory(t)])
+    # the reported figure is the max over its grid: another grid finds the same to 1 %
+    assert rectangle.path_error_m(p, corners).max() * 100 == pytest.approx(line.max_path_error_cm, rel=0.01)
+    line.trajectory.check_limits(ur5.velocity_limit)
+    np.testing.assert_allclose(line.jerk_squared_integral, line.trajectory.measures().jerk_squared_integral)
+
+
+def test_every_row_reports_its_path_error_and_the_row_stays_out_of_methods(result):
+    for r in result.methods.values():
+        # the distance from the path is never more than from the ideal point at the same instant
+        assert 0 < r.max_path_error_cm <= r.dense_cartesian_error_cm.max() + 1e-12
+        assert r.max_path_error_cm > 100 * result.cartesian_line.max_path_error_cm
+    d = result.as_dict()
+    assert set(d["methods"]) == {"cubic", "quintic", "bspline5"}
+    assert d["cartesian_line"]["fraction"] == 1.0 and "trajectory" not in d["cartesian_line"]
+    assert len(d["cartesian_line"]["jerk_squared_integral"]) == 6
+    assert rectangle.run(robots.load("ur5"), spacing_cm=10.0, n_samples=20, ik_grid_cm=2.0, methods=("bspline5",),
+                         cartesian_line=False).cartesian_line is None

@@ -72,6 +72,19 @@ def test_numbers_match_independent_computations(quick_report):
         assert d["fairness"]["budget"]["afnnc"] == d["fairness"]["budget"]["rbf"] == d["fairness"]["budget"]["ntsm"]
 
 
+def test_the_cartesian_line_row_reaches_results_but_no_claim(quick_report):
+    d = _results(quick_report)
+    rect = d["rectangle"]
+    assert set(rect["methods"]) == set(published.PLANNERS)  # the paper's planners only
+    line = rect["cartesian_line"]
+    assert line["fraction"] == 1.0 and line["segment_durations_s"] == [2.0, 2.0, 2.0, 2.0]
+    assert line["max_path_error_cm"] <= 1e-2
+    assert line["jerk_squared_integral_total"] == pytest.approx(sum(line["jerk_squared_integral"]))
+    for m in published.PLANNERS:  # every row carries its path error, the comparison's measure
+        assert rect["methods"][m]["max_path_error_cm"] > line["max_path_error_cm"]
+    assert not any("cartesian_line" in json.dumps(c) for c in d["claims"])
+
+
 def test_consistency_check_against_first_order_kinematics(quick_report):
     # |FK(q + dq) - FK(q)| ~ |J(q) dq| for the paper's small joint errors; the bound
     # |J dq| <= sigma_max(J) |dq| holds to first order at every sample

@@ -26,6 +26,17 @@ Choices where the paper is silent (written down here and in the README):
   middle of a range that excludes 0); every IK solve is seeded with the previous
   solution and falls back on seeded random restarts, keeping the solution nearest the
   previous one (:func:`armtrack.robots.ik`).
+* **The Cartesian straight-line row** (``cartesian_line``; not one of the paper's planners,
+  so never in its claims or orderings): :func:`armtrack.planning.cartesian.plan_cartesian`
+  along p1 → p2 → p3 → p4 → p1 with one tool orientation held, :data:`CARTESIAN_LINE_RPY`
+  (the flange's z axis at −x of the paper's base frame, as in
+  ``examples/ur5_tool_poses.csv``; the orientation the position-only IK gives at p1 meets
+  a joint jump on the edge p3 → p4), IK samples every 5 mm, resting at each corner, each
+  edge lasting ``edge_s`` as the others' do (longer only if the joint speed limits ask).
+  Its time law differs from the constant-speed ideal, so it is compared by the **path
+  error**, the distance of the tool from the rectangle, which every row also reports
+  (``max_path_error_cm``), and by ∫jerk² over the rectangle part ``[t_start_s, t_start_s
+  + 4 edge_s]`` (``jerk_squared_integral_rectangle``, the approach to p1 left out).
 """
 
 from __future__ import annotations
@@ -41,7 +52,8 @@ from armtrack.experiments import published
 from armtrack.planning import METHODS, Trajectory, plan
 from armtrack.robots.ik import default_seed
 
-__all__ = ["CORNERS_CM", "PAPER", "RectangleResult", "MethodResult", "run", "rectangle_path", "MAX_POINTS"]
+__all__ = ["CORNERS_CM", "PAPER", "RectangleResult", "MethodResult", "CartesianLineResult", "run", "rectangle_path",
+           "MAX_POINTS", "CARTESIAN_LINE_RPY", "path_error_m", "jerk_squared_integral_between"]
 
 #: Most waypoints, sample instants or IK grid points one run accepts (each is an IK
 #: solve); a mistyped spacing would otherwise exhaust memory instead of giving an error.
@@ -53,6 +65,34 @@ CORNERS_CM = np.array([[40.0, -4.0, 40.1], [40.0, 25.0, 40.1], [10.0, 25.0, 40.1
 #: The paper's published figures (docs/method.md §8), read from the package's one data
 #: file of published values (``experiments/published_values.toml``).
 PAPER = published.rectangle()
+
+#: Tool orientation of the Cartesian straight-line row, roll, pitch, yaw [rad] in the
+#: paper's base frame (R = Rz(yaw)·Ry(pitch)·Rx(roll)): the flange's z axis at −x.
+CARTESIAN_LINE_RPY = (0.0, -math.pi / 2, 0.0)
+
+
+def path_error_m(points: np.ndarray, corners_m: np.ndarray) -> np.ndarray:
+    """Distance [m] of each point ``(k, 3)`` from the closed polygon through ``corners_m``."""
+    ends = np.vstack([corners_m, corners_m[:1]])
+    best = np.full(len(points), np.inf)
+    for a, b in zip(ends[:-1], ends[1:]):
+        d = b - a
+        s = np.clip((points - a) @ d / (d @ d), 0.0, 1.0)
+        best = np.minimum(best, np.linalg.norm(points - a - s[:, None] * d, axis=1))
+    return best
+
+
+def jerk_squared_integral_between(traj: Trajectory, a: float, b: float) -> np.ndarray:
+    """∫ jerk² dt per joint over ``[a, b]`` [rad²/s⁵], exact: 5-point Gauss–Legendre on
+    every polynomial piece inside (jerk² of every planner here has degree <= 8)."""
+    x = np.unique(np.concatenate([[a, b], traj.joint_ppoly(0).x]))
+    x = x[(x >= a) & (x <= b)]
+    nodes, weights = np.polynomial.legendre.leggauss(5)
+    lo, hi = x[:-1], x[1:]
+    half = 0.5 * (hi - lo)
+    t = (0.5 * (lo + hi))[:, None] + half[:, None] * nodes[None, :]
+    jerk = traj(t.ravel(), 3).reshape(t.shape + (traj.n_dof,))
+    return np.einsum("k,ikj,i->j", weights, jerk**2, half)
 
 
 def rectangle_path(corners_m: np.ndarray, t_start_s: float, edge_s: float):
@@ -94,6 +134,8 @@ class MethodResult:
     max_jerk: np.ndarray
     jerk_squared_integral: np.ndarray
     dense_cartesian_error_cm: np.ndarray = None  # (m,) over RectangleResult.dense_times (Fig. 5)
+    max_path_error_cm: float = None  # distance of the tool from the rectangle, over dense_times
+    jerk_squared_integral_rectangle: np.ndarray = None  # (n,) over the rectangle part only
 
     def as_dict(self) -> dict:
         out = {}
@@ -102,6 +144,31 @@ class MethodResult:
                 continue
             out[k] = v.tolist() if isinstance(v, np.ndarray) else v
         return out
+
+
+@dataclass(frozen=True)
+class CartesianLineResult:
+    """The Cartesian straight-line plan on the rectangle (not one of the paper's planners).
+
+    ``fraction`` < 1 (a joint jump or an IK failure on the way, ``stop`` says where) leaves
+    the figures ``None``; ``trajectory`` is then the part achieved (or ``None``).
+    """
+
+    trajectory: Trajectory = field(repr=False)
+    fraction: float
+    stop: str | None
+    tool_rpy_rad: tuple
+    duration_s: float = None
+    segment_durations_s: np.ndarray = None  # (4,)
+    max_path_error_cm: float = None  # over its own dense grid, between and at the samples
+    max_sample_error_m: float = None  # at the IK samples: |FK(q_k) − target_k|
+    max_orientation_error_rad: float = None  # from the held orientation, over the dense grid
+    max_jerk: np.ndarray = None
+    jerk_squared_integral: np.ndarray = None  # (n,) over the whole plan = the rectangle part
+    n_samples: int = None
+
+    def as_dict(self) -> dict:
+        return {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in self.__dict__.items() if k != "trajectory"}
 
 
 @dataclass(frozen=True)
@@ -126,6 +193,8 @@ class RectangleResult:
     #: the ideal joint 1 (IK of the path, its J⁺ṗ velocity) over the Fig. 4 window
     ideal_joint1_q: np.ndarray = None
     ideal_joint1_dq: np.ndarray = None
+    #: the Cartesian straight-line row (None when not asked for)
+    cartesian_line: CartesianLineResult = None
 
     @property
     def max_waypoint_step_rad(self) -> float:
@@ -154,6 +223,7 @@ class RectangleResult:
             "ideal_joint1_q_rad": None if self.ideal_joint1_q is None else self.ideal_joint1_q.tolist(),
             "ideal_joint1_dq_rad_s": None if self.ideal_joint1_dq is None else self.ideal_joint1_dq.tolist(),
             "methods": {m: r.as_dict() for m, r in self.methods.items()},
+            "cartesian_line": None if self.cartesian_line is None else self.cartesian_line.as_dict(),
             "paper": PAPER,
         }
 
@@ -180,6 +250,7 @@ def run(
     ik_grid_cm: float = 0.1,
     base_offset=None,
     n_dense: int = 2001,
+    cartesian_line: bool = True,
 ) -> RectangleResult:
     """Run the rectangle benchmark on ``robot`` (any robot with ≥ 3 joints).
 
@@ -196,6 +267,8 @@ def run(
         robot's base frame [m]; default identity.
     n_dense : points of the dense grid on which Fig. 5's Cartesian error is drawn (the
         path is known in closed form, so no IK is needed there: |FK(q_plan(t)) − p(t)|)
+    cartesian_line : also plan the Cartesian straight-line row (robots with >= 6 joints;
+        :class:`CartesianLineResult`)
     """
     for name, v in (("spacing_cm", spacing_cm), ("t_start_s", t_start_s), ("edge_s", edge_s), ("ik_grid_cm", ik_grid_cm)):
         if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
@@ -294,7 +367,12 @@ def run(
             max_jerk=meas.max_jerk,
             jerk_squared_integral=meas.jerk_squared_integral,
             dense_cartesian_error_cm=dense,
+            max_path_error_cm=100.0 * float(path_error_m(np.array([robot.tool_position(qq) for qq in traj(dense_t)]), corners_m).max()),
+            jerk_squared_integral_rectangle=jerk_squared_integral_between(traj, t_start_s, t_end),
         )
+    line = None
+    if cartesian_line and robot.dof >= 6:
+        line = _cartesian_line(robot, corners_m, offset, t_start_s, edge_s, n_dense)
     return RectangleResult(
         robot=robot.name,
         spacing_cm=float(spacing_cm),
@@ -313,4 +391,40 @@ def run(
         corner_times=corner_t,
         ideal_joint1_q=ideal_w_q[:, 0],
         ideal_joint1_dq=ideal_w_dq[:, 0],
+        cartesian_line=line,
     )
+
+
+def _cartesian_line(robot, corners_m, offset, t_start_s, edge_s, n_dense) -> CartesianLineResult:
+    """The straight-line plan p1 → … → p1 holding :data:`CARTESIAN_LINE_RPY`, from t_start_s."""
+    from armtrack.planning.cartesian import plan_cartesian
+    from armtrack.planning.poses import pose_matrices, rpy_matrix
+
+    R = offset[:3, :3] @ rpy_matrix(*CARTESIAN_LINE_RPY)
+    ends = np.vstack([corners_m, corners_m[:1]])
+    poses = pose_matrices(ends, np.repeat(R[None], len(ends), axis=0))
+    try:
+        traj, fraction, info = plan_cartesian(robot, poses, min_segment_s=edge_s, t0=t_start_s, return_info=True)
+    except IKError as exc:
+        return CartesianLineResult(None, 0.0, f"the first corner is unreachable with this orientation: {exc}",
+                                   CARTESIAN_LINE_RPY)
+    if fraction < 1.0:
+        return CartesianLineResult(traj, fraction, info.stop.message, CARTESIAN_LINE_RPY)
+    t = np.unique(np.concatenate([np.linspace(traj.t0, traj.tf, max(2, n_dense)), traj.times]))
+    T = np.array([robot.fk(q) for q in traj(t)])
+    rot = max(float(np.linalg.norm(_log3(R.T @ Tk[:3, :3]))) for Tk in T)
+    at = max(float(np.linalg.norm(robot.fk(q)[:3, 3] - P[:3, 3])) for q, P in zip(traj.waypoints, info.sample_poses))
+    m = traj.measures()
+    return CartesianLineResult(
+        trajectory=traj, fraction=1.0, stop=None, tool_rpy_rad=CARTESIAN_LINE_RPY, duration_s=traj.duration,
+        segment_durations_s=info.segment_durations_s,
+        max_path_error_cm=100.0 * float(path_error_m(T[:, :3, 3], corners_m).max()),
+        max_sample_error_m=at, max_orientation_error_rad=rot, max_jerk=m.max_jerk,
+        jerk_squared_integral=m.jerk_squared_integral, n_samples=len(traj.times),
+    )
+
+
+def _log3(R):
+    import pinocchio as pin
+
+    return pin.log3(R)

@@ -83,7 +83,13 @@ rectangle: robot, spacing_cm, n_samples, t_window_s, methods.<planner>.{
     max_cartesian_error_cm, mean_position_error_rad[6], max_abs_position_error_rad[6],
     mean_velocity_error_rad_s[6], max_abs_velocity_error_rad_s[6],
     joint1_displacement_change_rad, joint1_velocity_band_rad_s, max_jerk_rad_s3[6],
-    jerk_squared_integral[6], jerk_squared_integral_total, max_jerk_max}
+    jerk_squared_integral[6], jerk_squared_integral_total, max_jerk_max, max_path_error_cm,
+    jerk_squared_integral_rectangle_total},
+    cartesian_line.{fraction, stop, tool_rpy_rad[3], duration_s, segment_durations_s[4],
+    max_path_error_cm, max_sample_error_m, max_orientation_error_rad, max_jerk[6],
+    jerk_squared_integral[6], jerk_squared_integral_total, n_samples} (the Cartesian
+    straight-line plan: not one of the paper's planners, in no claim or ordering;
+    path error = distance of the tool from the rectangle)
 spacing_study: spacings_cm[k], max_cartesian_error_cm.<planner>[k],
     max_abs_mean_position_error_rad.<planner>[k], max_abs_mean_velocity_error_rad_s.<planner>[k],
     ranking[k] (planners, smallest max Cartesian error first),
@@ -328,7 +334,7 @@ def _rectangle_task(spacing_cm: float, ik_grid_cm: float, full: bool) -> dict:
     from armtrack.experiments import rectangle
 
     ur5 = robots.load("ur5")
-    res = rectangle.run(ur5, spacing_cm=spacing_cm, ik_grid_cm=ik_grid_cm)
+    res = rectangle.run(ur5, spacing_cm=spacing_cm, ik_grid_cm=ik_grid_cm, cartesian_line=full)
     methods = {}
     for m, r in res.methods.items():
         d = {
@@ -344,6 +350,8 @@ def _rectangle_task(spacing_cm: float, ik_grid_cm: float, full: bool) -> dict:
             "jerk_squared_integral_total": float(np.sum(r.jerk_squared_integral)),
             "max_jerk_max": float(np.max(r.max_jerk)),
             "max_acceleration_jump_rad_s2": _acceleration_jump(r.trajectory, res.waypoint_times),
+            "max_path_error_cm": r.max_path_error_cm,
+            "jerk_squared_integral_rectangle_total": float(np.sum(r.jerk_squared_integral_rectangle)),
         }
         if full:
             d["curves"] = {
@@ -360,6 +368,10 @@ def _rectangle_task(spacing_cm: float, ik_grid_cm: float, full: bool) -> dict:
         out["sample_times_s"] = res.sample_times.tolist()
         out["consistency"] = _table1_consistency(ur5, res)
         out["t_start_s"], out["edge_s"] = res.t_start_s, res.edge_s
+        line = res.cartesian_line.as_dict()
+        if line["jerk_squared_integral"] is not None:
+            line["jerk_squared_integral_total"] = float(np.sum(line["jerk_squared_integral"]))
+        out["cartesian_line"] = line
     return out
 
 
@@ -618,6 +630,7 @@ def _assemble(settings, defs, sweeps, results, rect, studies_dir, wall) -> Repro
         "joint1_window_s": [main["t_start_s"], main["t_start_s"] + 1.0],
         "ik_grid_cm": settings.ik_grid_cm,
         "methods": main["methods"],
+        "cartesian_line": main["cartesian_line"],
     }
     paper_cart = published.rectangle()["max_cartesian_error_cm"]
     sp_list = list(settings.spacings_cm)
