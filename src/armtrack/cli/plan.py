@@ -29,16 +29,22 @@ def add_parser(sub) -> None:
                    "planned peak |dq| at this fraction of the robot's velocity limit")
     s.add_argument("--allow-limit-violation", action="store_true", help="write a plan that exceeds the robot's "
                    "velocity limits (with a warning) instead of refusing it")
-    s.add_argument("--cartesian", action="store_true", help="waypoints are tool positions [m], mapped through IK")
+    s.add_argument("--cartesian", action="store_true", help="waypoints are tool positions x,y,z [m] or poses "
+                   "(x,y,z,qx,qy,qz,qw or x,y,z,roll,pitch,yaw [rad] by header), mapped through IK")
     s.add_argument("--q0", help="comma-separated IK seed for the first Cartesian waypoint (default 0, or mid-range where 0 is outside the limits)")
     s.add_argument("--dt", type=float, default=0.001, help="sampling step of the output CSV [s]")
     s.add_argument("--out", required=True, help="output CSV (t, q, dq, ddq, dddq)")
     s.add_argument("--plot", help="optional PNG of position, velocity, acceleration and jerk")
     s.add_argument("--time-optimal", action="store_true", help="choose the waypoint times: fastest bspline5 plan within --max-velocity (default: the robot's velocity limits), --max-acceleration and --max-jerk")
-    s.add_argument("--max-acceleration", help="with --time-optimal: max |acceleration| [rad/s²], per joint (comma-separated) or one value")
-    s.add_argument("--max-jerk", help="with --time-optimal: max |jerk| [rad/s³], per joint or one value (default: none)")
+    s.add_argument("--max-acceleration", help="with --time-optimal, --method trapezoidal or --cartesian-line: max |acceleration| "
+                   "[rad/s²], per joint (comma-separated) or one value (default: the robot's acceleration limits, where published)")
+    s.add_argument("--max-jerk", help="with --time-optimal: max |jerk| [rad/s³], per joint or one value (default: the robot's "
+                   "jerk limits, where published; else none)")
     s.add_argument("--jerk-weight", type=float, default=0.0, help="with --time-optimal: weight of ∫jerk² against the duration [s⁵/rad²]; 0 is the fastest plan")
     s.add_argument("--knots-per-segment", type=int, default=1, help="with --time-optimal: 1 puts knots at the waypoints only; 2 or more adds free knots inside each segment (shorter plans, slower planning)")
+    from armtrack.cli.plan_cartesian import add_arguments
+
+    add_arguments(s)
     s.add_argument("--ros-bag", help="also write a ROS 2 bag folder (MCAP) with one trajectory_msgs/msg/JointTrajectory, points every --dt")
     s.add_argument("--topic", default="/joint_trajectory", help="topic of the --ros-bag message")
     s.add_argument("--ros-yaml", help="also write the JointTrajectory message as YAML for `ros2 topic pub`")
@@ -73,22 +79,11 @@ def check_outputs(args) -> None:
 def read_waypoints(args, robot) -> np.ndarray:
     """The joint waypoints of ``--waypoints`` (through IK with ``--cartesian``), (m, n) [rad]."""
     from armtrack._files import read_number_table
-    from armtrack._validate import joint_vector
 
     if args.cartesian:
-        data, lines = read_number_table(args.waypoints, "--waypoints", [("x",), ("y",), ("z",)],
-                                        "a tool position x,y,z [m] with --cartesian", with_lines=True)
-        from armtrack.robots.ik import default_seed
+        from armtrack.cli.plan_cartesian import cartesian_waypoints
 
-        q = default_seed(robot) if args.q0 is None else joint_vector(float_list(args.q0, "--q0"), "--q0", robot.dof)
-        Q = []
-        for line, p in zip(lines, data):
-            try:  # seeded by the previous solution; restarts keep the nearest (branch continuity)
-                q = robot.ik(p, q0=q)
-            except ArmtrackError as exc:
-                raise InputError(f"--waypoints: {args.waypoints!r} row {line}: {exc}") from None
-            Q.append(q)
-        Q = np.array(Q)
+        Q = cartesian_waypoints(args, robot)
     else:
         # a header may name the columns by the robot's joint names or q1..qn
         names = [(jn, f"q{j + 1}") for j, jn in enumerate(robot.joint_names)]
@@ -103,6 +98,10 @@ def run(args) -> int:
 
     check_outputs(args)
     robot = robot_of(args)
+    if args.cartesian_line:
+        from armtrack.cli.plan_cartesian import run_cartesian_line
+
+        return run_cartesian_line(args, robot)
     Q = read_waypoints(args, robot)
     if args.time_optimal:
         from armtrack.cli.plan_time_optimal import run_time_optimal
@@ -120,9 +119,17 @@ def run(args) -> int:
     else:
         v = float_list(args.max_velocity, "--max-velocity")
         vmax = joint_vector(v[0] if len(v) == 1 else v, "--max-velocity", robot.dof)
+    amax = None
+    if args.method == "trapezoidal" and times is None:
+        from armtrack.cli.plan_time_optimal import acceleration_option
+
+        amax = acceleration_option(args, robot, "--method trapezoidal")
+    elif args.max_acceleration is not None:
+        raise InputError(f"--max-acceleration: used only with --time-optimal, --cartesian-line or --method trapezoidal "
+                         f"without --times, got {args.max_acceleration!r}")
     # without --times, planning.plan stretches the times until every joint's exact peak
     # speed is within vmax (planning.timing.plan_within_velocity)
-    traj = plan(times, Q, args.method, max_velocity=vmax if times is None else None)
+    traj = plan(times, Q, args.method, max_velocity=vmax if times is None else None, max_acceleration=amax)
     try:  # before anything is written: a plan the robot cannot follow is a user error
         traj.check_limits(robot.velocity_limit)
         over_limits = None

@@ -23,6 +23,17 @@ def joint_limit_option(text, name: str, dof: int, default=None) -> np.ndarray | 
     return v
 
 
+def acceleration_option(args, robot, flag: str) -> np.ndarray:
+    """``--max-acceleration``, or else the robot's published acceleration limits; an error
+    naming the robot and why when neither is there."""
+    amax = joint_limit_option(args.max_acceleration, "--max-acceleration", robot.dof, robot.acceleration_limit)
+    if amax is None or not np.all(np.isfinite(amax)):
+        why = f" ({robot.limits_source})" if robot.limits_source else ""
+        raise InputError(f"--max-acceleration: must be given with {flag}: robot {robot.name!r} carries no acceleration "
+                         f"limits{why} (rad/s², per joint or one value)")
+    return amax
+
+
 def run_time_optimal(args, robot, Q) -> int:
     from armtrack.cli.plan import write_outputs
     from armtrack.planning import plan_time_optimal
@@ -31,8 +42,6 @@ def run_time_optimal(args, robot, Q) -> int:
         raise InputError(f"--times: must not be given with --time-optimal (it chooses the times), got {args.times!r}")
     if args.method != "bspline5":
         raise InputError(f"--method: must be bspline5 with --time-optimal, got {args.method!r}")
-    if args.max_acceleration is None:
-        raise InputError("--max-acceleration: must be given with --time-optimal (rad/s², per joint or one value)")
     if not (np.isfinite(args.jerk_weight) and args.jerk_weight >= 0):
         raise InputError(f"--jerk-weight: must be >= 0, got {args.jerk_weight!r}")
     if args.knots_per_segment < 1:
@@ -40,8 +49,8 @@ def run_time_optimal(args, robot, Q) -> int:
     vmax = joint_limit_option(args.max_velocity, "--max-velocity", robot.dof, robot.velocity_limit)
     if not np.all(np.isfinite(vmax)) or np.any(vmax <= 0):
         raise InputError("--max-velocity: must be given: the robot has no finite velocity limits to default to")
-    amax = joint_limit_option(args.max_acceleration, "--max-acceleration", robot.dof)
-    jmax = joint_limit_option(args.max_jerk, "--max-jerk", robot.dof)
+    amax = acceleration_option(args, robot, "--time-optimal")
+    jmax = joint_limit_option(args.max_jerk, "--max-jerk", robot.dof, robot.jerk_limit)
     traj, info = plan_time_optimal(
         Q, vmax, amax, jmax, jerk_weight=args.jerk_weight, knots_per_segment=args.knots_per_segment,
         position_lower=robot.position_lower, position_upper=robot.position_upper, return_info=True,

@@ -86,4 +86,16 @@ def rectangle_table(res) -> str:
     lines += ["", "max |jerk| per joint [rad/s³]"]
     for m, r in res.methods.items():
         lines.append(f"  {m:<10} " + "".join(f"{x:10.3g}" for x in r.max_jerk))
+    lines += ["", "against a Cartesian straight-line plan (not one of the paper's planners; path error = distance",
+              "of the tool from the rectangle, ∫jerk² over the rectangle part, summed over the joints)",
+              "                       path error [cm]   ∫jerk² [rad²/s⁵]   duration [s]"]
+    span = res.edge_s * 4
+    for m, r in res.methods.items():
+        lines.append(f"  {m:<20} {r.max_path_error_cm:15.4g}   {np.sum(r.jerk_squared_integral_rectangle):16.4g}   {span:12.4g}")
+    line = res.cartesian_line
+    if line is not None and line.fraction == 1.0:
+        lines.append(f"  {'cartesian line':<20} {line.max_path_error_cm:15.4g}   {np.sum(line.jerk_squared_integral):16.4g}   "
+                     f"{line.duration_s:12.4g}")
+    elif line is not None:
+        lines.append(f"  cartesian line: not achieved ({line.stop})")
     return "\n".join(lines)

@@ -1,0 +1,87 @@
+"""``armtrack plan --cartesian-line``: the tool on straight lines between waypoint poses
+(:func:`armtrack.planning.cartesian.plan_cartesian`), and the tool-waypoint reading that
+``--cartesian`` shares."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from armtrack.cli._shared import float_list
+from armtrack.errors import ArmtrackError, IKError, InputError
+
+
+def add_arguments(s) -> None:
+    s.add_argument("--cartesian-line", action="store_true", help="waypoints are tool positions x,y,z [m] or poses "
+                   "(x,y,z,qx,qy,qz,qw or x,y,z,roll,pitch,yaw [rad] by header): the tool moves on straight lines between "
+                   "them (orientation by SLERP; positions alone keep the start orientation), IK every --max-step")
+    s.add_argument("--max-step", type=float, default=0.005, help="with --cartesian-line: largest step between IK samples "
+                   "[m of tool travel, rad of tool turn]")
+    s.add_argument("--jump-threshold", type=float, default=0.1, help="with --cartesian-line: largest change of any joint "
+                   "between two IK samples [rad]; a larger one (branch change, singularity) stops the path and nothing is written")
+    s.add_argument("--tool-speed", type=float, help="with --cartesian-line: largest tool speed [m/s] (default: none)")
+    s.add_argument("--tool-angular-speed", type=float, help="with --cartesian-line: largest tool angular speed [rad/s] (default: none)")
+
+
+def seed_of(args, robot) -> np.ndarray:
+    from armtrack._validate import joint_vector
+    from armtrack.robots.ik import default_seed
+
+    return default_seed(robot) if args.q0 is None else joint_vector(float_list(args.q0, "--q0"), "--q0", robot.dof)
+
+
+def cartesian_waypoints(args, robot) -> np.ndarray:
+    """``--cartesian``: joint waypoints by IK at each tool position or pose, seeded by the
+    previous solution (restarts keep the nearest: branch continuity), (m, n) [rad]."""
+    from armtrack.planning.poses import read_tool_waypoints
+
+    tool = read_tool_waypoints(args.waypoints, "--waypoints")
+    q = seed_of(args, robot)
+    Q = []
+    for line, target in zip(tool.lines, tool.poses):
+        try:
+            q = robot.ik(target, q0=q)
+        except ArmtrackError as exc:
+            raise InputError(f"--waypoints: {args.waypoints!r} row {line}: {exc}") from None
+        Q.append(q)
+    return np.array(Q)
+
+
+def run_cartesian_line(args, robot) -> int:
+    from armtrack.cli.plan import write_outputs
+    from armtrack.cli.plan_time_optimal import joint_limit_option
+    from armtrack.planning.cartesian import plan_cartesian
+    from armtrack.planning.poses import read_tool_waypoints
+
+    for given, flag in ((args.times, "--times"), (args.time_optimal, "--time-optimal"), (args.cartesian, "--cartesian")):
+        if given:
+            raise InputError(f"{flag}: must not be given with --cartesian-line (it times the lines itself)")
+    for value, flag in ((args.tool_speed, "--tool-speed"), (args.tool_angular_speed, "--tool-angular-speed"),
+                        (args.max_step, "--max-step"), (args.jump_threshold, "--jump-threshold")):
+        if value is not None and not (np.isfinite(value) and value > 0):
+            raise InputError(f"{flag}: must be > 0, got {value!r}")
+    vmax = joint_limit_option(args.max_velocity, "--max-velocity", robot.dof, robot.velocity_limit * args.speed_fraction)
+    amax = joint_limit_option(args.max_acceleration, "--max-acceleration", robot.dof, robot.acceleration_limit)
+    tool = read_tool_waypoints(args.waypoints, "--waypoints")
+    try:
+        traj, fraction, info = plan_cartesian(
+            robot, tool.poses, q0=seed_of(args, robot), max_step=args.max_step, jump_threshold=args.jump_threshold,
+            velocity_limit=vmax, acceleration_limit=amax, tool_speed=args.tool_speed,
+            tool_angular_speed=args.tool_angular_speed, return_info=True,
+        )
+    except IKError as exc:  # only the first waypoint raises: the path's own failures stop it
+        raise InputError(f"--waypoints: {args.waypoints!r} row {tool.lines[0]}: {exc}") from None
+    if fraction < 1.0:
+        stop = info.stop
+        rows = f"rows {tool.lines[stop.segment]} to {tool.lines[stop.segment + 1]}"
+        raise InputError(f"--waypoints: {args.waypoints!r} {rows}: {stop.message}; nothing written "
+                         "(change the waypoints or the tool orientation, or raise --jump-threshold)")
+    robot.check_joint_positions(traj.waypoints, name="--waypoints")
+    write_outputs(args, traj, robot)
+    m = traj.measures()
+    print(f"cartesian line: {len(tool.lines)} waypoints, {len(traj.times)} IK samples (max step {args.max_step:g}), "
+          f"{traj.duration:.6g} s, {robot.dof} joints -> {args.out}")
+    print("segment durations [s]: " + ", ".join(f"{t:.6g}" for t in info.segment_durations_s))
+    print("joint  max|v| / cap [rad/s]  max|a| [rad/s²]  ∫jerk² [rad²/s⁵]")
+    for j in range(robot.dof):
+        print(f"{j + 1:>5}  {m.max_velocity[j]:10.6g} / {vmax[j]:<8.6g}  {m.max_acceleration[j]:15.6g}  {m.jerk_squared_integral[j]:16.6g}")
+    return 0
