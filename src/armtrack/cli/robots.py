@@ -19,10 +19,13 @@ def run(args) -> int:
         robot = robot_of(args)
         print(f"{robot.name}: {robot.dof} joints, base frame {robot.base_frame}, tool frame {robot.tool_frame}")
         print(f"source: {robot.source}")
-        print("joint                      lower      upper   velocity     effort")
+        print(f"velocity, acceleration and jerk limits: {robot.limits_source}")
+        print("joint                      lower      upper   velocity     effort  acceleration       jerk")
         for k, jn in enumerate(robot.joint_names):
+            acc = "-" if robot.acceleration_limit is None else f"{robot.acceleration_limit[k]:.4g}"
+            jerk = "-" if robot.jerk_limit is None else f"{robot.jerk_limit[k]:.4g}"
             print(f"{jn:<22} {robot.position_lower[k]:10.4g} {robot.position_upper[k]:10.4g} "
-                  f"{robot.velocity_limit[k]:10.4g} {robot.effort_limit[k]:10.4g}")
+                  f"{robot.velocity_limit[k]:10.4g} {robot.effort_limit[k]:10.4g} {acc:>13} {jerk:>10}")
         return 0
     rows = [(n, robots.load(n)) for n in robots.names()]
     w = max(len(n) for n, _ in rows)
