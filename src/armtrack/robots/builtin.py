@@ -73,7 +73,7 @@ def _build_dh_model(name, d, a, alpha, masses, coms, inertias, lower, upper, vel
 
 
 # --------------------------------------------------------------------- planar2
-#: planar2's limits are armtrack's own (docs/method.md §1); it defines no acceleration or jerk limit.
+#: planar2's limits are armtrack's own; it defines no acceleration or jerk limit.
 PLANAR2_LIMITS_SOURCE = "armtrack's own (velocity 3 rad/s per joint); no acceleration or jerk limits are defined for planar2"
 PLANAR2_SOURCE = "docs/method.md §1 planar2 (armtrack): l=(1.0, 0.8) m, m=(4.0, 3.0) kg, lc=(0.5, 0.4) m, I=m l²/12, tip payload 2.0 kg"
 
