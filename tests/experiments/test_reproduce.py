@@ -83,6 +83,8 @@ def test_the_cartesian_line_row_reaches_results_but_no_claim(quick_report):
     for m in published.PLANNERS:  # every row carries its path error, the comparison's measure
         assert rect["methods"][m]["max_path_error_cm"] > line["max_path_error_cm"]
     assert not any("cartesian_line" in json.dumps(c) for c in d["claims"])
+    page = (quick_report / "index.html").read_text(encoding="utf-8")
+    assert 'data-table="rectangle_cartesian_line"' in page and "<td class=\"l\">cartesian line</td>" in page
 
 
 def test_consistency_check_against_first_order_kinematics(quick_report):
