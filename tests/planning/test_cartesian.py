@@ -175,6 +175,7 @@ def test_the_plan_feeds_the_joint_space_tools(rectangle, tmp_path):
         ("ur5", CORNERS, dict(jump_threshold=-1.0), InputError, r"^jump_threshold: must be > 0"),
         ("ur5", CORNERS[:1], {}, InputError, r"^poses: must hold at least two waypoints"),
         ("ur5", np.zeros((3, 2)), {}, InputError, r"^poses: must have shape \(m, 3\)"),
+        ("ur5", [[0.4, 0.0, np.nan], [0.4, 0.1, 0.4]], {}, InputError, r"^poses\[0\]: must be finite, got \[0.4, 0.0, nan\]"),
         ("ur5", np.repeat(np.diag([1.0, 1.0, 2.0, 1.0])[None], 2, axis=0), {}, InputError, r"^poses\[0\]: must be a proper rotation"),
         ("ur5", CORNERS, dict(min_segment_s=[1.0, 2.0]), InputError, r"^min_segment_s: must be a number or have shape \(4,\)"),
         ("ur5", CORNERS, dict(tool_speed=0.0), InputError, r"^tool_speed: must be > 0"),

@@ -129,6 +129,12 @@ def _rotation(R: np.ndarray, name: str) -> np.ndarray:
 def _as_poses(poses) -> tuple[np.ndarray, np.ndarray | None]:
     """``(positions (m, 3), rotations (m, 3, 3) or None)`` from ``(m, 3)`` or ``(m, 4, 4)``."""
     a = as_float_array(poses, "poses", "an array of tool positions (m, 3) or poses (m, 4, 4)")
+    if a.ndim not in (2, 3) or len(a) < 2:
+        if a.ndim in (2, 3):
+            raise InputError(f"poses: must hold at least two waypoints, got {len(a)}")
+    elif not np.all(np.isfinite(a)):
+        i = int(np.argwhere(~np.isfinite(a))[0][0])
+        raise InputError(f"poses[{i}]: must be finite, got {a[i].tolist()!r}")
     if a.ndim == 2 and a.shape[1] == 3:
         P, R = a, None
     elif a.ndim == 3 and a.shape[1:] == (4, 4):
@@ -140,11 +146,6 @@ def _as_poses(poses) -> tuple[np.ndarray, np.ndarray | None]:
         R = np.array([_rotation(a[i, :3, :3], f"poses[{i}]") for i in range(len(a))])
     else:
         raise InputError(f"poses: must have shape (m, 3) (tool positions) or (m, 4, 4) (tool poses), got shape {a.shape}")
-    if len(a) < 2:
-        raise InputError(f"poses: must hold at least two waypoints, got {len(a)}")
-    bad = np.argwhere(~np.isfinite(a.reshape(len(a), -1)))
-    if bad.size:
-        raise InputError(f"poses[{int(bad[0][0])}]: must be finite, got {a.reshape(len(a), -1)[tuple(bad[0])]!r}")
     return np.array(P), R
 
 
