@@ -325,15 +325,15 @@ def plan_cartesian(
         raise InputError(f"robot: a Cartesian line needs full-pose IK, so at least 6 joints; {robot.name!r} has {n}")
     P, R = _as_poses(poses)
     m = len(P) - 1
-    max_step = check_scalar("max_step", max_step, gt=0.0)
-    jump_threshold = check_scalar("jump_threshold", jump_threshold, gt=0.0)
-    vmax = check_limit("velocity_limit", robot.velocity_limit if velocity_limit is None else velocity_limit, n)
+    max_step = check_scalar(max_step, "max_step", gt=0.0)
+    jump_threshold = check_scalar(jump_threshold, "jump_threshold", gt=0.0)
+    vmax = check_limit(robot.velocity_limit if velocity_limit is None else velocity_limit, "velocity_limit", n)
     acc_default = getattr(robot, "acceleration_limit", None)
-    amax = check_limit("acceleration_limit", acc_default if acceleration_limit is None else acceleration_limit, n)
+    amax = check_limit(acc_default if acceleration_limit is None else acceleration_limit, "acceleration_limit", n)
     if tool_speed is not None:
-        tool_speed = check_scalar("tool_speed", tool_speed, gt=0.0)
+        tool_speed = check_scalar(tool_speed, "tool_speed", gt=0.0)
     if tool_angular_speed is not None:
-        tool_angular_speed = check_scalar("tool_angular_speed", tool_angular_speed, gt=0.0)
+        tool_angular_speed = check_scalar(tool_angular_speed, "tool_angular_speed", gt=0.0)
     t_min = np.broadcast_to(as_float_array(min_segment_s, "min_segment_s"), (m,)) if np.ndim(min_segment_s) == 0 \
         else as_float_array(min_segment_s, "min_segment_s")
     if t_min.shape != (m,):
@@ -342,8 +342,8 @@ def plan_cartesian(
     if bad.size:
         i = int(bad[0])
         raise InputError(f"min_segment_s[{i}]: must be finite and >= 0, got {float(t_min[i])!r}")
-    ik_tol = check_scalar("ik_tol", ik_tol, gt=0.0)
-    t0 = check_scalar("t0", t0)
+    ik_tol = check_scalar(ik_tol, "ik_tol", gt=0.0)
+    t0 = check_scalar(t0, "t0")
 
     seed = default_seed(robot) if q0 is None else q0
     if R is None:  # positions only: hold the orientation the arm has at the first one

@@ -53,8 +53,8 @@ def minimum_time_segments(Q: np.ndarray, max_velocity, max_acceleration, min_seg
         ``T`` and ``t_b`` [s] per segment.
     """
     n = Q.shape[1]
-    vmax = check_limit("max_velocity", max_velocity, n)
-    amax = check_limit("max_acceleration", max_acceleration, n)
+    vmax = check_limit(max_velocity, "max_velocity", n)
+    amax = check_limit(max_acceleration, "max_acceleration", n)
     if not (np.isfinite(min_segment_s) and min_segment_s > 0):
         raise InputError(f"min_segment_s: must be > 0, got {min_segment_s!r}")
     d = np.abs(np.diff(Q, axis=0))  # (m, n)
