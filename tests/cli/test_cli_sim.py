@@ -326,9 +326,11 @@ def test_simulate_example_file_loads_through_cli_parser(tmp_path, capsys):
 # ------------------------------------------------------------------------ compare
 COMPARE_COLUMNS = (
     ["controller", "status"]
-    + [f"{label}{j}" for label in ("max_abs_e", "rms_e", "band", "jump_0.3s", "steady_state_e",
-                                    "convergence_time_s", "chattering") for j in (1, 2)]
-    + ["control_effort"]
+    + [f"{name}.j{j}" for name in ("initial_abs_error_rad", "max_abs_error_rad", "max_abs_error_whole_run_rad",
+                                   "rms_error_rad", "band_rad", "steady_state_error_rad", "jump_error_rad@0.3s",
+                                   "convergence_time_s") for j in (1, 2)]
+    + ["control_effort_n2m2s", "chattering_nm_per_s.j1", "chattering_nm_per_s.j2", "saturated_fraction"]
+    + [f"{name}.j{j}" for name in ("approximation_error_max_nm", "approximation_response_time_s@0.3s") for j in (1, 2)]
 )
 
 
@@ -349,18 +351,21 @@ def test_compare_six_controllers_on_a_short_load_change(tmp_path, capsys):
     assert warned and {w.split(":")[2].strip() for w in messages(err) if "warning" in w} == warned
     c = {name: k for k, name in enumerate(cols)}
     for r in rows:
-        for key in ("max_abs_e1", "max_abs_e2", "band1", "jump_0.3s1", "steady_state_e2", "control_effort"):
+        for key in ("max_abs_error_rad.j1", "max_abs_error_rad.j2", "band_rad.j1", "jump_error_rad@0.3s.j1",
+                    "steady_state_error_rad.j2", "control_effort_n2m2s"):
             assert r[c[key]] != "" and np.isfinite(float(r[c[key]])), (r[0], key)
-        assert float(r[c["band1"]]) >= 0
+        assert float(r[c["band_rad.j1"]]) >= 0
+        # a controller without an estimate has empty approximation columns
+        assert (r[c["approximation_error_max_nm.j1"]] == "") == (r[0] not in ("afnnc", "rbf"))
 
     payload = json.loads((out / "comparison.json").read_text())
     assert [m["controller"] for m in payload["runs"]] == ALL
     assert payload["scenario"]["duration_s"] == 0.6
     assert payload["scenario"]["events"] == [{"time_s": 0.3, "kind": "payload_mass_kg", "value": 3.0}]
     for m, r in zip(payload["runs"], rows):
-        assert float(r[c["max_abs_e1"]]) == m["max_abs_error_rad"][0]
-        assert m["max_abs_error_whole_run_rad"][0] >= float(r[c["band1"]])
-        assert float(r[c["jump_0.3s2"]]) == m["jump_error_rad"]["0.3"][1]
+        assert float(r[c["max_abs_error_rad.j1"]]) == m["max_abs_error_rad"][0]
+        assert m["max_abs_error_whole_run_rad"][0] >= float(r[c["band_rad.j1"]])
+        assert float(r[c["jump_error_rad@0.3s.j2"]]) == m["jump_error_rad"]["0.3"][1]
     # learning controllers report their approximation error, the others do not
     by = {m["controller"]: m for m in payload["runs"]}
     assert "approximation_error_max_nm" in by["afnnc"] and "approximation_error_max_nm" in by["rbf"]

@@ -119,10 +119,11 @@ def comparison_rows(runs: list[ControllerRun], n_dof: int) -> tuple[list[str], l
     metric vocabulary names them (``band_rad.j1``, ``jump_error_rad@5s.j2``,
     ``control_effort_n2m2s``; :data:`armtrack.scenario.metrics.DEFAULT_METRICS`)."""
     columns: list[tuple[str, str, str | None]] = []  # (column, metric, event time)
-    for key in DEFAULT_METRICS:
+    for key in DEFAULT_METRICS:  # every metric some run has, in the vocabulary's order
         name = key.partition("@")[0]
-        v = runs[0].metrics.get(name)
-        if name in runs[0].metrics:
+        having = [r.metrics[name] for r in runs if name in r.metrics]
+        if having:
+            v = having[0]
             columns += [(f"{name}@{t}s", name, t) for t in v] if isinstance(v, dict) else [(name, name, None)]
     header = ["controller", "status"]
     for col, name, _ in columns:
