@@ -77,8 +77,11 @@ def test_panda_locked_fingers_carry_their_mass_and_follow_locked_values():
 
 
 def test_panda_with_a_finger_in_the_chain_mixes_revolute_and_prismatic():
-    """8-DoF chain (7 revolute + 1 prismatic finger): compiled kernels vs Pinocchio."""
-    r = robots.from_urdf(PANDA, joints=ARM + ["panda_finger_joint1"], tool_frame="panda_leftfinger")
+    """8-DoF chain (7 revolute + 1 prismatic finger): compiled kernels vs Pinocchio. The second
+    finger mimics the first, so it must be frozen explicitly."""
+    r = robots.from_urdf(
+        PANDA, joints=ARM + ["panda_finger_joint1"], locked={"panda_finger_joint2": 0.0}, tool_frame="panda_leftfinger"
+    )
     assert r.dof == 8 and r.tool_frame == "panda_leftfinger"
     chain = K.chain_from_model(r.base_model, r.payload_joint_id, r.payload_point, r.gravity_vector)
     np.testing.assert_array_equal(chain.prismatic, [False] * 7 + [True])
@@ -219,14 +222,6 @@ def test_prismatic_limits_in_metres(tmp_path):
     r = robots.from_urdf(p, limits={"lift": {"effort": 200.0}})
     chain = K.chain_from_model(r.base_model, r.payload_joint_id, r.payload_point, r.gravity_vector)
     np.testing.assert_array_equal(chain.prismatic, [True, False])
-
-
-def test_continuous_joint_in_chain_refused(tmp_path):
-    body = _LINK.format(n="base") + _LINK.format(n="a")
-    body += _joint("spin", "base", "a", kind="continuous", limit='effort="10" velocity="2"')
-    p = _write(tmp_path, body)
-    with pytest.raises(InputError, match=r"joints\[0\]: must be a 1-DoF revolute or prismatic joint, got 'spin'"):
-        robots.from_urdf(p)
 
 
 def test_gripper_words_lock_revolute_fingers_too(tmp_path):

@@ -3,6 +3,9 @@
 What :func:`from_urdf` does, in order:
 
 1. **Parse** with ``pinocchio.buildModelFromUrdf`` (fixed base; meshes are never read).
+   A ``continuous`` joint is read as a revolute joint without position limits (±inf), so
+   that it keeps one angle (Pinocchio would represent it by ``(cos θ, sin θ)``); the
+   ``<mimic>`` elements are read from the XML (Pinocchio ignores them).
 2. **Pick the actuated chain.** With ``joints=`` the chain is exactly those joints, base to
    tip. Without it, the movable joints must form one serial path once *gripper* side
    branches are set aside; a joint belongs to a gripper when its name or its child link's
@@ -11,9 +14,14 @@ What :func:`from_urdf` does, in order:
    a humanoid's limbs) or a floating base is refused, naming the branches.
 3. **Lock** every other joint through Pinocchio's reduced model
    (``pinocchio.buildReducedModel``), at the value given in ``locked=`` or else at its
-   neutral position (0), or at the middle of its range when 0 lies outside it. Locked
-   bodies' inertias are merged into the chain, so a locked gripper's mass is carried.
-4. **Check limits**: every chain joint needs a position range (``lower < upper``) and
+   neutral position (0), or at the middle of its range when 0 lies outside it. A mimic
+   joint (``<mimic joint="leader" multiplier="m" offset="c"/>``) outside the chain is locked
+   at ``m · q_leader + c``, its leader's locked value. Mimic couplings are not modelled: a
+   mimic joint inside the chain is refused, and so is one outside whose leader is in the
+   chain (unless ``locked=`` gives its value, which freezes it). Locked bodies' inertias
+   are merged into the chain, so a locked gripper's mass is carried.
+4. **Check limits**: every chain joint needs a position range (``lower < upper``; a
+   continuous joint has ``(−inf, inf)``) and
    positive finite velocity and effort limits, from the URDF ``<limit>`` or ``limits=``.
 5. **Choose the tool frame** (:func:`default_tool_frame`): ``tool_frame=`` names any frame;
    by default it is a link rigidly attached to the last chain joint (never one below a
@@ -32,6 +40,7 @@ import os
 import re
 import sys
 import tempfile
+import xml.etree.ElementTree as ET
 from contextlib import contextmanager
 from pathlib import Path
 
@@ -56,6 +65,16 @@ _ONE_DOF = (
     "JointModelPX", "JointModelPY", "JointModelPZ", "JointModelPrismaticUnaligned",
 )
 _FLOATING = ("JointModelFreeFlyer", "JointModelPlanar")
+#: Plain words for the joints armtrack cannot actuate, by Pinocchio joint model.
+_KIND_WORDS = {"JointModelFreeFlyer": "a floating joint (6 DoF)", "JointModelPlanar": "a planar joint (3 DoF)"}
+
+#: Position limit written for a continuous joint before Pinocchio parses it (urdfdom reads
+#: no ``inf``; this is the largest float); replaced by ±inf once parsed.
+_UNBOUNDED = "1.7976931348623157e+308"
+
+
+def _kind_words(jm) -> str:
+    return _KIND_WORDS.get(jm.shortname(), f"a {jm.nq}-coordinate joint")
 
 
 @contextmanager
@@ -84,11 +103,12 @@ def _native_stderr_captured():
             out.append(tmp.read().decode("utf-8", errors="replace"))
 
 
-def _parse(p: Path) -> pin.Model:
+def _parse(p: Path, text: str | None = None) -> pin.Model:
+    """Pinocchio's model of URDF ``p``, or of ``text`` (the same file rewritten) if given."""
     failure = None
     with _native_stderr_captured() as native:
         try:
-            model = pin.buildModelFromUrdf(str(p))
+            model = pin.buildModelFromUrdf(str(p)) if text is None else pin.buildModelFromXML(text)
         except Exception as exc:  # pinocchio raises ValueError/RuntimeError
             failure = exc
     native_text = "".join(native).strip()
@@ -100,6 +120,63 @@ def _parse(p: Path) -> pin.Model:
     if native_text:  # warnings from a successful parse stay visible
         print(native_text, file=sys.stderr)
     return model
+
+
+# ------------------------------------------------------------------- continuous, mimic
+def _read_xml(p: Path) -> ET.Element:
+    try:
+        return ET.parse(p).getroot()
+    except (ET.ParseError, OSError) as exc:
+        raise InputError(f"path: cannot parse URDF '{p}': {exc}") from None
+
+
+def _number(elem: ET.Element, key: str, default: float, p: Path, what: str) -> float:
+    text = elem.get(key)
+    if text is None:
+        return default
+    try:
+        v = float(text)
+    except ValueError:
+        v = float("nan")
+    if not np.isfinite(v):
+        raise InputError(f"path: {what} {key}={text!r} must be a finite number in URDF '{p}'")
+    return v
+
+
+def _mimics(root: ET.Element, p: Path) -> dict[str, tuple[str, float, float]]:
+    """``follower -> (leader, multiplier, offset)`` from the ``<mimic>`` elements."""
+    out = {}
+    for j in root.iter("joint"):
+        m = j.find("mimic")
+        if m is None or j.get("name") is None:
+            continue
+        name = j.get("name")
+        leader = m.get("joint")
+        if not leader:
+            raise InputError(f"path: the <mimic> of joint {name!r} must name its leader joint (joint=...) in URDF '{p}'")
+        what = f"the <mimic> of joint {name!r}:"
+        out[name] = (leader, _number(m, "multiplier", 1.0, p, what), _number(m, "offset", 0.0, p, what))
+    return out
+
+
+def _continuous_as_revolute(root: ET.Element) -> tuple[str, list[str]]:
+    """The URDF text with every ``continuous`` joint made ``revolute`` with an unbounded range.
+
+    A ``<limit>`` is added where missing, with zero effort and velocity, so that the
+    limit check names the joint and asks for its limits.
+    """
+    names = []
+    for j in root.findall("joint"):
+        if j.get("type") != "continuous":
+            continue
+        names.append(j.get("name"))
+        j.set("type", "revolute")
+        lim = j.find("limit")
+        if lim is None:
+            lim = ET.SubElement(j, "limit", {"effort": "0", "velocity": "0"})
+        lim.set("lower", "-" + _UNBOUNDED)
+        lim.set("upper", _UNBOUNDED)
+    return ET.tostring(root, encoding="unicode"), names
 
 
 # ------------------------------------------------------------------------ tree helpers
@@ -199,13 +276,56 @@ def _lock_value(model: pin.Model, j: int, given, p: Path) -> np.ndarray:
             neutral[0] = 0.5 * (lo[0] + hi[0])
         return neutral
     if jm.shortname() not in _ONE_DOF:
-        raise InputError(f"locked[{name!r}]: must be omitted for a {jm.shortname()} joint (locked at neutral), got {given!r}")
+        raise InputError(
+            f"locked[{name!r}]: must be omitted: {name!r} is {_kind_words(jm)}, which is locked at its neutral pose; got {given!r}"
+        )
     if isinstance(given, (bool, str)) or not isinstance(given, (int, float, np.floating, np.integer)):
         raise InputTypeError(f"locked[{name!r}]: must be a number, got {given!r}")
     v = float(given)
     if not np.isfinite(v) or not lo[0] <= v <= hi[0]:
         raise InputError(f"locked[{name!r}]: must be within the joint limits [{lo[0]:.6g}, {hi[0]:.6g}], got {v!r}")
     return np.array([v])
+
+
+def _lock_mimics(model: pin.Model, mimics, chain_names, locked, q_ref: np.ndarray, p: Path) -> None:
+    """Set ``q_ref`` of every locked mimic joint to ``multiplier · q_leader + offset``.
+
+    The leader's locked value is used (itself a mimic's, resolved first). A mimic whose
+    leader is in the chain would have to move with it; it is refused unless ``locked``
+    gives its value (the user then freezes it knowingly).
+    """
+    done: set[str] = set()
+
+    def resolve(name: str, path: tuple[str, ...]) -> None:
+        if name in done or name not in mimics or name in chain_names:
+            return
+        leader, mult, off = mimics[name]
+        if name in path:
+            raise InputError(f"path: mimic joints must not form a loop, got {' -> '.join(path + (name,))} in URDF '{p}'")
+        if not model.existJointName(leader) or model.joints[model.getJointId(leader)].nq != 1:
+            raise InputError(f"path: joint {name!r} mimics {leader!r}, which is not a movable 1-DoF joint of URDF '{p}'")
+        if leader in chain_names:
+            if name in locked:
+                done.add(name)
+                return
+            raise InputError(
+                f"joints: {name!r} mimics {leader!r} (q = {mult:g}·q_{leader} + {off:g}), which is in the chain, and "
+                f"armtrack does not model coupled joints; freeze {name!r} with locked={{{name!r}: value}} "
+                f"or choose joints=[...] without {leader!r}"
+            )
+        resolve(leader, path + (name,))
+        value = mult * q_ref[model.joints[model.getJointId(leader)].idx_q] + off
+        if name in locked and abs(float(locked[name]) - value) > 1e-12 * max(1.0, abs(value)):
+            raise InputError(
+                f"locked[{name!r}]: must be {value:.6g} = {mult:g}·{leader} + {off:g} ({name!r} mimics {leader!r}), "
+                f"got {locked[name]!r}; lock {leader!r} instead"
+            )
+        q_ref[model.joints[model.getJointId(name)].idx_q] = value
+        done.add(name)
+
+    for name in mimics:
+        if model.existJointName(name):
+            resolve(name, ())
 
 
 # --------------------------------------------------------------------------- frames
@@ -309,11 +429,12 @@ def _apply_limits(model: pin.Model, limits, chain_names: list[str]):
     return lo, hi, vel, eff
 
 
-def _check_limits(p: Path, chain_names, kinds, lo, hi, vel, eff) -> None:
+def _check_limits(p: Path, chain_names, kinds, lo, hi, vel, eff, continuous=()) -> None:
     for k, name in enumerate(chain_names):
         unit = "m" if kinds[k] == "prismatic" else "rad"
         fix = f"; give it with limits={{{name!r}: {{...}}}}"
-        if not (np.isfinite(lo[k]) and np.isfinite(hi[k]) and lo[k] < hi[k]):
+        bounded = name in continuous or (np.isfinite(lo[k]) and np.isfinite(hi[k]))
+        if not (bounded and lo[k] < hi[k]):
             raise InputError(
                 f"limits[{name!r}] (joint {k + 1}): position range must be finite with lower < upper, "
                 f"got [{lo[k]:.6g}, {hi[k]:.6g}] {unit} in URDF '{p}'{fix}"
@@ -351,7 +472,8 @@ def from_urdf(
         gripper joints, which must form one serial chain.
     locked : dict, optional
         ``joint name -> position`` [rad or m] for joints outside the chain; joints not
-        listed are locked at neutral (0, or the middle of their range if 0 is outside).
+        listed are locked at neutral (0, or the middle of their range if 0 is outside),
+        mimic joints at ``multiplier · q_leader + offset``.
     limits : dict, optional
         ``joint name -> {lower, upper, velocity, effort}`` overriding the URDF limits of
         chain joints (any subset of the keys).
@@ -372,8 +494,9 @@ def from_urdf(
     ------
     InputError
         Missing/unparsable file; a floating base or several branches without ``joints=``;
-        unknown joint or frame names; a chain joint that is not 1-DoF revolute/prismatic;
-        zero or missing limits (naming the joint).
+        unknown joint or frame names; a chain joint that is floating or planar; a mimic
+        joint in the chain, or outside it with its leader in the chain and no ``locked=``
+        value; zero or missing limits (naming the joint).
     """
     if not isinstance(path, (str, os.PathLike)):
         raise InputTypeError(f"path: must be a file path, got {type(path).__name__}")
@@ -381,6 +504,15 @@ def from_urdf(
     if not p.is_file():
         raise InputError(f"path: URDF file '{p}' does not exist")
     model = _parse(p)
+    root = _read_xml(p)
+    mimics = _mimics(root, p)
+    text, continuous = _continuous_as_revolute(root)
+    if continuous:
+        model = _parse(p, text)
+        for jname in continuous:
+            if model.existJointName(jname):
+                k = model.joints[model.getJointId(jname)].idx_q
+                model.lowerPositionLimit[k], model.upperPositionLimit[k] = -np.inf, np.inf
     if model.nv == 0:
         raise InputError(f"path: URDF '{p}' has no movable joints")
     floating = [j for j in range(1, model.njoints) if model.joints[j].shortname() in _FLOATING]
@@ -389,19 +521,25 @@ def from_urdf(
             f = floating[0]
             raise InputError(
                 f"path: must be a fixed-base arm, got a floating base (joint {model.names[f]!r}, "
-                f"{model.joints[f].shortname()}) in URDF '{p}'; pick one chain with joints=[...] to fix the base"
+                f"{_kind_words(model.joints[f])}) in URDF '{p}'; pick one chain with joints=[...] to fix the base"
             )
         chain = _auto_chain(model, p)
     else:
         chain = _named_chain(model, joints, p)
     for k, j in enumerate(chain):
-        kind = model.joints[j].shortname()
-        if kind not in _ONE_DOF:
-            why = " (continuous joints have no position range; declare it revolute with limits)" if "Unbounded" in kind else ""
+        if model.joints[j].shortname() not in _ONE_DOF:
             raise InputError(
-                f"joints[{k}]: must be a 1-DoF revolute or prismatic joint, got {model.names[j]!r} ({kind}){why}"
+                f"joints[{k}]: must be a revolute, continuous or prismatic joint, got {model.names[j]!r}, "
+                f"{_kind_words(model.joints[j])}; leave it out of joints=[...] (it is then locked at its neutral pose)"
             )
     chain_names = [model.names[j] for j in chain]
+    for k, jname in enumerate(chain_names):
+        if jname in mimics:
+            leader, mult, off = mimics[jname]
+            raise InputError(
+                f"joints[{k}]: {jname!r} mimics {leader!r} (q = {mult:g}·q_{leader} + {off:g}); armtrack does not "
+                f"model coupled joints, so it cannot be in the chain: choose joints=[...] without it, and it is locked"
+            )
 
     # -- lock the rest (reduced model)
     locked = {} if locked is None else locked
@@ -417,6 +555,7 @@ def from_urdf(
     for j in lock_ids:
         jm = model.joints[j]
         q_ref[jm.idx_q : jm.idx_q + jm.nq] = _lock_value(model, j, locked.get(model.names[j]), p)
+    _lock_mimics(model, mimics, chain_names, locked, q_ref, p)
     full = model
     reduced = pin.buildReducedModel(full, lock_ids, q_ref) if lock_ids else pin.Model(full)
     for k in range(1, reduced.njoints):  # serial by construction; guard Pinocchio's ordering
@@ -425,7 +564,7 @@ def from_urdf(
 
     kinds = ["prismatic" if reduced.joints[k].shortname().startswith("JointModelP") else "revolute" for k in range(1, reduced.njoints)]
     lo, hi, vel, eff = _apply_limits(reduced, limits, chain_names)
-    _check_limits(p, chain_names, kinds, lo, hi, vel, eff)
+    _check_limits(p, chain_names, kinds, lo, hi, vel, eff, continuous)
     reduced.lowerPositionLimit, reduced.upperPositionLimit = lo, hi
     reduced.upperVelocityLimit, reduced.upperEffortLimit = vel, eff
 
