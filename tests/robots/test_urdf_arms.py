@@ -144,6 +144,31 @@ def test_ur5_urdf_matches_pinocchio_and_states_its_base_frame():
         np.testing.assert_allclose(T[:3, :3], rz_pi @ Tb[:3, :3], atol=1e-9)
 
 
+def test_builtin_ur5_has_ur_description_joint_names_and_its_tool0_at_every_q():
+    """The DH model keeps UR's published parameters; names and zero pose are the URDF's, so a
+    plan exports to a UR driver as is. Reference: Pinocchio's own model of ur_description."""
+    builtin = robots.load("ur5")
+    ref = pin.buildModelFromUrdf(str(UR5))
+    assert builtin.joint_names == tuple(ref.names[1:]) == (
+        "shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint", "wrist_2_joint", "wrist_3_joint")
+    data = ref.createData()
+    tool0 = ref.getFrameId("tool0")
+
+    def urdf_tool0(q):
+        pin.framesForwardKinematics(ref, data, q)
+        return data.oMf[tool0].homogeneous.copy()
+
+    base = urdf_tool0(np.zeros(6)) @ np.linalg.inv(builtin.fk(np.zeros(6)))  # the fixed base transform
+    np.testing.assert_allclose(base, np.diag([-1.0, -1.0, 1.0, 1.0]), atol=1e-9)  # base_link = DH base turned by π
+    rng = np.random.default_rng(16)
+    for _ in range(20):
+        q = rng.uniform(builtin.position_lower, builtin.position_upper)
+        T = base @ builtin.fk(q)
+        Tu = urdf_tool0(q)
+        np.testing.assert_allclose(T[:3, 3], Tu[:3, 3], rtol=0, atol=1e-6)
+        np.testing.assert_allclose(T[:3, :3], Tu[:3, :3], rtol=0, atol=1e-6)
+
+
 # ---------------------------------------------------------------------------- refusals
 def test_solo12_refused_in_one_line_naming_branches():
     with pytest.raises(InputError) as ei:

@@ -18,7 +18,7 @@ import pinocchio as pin
 
 from .model import Robot, robot_from_model
 
-__all__ = ["planar2", "ur5", "puma560", "dh_transform", "BUILTINS"]
+__all__ = ["planar2", "ur5", "puma560", "dh_transform", "BUILTINS", "UR5_JOINT_NAMES"]
 
 GRAVITY = 9.81  # m/s², docs/method.md §1
 
@@ -44,8 +44,9 @@ def _add_frames(model: pin.Model, jid: int, body_name: str) -> None:
     model.addBodyFrame(body_name, jid, pin.SE3.Identity(), jf)
 
 
-def _build_dh_model(name, d, a, alpha, masses, coms, inertias, lower, upper, vel, eff):
-    """Chain of ``JointModelRZ`` from standard DH; inertias about the CoM in DH frame i."""
+def _build_dh_model(name, d, a, alpha, masses, coms, inertias, lower, upper, vel, eff, joint_names=None):
+    """Chain of ``JointModelRZ`` from standard DH; inertias about the CoM in DH frame i.
+    Joints are named ``joint1..joint n`` unless ``joint_names`` are given."""
     model = pin.Model()
     model.name = name
     model.gravity = pin.Motion(np.array([0.0, 0.0, -GRAVITY]), np.zeros(3))
@@ -57,7 +58,7 @@ def _build_dh_model(name, d, a, alpha, masses, coms, inertias, lower, upper, vel
             parent,
             pin.JointModelRZ(),
             placement,
-            f"joint{i + 1}",
+            f"joint{i + 1}" if joint_names is None else joint_names[i],
             np.array([eff[i]]),
             np.array([vel[i]]),
             np.array([lower[i]]),
@@ -133,6 +134,10 @@ UR5_SOURCE = (
     "standard DH, masses and centres of mass; inertia tensors approximated as uniform solid cylinders"
 )
 
+#: ur_description's joint names, so that a plan exports to a UR ros2_control driver as is.
+UR5_JOINT_NAMES = (
+    "shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint", "wrist_2_joint", "wrist_3_joint",
+)
 UR5_DH_D = (0.089159, 0.0, 0.0, 0.10915, 0.09465, 0.0823)
 UR5_DH_A = (0.0, -0.425, -0.39225, 0.0, 0.0, 0.0)
 UR5_DH_ALPHA = (math.pi / 2, 0.0, 0.0, math.pi / 2, -math.pi / 2, 0.0)
@@ -195,6 +200,10 @@ def ur5() -> Robot:
     (150, 150, 150, 28, 28, 28) N·m (``ur_description`` joint limits).
     Tool frame: DH frame 6 (flange centre), no tool offset. Payload 0 kg.
 
+    Joint names and zero pose are ``ur_description``'s (:data:`UR5_JOINT_NAMES`,
+    ``shoulder_pan_joint`` … ``wrist_3_joint``): its URDF's ``tool0`` is DH frame 6 at
+    every ``q``, its ``base_link`` the DH base turned by π about z.
+
     Returns
     -------
     Robot
@@ -204,7 +213,7 @@ def ur5() -> Robot:
     model, tool = _build_dh_model(
         "ur5", UR5_DH_D, UR5_DH_A, UR5_DH_ALPHA, UR5_MASS, UR5_COM, inertias,
         lower=[-two_pi] * 6, upper=[two_pi] * 6, vel=[math.pi] * 6,
-        eff=[150.0, 150.0, 150.0, 28.0, 28.0, 28.0],
+        eff=[150.0, 150.0, 150.0, 28.0, 28.0, 28.0], joint_names=UR5_JOINT_NAMES,
     )
     return robot_from_model(
         "ur5", model, tool, UR5_SOURCE, base_frame="DH frame 0 (joint 1 axis = z)", tool_frame="DH frame 6 (flange)"
