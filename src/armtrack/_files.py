@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import codecs
 import math
+import os
 import tomllib
 from pathlib import Path
 from typing import Sequence
@@ -21,14 +22,24 @@ import numpy as np
 
 from armtrack.errors import InputError
 
-__all__ = ["read_number_table", "read_toml", "read_utf8"]
+__all__ = ["missing_file", "read_number_table", "read_toml", "read_utf8"]
+
+
+def missing_file(path) -> str:
+    """``file 'x' does not exist (looked for /abs/x)``: the path as given and where it was
+    looked for; a link whose target is missing says so (``ls`` lists the link)."""
+    p = Path(path)
+    where = [] if p.is_absolute() else [f"looked for {str(p.absolute())!r}"]
+    if p.is_symlink():
+        where.append(f"it is a link to {os.readlink(p)!r}, which does not exist")
+    return f"file {str(path)!r} does not exist" + (f" ({'; '.join(where)})" if where else "")
 
 
 def read_utf8(path, name: str, error: type[InputError] = InputError) -> str:
     """The text of ``path`` decoded as UTF-8, without a leading byte-order mark."""
     p = Path(path)
     if not p.is_file():
-        raise error(f"{name}: file {str(path)!r} does not exist")
+        raise error(f"{name}: {missing_file(path)}")
     data = p.read_bytes()
     if data.startswith(codecs.BOM_UTF8):
         data = data[len(codecs.BOM_UTF8):]

@@ -81,3 +81,13 @@ def test_rectangle_states_base_frame_and_moves_corners(tmp_path, capsys):
     np.testing.assert_allclose(urdf.tool_position(q_p1) * 100, res["corners_cm"][0], atol=1e-6)
     code, _, err = run(capsys, "rectangle", "--base-offset", "1,2", "--out", str(tmp_path / "x"))
     assert code == 2 and "--base-offset: must be x,y,z[,yaw_deg]" in err
+
+
+def test_robot_by_name_and_by_package_path(capsys):
+    """``--robot panda`` and ``--robot package://armtrack/...`` (its ``//`` kept) are the shipped Panda."""
+    code, out, err = run(capsys, "robots", "--robot", "panda")
+    assert code == 0 and out.startswith("panda: 7 joints, base frame panda_link0, tool frame panda_hand_tcp\n"), err
+    code, out, err = run(capsys, "robots", "--robot", "package://armtrack/robots/data/panda/panda.urdf")
+    assert code == 0 and out.startswith("panda.urdf: 7 joints, base frame panda_link0"), err
+    code, out, _ = run(capsys, "robots")
+    assert code == 0 and any(line.startswith("panda ") and " 7 " in line for line in out.splitlines())

@@ -147,9 +147,9 @@ def test_results_are_new_arrays_and_robot_is_immutable(all_robots, random_q):
 
 
 def test_names_and_table():
-    assert robots.names() == ["planar2", "puma560", "ur5"]
+    assert robots.names() == ["panda", "planar2", "puma560", "ur5"]
     table = robots.builtin_table()
-    assert [(n, d) for n, d, _ in table] == [("planar2", 2), ("puma560", 6), ("ur5", 6)]
+    assert [(n, d) for n, d, _ in table] == [("panda", 7), ("planar2", 2), ("puma560", 6), ("ur5", 6)]
     assert all(isinstance(s, str) and s for _, _, s in table)
     for n in robots.names():
         assert robots.load(n).source

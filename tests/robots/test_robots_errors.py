@@ -10,7 +10,7 @@ from armtrack.errors import InputError, InputTypeError, LimitError
 def test_unknown_robot_lists_valid_names():
     with pytest.raises(InputError) as ei:
         robots.load("ur10")
-    assert str(ei.value) == "robot name 'ur10' unknown; valid: planar2, puma560, ur5"
+    assert str(ei.value) == "robot name 'ur10' unknown; valid: panda, planar2, puma560, ur5"
     with pytest.raises(InputTypeError):
         robots.load(5)
 

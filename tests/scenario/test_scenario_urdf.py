@@ -103,3 +103,10 @@ def test_bad_robot_tables_name_the_key(robot, expected):
     with pytest.raises(ScenarioError) as ei:
         resolve(parse_scenario(data))
     assert str(ei.value).startswith(expected), str(ei.value)
+
+
+def test_scenario_robot_by_name_panda():
+    data = _panda_short()
+    data["robot"] = "panda"
+    sc = resolve(parse_scenario(data))
+    assert sc.robot.name == "panda" and sc.robot.dof == 7 and sc.robot.tool_frame == "panda_hand_tcp"

@@ -17,6 +17,7 @@ from typing import NamedTuple
 import numpy as np
 from scipy.interpolate import BPoly, BSpline, PPoly
 
+from armtrack._files import missing_file
 from armtrack._validate import as_float_array
 from armtrack.errors import InputError, InputTypeError, LimitError
 
@@ -354,7 +355,7 @@ class Trajectory:
         try:
             data = json.loads(path.read_text())
         except FileNotFoundError:
-            raise InputError(f"path: file {str(path)!r} does not exist") from None
+            raise InputError(f"path: {missing_file(path)}") from None
         except (UnicodeDecodeError, json.JSONDecodeError) as exc:
             raise InputError(f"{path}: not a JSON trajectory file ({exc})") from None
         return cls.from_dict(data, source=str(path))

@@ -6,10 +6,12 @@ loads from a URDF (:func:`from_urdf`).
 
 Public API
 ----------
-load(name) -> Robot
+load(name) -> Robot                  (built-in robots and the shipped Panda, by name)
 names() -> list[str]
 builtin_table() -> list[tuple[str, int, str]]
 from_urdf(path, tool_frame=None, joints=None, locked=None, *, limits=None) -> Robot
+urdf_path(text, base_dir=None) -> pathlib.Path   (``package://armtrack/...`` or a file path)
+load_any(name_or_path, *, tool_frame=None, joints=None, ...) -> Robot   (a name or a URDF)
 panda_urdf_path() -> pathlib.Path   (the Franka Panda URDF shipped with armtrack)
 ik(robot, target, q0=None, *, tol=1e-9, max_iter=300) -> ndarray
 Robot
@@ -17,6 +19,7 @@ Robot
 
 from __future__ import annotations
 
+import os
 from importlib.resources import files
 from pathlib import Path
 
@@ -25,9 +28,21 @@ from armtrack.errors import InputError, InputTypeError
 from .builtin import BUILTINS, dh_transform
 from .ik import ik
 from .model import Robot
-from .urdf import from_urdf
+from .urdf import PACKAGE_PREFIX, from_urdf, urdf_path
 
-__all__ = ["Robot", "load", "names", "builtin_table", "from_urdf", "ik", "dh_transform", "panda_urdf_path"]
+__all__ = [
+    "Robot", "load", "load_any", "names", "builtin_table", "from_urdf", "urdf_path", "ik", "dh_transform",
+    "panda_urdf_path", "PACKAGE_PREFIX", "SHIPPED_URDF",
+]
+
+#: Robots shipped as URDF files, loadable by name: name -> (file under ``robots/data``, source).
+SHIPPED_URDF = {
+    "panda": (
+        "panda/panda.urdf",
+        "Franka Emika Panda URDF shipped with armtrack (example-robot-data, franka_description; Apache-2.0), "
+        "fingers locked closed",
+    ),
+}
 
 
 def panda_urdf_path() -> Path:
@@ -40,22 +55,27 @@ def panda_urdf_path() -> Path:
 
 
 def names() -> list[str]:
-    """Names of the built-in robots, sorted."""
-    return sorted(BUILTINS)
+    """Names of the robots :func:`load` builds, sorted: the built-in models and the shipped URDFs."""
+    return sorted([*BUILTINS, *SHIPPED_URDF])
+
+
+def _shipped_path(key: str) -> Path:
+    return Path(str(files("armtrack.robots").joinpath("data", *SHIPPED_URDF[key][0].split("/"))))
 
 
 def load(name: str) -> Robot:
-    """Build a built-in robot by name.
+    """Build a robot by name.
 
     Parameters
     ----------
     name : str
-        One of :func:`names` (case-insensitive): ``planar2``, ``puma560``, ``ur5``.
+        One of :func:`names` (case-insensitive): ``panda`` (the shipped URDF, fingers
+        locked, tool ``panda_hand_tcp``), ``planar2``, ``puma560``, ``ur5``.
 
     Returns
     -------
     Robot
-        A new robot with its nominal payload.
+        A new robot with its nominal payload; ``name`` is the lower-case name.
 
     Raises
     ------
@@ -65,11 +85,59 @@ def load(name: str) -> Robot:
     if not isinstance(name, str):
         raise InputTypeError(f"name: must be a robot name (str), got {type(name).__name__} {name!r}")
     key = name.strip().lower()
+    if key in SHIPPED_URDF:
+        return from_urdf(_shipped_path(key), name=key)
     if key not in BUILTINS:
         raise InputError(f"robot name {name!r} unknown; valid: {', '.join(names())}")
     return BUILTINS[key][0]()
 
 
 def builtin_table() -> list[tuple[str, int, str]]:
-    """``(name, dof, source)`` for each built-in robot, sorted by name (for CLI tables)."""
-    return [(n, load(n).dof, BUILTINS[n][1]) for n in names()]
+    """``(name, dof, source)`` for each robot of :func:`names`, sorted by name (for CLI tables)."""
+    return [(n, load(n).dof, BUILTINS[n][1] if n in BUILTINS else SHIPPED_URDF[n][1]) for n in names()]
+
+
+def _is_urdf_reference(text: str) -> bool:
+    return (text.startswith("package://") or text.lower().endswith(".urdf") or "/" in text or os.sep in text
+            or Path(text).is_file())
+
+
+def load_any(name_or_path, *, tool_frame=None, joints=None, locked=None, limits=None, base_dir=None) -> Robot:
+    """A robot by name (:func:`load`) or from a URDF (:func:`from_urdf`), as ``--robot`` takes it.
+
+    Parameters
+    ----------
+    name_or_path : str or os.PathLike
+        A name of :func:`names` (case-insensitive), or a URDF: ``package://armtrack/...``,
+        a path ending in ``.urdf``, containing a path separator, or naming an existing file.
+    tool_frame, joints, locked, limits
+        :func:`from_urdf`'s options; they apply to URDF robots (``panda`` included) only.
+    base_dir : str or os.PathLike, optional
+        Folder a relative URDF path is relative to (default the current directory).
+
+    Raises
+    ------
+    InputError
+        Unknown name (listing the valid ones); URDF options with a built-in DH robot; any
+        error of :func:`from_urdf`.
+    """
+    if isinstance(name_or_path, os.PathLike):
+        name_or_path = os.fspath(name_or_path)
+    if not isinstance(name_or_path, str):
+        raise InputTypeError(f"robot: must be a robot name or a URDF path, got {type(name_or_path).__name__} {name_or_path!r}")
+    key = name_or_path.strip().lower()
+    options = {"tool_frame": tool_frame, "joints": joints, "locked": locked, "limits": limits}
+    if key in BUILTINS:
+        for opt, value in options.items():
+            if value is not None:
+                raise InputError(
+                    f"{opt}: applies to URDF robots only (panda or a .urdf file), got {value!r} with built-in robot {key!r}"
+                )
+        return load(key)
+    if key in SHIPPED_URDF:
+        return from_urdf(_shipped_path(key), name=key, **options)
+    if not _is_urdf_reference(name_or_path):
+        raise InputError(
+            f"robot: unknown robot {name_or_path!r}; valid: {', '.join(names())}, a .urdf file or {PACKAGE_PREFIX}..."
+        )
+    return from_urdf(urdf_path(name_or_path, base_dir), **options)

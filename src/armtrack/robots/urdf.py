@@ -42,16 +42,22 @@ import sys
 import tempfile
 import xml.etree.ElementTree as ET
 from contextlib import contextmanager
+from importlib.resources import files
 from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
 
+from armtrack._files import missing_file
 from armtrack.errors import InputError, InputTypeError
 
 from .model import Robot, robot_from_model
 
-__all__ = ["from_urdf", "default_tool_frame", "GRIPPER_WORDS", "TOOL_NAME_RANKS"]
+__all__ = ["from_urdf", "urdf_path", "default_tool_frame", "GRIPPER_WORDS", "TOOL_NAME_RANKS", "PACKAGE_PREFIX"]
+
+#: A path written ``package://armtrack/<path>`` names a file inside the installed armtrack
+#: package, as ROS' ``package://`` does (``package://armtrack/robots/data/panda/panda.urdf``).
+PACKAGE_PREFIX = "package://armtrack/"
 
 #: A joint (and everything below it) is a gripper joint when its name or its child link's
 #: name contains one of these (case-insensitive).
@@ -120,6 +126,41 @@ def _parse(p: Path, text: str | None = None) -> pin.Model:
     if native_text:  # warnings from a successful parse stay visible
         print(native_text, file=sys.stderr)
     return model
+
+
+# ------------------------------------------------------------------------------ paths
+def urdf_path(text, base_dir=None, *, name: str = "urdf") -> Path:
+    """The file a URDF reference names, as an absolute path (the file need not exist).
+
+    Parameters
+    ----------
+    text : str or os.PathLike
+        ``package://armtrack/<path>`` (a file inside the installed package), or a file
+        path; ``~`` is expanded.
+    base_dir : str or os.PathLike, optional
+        Folder a relative path is relative to (a scenario file's folder); default the
+        current directory.
+    name : str
+        Argument name used in error messages.
+
+    Raises
+    ------
+    InputError
+        For ``package://`` of another package (armtrack does not search ROS packages).
+    """
+    if not isinstance(text, (str, os.PathLike)):
+        raise InputTypeError(f"{name}: must be a file path or {PACKAGE_PREFIX}..., got {type(text).__name__}")
+    if isinstance(text, str) and text.startswith("package://"):
+        if not text.startswith(PACKAGE_PREFIX):
+            raise InputError(
+                f"{name}: only {PACKAGE_PREFIX}... names a packaged file (armtrack does not search ROS packages), "
+                f"got {text!r}; give the file's path instead"
+            )
+        return Path(str(files("armtrack").joinpath(*text[len(PACKAGE_PREFIX):].split("/"))))
+    p = Path(text).expanduser()
+    if not p.is_absolute() and base_dir is not None:
+        p = Path(base_dir) / p
+    return p.resolve()
 
 
 # ------------------------------------------------------------------- continuous, mimic
@@ -463,7 +504,7 @@ def from_urdf(
     Parameters
     ----------
     path : str or os.PathLike
-        URDF file. Meshes are never loaded.
+        URDF file, or ``package://armtrack/...`` (:func:`urdf_path`). Meshes are never loaded.
     tool_frame : str, optional
         Name of the tool frame (any link or fixed-joint frame carried by the last chain
         joint). Default: :func:`default_tool_frame`.
@@ -500,9 +541,9 @@ def from_urdf(
     """
     if not isinstance(path, (str, os.PathLike)):
         raise InputTypeError(f"path: must be a file path, got {type(path).__name__}")
-    p = Path(path)
+    p = urdf_path(path, name="path") if isinstance(path, str) and path.startswith("package://") else Path(path)
     if not p.is_file():
-        raise InputError(f"path: URDF file '{p}' does not exist")
+        raise InputError(f"path: URDF {missing_file(p)}")
     model = _parse(p)
     root = _read_xml(p)
     mimics = _mimics(root, p)

@@ -284,21 +284,13 @@ def _vec(value, where: str, n: int) -> np.ndarray | None:
         raise ScenarioError(str(exc)) from None
 
 
-_PACKAGE_PREFIX = "package://armtrack/"
+_PACKAGE_PREFIX = robots.PACKAGE_PREFIX
 
 
 def _urdf_path(name: str, base_dir: Path | None) -> Path:
-    """A scenario's URDF path: ``package://armtrack/...`` names a file shipped inside the
-    installed package (as ROS' ``package://`` does); relative paths are relative to the
-    scenario file's folder."""
-    if name.startswith(_PACKAGE_PREFIX):
-        from importlib.resources import files
-
-        return Path(str(files("armtrack").joinpath(*name[len(_PACKAGE_PREFIX):].split("/"))))
-    p = Path(name).expanduser()
-    if not p.is_absolute() and base_dir is not None:
-        p = base_dir / p
-    return p.resolve()
+    """A scenario's URDF path (:func:`armtrack.robots.urdf_path`): relative paths are
+    relative to the scenario file's folder."""
+    return robots.urdf_path(name, base_dir)
 
 
 def _load_robot(name, base_dir: Path | None):
