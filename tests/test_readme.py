@@ -4,7 +4,8 @@ reachable as from the repository root. A block preceded by the line
 ``<!-- not tested: REASON -->`` is left out (set-up, the test command itself).
 
 Each block runs on its own (a Python block in a new interpreter, so it must import what it
-uses; the commands of one console block share one folder, in order), and must exit 0.
+uses, without the ``test`` extra's packages, which the README's ``pip install .`` does not
+install; the commands of one console block share one folder, in order), and must exit 0.
 """
 
 from __future__ import annotations
@@ -95,6 +96,30 @@ def _env() -> dict:
     return env
 
 
+#: Modules of the ``test`` extra, by distribution: a README block runs after ``pip install .``
+#: (the README's own install command), so the block must not need any of them.
+_TEST_EXTRA_MODULES = {
+    "pytest": ("pytest",), "hypothesis": ("hypothesis",), "pyyaml": ("yaml",), "dask": ("dask", "distributed"),
+    "pandas": ("pandas",), "playwright": ("playwright",),
+}
+
+
+def _without_test_extras() -> str:
+    """Python lines that make the ``test`` extra's modules unimportable (ImportError)."""
+    import tomllib
+
+    extra = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["optional-dependencies"]["test"]
+    dists = [re.split(r"[<>=!~\[ ;]", d, maxsplit=1)[0].lower() for d in extra]
+    modules = [m for d in dists for m in _TEST_EXTRA_MODULES[d]]  # KeyError: a new test extra to map here
+    return f"import sys\nfor _m in {modules!r}:\n    sys.modules[_m] = None\ndel _m, sys\n"
+
+
+def test_readme_blocks_are_run_without_the_test_extras():
+    code = _without_test_extras() + "import pandas\n"
+    proc = subprocess.run([sys.executable, "-"], input=code, env=_env(), capture_output=True, text=True, timeout=60)
+    assert proc.returncode != 0 and "ModuleNotFoundError: import of pandas halted" in proc.stderr
+
+
 def _folder(tmp_path: Path) -> Path:
     (tmp_path / "examples").symlink_to(ROOT / "examples", target_is_directory=True)
     return tmp_path
@@ -112,7 +137,7 @@ def test_readme_block_runs_as_written(block: Block, tmp_path, monkeypatch, capsy
     if block.lang == "python":
         # a new interpreter: the block must import what it uses, and what it registers
         # (controllers) does not leak into other tests
-        proc = subprocess.run([sys.executable, "-"], input=block.text, cwd=cwd, env=_env(),
+        proc = subprocess.run([sys.executable, "-"], input=_without_test_extras() + block.text, cwd=cwd, env=_env(),
                               capture_output=True, text=True, timeout=TIMEOUT_S)
         _check(proc, f"python block at line {block.line}")
         return
