@@ -73,3 +73,25 @@ def test_defaults_from_the_scenario():
     assert {k for k in DEFAULT_METRICS if "<t>" not in k} <= set(specs)
     with pytest.raises(InputError, match="metrics.e.joints: joint 3 does not exist"):
         resolve_specs([MetricSpec("e", "band", joints=(3,))], sc)
+
+
+def test_jump_span_from_the_scenario_is_the_window_measured():
+    """``[metrics] jump_span_s`` is the window after each event, not more: the error peaks
+    between span and 2·span after the event and must not be seen."""
+    d = tomllib.loads(builtin_scenario_path("planar2_load_change").read_text())
+    d["metrics"]["jump_span_s"] = 0.2
+    sc = resolve(parse_scenario(d))
+    t_ev = sorted(e.time_s for e in sc.events)[0]
+    name = f"jump_error_rad@{t_ev:g}s"
+    specs = [s for s in default_metric_specs(sc) if s.name == name]
+    assert len(specs) == 1
+    t = np.arange(0, sc.options.duration_s + 1e-9, 1e-3)
+    bump = 5e-3 * np.exp(-0.5 * ((t - t_ev - 0.3) / 0.01) ** 2)  # 0.3 s after: between span and 2·span
+    ramp = 1e-3 * np.clip(t - t_ev, 0.0, 0.5)
+    e = np.column_stack([ramp + bump, 0.5 * ramp])
+    z = np.zeros_like(e)
+    r = SimResult(t=t, q=e, dq=z, q_ref=z, dq_ref=z, ddq_ref=z, tau=z, tau_command=z,
+                  saturated=np.zeros_like(e, bool), f_true=z, f_hat=np.full_like(e, np.nan))
+    m = measure(r, specs)
+    assert m[f"{name}.j1"] == pytest.approx(2e-4 + 5e-3 * np.exp(-50), rel=1e-6)
+    assert m[f"{name}.j2"] == pytest.approx(1e-4, rel=1e-6)

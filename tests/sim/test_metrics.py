@@ -81,3 +81,22 @@ def test_convergence_time_after_the_end_is_nan():
     r = synthetic(np.zeros((100, 2)))
     assert np.isnan(M.convergence_time(r, 1e-3, after_s=5.0)).all()
     np.testing.assert_array_equal(M.convergence_time(r, 1e-3), [0.0, 0.0])
+
+
+def _late_peak(t_event=1.0, span_s=0.2, peak=5e-3):
+    """A run whose error after the event ramps slowly over the span, then peaks halfway
+    between ``span_s`` and ``2·span_s`` after it (a window of the wrong length sees the peak)."""
+    t = np.arange(3001) * 1e-3
+    after = np.clip(t - t_event, 0.0, None)
+    e = 1e-3 * np.minimum(after, 0.5) + peak * np.exp(-0.5 * ((t - t_event - 1.5 * span_s) / 0.01) ** 2)
+    return t, e
+
+
+def test_jump_error_window_is_exactly_span_s_after_the_event():
+    t, e = _late_peak()
+    r = synthetic(e[:, None], t)
+    inside = (t >= 1.0 - 1e-12) & (t <= 1.2 + 1e-9)
+    assert M.jump_error(r, 1.0, span_s=0.2)[0] == pytest.approx(e[inside].max(), rel=1e-12)
+    # e at the end of the span: the ramp (2e-4) plus the peak's tail, far below the peak
+    assert M.jump_error(r, 1.0, span_s=0.2)[0] == pytest.approx(2e-4 + 5e-3 * np.exp(-50), rel=1e-9)
+    assert M.jump_error(r, 1.0, span_s=0.4)[0] == pytest.approx(5e-3 + 1e-3 * 0.3, rel=1e-9)  # the peak, once inside
