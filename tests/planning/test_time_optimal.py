@@ -246,3 +246,28 @@ def test_extra_knots_keep_every_limit_and_waypoint_and_never_lengthen():
     np.testing.assert_allclose(two(two.times), Q, rtol=0, atol=1e-9)
     assert len(np.unique(two.curve.t)) == 2 * 5 + 1  # one knot inside every segment
     assert two.duration < one.duration
+
+
+@pytest.mark.parametrize("knots_per_segment", [1, 2])
+def test_stopped_early_with_the_jerk_limit_active_every_limit_is_still_met(knots_per_segment):
+    """SLSQP stopped after 1-3 iterations leaves a point that breaks the limits (the jerk
+    limit among them); the plan returned from it must still meet every limit, or be refused."""
+    rng = np.random.default_rng(16)
+    stretched = jerk_bound = 0
+    for max_iterations in (1, 2, 3):
+        for _ in range(4):
+            Q = rng.uniform(-2.0, 2.0, size=(6, 3))
+            vmax, amax, jmax = rng.uniform(1.0, 3.0, 3), rng.uniform(3.0, 10.0, 3), rng.uniform(1.0, 3.0, 3)
+            lo, hi = Q.min(axis=0) - 0.5, Q.max(axis=0) + 0.5
+            try:
+                tr, info = plan_time_optimal(Q, vmax, amax, jmax, position_lower=lo, position_upper=hi,
+                                             max_iterations=max_iterations, knots_per_segment=knots_per_segment,
+                                             return_info=True)
+            except InputError:
+                continue  # refusing is allowed; returning a plan that breaks a limit is not
+            assert not info.success  # stopped by the iteration cap
+            limits_met(tr, vmax, amax, jmax, lo, hi)
+            np.testing.assert_allclose(tr(tr.times), Q, rtol=0, atol=1e-9)
+            stretched += info.stretch > 1.0  # the point SLSQP stopped at broke a limit
+            jerk_bound += bool(np.max(tr.measures().max_jerk / jmax) > 1.0 - 1e-6)  # and jerk is what binds
+    assert stretched >= 3 and jerk_bound >= 3
