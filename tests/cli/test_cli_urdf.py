@@ -91,3 +91,9 @@ def test_robot_by_name_and_by_package_path(capsys):
     assert code == 0 and out.startswith("panda.urdf: 7 joints, base frame panda_link0"), err
     code, out, _ = run(capsys, "robots")
     assert code == 0 and any(line.startswith("panda ") and " 7 " in line for line in out.splitlines())
+
+
+def test_urdf_options_apply_to_the_panda_by_name(capsys):
+    code, out, err = run(capsys, "robots", "--robot", "panda", "--tool-frame", "panda_hand",
+                         "--joints", ",".join(f"panda_joint{k}" for k in range(1, 7)))
+    assert code == 0 and out.startswith("panda: 6 joints, base frame panda_link0, tool frame panda_hand\n"), err

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import argparse
 import difflib
-import os
 import sys
 import time
 from pathlib import Path
@@ -69,16 +68,17 @@ def add_urdf_options(s) -> None:
 
 
 def load_robot(name_or_path: str, tool_frame: str | None = None, joints: str | None = None):
-    """A built-in robot by name, or a URDF arm (``--tool-frame``, ``--joints`` apply to URDFs)."""
+    """A robot by name (``panda`` included) or a URDF arm (a path, ``package://armtrack/...``);
+    ``--tool-frame`` and ``--joints`` apply to URDF robots (:func:`armtrack.robots.load_any`)."""
     from armtrack import robots
 
-    if name_or_path.endswith(".urdf") or os.sep in name_or_path:
-        names = None if joints is None else [j.strip() for j in joints.split(",") if j.strip()]
-        return robots.from_urdf(name_or_path, tool_frame=tool_frame, joints=names)
-    for opt, v in (("--tool-frame", tool_frame), ("--joints", joints)):
-        if v is not None:
-            raise InputError(f"{opt}: must be used with a URDF --robot, got {v!r} with built-in robot {name_or_path!r}")
-    return robots.load(name_or_path)
+    key = name_or_path.strip().lower()
+    if key in robots.names() and key not in robots.SHIPPED_URDF:
+        for opt, v in (("--tool-frame", tool_frame), ("--joints", joints)):
+            if v is not None:
+                raise InputError(f"{opt}: must be used with a URDF --robot, got {v!r} with built-in robot {name_or_path!r}")
+    names = None if joints is None else [j.strip() for j in joints.split(",") if j.strip()]
+    return robots.load_any(name_or_path, tool_frame=tool_frame, joints=names, name="--robot")
 
 
 def robot_of(args):

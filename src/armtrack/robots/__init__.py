@@ -102,7 +102,8 @@ def _is_urdf_reference(text: str) -> bool:
             or Path(text).is_file())
 
 
-def load_any(name_or_path, *, tool_frame=None, joints=None, locked=None, limits=None, base_dir=None) -> Robot:
+def load_any(name_or_path, *, tool_frame=None, joints=None, locked=None, limits=None, base_dir=None,
+             name: str = "robot") -> Robot:
     """A robot by name (:func:`load`) or from a URDF (:func:`from_urdf`), as ``--robot`` takes it.
 
     Parameters
@@ -114,6 +115,8 @@ def load_any(name_or_path, *, tool_frame=None, joints=None, locked=None, limits=
         :func:`from_urdf`'s options; they apply to URDF robots (``panda`` included) only.
     base_dir : str or os.PathLike, optional
         Folder a relative URDF path is relative to (default the current directory).
+    name : str
+        Argument name used in the message for an unknown robot (``--robot`` on the CLI).
 
     Raises
     ------
@@ -124,7 +127,7 @@ def load_any(name_or_path, *, tool_frame=None, joints=None, locked=None, limits=
     if isinstance(name_or_path, os.PathLike):
         name_or_path = os.fspath(name_or_path)
     if not isinstance(name_or_path, str):
-        raise InputTypeError(f"robot: must be a robot name or a URDF path, got {type(name_or_path).__name__} {name_or_path!r}")
+        raise InputTypeError(f"{name}: must be a robot name or a URDF path, got {type(name_or_path).__name__} {name_or_path!r}")
     key = name_or_path.strip().lower()
     options = {"tool_frame": tool_frame, "joints": joints, "locked": locked, "limits": limits}
     if key in BUILTINS:
@@ -138,6 +141,6 @@ def load_any(name_or_path, *, tool_frame=None, joints=None, locked=None, limits=
         return from_urdf(_shipped_path(key), name=key, **options)
     if not _is_urdf_reference(name_or_path):
         raise InputError(
-            f"robot: unknown robot {name_or_path!r}; valid: {', '.join(names())}, a .urdf file or {PACKAGE_PREFIX}..."
+            f"{name}: unknown robot {name_or_path!r}; valid: {', '.join(names())}, a .urdf file or {PACKAGE_PREFIX}..."
         )
     return from_urdf(urdf_path(name_or_path, base_dir), **options)
