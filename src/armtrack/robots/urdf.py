@@ -164,11 +164,12 @@ def urdf_path(text, base_dir=None, *, name: str = "urdf") -> Path:
 
 
 # ------------------------------------------------------------------- continuous, mimic
-def _read_xml(p: Path) -> ET.Element:
+def _read_xml(p: Path) -> ET.Element | None:
+    """The URDF's XML tree, or None if the file is not XML."""
     try:
         return ET.parse(p).getroot()
-    except (ET.ParseError, OSError) as exc:
-        raise InputError(f"path: cannot parse URDF '{p}': {exc}") from None
+    except (ET.ParseError, OSError, UnicodeDecodeError):
+        return None
 
 
 def _number(elem: ET.Element, key: str, default: float, p: Path, what: str) -> float:
@@ -544,12 +545,14 @@ def from_urdf(
     p = urdf_path(path, name="path") if isinstance(path, str) and path.startswith("package://") else Path(path)
     if not p.is_file():
         raise InputError(f"path: URDF {missing_file(p)}")
-    model = _parse(p)
     root = _read_xml(p)
+    if root is None:  # not XML: Pinocchio's parser says why, in its words
+        _parse(p)
+        raise InputError(f"path: cannot parse URDF '{p}': not an XML file")
     mimics = _mimics(root, p)
     text, continuous = _continuous_as_revolute(root)
+    model = _parse(p, text) if continuous else _parse(p)
     if continuous:
-        model = _parse(p, text)
         for jname in continuous:
             if model.existJointName(jname):
                 k = model.joints[model.getJointId(jname)].idx_q
