@@ -210,3 +210,9 @@ def test_floating_joint_in_the_chain_is_refused_in_plain_words(tmp_path):
     with pytest.raises(InputError) as ei:
         robots.from_urdf(p)
     assert "(joint 'root', a floating joint (6 DoF))" in str(ei.value) and "JointModel" not in str(ei.value)
+
+
+def test_mimic_with_a_bad_multiplier_is_refused_naming_it(tmp_path):
+    p = _mimic_arm(tmp_path, multiplier="two")
+    with pytest.raises(InputError, match=r"^path: the <mimic> of joint 'j3': multiplier='two' must be a finite number"):
+        robots.from_urdf(p, joints=["j1"])

@@ -188,7 +188,7 @@ def _number(elem: ET.Element, key: str, default: float, p: Path, what: str) -> f
 def _mimics(root: ET.Element, p: Path) -> dict[str, tuple[str, float, float]]:
     """``follower -> (leader, multiplier, offset)`` from the ``<mimic>`` elements."""
     out = {}
-    for j in root.iter("joint"):
+    for j in root.findall("joint"):  # the robot's joints (not a <transmission>'s)
         m = j.find("mimic")
         if m is None or j.get("name") is None:
             continue
