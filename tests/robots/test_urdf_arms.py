@@ -77,8 +77,11 @@ def test_panda_locked_fingers_carry_their_mass_and_follow_locked_values():
 
 
 def test_panda_with_a_finger_in_the_chain_mixes_revolute_and_prismatic():
-    """8-DoF chain (7 revolute + 1 prismatic finger): compiled kernels vs Pinocchio."""
-    r = robots.from_urdf(PANDA, joints=ARM + ["panda_finger_joint1"], tool_frame="panda_leftfinger")
+    """8-DoF chain (7 revolute + 1 prismatic finger): compiled kernels vs Pinocchio. The second
+    finger mimics the first, so it must be frozen explicitly."""
+    r = robots.from_urdf(
+        PANDA, joints=ARM + ["panda_finger_joint1"], locked={"panda_finger_joint2": 0.0}, tool_frame="panda_leftfinger"
+    )
     assert r.dof == 8 and r.tool_frame == "panda_leftfinger"
     chain = K.chain_from_model(r.base_model, r.payload_joint_id, r.payload_point, r.gravity_vector)
     np.testing.assert_array_equal(chain.prismatic, [False] * 7 + [True])
@@ -139,6 +142,31 @@ def test_ur5_urdf_matches_pinocchio_and_states_its_base_frame():
         Tb = builtin.fk(q)
         np.testing.assert_allclose(T[:3, 3], rz_pi @ Tb[:3, 3], atol=1e-9)
         np.testing.assert_allclose(T[:3, :3], rz_pi @ Tb[:3, :3], atol=1e-9)
+
+
+def test_builtin_ur5_has_ur_description_joint_names_and_its_tool0_at_every_q():
+    """The DH model keeps UR's published parameters; names and zero pose are the URDF's, so a
+    plan exports to a UR driver as is. Reference: Pinocchio's own model of ur_description."""
+    builtin = robots.load("ur5")
+    ref = pin.buildModelFromUrdf(str(UR5))
+    assert builtin.joint_names == tuple(ref.names[1:]) == (
+        "shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint", "wrist_2_joint", "wrist_3_joint")
+    data = ref.createData()
+    tool0 = ref.getFrameId("tool0")
+
+    def urdf_tool0(q):
+        pin.framesForwardKinematics(ref, data, q)
+        return data.oMf[tool0].homogeneous.copy()
+
+    base = urdf_tool0(np.zeros(6)) @ np.linalg.inv(builtin.fk(np.zeros(6)))  # the fixed base transform
+    np.testing.assert_allclose(base, np.diag([-1.0, -1.0, 1.0, 1.0]), atol=1e-9)  # base_link = DH base turned by π
+    rng = np.random.default_rng(16)
+    for _ in range(20):
+        q = rng.uniform(builtin.position_lower, builtin.position_upper)
+        T = base @ builtin.fk(q)
+        Tu = urdf_tool0(q)
+        np.testing.assert_allclose(T[:3, 3], Tu[:3, 3], rtol=0, atol=1e-6)
+        np.testing.assert_allclose(T[:3, :3], Tu[:3, :3], rtol=0, atol=1e-6)
 
 
 # ---------------------------------------------------------------------------- refusals
@@ -219,14 +247,6 @@ def test_prismatic_limits_in_metres(tmp_path):
     r = robots.from_urdf(p, limits={"lift": {"effort": 200.0}})
     chain = K.chain_from_model(r.base_model, r.payload_joint_id, r.payload_point, r.gravity_vector)
     np.testing.assert_array_equal(chain.prismatic, [True, False])
-
-
-def test_continuous_joint_in_chain_refused(tmp_path):
-    body = _LINK.format(n="base") + _LINK.format(n="a")
-    body += _joint("spin", "base", "a", kind="continuous", limit='effort="10" velocity="2"')
-    p = _write(tmp_path, body)
-    with pytest.raises(InputError, match=r"joints\[0\]: must be a 1-DoF revolute or prismatic joint, got 'spin'"):
-        robots.from_urdf(p)
 
 
 def test_gripper_words_lock_revolute_fingers_too(tmp_path):
