@@ -5,8 +5,8 @@ Layers (data walks one way): ``robots`` (Pinocchio models, kinematics, IK) ←
 ← ``sim`` (plant, simulator, metrics) ← ``experiments`` ← ``report`` / ``cli``.
 """
 
-from armtrack.errors import ArmtrackError, IKError, InputError, LimitError, SimulationError
+from armtrack.errors import ArmtrackError, IKError, InputError, LimitError, PositionLimitError, SimulationError
 
 __version__ = "0.1.0"
 
-__all__ = ["ArmtrackError", "IKError", "InputError", "LimitError", "SimulationError", "__version__"]
+__all__ = ["ArmtrackError", "IKError", "InputError", "LimitError", "PositionLimitError", "SimulationError", "__version__"]

@@ -28,6 +28,32 @@ class LimitError(InputError):
     """A trajectory or waypoint exceeds a robot's joint limits (names joint and time)."""
 
 
+class PositionLimitError(LimitError):
+    """A planned curve leaves a joint's position limits.
+
+    Attributes
+    ----------
+    fact : str
+        The message without its hint (what happened: joint, time, value, limit).
+    joint : int
+        The joint (0-based) that goes furthest beyond its limit.
+    time_s, value_rad, limit_rad : float
+        When it reaches its extremum [s], the extremum [rad] and the limit it passes [rad].
+    """
+
+    def __init__(self, fact: str, hint: str = "", *, joint: int, time_s: float, value_rad: float, limit_rad: float):
+        super().__init__(f"{fact}; {hint}" if hint else fact)
+        self.fact, self.hint = fact, hint
+        self.joint, self.time_s, self.value_rad, self.limit_rad = joint, time_s, value_rad, limit_rad
+
+    def __reduce__(self):  # picklable (process pools send errors back)
+        return _position_limit_error, (self.fact, self.hint, self.joint, self.time_s, self.value_rad, self.limit_rad)
+
+
+def _position_limit_error(fact, hint, joint, time_s, value_rad, limit_rad):
+    return PositionLimitError(fact, hint, joint=joint, time_s=time_s, value_rad=value_rad, limit_rad=limit_rad)
+
+
 class SimulationError(ArmtrackError, RuntimeError):
     """A simulation stopped early; ``partial`` holds what was logged until then."""
 

@@ -111,6 +111,9 @@ def plan(
     max_velocity=None,
     min_segment_s: float = 0.1,
     max_acceleration=None,
+    position_lower=None,
+    position_upper=None,
+    joint_names=None,
 ) -> Trajectory:
     """Plan a smooth joint trajectory through waypoints.
 
@@ -143,10 +146,21 @@ def plan(
     max_acceleration : float or array_like, shape (n,), optional
         ``trapezoidal`` only, when ``times`` is None [rad/s²]: with ``max_velocity``, the
         per-joint caps of the fastest profile.
+    position_lower, position_upper : float or array_like, shape (n,), optional
+        Joint position limits [rad] (a robot's ``position_lower``/``position_upper``):
+        when given, the whole curve is checked against them exactly
+        (:meth:`Trajectory.check_position_limits`; ``joint_names`` are named in its
+        message). A smooth curve can overshoot between waypoints that are all inside.
 
     Returns
     -------
     Trajectory
+
+    Raises
+    ------
+    PositionLimitError
+        When the curve leaves the given position limits (a :class:`LimitError` naming the
+        joint, time, value and limit; ``plan_time_optimal`` keeps positions inside).
     """
     if not isinstance(method, str) or method not in METHODS + PROFILES:
         raise InputError(f"method: unknown planner {method!r}; valid: {', '.join(METHODS + PROFILES)}")
@@ -156,8 +170,11 @@ def plan(
 
         ends = (("v0", v0), ("vf", vf), ("a0", a0), ("af", af), ("via_velocities", via_velocities),
                 ("via_accelerations", via_accelerations))
-        return plan_trapezoidal(times, Q, max_velocity=max_velocity, max_acceleration=max_acceleration,
+        traj = plan_trapezoidal(times, Q, max_velocity=max_velocity, max_acceleration=max_acceleration,
                                 min_segment_s=min_segment_s, ends=ends)
+        if position_lower is not None or position_upper is not None:
+            traj.check_position_limits(position_lower, position_upper, joint_names=joint_names)
+        return traj
     if max_acceleration is not None:
         raise InputError(f"max_acceleration: used only by method 'trapezoidal', not {method!r}")
     m1, n = Q.shape
@@ -168,7 +185,9 @@ def plan(
             raise InputError("via_velocities/via_accelerations: need explicit times (they do not scale with them)")
         from armtrack.planning.timing import plan_within_velocity
 
-        return plan_within_velocity(Q, max_velocity, method, v0=v0, vf=vf, a0=a0, af=af, min_segment_s=min_segment_s)
+        return plan_within_velocity(Q, max_velocity, method, v0=v0, vf=vf, a0=a0, af=af, min_segment_s=min_segment_s,
+                                    position_lower=position_lower, position_upper=position_upper,
+                                    joint_names=joint_names)
     t = increasing_times(times, "times", m1)
     a0_given, af_given = a0 is not None, af is not None
     v0, vf = _as_vector(v0, "v0", n), _as_vector(vf, "vf", n)
@@ -197,6 +216,8 @@ def plan(
             f"times: the shortest segment ({h!r} s) is too short for these waypoints; "
             "the trajectory or its derivatives overflow"
         )
+    if position_lower is not None or position_upper is not None:
+        traj.check_position_limits(position_lower, position_upper, joint_names=joint_names)
     return traj
 
 

@@ -36,7 +36,8 @@ _LONGEST_S = 1e9
 
 
 def plan_within_velocity(waypoints, max_velocity, method: str = "bspline5", *, v0=None, vf=None,
-                         a0=None, af=None, min_segment_s: float = 0.1, t0: float = 0.0):
+                         a0=None, af=None, min_segment_s: float = 0.1, t0: float = 0.0,
+                         position_lower=None, position_upper=None, joint_names=None):
     """Plan through ``waypoints`` with times chosen so that every joint's peak speed ≤ its cap.
 
     Parameters
@@ -54,6 +55,11 @@ def plan_within_velocity(waypoints, max_velocity, method: str = "bspline5", *, v
         Shortest segment of the first allocation [s], > 0.
     t0 : float
         Start time [s].
+    position_lower, position_upper : float or array_like, shape (n,), optional
+        Joint position limits [rad]: when given, the returned curve is checked against them
+        exactly (:meth:`Trajectory.check_position_limits`, naming ``joint_names``).
+        Stretching the times keeps the shape (zero end conditions), so it cannot bring an
+        overshoot back inside.
 
     Returns
     -------
@@ -62,6 +68,8 @@ def plan_within_velocity(waypoints, max_velocity, method: str = "bspline5", *, v
 
     Raises
     ------
+    PositionLimitError
+        When the curve leaves the given position limits.
     InputError
         For a bad cap, an end velocity above the cap, or (non-zero end conditions only)
         when :data:`MAX_RESCALES` rescalings do not bring the peak within the cap.
@@ -98,6 +106,8 @@ def plan_within_velocity(waypoints, max_velocity, method: str = "bspline5", *, v
         peak = traj.measures().max_velocity
         ratio = float(np.max(peak[finite] / cap[finite])) if finite.any() else 0.0
         if ratio <= 1.0:
+            if position_lower is not None or position_upper is not None:
+                traj.check_position_limits(position_lower, position_upper, joint_names=joint_names)
             return traj
         # Exact case: the first stretch by the ratio is the answer. Otherwise the fixed end
         # conditions make the ratio shrink slower than the stretch, so an overshoot that

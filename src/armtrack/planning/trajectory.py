@@ -18,13 +18,26 @@ import numpy as np
 from scipy.interpolate import BPoly, BSpline, PPoly
 
 from armtrack._validate import as_float_array
-from armtrack.errors import InputError, InputTypeError, LimitError
+from armtrack.errors import InputError, InputTypeError, LimitError, PositionLimitError
 
-__all__ = ["Trajectory", "TrajectorySample", "TrajectoryMeasures", "duration_sec_nanosec", "TRAJECTORY_FORMAT"]
+__all__ = [
+    "Trajectory", "TrajectorySample", "TrajectoryMeasures", "PositionExtrema", "duration_sec_nanosec",
+    "TRAJECTORY_FORMAT", "POSITION_ATOL", "POSITION_HINT",
+]
 
 # Points per knot interval of Gauss-Legendre quadrature: exact for polynomials of
 # degree <= 9, so exact for jerk**2 of every planner here (jerk degree <= 2).
 _GAUSS_NODES, _GAUSS_WEIGHTS = np.polynomial.legendre.leggauss(5)
+
+#: Absolute tolerance of the position limits [rad]: a curve that touches a limit passes
+#: although its extremum, computed in floating point, may lie a few ulps beyond it.
+POSITION_ATOL = 1e-9
+#: What helps when a plan leaves the position limits, in the library's words (callers
+#: such as the command line pass their own ``hint``).
+POSITION_HINT = (
+    "plan_time_optimal(..., position_lower=, position_upper=) chooses times that keep positions inside; "
+    "or add waypoints where the curve overshoots"
+)
 
 #: Most samples :meth:`Trajectory.sample` (and so ``to_csv``) will produce; beyond this a
 #: mistyped ``dt`` would exhaust memory instead of giving an error.
@@ -60,6 +73,19 @@ class TrajectoryMeasures:
 
     def as_dict(self) -> dict[str, list[float]]:
         return {k: [float(x) for x in getattr(self, k)] for k in self.__dataclass_fields__}
+
+
+class PositionExtrema(NamedTuple):
+    """Exact per-joint extrema of position, each an array of shape ``(n,)``.
+
+    ``q_min[j]`` [rad] is the lowest position of joint ``j`` over ``[t0, tf]``, reached
+    at ``t_min[j]`` [s]; likewise ``q_max``, ``t_max``.
+    """
+
+    q_min: np.ndarray
+    t_min: np.ndarray
+    q_max: np.ndarray
+    t_max: np.ndarray
 
 
 def _readonly(a: np.ndarray) -> np.ndarray:
@@ -210,6 +236,93 @@ class Trajectory:
                 best = max(best, float(np.max(np.abs(pp(r)))))
         return best
 
+    def position_extrema(self) -> PositionExtrema:
+        """Exact lowest and highest position of every joint, and when they are reached.
+
+        Each polynomial piece is examined at its two ends and at the real roots of its
+        derivative inside it (``PPoly.roots``), so nothing between samples is missed.
+        """
+        n = self.n_dof
+        out = [np.empty(n) for _ in range(4)]
+        for j in range(n):
+            pp = self.joint_ppoly(j)
+            cand = [pp.x]
+            if pp.c.shape[0] > 1:
+                r = pp.derivative().roots(extrapolate=False)
+                cand.append(r[np.isfinite(r)])
+            # one ulp inside the right end of every piece: the left piece's value there
+            cand.append(np.nextafter(pp.x[1:], -np.inf))
+            t = np.clip(np.concatenate(cand), self.t0, self.tf)
+            v = pp(t)
+            lo, hi = int(np.argmin(v)), int(np.argmax(v))
+            out[0][j], out[1][j], out[2][j], out[3][j] = v[lo], t[lo], v[hi], t[hi]
+        return PositionExtrema(*out)
+
+    def check_position_limits(self, position_lower=None, position_upper=None, *, joint_names=None,
+                              hint: str = POSITION_HINT) -> None:
+        """Raise :class:`LimitError` if a joint leaves its position limits anywhere on the curve.
+
+        Checked exactly (:meth:`position_extrema`), with :data:`POSITION_ATOL` of
+        tolerance, so a curve that touches a limit passes.
+
+        Parameters
+        ----------
+        position_lower, position_upper : float or array_like, shape (n,), optional
+            Limits [rad] (``-inf``/``inf`` or None for none).
+        joint_names : sequence of str, length n, optional
+            Named in the message beside the joint number.
+        hint : str
+            What helps, appended to the message (the default speaks of the Python API).
+
+        Raises
+        ------
+        PositionLimitError
+            A :class:`LimitError` for the joint that goes furthest beyond a limit: its
+            number (1-based) and name, the time and value of its extremum, and the limit
+            (also as attributes; ``fact`` is the message without the hint).
+        """
+        n = self.n_dof
+        lo = self._position_vector(position_lower, "position_lower", -np.inf)
+        hi = self._position_vector(position_upper, "position_upper", np.inf)
+        bad = np.flatnonzero(lo > hi)
+        if bad.size:
+            j = int(bad[0])
+            raise InputError(f"position_lower[{j}] (joint {j + 1}): must be <= position_upper[{j}] = "
+                             f"{float(hi[j])!r}, got {float(lo[j])!r}")
+        if joint_names is not None and len(joint_names) != n:
+            raise InputError(f"joint_names: must hold {n} names (one per joint), got {len(joint_names)}")
+        ext = self.position_extrema()
+        below, above = lo - ext.q_min, ext.q_max - hi
+        excess = np.maximum(below, above)
+        if not np.any(excess > POSITION_ATOL):
+            return
+        j = int(np.argmax(excess))
+        low = below[j] >= above[j]
+        value, when, limit = (ext.q_min[j], ext.t_min[j], lo[j]) if low else (ext.q_max[j], ext.t_max[j], hi[j])
+        name = f" ({joint_names[j]})" if joint_names is not None else ""
+        others = int(np.count_nonzero(excess > POSITION_ATOL)) - 1
+        fact = (
+            f"joint {j + 1}{name} leaves its position limits [{lo[j]:.6g}, {hi[j]:.6g}] rad: "
+            f"it reaches {value:.6g} rad at t = {when:.6g} s, {abs(value - limit):.4g} rad "
+            f"{'below the lower' if low else 'above the upper'} limit {limit:.6g} rad"
+            + (f" ({others} other joint{'s' if others > 1 else ''} outside too)" if others else "")
+        )
+        raise PositionLimitError(fact, hint, joint=j, time_s=float(when), value_rad=float(value), limit_rad=float(limit))
+
+    def _position_vector(self, value, name: str, default: float) -> np.ndarray:
+        if value is None:
+            return np.full(self.n_dof, default)
+        v = as_float_array(value, name)
+        if v.ndim == 0:
+            v = np.full(self.n_dof, float(v))
+        if v.shape != (self.n_dof,):
+            raise InputError(f"{name}: must have shape ({self.n_dof},), got shape {v.shape}")
+        bad = np.flatnonzero(np.isnan(v))
+        if bad.size:
+            j = int(bad[0])
+            raise InputError(f"{name}[{j}] (joint {j + 1}): must be a number (inf for none), got nan")
+        return v
+
     def measures(self) -> TrajectoryMeasures:
         """Exact per-joint max |velocity|, |acceleration|, |jerk| and ∫ jerk² dt."""
         n = self.n_dof
@@ -225,7 +338,8 @@ class Trajectory:
         integral = np.einsum("k,ikj,i->j", _GAUSS_WEIGHTS, jerk**2, half)
         return TrajectoryMeasures(vmax, amax, jmax, integral)
 
-    def check_limits(self, velocity_limit, acceleration_limit=None) -> None:
+    def check_limits(self, velocity_limit, acceleration_limit=None, *, position_lower=None,
+                     position_upper=None, joint_names=None) -> None:
         """Raise :class:`LimitError` at the first time a joint exceeds a limit.
 
         Parameters
@@ -234,6 +348,11 @@ class Trajectory:
             Max |dq| per joint [rad/s] (``inf`` for none).
         acceleration_limit : array_like, shape (n,), optional
             Max |ddq| per joint [rad/s²].
+        position_lower, position_upper : array_like, shape (n,), optional
+            Position limits [rad], checked after the others by
+            :meth:`check_position_limits` (exactly, with its default hint).
+        joint_names : sequence of str, optional
+            For the position message.
 
         Raises
         ------
@@ -276,6 +395,8 @@ class Trajectory:
                 f"joint {j + 1} exceeds its {label} limit {lim:g} {unit} first at "
                 f"t = {tv:.6g} s (peak |{label}| {peak:.6g} {unit})"
             )
+        if position_lower is not None or position_upper is not None:
+            self.check_position_limits(position_lower, position_upper, joint_names=joint_names)
 
     def _limit_vector(self, value, name: str) -> np.ndarray:
         """One limit per joint, ``>= 0``; ``inf`` means no limit, NaN is an error."""
@@ -327,7 +448,8 @@ class Trajectory:
             "curve": curve,
         }
 
-    def save(self, path) -> Path:
+    def save(self, path, *, position_lower=None, position_upper=None, joint_names=None,
+             hint: str = POSITION_HINT) -> Path:
         """Write the exact curve as JSON (format in ``docs/time_optimal.md`` §File formats).
 
         Knots/breakpoints [s], coefficients (B-spline control points [rad], or
@@ -335,7 +457,13 @@ class Trajectory:
         and positions [rad], and the end velocities [rad/s] and accelerations [rad/s²]
         (informative: the curve already holds them). Floats are written with ``repr``, so
         :meth:`load` gives back the same numbers bit for bit.
+
+        With ``position_lower``/``position_upper`` [rad] given, a curve that leaves them is
+        refused (:meth:`check_position_limits`, which ``joint_names`` and ``hint`` go to)
+        before anything is written.
         """
+        if position_lower is not None or position_upper is not None:
+            self.check_position_limits(position_lower, position_upper, joint_names=joint_names, hint=hint)
         path = Path(path)
         path.write_text(json.dumps(self.to_dict(), indent=1) + "\n")
         return path
@@ -405,7 +533,8 @@ class Trajectory:
             raise InputError(f"{source}: curve: {exc}") from None
         return cls(method=str(method), times=times, waypoints=Q, curve=obj)
 
-    def to_joint_trajectory(self, joint_names, dt: float) -> dict:
+    def to_joint_trajectory(self, joint_names, dt: float, *, position_lower=None, position_upper=None,
+                            hint: str = POSITION_HINT) -> dict:
         """The fields of a ROS 2 ``trajectory_msgs/msg/JointTrajectory``, sampled every ``dt``.
 
         Parameters
@@ -414,6 +543,9 @@ class Trajectory:
             One distinct, non-empty name per joint.
         dt : float
             Sampling step [s] (the last point is at ``tf`` exactly).
+        position_lower, position_upper : array_like, shape (n,), optional
+            Position limits [rad]: a curve that leaves them anywhere (not only at the
+            samples) is refused, :meth:`check_position_limits` (with ``hint``).
 
         Returns
         -------
@@ -432,6 +564,8 @@ class Trajectory:
         if len(set(names)) != len(names):
             dup = next(s for s in names if names.count(s) > 1)
             raise InputError(f"joint_names: must be distinct, got {dup!r} more than once")
+        if position_lower is not None or position_upper is not None:
+            self.check_position_limits(position_lower, position_upper, joint_names=names, hint=hint)
         s = self.sample(dt)
         points = []
         for i, t in enumerate(s.t):

@@ -52,7 +52,7 @@ from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag, Validatio
 from armtrack import control, robots
 from armtrack._files import read_toml
 from armtrack._validate import joint_vector
-from armtrack.errors import ArmtrackError, InputError
+from armtrack.errors import ArmtrackError, InputError, PositionLimitError, SimulationError
 from armtrack.planning import METHODS, Trajectory, plan
 from armtrack.scenario.plants import default_plant
 from armtrack.sim import metrics as _metrics
@@ -193,6 +193,7 @@ class ScenarioModel(_Strict):
     log_every: int = Field(default=_default(SimOptions, "log_every"), ge=1)
     position_margin_rad: float = Field(default=_default(SimOptions, "position_margin_rad"), ge=0)
     engine: Literal[ENGINES] = _arg_default(simulate, "engine")
+    allow_limit_violation: bool = False  # run a reference that leaves the position limits
     reference: ReferenceModel
     initial: InitialModel = InitialModel()
     gains: GainsModel = GainsModel()
@@ -358,6 +359,9 @@ class Scenario:
     dq0: np.ndarray
     options: SimOptions
     base_dir: Path | None = field(default=None, repr=False)
+    #: The reference leaves the robot's position limits somewhere (only possible with
+    #: ``allow_limit_violation = true``; without it such a scenario is refused).
+    reference_outside_limits: bool = False
 
     @property
     def name(self) -> str:
@@ -365,12 +369,23 @@ class Scenario:
 
     def run(self, *, progress=None, engine: str | None = None, raise_on_failure: bool = True):
         """Simulate the scenario (see :func:`armtrack.sim.simulate`; with
-        ``raise_on_failure=False`` a diverged run returns its partial result)."""
-        return simulate(
-            self.robot, self.reference, self.controller, plant=self.plant, events=self.events,
-            q0=self.q0, dq0=self.dq0, options=self.options, engine=engine or self.model.engine, progress=progress,
-            raise_on_failure=raise_on_failure,
-        )
+        ``raise_on_failure=False`` a diverged run returns its partial result).
+
+        The result's ``info["reference_outside_limits"]`` says whether the reference
+        itself left the robot's position limits (:attr:`reference_outside_limits`).
+        """
+        try:
+            result = simulate(
+                self.robot, self.reference, self.controller, plant=self.plant, events=self.events,
+                q0=self.q0, dq0=self.dq0, options=self.options, engine=engine or self.model.engine,
+                progress=progress, raise_on_failure=raise_on_failure,
+            )
+        except SimulationError as exc:
+            if exc.partial is not None:
+                exc.partial.info["reference_outside_limits"] = self.reference_outside_limits
+            raise
+        result.info["reference_outside_limits"] = self.reference_outside_limits
+        return result
 
     def with_controller(self, name: str) -> "Scenario":
         """The same scenario with another controller: shared [gains], that controller's
@@ -457,6 +472,8 @@ class Scenario:
         }
         if others:
             out["controller_params"] = others
+        if m.allow_limit_violation:  # written only when set: every other scenario keeps its hash
+            out["allow_limit_violation"] = True
         return out
 
     def _robot_entry(self):
@@ -497,6 +514,14 @@ def _gain_value(v):
     if isinstance(v, list):
         return [_gain_value(x) for x in v]
     return v
+
+
+# What helps when a scenario's reference leaves the position limits. Slower times do not:
+# stretching them keeps the curve's shape.
+_REFERENCE_HINT = (
+    "move the waypoints away from the limit or add waypoints where the curve overshoots, "
+    "or set allow_limit_violation = true to run it anyway (the result then says reference_outside_limits)"
+)
 
 
 def resolve(model: ScenarioModel, base_dir: Path | None = None) -> Scenario:
@@ -553,6 +578,14 @@ def resolve(model: ScenarioModel, base_dir: Path | None = None) -> Scenario:
         raise ScenarioError("reference." + re.sub(r"\btimes\[", "times_s[", str(exc))) from None
     if traj.t0 != 0.0:
         raise ScenarioError(f"reference.times_s[0]: the reference must start at 0 s, got {traj.t0!r}")
+    try:
+        traj.check_position_limits(robot.position_lower, robot.position_upper, joint_names=robot.joint_names,
+                                   hint=_REFERENCE_HINT)
+        outside = False
+    except PositionLimitError as exc:
+        if not model.allow_limit_violation:
+            raise ScenarioError(f"reference: {exc}") from None
+        outside = True
     if model.duration_s > traj.tf + 1e-9:
         raise ScenarioError(
             f"duration_s: {model.duration_s!r} s is not covered by the reference trajectory, which ends at {traj.tf:g} s"
@@ -637,4 +670,4 @@ def resolve(model: ScenarioModel, base_dir: Path | None = None) -> Scenario:
     own = {**(model.controller.model_extra or {}), **model.controller_params.get(model.controller.name, {})}
     ctrl = _controller(model.controller.name, n, gains, own, robot)
 
-    return Scenario(model, robot, traj, ctrl, plant, tuple(events), q0, dq0, options, base_dir)
+    return Scenario(model, robot, traj, ctrl, plant, tuple(events), q0, dq0, options, base_dir, outside)

@@ -61,6 +61,7 @@ def run_one(spec: RunSpec, metric_entries: dict, base_dir: str | None, series_di
         specs = resolve_specs(named, sc) if named else default_metric_specs(sc)
         rec["metrics"] = measure(result, specs)
         rec["status"] = result.status.value
+        rec["reference_outside_limits"] = sc.reference_outside_limits
         rec["error"] = result.message if result.status.value != "ok" else ""
         if series_dir:
             path = Path(series_dir) / f"{spec.run_id}.npz"

@@ -52,7 +52,8 @@ class Results:
         return Sweep.from_normalized(self.sweep_data, base_dir=self.base_dir)
 
     def to_pandas(self):
-        """One row per run: ``run_id, controller, status, error, wall_s, finished_at``, then
+        """One row per run: ``run_id, controller, status, error, wall_s, finished_at,
+        reference_outside_limits``, then
         one column per varied parameter (``grid``, ``draw``, grid keys, ``mc.*``) and one
         per metric. Needs pandas."""
         try:
@@ -62,7 +63,8 @@ class Results:
         rows = []
         for r in self.records:
             row = {"run_id": r.run_id, "controller": r.controller, "status": r.status, "error": r.error,
-                   "wall_s": r.wall_s, "finished_at": r.finished_at}
+                   "wall_s": r.wall_s, "finished_at": r.finished_at,
+                   "reference_outside_limits": r.reference_outside_limits}
             for k, v in r.params.items():
                 row[k] = json.dumps(v) if isinstance(v, (list, dict)) else v
             for k, v in r.metrics.items():

@@ -34,7 +34,8 @@ CREATE TABLE IF NOT EXISTS runs (
     status TEXT NOT NULL CHECK (status IN ({", ".join(repr(s) for s in STATUSES)})),
     error TEXT,
     wall_s REAL,
-    finished_at TEXT NOT NULL
+    finished_at TEXT NOT NULL,
+    reference_outside_limits INTEGER NOT NULL DEFAULT 0
 );
 """
 
@@ -57,6 +58,8 @@ class RunRecord:
     error : str, why a run is not ok ("" when it is)
     wall_s : float, the run's wall time in its worker [s]
     finished_at : str, ISO 8601 UTC time of the commit
+    reference_outside_limits : bool, the run's reference left the robot's position limits
+        (its scenario says ``allow_limit_violation = true``)
     """
 
     run_id: str
@@ -67,6 +70,7 @@ class RunRecord:
     error: str
     wall_s: float
     finished_at: str
+    reference_outside_limits: bool = False
 
 
 def _json(obj) -> str:
@@ -147,6 +151,12 @@ class RunStore:
             raise StoreError(f"{self.path}: holds another sweep (hash {meta.get('sweep_hash', '?')[:12]}…, this sweep "
                              f"{sweep_hash[:12]}…); results are never mixed: use another --out folder or delete it")
         self.meta = meta
+        # stores written before the reference_outside_limits column: every run was inside
+        columns = {r[1] for r in self.conn.execute("PRAGMA table_info(runs)")}
+        self._flag = "reference_outside_limits" if "reference_outside_limits" in columns else "0"
+        if self._flag == "0" and not readonly:
+            self.conn.execute("ALTER TABLE runs ADD COLUMN reference_outside_limits INTEGER NOT NULL DEFAULT 0")
+            self._flag = "reference_outside_limits"
         self.conn.execute("PRAGMA query_only = ON") if readonly else None
 
     # ------------------------------------------------------------------ writes
@@ -155,9 +165,11 @@ class RunStore:
         self.conn.execute("BEGIN IMMEDIATE")
         try:
             self.conn.execute(
-                "INSERT OR IGNORE INTO runs VALUES (?, ?, ?, ?, ?, ?, ?, ?)",
+                "INSERT OR IGNORE INTO runs (run_id, controller, params, metrics, status, error, wall_s, finished_at, "
+                "reference_outside_limits) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)",
                 (rec["run_id"], rec["controller"], _json(rec["params"]), _json(rec["metrics"]), rec["status"],
-                 rec.get("error") or "", float(rec.get("wall_s") or 0.0), _now()),
+                 rec.get("error") or "", float(rec.get("wall_s") or 0.0), _now(),
+                 int(bool(rec.get("reference_outside_limits")))),
             )
             self.conn.execute("COMMIT")
         except BaseException:
@@ -176,8 +188,10 @@ class RunStore:
 
     def records(self):
         for row in self.conn.execute(
-                "SELECT run_id, controller, params, metrics, status, error, wall_s, finished_at FROM runs ORDER BY rowid"):
-            yield RunRecord(row[0], row[1], json.loads(row[2]), json.loads(row[3]), row[4], row[5] or "", row[6], row[7])
+                "SELECT run_id, controller, params, metrics, status, error, wall_s, finished_at, "
+                f"{self._flag} FROM runs ORDER BY rowid"):
+            yield RunRecord(row[0], row[1], json.loads(row[2]), json.loads(row[3]), row[4], row[5] or "", row[6], row[7],
+                            bool(row[8]))
 
     def close(self) -> None:
         self.conn.close()
