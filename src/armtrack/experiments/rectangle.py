@@ -342,7 +342,9 @@ def run(
 
     results = {}
     for m in methods:
-        traj = plan(t_way_all, q_way, m)
+        # the robot's position limits hold on the whole curve, not only at the IK waypoints
+        traj = plan(t_way_all, q_way, m, position_lower=robot.position_lower, position_upper=robot.position_upper,
+                    joint_names=robot.joint_names)
         q_plan, dq_plan = traj(t_samp), traj(t_samp, 1)
         cart = np.array([np.linalg.norm(robot.tool_position(qq) - p) for qq, p in zip(q_plan, p_ideal)]) * 100.0
         dense = np.array([np.linalg.norm(robot.tool_position(qq) - p) for qq, p in zip(traj(dense_t), p_dense)]) * 100.0

@@ -120,8 +120,9 @@ class SimOptions:
 
 def event_steps(events: Sequence[Event], dt: float, n_steps: int, n: int) -> list[tuple[int, Event]]:
     """``(control step, event)`` pairs, sorted: an event takes effect at the first control
-    instant at or after its time; events after the run's end are refused."""
-    out = []
+    instant at or after its time; events after the run's end are refused, and so are two
+    events of one kind at one control instant (only one value could apply: the last would
+    silently win), naming both."""
     for i, ev in enumerate(events):
         if ev.time_s > n_steps * dt + 1e-9:
             raise InputError(
@@ -129,8 +130,19 @@ def event_steps(events: Sequence[Event], dt: float, n_steps: int, n: int) -> lis
             )
         if ev.kind in VECTOR_EVENT_KINDS:
             joint_vector(ev.value, f"events[{i}].value", n)
-        out.append((int(math.ceil(ev.time_s / dt - 1e-9)), ev))
-    return sorted(out, key=lambda x: x[0])
+    steps = [int(math.ceil(ev.time_s / dt - 1e-9)) for ev in events]
+    seen: dict[tuple[str, int], int] = {}
+    for i, (ev, k) in enumerate(zip(events, steps)):
+        j = seen.setdefault((ev.kind, k), i)
+        if j != i:
+            other = events[j]
+            when = (f"t = {ev.time_s:g} s" if ev.time_s == other.time_s else
+                    f"the same control instant t = {k * dt:g} s (at {other.time_s:g} s and {ev.time_s:g} s)")
+            raise InputError(
+                f"events[{j}] and events[{i}]: both set {ev.kind} at {when}, to {other.as_dict()['value']!r} and "
+                f"{ev.as_dict()['value']!r}; only one can apply: drop one or give them different times"
+            )
+    return sorted(zip(steps, events), key=lambda x: x[0])
 
 
 def sample_reference(reference, n_steps: int, dt: float, n: int):
