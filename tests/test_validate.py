@@ -76,3 +76,13 @@ def test_old_validation_modules_are_gone():
     import armtrack.control.base as base
 
     assert base.check_vector.__module__ == "armtrack._validate"
+
+
+def test_one_did_you_mean_rule_for_every_enumerated_name():
+    from armtrack._validate import did_you_mean, unknown_name
+
+    assert did_you_mean("afnc", ["pd", "afnnc", "smc"]) == " (did you mean 'afnnc'?)"
+    assert did_you_mean("BSPLINE5", ("cubic", "bspline5")) == " (did you mean 'bspline5'?)"  # case aside
+    assert did_you_mean("fuzzy", ["pd", "afnnc"]) == ""
+    assert unknown_name("controller.name", "controller", "afnc", ["afnnc", "smc"]) == \
+        "controller.name: unknown controller 'afnc' (did you mean 'afnnc'?); valid: afnnc, smc"

@@ -28,8 +28,8 @@ from armtrack.errors import InputError, InputTypeError
 
 __all__ = [
     "as_array", "as_float_array", "as_limit_array", "as_scalar", "check_choice", "check_int",
-    "check_limit", "check_scalar", "check_vector", "fmt_value", "increasing_times",
-    "joint_vector", "readonly", "where", "waypoint_array",
+    "check_limit", "check_scalar", "check_vector", "did_you_mean", "fmt_value", "increasing_times",
+    "joint_vector", "readonly", "unknown_name", "where", "waypoint_array",
 ]
 
 
@@ -73,6 +73,28 @@ def _check_finite(a: np.ndarray, name: str, joint_axis: int | None) -> None:
             _fail(name, "finite", a.item())
         i = _first(bad)
         _fail(name, "finite", a[i], i, joint_axis)
+
+
+def did_you_mean(name: Any, valid) -> str:
+    """``" (did you mean 'x'?)"`` when one of ``valid`` is close to ``name``, else ``""``.
+
+    The one suggestion rule of every enumerated name (controllers, planners, robots, event
+    and metric kinds, file keys, grid keys, command-line choices): difflib's closest match
+    (ratio >= 0.6), compared without case; the suggestion is spelled as in ``valid``.
+    """
+    import difflib
+
+    valid = [str(v) for v in valid]
+    lower = {v.lower(): v for v in valid}
+    hint = difflib.get_close_matches(str(name).lower(), list(lower), n=1)
+    return f" (did you mean {lower[hint[0]]!r}?)" if hint else ""
+
+
+def unknown_name(where: str, what: str, name: Any, valid) -> str:
+    """``"<where>: unknown <what> 'x' (did you mean 'y'?); valid: a, b"``: the message of
+    an unknown enumerated name."""
+    valid = [str(v) for v in valid]
+    return f"{where}: unknown {what} {name!r}{did_you_mean(name, valid)}; valid: {', '.join(valid)}"
 
 
 # --------------------------------------------------------------------------- conversions

@@ -111,6 +111,7 @@ def test_plan_reads_a_bom_csv_in_an_ascii_locale(tmp_path):
 def test_simulate_accepts_a_bom_scenario(tmp_path, capsys):
     d = tomllib_load(ROOT / "examples" / "planar2_load_change.toml")
     d.update(duration_s=0.05, events=[])
+    d.pop("metrics")  # its windows ([13, 17] s) lie after the shortened run's end
     p = tmp_path / "bom.toml"
     p.write_bytes(codecs.BOM_UTF8 + tomli_w.dumps(d).encode("utf-8"))
     code, text, err = run(capsys, "simulate", p, "--out", tmp_path / "out")

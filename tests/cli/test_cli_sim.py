@@ -316,6 +316,7 @@ def test_simulate_example_file_loads_through_cli_parser(tmp_path, capsys):
     d = tomllib.loads((root / "examples" / "planar2_load_change.toml").read_text())
     d["duration_s"] = 0.1
     d["events"] = []
+    d.pop("metrics")  # its windows ([13, 17] s) lie after the shortened run's end
     out = tmp_path / "run"
     code, _, err = run(capsys, "simulate", write(tmp_path, d), "--out", out)
     assert code == 0, err

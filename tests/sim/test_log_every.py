@@ -13,7 +13,7 @@ def _scenario(log_every, duration_s=6.0, controller="afnnc"):
     m = sc.model
     events = [e for e in m.events if e.time_s <= duration_s]
     upd = {"duration_s": duration_s, "events": events, "log_every": log_every,
-           "metrics": m.metrics.model_copy(update={"steady_state_window_s": [4.0, 5.0], "band_window_s": [1.0, duration_s]})}
+           "metrics": m.metrics.model_copy(update={"steady_state_window_s": [4.0, 5.0] if duration_s > 5.0 else [0.1, duration_s], "band_window_s": [min(1.0, duration_s / 3), duration_s]})}
     return resolve(m.model_copy(update=upd), base_dir=sc.base_dir)
 
 

@@ -30,7 +30,7 @@ from armtrack.studies.sweep import Distribution, _draw_numbers
     (lambda d: d.pop("base"), "base: required key is missing"),
     (lambda d: d.update(base="no_such_scenario.toml"), "base: scenario file 'no_such_scenario.toml' does not exist"),
     (lambda d: d["base"].update(duration_s=-1.0), "base: duration_s: must be > 0"),
-    (lambda d: d.update(metrics={"e1": {"kind": "mean_error"}}), "metrics.e1.kind: must be"),
+    (lambda d: d.update(metrics={"e1": {"kind": "mean_error"}}), "metrics.e1.kind: unknown metric kind 'mean_error' (did you mean 'mean_abs_error'?); valid: "),
     (lambda d: d.update(metrics={"j": {"kind": "jump_error"}}), "metrics.j: kind 'jump_error' needs event_s"),
     (lambda d: d.update(metrics={"j": {"kind": "band", "event_s": 1.0}}), "metrics.j: event_s does not apply to kind 'band'"),
     (lambda d: d.update(metrics={"e": {"kind": "band", "window_s": [0.3, 0.1]}}), "metrics.e: window_s must be [start, end]"),
@@ -55,7 +55,7 @@ def test_bad_grid_sweeps(mutate, msg):
     (lambda mc: mc["payload"].update(low=-1.0), "monte_carlo.payload.low: must be >= 0 for apply = 'absolute'"),
     (lambda mc: mc["com_offset"].update(apply="relative"), "monte_carlo.com_offset.apply: a centre-of-mass offset is absolute"),
     (lambda mc: mc.update(friction={"low": 0, "high": 1}), "monte_carlo.friction: unknown key"),
-    (lambda mc: mc["link_mass"].update(dist="beta"), "monte_carlo.link_mass.dist: must be 'uniform', 'normal' or 'lognormal'"),
+    (lambda mc: mc["link_mass"].update(dist="beta"), "monte_carlo.link_mass.dist: unknown distribution 'beta'; valid: uniform, normal, lognormal"),
     (lambda mc: mc["disturbance_amplitude"].pop("sigma"), "monte_carlo.disturbance_amplitude: lognormal needs sigma"),
     (lambda mc: mc.update(samples=2.5), "monte_carlo.samples: must be a valid integer"),
 ])

@@ -17,6 +17,10 @@ from armtrack.planning.trajectory import Trajectory
 
 __all__ = ["plan", "allocate_times", "heuristic_via_slopes", "METHODS", "PROFILES"]
 
+#: Longest plan :func:`allocate_times` gives [s] (about 30 years): a speed cap that needs
+#: longer is a mistake (a unit, an exponent), refused by name before the times overflow.
+LONGEST_PLAN_S = 1e9
+
 METHODS = ("cubic", "quintic", "bspline5")
 #: Velocity profiles ``plan`` also takes, resting at every waypoint; not interpolators, so
 #: not among the planners the studies, scenarios and the rectangle compare.
@@ -80,6 +84,12 @@ def allocate_times(waypoints, max_velocity, *, min_segment_s: float = 0.1, t0: f
     Returns
     -------
     ndarray, shape (m+1,)
+
+    Raises
+    ------
+    InputError
+        Naming ``max_velocity``, when a cap is so small that the plan would last longer
+        than :data:`LONGEST_PLAN_S`.
     """
     Q = waypoint_array(waypoints)
     vmax = _as_vector(max_velocity, "max_velocity", Q.shape[1])
@@ -91,9 +101,19 @@ def allocate_times(waypoints, max_velocity, *, min_segment_s: float = 0.1, t0: f
         raise InputError(f"min_segment_s: must be > 0, got {min_segment_s!r}")
     if not np.isfinite(t0):
         raise InputError(f"t0: must be finite, got {t0!r}")
-    seg = np.max(np.abs(np.diff(Q, axis=0)) / vmax, axis=1)
-    seg = np.maximum(seg, min_segment_s)
-    return t0 + np.concatenate([[0.0], np.cumsum(seg)])
+    with np.errstate(over="ignore"):
+        per_joint = np.abs(np.diff(Q, axis=0)) / vmax
+    seg = np.maximum(np.max(per_joint, axis=1), min_segment_s)
+    times = t0 + np.concatenate([[0.0], np.cumsum(seg)])
+    if not (np.isfinite(times[-1]) and times[-1] - t0 <= LONGEST_PLAN_S):
+        # name the cap that asks for the longest move, not the times it overflows into
+        i, j = np.unravel_index(int(np.argmax(np.where(np.isfinite(per_joint), per_joint, np.inf))), per_joint.shape)
+        raise InputError(
+            f"max_velocity[{j}] (joint {j + 1}): must be large enough to move through the waypoints in at most "
+            f"{LONGEST_PLAN_S:g} s, got {float(vmax[j])!r} rad/s (its {abs(Q[i + 1, j] - Q[i, j]):.6g} rad move "
+            f"from waypoint {i} to {i + 1} alone would take {float(per_joint[i, j]):.3g} s)"
+        )
+    return times
 
 
 # --------------------------------------------------------------------------- the planner

@@ -39,15 +39,13 @@ from armtrack._validate import (
 )
 from armtrack.errors import InputError, LimitError
 from armtrack.planning.planners import plan
-from armtrack.planning.trajectory import Trajectory
+from armtrack.planning.trajectory import POSITION_ATOL, Trajectory  # one tolerance for every position check
 
 __all__ = ["plan_time_optimal", "TimeOptimalInfo", "LIMIT_RTOL", "POSITION_ATOL", "missing_limit_message"]
 
 #: Relative tolerance of the velocity, acceleration and jerk limits of a returned plan:
 #: ``max |d^ν q| <= limit·(1 + LIMIT_RTOL)``, measured exactly (PPoly roots).
 LIMIT_RTOL = 1e-9
-#: Absolute tolerance of the joint position limits between waypoints [rad].
-POSITION_ATOL = 1e-9
 #: SLSQP iterations of the second stage (``knots_per_segment > 1``; its first iterations
 #: give most of the gain, and each costs far more than a first-stage one).
 REFINE_ITERATIONS = 25

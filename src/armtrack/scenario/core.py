@@ -38,10 +38,10 @@ unknown keys are rejected with the closest valid key suggested.
 from __future__ import annotations
 
 import dataclasses
-import difflib
 import inspect
 import math
 import re
+import typing
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Annotated, Any, Literal, Union
@@ -51,13 +51,13 @@ from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag, Validatio
 
 from armtrack import control, robots
 from armtrack._files import read_toml
-from armtrack._validate import joint_vector
+from armtrack._validate import did_you_mean, joint_vector, unknown_name
 from armtrack.errors import ArmtrackError, InputError, PositionLimitError, SimulationError
 from armtrack.planning import METHODS, Trajectory, plan
 from armtrack.scenario.plants import default_plant
 from armtrack.sim import metrics as _metrics
 from armtrack.sim.plant import EVENT_KINDS, VECTOR_EVENT_KINDS, Event, PlantSpec
-from armtrack.sim.simulator import ENGINES, SimOptions, simulate
+from armtrack.sim.simulator import ENGINES, SimOptions, event_steps, simulate
 
 __all__ = ["Scenario", "ScenarioError", "load_scenario", "parse_scenario", "resolve", "SHARED_GAINS", "toml_safe"]
 
@@ -238,6 +238,10 @@ def _model_at(loc):
     return model
 
 
+# What each enumerated key names, for "unknown planner 'x'".
+_CHOICE_NAMES = {"method": "planner", "kind": "event kind", "engine": "engine"}
+
+
 def _format(err: ValidationError) -> str:
     first = err.errors()[0]
     loc, kind = first["loc"], first["type"]
@@ -248,9 +252,14 @@ def _format(err: ValidationError) -> str:
     if kind == "extra_forbidden":
         model = _model_at(loc)
         valid = sorted(model.model_fields) if model else []
-        hint = difflib.get_close_matches(str(loc[-1]), valid, n=1)
-        tip = f" (did you mean '{hint[0]}'?)" if hint else (f"; valid keys: {', '.join(valid)}" if valid else "")
+        tip = did_you_mean(loc[-1], valid) or (f"; valid keys: {', '.join(valid)}" if valid else "")
         return f"{where}: unknown key{tip}"
+    if kind == "literal_error" and isinstance(value, str):
+        model = _model_at(loc)
+        field_ = model.model_fields.get(str(loc[-1])) if model else None
+        choices = typing.get_args(field_.annotation) if field_ else ()
+        if choices:
+            return unknown_name(where, _CHOICE_NAMES.get(str(loc[-1]), "value"), value, choices)
     if kind == "missing":
         return f"{where}: required key is missing"
     msg = first["msg"]
@@ -312,7 +321,7 @@ def _load_robot(name, base_dir: Path | None):
         return robots.from_urdf(_urdf_path(name, base_dir))
     if name.lower() not in robots.names():
         raise ScenarioError(
-            f"robot: unknown robot {name!r}; valid: {', '.join(robots.names())}, a .urdf path or a table {{urdf = \"...\"}}"
+            unknown_name("robot", "robot", name, robots.names()) + ", a .urdf path or a table {urdf = \"...\"}"
         )
     return robots.load(name)
 
@@ -326,12 +335,11 @@ def _reraise(where: str, exc: ArmtrackError):
 
 def _controller(name: str, n: int, gains: dict, own: dict, robot, where: str = "controller") -> control.ControllerBase:
     if name not in control.names():
-        raise ScenarioError(f"controller.name: unknown controller {name!r}; valid: {', '.join(control.names())}")
+        raise ScenarioError(unknown_name("controller.name", "controller", name, control.names()))
     allowed = set(control.param_fields(name)) - set(SHARED_GAINS)
     for key in own:
         if key not in allowed:
-            hint = difflib.get_close_matches(key, sorted(allowed | set(SHARED_GAINS)), n=1)
-            tip = f" (did you mean '{hint[0]}'?)" if hint else f"; valid keys: {', '.join(sorted(allowed))}"
+            tip = did_you_mean(key, sorted(allowed | set(SHARED_GAINS))) or f"; valid keys: {', '.join(sorted(allowed))}"
             if key in SHARED_GAINS:
                 raise ScenarioError(f"{where}.{key}: shared gains belong in [gains] so every controller uses them")
             raise ScenarioError(f"{where}.{key}: unknown key for controller {name!r}{tip}")
@@ -652,6 +660,21 @@ def resolve(model: ScenarioModel, base_dir: Path | None = None) -> Scenario:
             events.append(Event(ev.time_s, ev.kind, ev.value))
         except ArmtrackError as exc:
             raise ScenarioError(f"events[{i}]: {exc}") from None
+    try:  # two events of one kind at one control instant: only one could apply
+        event_steps(events, options.control_dt_s, options.n_steps, n)
+    except ArmtrackError as exc:
+        raise ScenarioError(str(exc)) from None
+
+    # -- metric windows: one that starts at or after the end would measure nothing
+    mm = model.metrics
+    for key in ("steady_state_window_s", "band_window_s"):
+        w = getattr(mm, key)
+        if w is not None and w[0] >= model.duration_s:
+            raise ScenarioError(f"metrics.{key}: starts at {w[0]:g} s, at or after the end of the run "
+                                f"(duration_s = {model.duration_s:g} s); must start before it, got {w!r}")
+    if mm.settling_time_s is not None and mm.settling_time_s >= model.duration_s:
+        raise ScenarioError(f"metrics.settling_time_s: {mm.settling_time_s:g} s is at or after the end of the run "
+                            f"(duration_s = {model.duration_s:g} s); must be before it")
 
     # -- controller
     gains = {k: _gain_value(getattr(model.gains, k)) for k in SHARED_GAINS}
@@ -664,7 +687,7 @@ def resolve(model: ScenarioModel, base_dir: Path | None = None) -> Scenario:
     # Each table is validated on its own first, so that an error names the table it is in.
     for cname, params in model.controller_params.items():
         if cname not in control.names():
-            raise ScenarioError(f"controller_params.{cname}: unknown controller; valid: {', '.join(control.names())}")
+            raise ScenarioError(unknown_name(f"controller_params.{cname}", "controller", cname, control.names()))
         _controller(cname, n, gains, params, robot, f"controller_params.{cname}")  # validate now, not mid-comparison
     _controller(model.controller.name, n, gains, dict(model.controller.model_extra or {}), robot)
     own = {**(model.controller.model_extra or {}), **model.controller_params.get(model.controller.name, {})}

@@ -142,7 +142,8 @@ SCALAR_METRICS = ("control_effort_n2m2s", "saturated_fraction")
 def default_metric_specs(scenario, *, estimate: bool = True) -> tuple[MetricSpec, ...]:
     """The metrics every run is measured with when nothing else is named
     (:data:`DEFAULT_METRICS`); ``estimate=False`` leaves out the two about F̂."""
-    events = sorted({e.time_s for e in scenario.events})
+    # an event at the very end has no span after it to measure
+    events = sorted({e.time_s for e in scenario.events if e.time_s < scenario.options.duration_s})
     specs = [
         MetricSpec("initial_abs_error_rad", "initial_abs_error"),
         MetricSpec("max_abs_error_rad", "max_abs_error", window_s=(settling_time(scenario), None)),
@@ -164,7 +165,14 @@ def default_metric_specs(scenario, *, estimate: bool = True) -> tuple[MetricSpec
 
 
 def resolve_specs(specs, scenario) -> tuple[MetricSpec, ...]:
-    """Fill each spec's omitted window, span, threshold and band from ``scenario``."""
+    """Fill each spec's omitted window, span, threshold and band from ``scenario``.
+
+    Raises
+    ------
+    InputError
+        For a joint the robot does not have, or a window, ``event_s`` or ``after_s`` at or
+        after the end of the scenario's run (it would measure nothing).
+    """
     m = scenario.model.metrics
     band_w, ss_w = default_windows(scenario)
     n = scenario.robot.dof
@@ -182,11 +190,24 @@ def resolve_specs(specs, scenario) -> tuple[MetricSpec, ...]:
             ch["threshold_rad"] = m.convergence_threshold_rad
         if s.kind == "approx_response_time" and s.band_nm is None:
             ch["band_nm"] = m.approximation_band_nm
+        _check_inside_run(s, scenario.options.duration_s)
         if s.joints is not None and any(not 1 <= j <= n for j in s.joints):
             bad = next(j for j in s.joints if not 1 <= j <= n)
             raise InputError(f"metrics.{s.name}.joints: joint {bad} does not exist (the robot has {n} joints, from 1)")
         out.append(replace(s, **ch))
     return tuple(out)
+
+
+def _check_inside_run(s: MetricSpec, duration_s: float) -> None:
+    """A window, event or start at or after the run's end would only ever measure None."""
+    end = f"at or after the end of the run (duration_s = {duration_s:g} s)"
+    if s.window_s is not None and s.window_s[0] >= duration_s:
+        raise InputError(f"metrics.{s.name}.window_s: starts at {s.window_s[0]:g} s, {end}; "
+                         f"must start before it, got {list(s.window_s)!r}")
+    for key in ("event_s", "after_s"):
+        v = getattr(s, key)
+        if v is not None and key in KIND_KEYS.get(s.kind, ()) and v >= duration_s:
+            raise InputError(f"metrics.{s.name}.{key}: {v:g} s is {end}; must be before it")
 
 
 def _finite(x) -> float | None:

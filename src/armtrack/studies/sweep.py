@@ -8,6 +8,7 @@ import hashlib
 import itertools
 import json
 import math
+import typing
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Iterator, Literal
@@ -17,9 +18,10 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 from scipy import stats
 
 from armtrack import control
+from armtrack._validate import did_you_mean, unknown_name
 from armtrack.errors import ArmtrackError, InputError
 from armtrack.scenario import SHARED_GAINS, parse_scenario, resolve
-from armtrack.scenario.metrics import KIND_KEYS, METRIC_KINDS, MetricSpec
+from armtrack.scenario.metrics import KIND_KEYS, METRIC_KINDS, MetricSpec, resolve_specs
 
 __all__ = ["Sweep", "SweepError", "RunSpec", "SCHEMA_VERSION", "MC_PARAMETERS"]
 
@@ -142,12 +144,39 @@ def _where(loc) -> str:
     return out
 
 
-def _fmt(prefix: str, err: ValidationError) -> str:
+# What each enumerated key names, for "unknown distribution 'x'".
+_CHOICE_NAMES = {"dist": "distribution", "apply": "way to apply", "kind": "metric kind", "axes": "axis"}
+
+
+def _model_at(root, loc):
+    """The model holding the key at ``loc`` (for suggestions), or None."""
+    model = root
+    for part in loc[:-1]:
+        if isinstance(part, int):
+            continue
+        f = model.model_fields.get(part)
+        inner = [a for a in (f.annotation, *typing.get_args(f.annotation)) if isinstance(a, type)
+                 and issubclass(a, BaseModel)] if f else []
+        if not inner:
+            return None
+        model = inner[0]
+    return model
+
+
+def _fmt(prefix: str, err: ValidationError, root=None) -> str:
     first = err.errors()[0]
     where = ".".join(p for p in (prefix, _where(first["loc"])) if p)
     kind = first["type"]
+    loc = tuple(p for p in first["loc"] if not str(p).startswith(("function-", "literal[")))
+    model = _model_at(root, loc) if root is not None and loc else None
     if kind == "extra_forbidden":
-        return f"{where}: unknown key"
+        return f"{where}: unknown key" + (did_you_mean(loc[-1], model.model_fields) if model else "")
+    if kind == "literal_error" and model is not None and isinstance(first.get("input"), str):
+        f = model.model_fields.get(str(loc[-1]))
+        choices = typing.get_args(f.annotation) if f else ()
+        choices = typing.get_args(choices[0]) if choices and not isinstance(choices[0], str) else choices
+        if choices:
+            return unknown_name(where, _CHOICE_NAMES.get(str(loc[-1]), "value"), first["input"], choices)
     if kind == "missing":
         return f"{where}: required key is missing"
     msg = first["msg"].replace("Input should be", "must be").replace("Value error, ", "")
@@ -310,10 +339,7 @@ class Sweep:
         allowed = {"name", "base", "controllers", "overrides", "grid", "monte_carlo", "metrics", "series"}
         for key in data:
             if key not in allowed:
-                import difflib
-
-                hint = difflib.get_close_matches(key, sorted(allowed), n=1)
-                tip = f" (did you mean '{hint[0]}'?)" if hint else f"; valid keys: {', '.join(sorted(allowed))}"
+                tip = did_you_mean(key, sorted(allowed)) or f"; valid keys: {', '.join(sorted(allowed))}"
                 raise SweepError(f"{key}: unknown key{tip}")
         base_dir = Path(base_dir) if base_dir is not None else None
         name = data.get("name", "")
@@ -369,7 +395,7 @@ class Sweep:
             raise SweepError(f"controllers: must be a non-empty list of controller names, got {ctrls!r}")
         for i, c in enumerate(ctrls):
             if c not in control.names():
-                raise SweepError(f"controllers[{i}]: unknown controller {c!r}; valid: {', '.join(control.names())}")
+                raise SweepError(unknown_name(f"controllers[{i}]", "controller", c, control.names()))
         if len(set(ctrls)) != len(ctrls):
             dup = next(c for c in ctrls if ctrls.count(c) > 1)
             raise SweepError(f"controllers: {dup!r} is listed twice")
@@ -392,11 +418,14 @@ class Sweep:
                 if head == "controller" and pname in SHARED_GAINS:
                     raise SweepError(f"{where}: {pname} is a shared gain; write \"gains.{pname}\"")
                 if head == "gains" and pname not in SHARED_GAINS:
-                    raise SweepError(f"{where}: unknown shared gain {pname!r}; valid: {', '.join(SHARED_GAINS)}")
+                    raise SweepError(unknown_name(where, "shared gain", pname, SHARED_GAINS))
                 if head == "controller" and pname == "name":
                     raise SweepError(f"{where}: list the controllers in 'controllers', not in the grid")
                 if not any(pname in control.param_fields(c) for c in ctrls):
-                    raise SweepError(f"{where}: no controller of {ctrls} has a parameter {pname!r}")
+                    known = sorted({f"controller.{p}" for c in ctrls for p in control.param_fields(c)} - {
+                        f"controller.{g}" for g in SHARED_GAINS})
+                    raise SweepError(f"{where}: no controller of {ctrls} has a parameter {pname!r}"
+                                     + did_you_mean(key, known))
             grid[key] = tuple(values)
         if mode == "zip" and grid:
             lengths = {k: len(v) for k, v in grid.items()}
@@ -409,7 +438,7 @@ class Sweep:
             try:
                 mc = MonteCarloModel.model_validate(data["monte_carlo"])
             except ValidationError as exc:
-                raise SweepError(_fmt("monte_carlo", exc)) from None
+                raise SweepError(_fmt("monte_carlo", exc, MonteCarloModel)) from None
             n = base_sc.robot.dof
             for pname in MC_PARAMETERS:
                 dist = getattr(mc, pname)
@@ -441,6 +470,10 @@ class Sweep:
                                  f"({', '.join(metrics_norm['named'])})")
             metrics_norm["named"][DEFAULT_PRIMARY] = {"kind": "steady_state"}
 
+        try:  # windows and events inside the base's run (each grid value's: in _prepare)
+            resolve_specs(specs, base_sc)
+        except ArmtrackError as exc:
+            raise SweepError(str(exc)) from None
         sweep = cls(name, tuple(ctrls), base, grid, mode, mc, metrics_norm, series, scen_dir)
         sweep._prepare(base_sc)
         return sweep
@@ -474,8 +507,9 @@ class Sweep:
                 d = json.loads(per[c][0])
                 _set(d, key, v)
                 try:
-                    resolve(parse_scenario(d), base_dir=self.base_dir)
-                except ScenarioError as exc:
+                    point = resolve(parse_scenario(d), base_dir=self.base_dir)
+                    resolve_specs(self.metric_specs(), point)  # e.g. a window after this duration_s
+                except ArmtrackError as exc:
                     raise SweepError(f'grid."{key}"[{i}]: {exc}') from None
 
     # -------------------------------------------------------------- queries
@@ -702,6 +736,6 @@ def _metric_specs(metrics: dict, scen_metric_keys) -> list[MetricSpec]:
         try:
             m = MetricEntry.model_validate(entry)
         except ValidationError as exc:
-            raise SweepError(_fmt(f"metrics.{name}", exc)) from None
+            raise SweepError(_fmt(f"metrics.{name}", exc, MetricEntry)) from None
         out.append(_spec(name, m.model_dump(exclude_unset=True) | {"kind": m.kind}))
     return out
