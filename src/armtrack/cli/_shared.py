@@ -8,7 +8,6 @@ parser and refusing a mistyped option stay fast; a command imports what it runs.
 from __future__ import annotations
 
 import argparse
-import difflib
 import os
 import sys
 import time
@@ -96,11 +95,11 @@ def float_list(text: str, name: str):
 
 
 def closest(name: str, valid, what: str, arg: str, tail: str = "") -> None:
-    """Raise InputError for an unknown ``name``, with a "did you mean" when one is close."""
-    valid = list(valid)
-    hint = difflib.get_close_matches(name, valid, n=1)
-    tip = f" (did you mean {hint[0]!r}?)" if hint else ""
-    raise InputError(f"{arg}: unknown {what} {name!r}{tip}; valid: {', '.join(valid)}{' ' + tail if tail else ''}")
+    """Raise InputError for an unknown ``name``, with a "did you mean" when one is close
+    (the one rule of scenario and sweep files too: :func:`armtrack._validate.unknown_name`)."""
+    from armtrack._validate import unknown_name
+
+    raise InputError(unknown_name(arg, what, name, valid) + (" " + tail if tail else ""))
 
 
 def fmt_vec(v, fmt="{:.3g}") -> str:
@@ -168,12 +167,17 @@ def _clock(seconds: float) -> str:
 
 
 def status_lines(name: str, result, out_dir) -> tuple[list[str], int]:
-    """stderr lines and exit status for one run's status."""
+    """stderr lines and exit status for one run's status (and a warning when its
+    reference itself left the robot's position limits, as the scenario allowed)."""
+    lines = []
+    if result.info.get("reference_outside_limits"):
+        lines.append(f"armtrack: warning: {name}: the reference leaves the robot's position limits "
+                     "(allowed by allow_limit_violation = true in the scenario)")
     if result.status == "diverged":
-        return [f"armtrack: error: {name}: {result.message} (partial run kept in {out_dir})"], 1
+        return lines + [f"armtrack: error: {name}: {result.message} (partial run kept in {out_dir})"], 1
     if result.status == "limits_exceeded":
-        return [f"armtrack: warning: {name}: {result.message}"], 0
-    return [], 0
+        return lines + [f"armtrack: warning: {name}: {result.message}"], 0
+    return lines, 0
 
 
 def user_paths(args) -> list[Path]:

@@ -28,7 +28,7 @@ def add_parser(sub) -> None:
     s.add_argument("--speed-fraction", type=float, default=0.5, help="without --max-velocity and --times: cap every joint's "
                    "planned peak |dq| at this fraction of the robot's velocity limit")
     s.add_argument("--allow-limit-violation", action="store_true", help="write a plan that exceeds the robot's "
-                   "velocity limits (with a warning) instead of refusing it")
+                   "velocity limits or leaves its position limits between waypoints (with a warning) instead of refusing it")
     s.add_argument("--cartesian", action="store_true", help="waypoints are tool positions x,y,z [m] or poses "
                    "(x,y,z,qx,qy,qz,qw or x,y,z,roll,pitch,yaw [rad] by header), mapped through IK")
     s.add_argument("--q0", help="comma-separated IK seed for the first Cartesian waypoint (default 0, or mid-range where 0 is outside the limits)")
@@ -129,29 +129,61 @@ def run(args) -> int:
                          f"without --times, got {args.max_acceleration!r}")
     # without --times, planning.plan stretches the times until every joint's exact peak
     # speed is within vmax (planning.timing.plan_within_velocity)
-    traj = plan(times, Q, args.method, max_velocity=vmax if times is None else None, max_acceleration=amax)
+    try:
+        traj = plan(times, Q, args.method, max_velocity=vmax if times is None else None,
+                    max_acceleration=amax)
+    except InputError as exc:
+        if not str(exc).startswith("max_velocity"):
+            raise
+        # name the option the cap came from, not the planner's argument
+        if args.max_velocity is not None:
+            raise InputError("--max-velocity" + str(exc)[len("max_velocity"):]) from None
+        raise InputError(f"--speed-fraction: {args.speed_fraction!r} of the robot's velocity limits is too small "
+                         f"to plan: {exc}") from None
+    over_limits = []
     try:  # before anything is written: a plan the robot cannot follow is a user error
         traj.check_limits(robot.velocity_limit)
-        over_limits = None
     except ArmtrackError as exc:
         if not args.allow_limit_violation:
             raise InputError(f"{exc}; slow it down (--speed-fraction, --max-velocity, --times) "
                              "or pass --allow-limit-violation") from None
-        over_limits = exc
+        over_limits.append(exc)
+    try:  # between the waypoints too (a smooth curve can overshoot them), exactly
+        traj.check_position_limits(robot.position_lower, robot.position_upper, joint_names=robot.joint_names,
+                                   hint=POSITION_HINT)
+    except ArmtrackError as exc:
+        if not args.allow_limit_violation:
+            raise
+        over_limits.append(exc.fact)
     write_outputs(args, traj, robot)
     m = traj.measures()
     print(f"{args.method}: {len(traj.times)} waypoints, {traj.duration:.6g} s, {robot.dof} joints -> {args.out}")
     print("joint  max|v| [rad/s]  max|a| [rad/s²]  max|jerk| [rad/s³]  ∫jerk² [rad²/s⁵]")
     for j in range(robot.dof):
         print(f"{j + 1:>5}  {m.max_velocity[j]:14.6g}  {m.max_acceleration[j]:15.6g}  {m.max_jerk[j]:18.6g}  {m.jerk_squared_integral[j]:16.6g}")
-    if over_limits is not None:
-        print(f"armtrack: warning: {over_limits} (allowed by --allow-limit-violation)", file=sys.stderr)
+    for over in over_limits:
+        print(f"armtrack: warning: {over} (allowed by --allow-limit-violation)", file=sys.stderr)
     return 0
 
 
+#: What helps a plan that leaves the position limits, in the command line's words (the
+#: robots publish no acceleration limit, so --time-optimal needs --max-acceleration).
+POSITION_HINT = ("--time-optimal with --max-acceleration keeps positions inside; or add waypoints where the "
+                 "curve overshoots; or pass --allow-limit-violation to write it anyway")
+
+
 def write_outputs(args, traj, robot) -> None:
-    """The CSV, figure, JSON and ROS outputs of a checked plan, each written whole."""
+    """The CSV, figure, JSON and ROS outputs of a checked plan, each written whole.
+
+    The JSON and ROS outputs are given the robot's position limits (unless
+    ``--allow-limit-violation``), so they refuse a curve that leaves them, whatever path
+    led here."""
     from armtrack.planning.trajectory import MAX_SAMPLES
+
+    limits = {} if args.allow_limit_violation else dict(
+        position_lower=robot.position_lower, position_upper=robot.position_upper, hint=POSITION_HINT)
+    if limits:  # before the first file is written
+        traj.check_position_limits(joint_names=robot.joint_names, **limits)
 
     n_samples = traj.duration / args.dt + 1
     if n_samples > MAX_SAMPLES:  # refused before any array is allocated
@@ -170,16 +202,16 @@ def write_outputs(args, traj, robot) -> None:
     from armtrack.planning.ros import joint_trajectory_yaml, write_ros_bag
 
     if args.save is not None:
-        write_atomic(Path(args.save), traj.save, arg="--save")
+        write_atomic(Path(args.save), lambda p: traj.save(p, joint_names=robot.joint_names, **limits), arg="--save")
     if args.ros_yaml is not None:
-        text = joint_trajectory_yaml(traj.to_joint_trajectory(robot.joint_names, args.dt))
+        text = joint_trajectory_yaml(traj.to_joint_trajectory(robot.joint_names, args.dt, **limits))
         write_atomic(Path(args.ros_yaml), lambda p: p.write_text(text), arg="--ros-yaml")
     if args.ros_bag is not None:
         bag = Path(args.ros_bag)
         # Written in a temporary sibling folder, then renamed: no half-written bag.
         tmp = Path(tempfile.mkdtemp(dir=bag.parent if str(bag.parent) else ".", prefix=f".{bag.name}."))
         try:
-            write_ros_bag(traj, tmp / bag.name, robot.joint_names, args.dt, topic=args.topic)
+            write_ros_bag(traj, tmp / bag.name, robot.joint_names, args.dt, topic=args.topic, **limits)
             os.replace(tmp / bag.name, bag)
         finally:
             shutil.rmtree(tmp, ignore_errors=True)

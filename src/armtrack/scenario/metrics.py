@@ -298,6 +298,7 @@ def run_metrics(result, scenario) -> dict:
         "controller": result.controller,
         "status": result.status.value,
         "message": result.message,
+        "reference_outside_limits": bool(result.info.get("reference_outside_limits", False)),
         "windows_s": {"band": list(band_w), "steady_state": list(ss_w), "jump_span": m.jump_span_s,
                       "settled": [settling_time(scenario), None]},
         "convergence_threshold_rad": m.convergence_threshold_rad,
