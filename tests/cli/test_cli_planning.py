@@ -69,7 +69,7 @@ def test_rectangle_command(tmp_path, capsys):
 
 
 @pytest.mark.parametrize("argv, match", [
-    (["rectangle", "--robot", "ur10", "--out", "x"], "robot name 'ur10' unknown; valid: planar2, puma560, ur5"),
+    (["rectangle", "--robot", "ur10", "--out", "x"], "--robot: unknown robot 'ur10'; valid: planar2, puma560, ur5 or a URDF path"),
     (["plan", "--robot", "planar2", "--waypoints", "missing.csv", "--out", "t.csv"], "file 'missing.csv' does not exist"),
     (["plan", "--robot", "bad/path.urdf", "--waypoints", "w.csv", "--out", "t.csv"], "bad/path.urdf"),
     (["nonsense"], "invalid choice"),

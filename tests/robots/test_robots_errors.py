@@ -10,7 +10,9 @@ from armtrack.errors import InputError, InputTypeError, LimitError
 def test_unknown_robot_lists_valid_names():
     with pytest.raises(InputError) as ei:
         robots.load("ur10")
-    assert str(ei.value) == "robot name 'ur10' unknown; valid: planar2, puma560, ur5"
+    assert str(ei.value) == "name: unknown robot 'ur10'; valid: planar2, puma560, ur5"
+    with pytest.raises(InputError, match=r"^name: unknown robot 'puma56' \(did you mean 'puma560'\?\)"):
+        robots.load("puma56")
     with pytest.raises(InputTypeError):
         robots.load(5)
 

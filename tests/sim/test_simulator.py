@@ -260,8 +260,10 @@ def test_bad_options(kw, match):
 
 
 def test_bad_events():
-    with pytest.raises(InputError, match="event kind 'mass' unknown; valid: friction_coefficient"):
+    with pytest.raises(InputError, match="kind: unknown event kind 'mass'; valid: friction_coefficient"):
         Event(1.0, "mass", 1.0)
+    with pytest.raises(InputError, match=r"kind: unknown event kind 'payload_mass' \(did you mean 'payload_mass_kg'\?\)"):
+        Event(1.0, "payload_mass", 1.0)
     with pytest.raises(InputError, match="event time_s: must be finite and >= 0, got -1"):
         Event(-1.0, "payload_mass_kg", 1.0)
 

@@ -74,6 +74,8 @@ def load_robot(name_or_path: str, tool_frame: str | None = None, joints: str | N
     if name_or_path.endswith(".urdf") or os.sep in name_or_path:
         names = None if joints is None else [j.strip() for j in joints.split(",") if j.strip()]
         return robots.from_urdf(name_or_path, tool_frame=tool_frame, joints=names)
+    if name_or_path.strip().lower() not in robots.names():
+        closest(name_or_path, robots.names(), "robot", "--robot", "or a URDF path")
     for opt, v in (("--tool-frame", tool_frame), ("--joints", joints)):
         if v is not None:
             raise InputError(f"{opt}: must be used with a URDF --robot, got {v!r} with built-in robot {name_or_path!r}")

@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from armtrack.cli._output import check_file_target, check_memory, write_atomic
-from armtrack.cli._shared import add_urdf_options, float_list, robot_of
+from armtrack.cli._shared import add_urdf_options, closest, float_list, robot_of
 from armtrack.errors import ArmtrackError, InputError
 
 
@@ -94,9 +94,11 @@ def read_waypoints(args, robot) -> np.ndarray:
 
 
 def run(args) -> int:
-    from armtrack.planning import plan
+    from armtrack.planning import METHODS, plan
 
     check_outputs(args)
+    if args.method not in METHODS:
+        closest(args.method, METHODS, "planner", "--method")
     robot = robot_of(args)
     if args.cartesian_line:
         from armtrack.cli.plan_cartesian import run_cartesian_line

@@ -46,7 +46,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from armtrack._validate import as_array
+from armtrack._validate import as_array, unknown_name
 from armtrack.errors import IKError, InputError
 from armtrack.experiments import published
 from armtrack.planning import METHODS, Trajectory, plan
@@ -279,7 +279,7 @@ def run(
         raise InputError(f"n_dense: must be an integer in [2, {MAX_POINTS}], got {n_dense!r}")
     for m in methods:
         if m not in METHODS:
-            raise InputError(f"methods: unknown planner {m!r}; valid: {', '.join(METHODS)}")
+            raise InputError(unknown_name("methods", "planner", m, METHODS))
     if robot.dof < 3:
         raise InputError(f"robot: the rectangle needs at least 3 joints, {robot.name} has {robot.dof}")
     perimeter_cm = float(np.sum(np.linalg.norm(np.diff(np.vstack([CORNERS_CM, CORNERS_CM[:1]]), axis=0), axis=1)))

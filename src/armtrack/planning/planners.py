@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.interpolate import BPoly, CubicHermiteSpline, make_interp_spline
 
-from armtrack._validate import as_array, as_float_array, increasing_times, joint_vector, waypoint_array
+from armtrack._validate import as_array, as_float_array, increasing_times, joint_vector, unknown_name, waypoint_array
 from armtrack.errors import InputError
 from armtrack.planning.trajectory import Trajectory
 
@@ -183,7 +183,7 @@ def plan(
         joint, time, value and limit; ``plan_time_optimal`` keeps positions inside).
     """
     if not isinstance(method, str) or method not in METHODS + PROFILES:
-        raise InputError(f"method: unknown planner {method!r}; valid: {', '.join(METHODS + PROFILES)}")
+        raise InputError(unknown_name("method", "planner", method, METHODS + PROFILES))
     Q = waypoint_array(waypoints)
     if method in PROFILES:
         from armtrack.planning.trapezoidal import plan_trapezoidal

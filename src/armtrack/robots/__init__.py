@@ -20,6 +20,7 @@ from __future__ import annotations
 from importlib.resources import files
 from pathlib import Path
 
+from armtrack._validate import unknown_name
 from armtrack.errors import InputError, InputTypeError
 
 from .builtin import BUILTINS, dh_transform
@@ -66,7 +67,7 @@ def load(name: str) -> Robot:
         raise InputTypeError(f"name: must be a robot name (str), got {type(name).__name__} {name!r}")
     key = name.strip().lower()
     if key not in BUILTINS:
-        raise InputError(f"robot name {name!r} unknown; valid: {', '.join(names())}")
+        raise InputError(unknown_name("name", "robot", name, names()))
     return BUILTINS[key][0]()
 
 

@@ -18,7 +18,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from armtrack._validate import joint_vector
+from armtrack._validate import joint_vector, unknown_name
 from armtrack.errors import InputError
 
 __all__ = [
@@ -73,7 +73,7 @@ class Event:
 
     def __post_init__(self):
         if self.kind not in EVENT_KINDS:
-            raise InputError(f"event kind {self.kind!r} unknown; valid: {', '.join(EVENT_KINDS)}")
+            raise InputError(unknown_name("kind", "event kind", self.kind, EVENT_KINDS))
         if not np.isfinite(self.time_s) or self.time_s < 0:
             raise InputError(f"event time_s: must be finite and >= 0, got {self.time_s!r}")
         v = np.asarray(self.value, dtype=float)
