@@ -47,6 +47,20 @@ def test_a_plan_outside_the_position_limits_is_refused_and_nothing_is_written(tm
     assert sorted(p.name for p in tmp_path.iterdir()) == ["W.csv"]
 
 
+def test_the_cartesian_path_is_checked_the_same_way(tmp_path, capsys):
+    # tool positions of the five waypoints above: IK gives other joint waypoints, whose
+    # bspline5 also leaves the limits between them (joint 1 reaches 4.13 rad, limit 2.897)
+    Q = np.random.default_rng(7).uniform(PANDA.position_lower + 0.3, PANDA.position_upper - 0.3, size=(5, 7))
+    p = tmp_path / "P.csv"
+    np.savetxt(p, [PANDA.tool_position(q) for q in Q], delimiter=",", fmt="%.17g", header="x,y,z", comments="")
+    code, _, err = run(capsys, "plan", "--robot", robots.panda_urdf_path(), "--waypoints", p, "--cartesian",
+                       "--speed-fraction", "0.9", "--out", tmp_path / "p.csv", "--ros-yaml", tmp_path / "p.yaml")
+    assert code == 2
+    assert err.startswith("armtrack: error: joint 1 (panda_joint1) leaves its position limits [-2.8973, 2.8973] rad")
+    assert "--time-optimal with --max-acceleration" in err and "--allow-limit-violation" in err
+    assert sorted(x.name for x in tmp_path.iterdir()) == ["P.csv"]
+
+
 def test_allow_limit_violation_writes_it_with_a_warning(tmp_path, capsys, waypoints):
     code, out, err = run(capsys, *plan_args(tmp_path, waypoints, "--allow-limit-violation", "--ros-bag",
                                             tmp_path / "bag", "--save", tmp_path / "p.json"))
