@@ -31,8 +31,14 @@ A drawn plant of a study (:mod:`armtrack.studies`) may differ from the controlle
 nominal model: ``[plant.model_error]`` holds ``link_mass_scale`` (per link, inertia
 scaled with the mass) and ``com_offset_m`` (per link ``[x, y, z]`` in its joint frame).
 
+The reference must stay inside the robot's position limits on its whole curve, not only at
+the waypoints (checked exactly); a scenario that means to run one that does not says
+``allow_limit_violation = true``, and its results then say ``reference_outside_limits``.
+Two events of one kind at one control instant, and metric windows at or after the end of
+the run, are refused.
+
 Errors name the key path and the value (``controller.gamma_w: must be > 0, got -1``);
-unknown keys are rejected with the closest valid key suggested.
+unknown keys and names are rejected with the closest valid one suggested.
 """
 
 from __future__ import annotations
