@@ -62,9 +62,10 @@ Run store
 controller and (grid, draw) index; ``controller``; ``params`` and ``metrics`` as JSON;
 ``status`` ok / limits_exceeded / diverged / failed; ``error``; ``wall_s``;
 ``finished_at``; ``reference_outside_limits``, 1 when the run's reference left the robot's
-position limits, as a base with ``allow_limit_violation = true`` lets it) and table ``meta`` (schema version, sweep hash, the sweep). WAL mode, one
-transaction per finished run: re-running resumes, a killed sweep loses at most the runs
-in flight, and a store of another sweep is refused.
+position limits, as a base with ``allow_limit_violation = true`` lets it) and table
+``meta`` (schema version, sweep hash, the sweep). WAL mode, one transaction per finished
+run: re-running resumes, a killed sweep loses at most the runs in flight, and a store of
+another sweep is refused.
 """
 
 from armtrack.studies.execute import SweepSummary, dask_executor, run, warm_worker
