@@ -41,8 +41,9 @@ def test_a_plan_outside_the_position_limits_is_refused_and_nothing_is_written(tm
     assert len(lines) == 1, err
     line = lines[0]
     assert line.startswith("armtrack: error: joint 6 (panda_joint6) leaves its position limits [-0.0175, 3.7525] rad")
+    # the Panda publishes acceleration limits: --time-optimal needs nothing more
     for part in ("reaches 5.19119 rad at t = ", "above the upper limit 3.7525 rad",
-                 "--time-optimal with --max-acceleration", "add waypoints", "--allow-limit-violation"):
+                 "; --time-optimal keeps positions inside", "add waypoints", "--allow-limit-violation"):
         assert part in line, (part, line)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["W.csv"]
 
@@ -57,8 +58,21 @@ def test_the_cartesian_path_is_checked_the_same_way(tmp_path, capsys):
                        "--speed-fraction", "0.9", "--out", tmp_path / "p.csv", "--ros-yaml", tmp_path / "p.yaml")
     assert code == 2
     assert err.startswith("armtrack: error: joint 1 (panda_joint1) leaves its position limits [-2.8973, 2.8973] rad")
-    assert "--time-optimal with --max-acceleration" in err and "--allow-limit-violation" in err
+    assert "--time-optimal keeps positions inside" in err and "--allow-limit-violation" in err
     assert sorted(x.name for x in tmp_path.iterdir()) == ["P.csv"]
+
+
+def test_where_the_robot_publishes_no_acceleration_limit_the_hint_asks_for_one(tmp_path, capsys):
+    assert robots.load("puma560").acceleration_limit is None
+    W = np.array(_puma_dipping()["reference"]["waypoints"])
+    p = tmp_path / "W.csv"
+    np.savetxt(p, W, delimiter=",", fmt="%.17g")
+    code, _, err = run(capsys, "plan", "--robot", "puma560", "--waypoints", p, "--times",
+                       ",".join(str(2.0 * k) for k in range(len(W))), "--out", tmp_path / "p.csv")
+    assert code == 2
+    assert err.startswith("armtrack: error: joint 2 (joint2) leaves its position limits [-0.785398, 3.92699] rad: "
+                          "it reaches -0.937944 rad at t = 4.96") and "below the lower limit" in err
+    assert "; --time-optimal with --max-acceleration keeps positions inside" in err
 
 
 def test_allow_limit_violation_writes_it_with_a_warning(tmp_path, capsys, waypoints):
@@ -75,7 +89,7 @@ def test_allow_limit_violation_writes_it_with_a_warning(tmp_path, capsys, waypoi
 
 def test_time_optimal_keeps_the_same_waypoints_inside(tmp_path, capsys, waypoints):
     code, _, err = run(capsys, "plan", "--robot", robots.panda_urdf_path(), "--waypoints", waypoints,
-                       "--time-optimal", "--max-acceleration", "5", "--out", tmp_path / "p.csv",
+                       "--time-optimal", "--out", tmp_path / "p.csv",
                        "--ros-yaml", tmp_path / "p.yaml")
     assert code == 0, err
     q = np.loadtxt(tmp_path / "p.csv", delimiter=",", skiprows=1)[:, 1:8]

@@ -168,3 +168,18 @@ def test_outputs_refuse_a_curve_outside_the_limits_and_write_nothing(tmp_path):
     inside = plan(None, panda_waypoints()[[0, 1]], "cubic", max_velocity=PANDA.velocity_limit)
     write_ros_bag(inside, tmp_path / "bag", PANDA.joint_names, 0.01, **lim)
     assert (tmp_path / "bag" / "metadata.yaml").is_file()
+
+
+@pytest.mark.parametrize("method", ["cubic", "quintic", "bspline5", "trapezoidal"])
+def test_every_planner_checks_the_limits_it_is_given(method):
+    # a trapezoidal profile rests at every waypoint and never overshoots: its top is the
+    # highest waypoint, so a limit just below it must be refused and one at it accepted
+    Q = [[0.0, 0.0], [0.8, -0.3], [0.2, 0.5]]
+    traj = plan([0.0, 1.0, 2.0], Q, method)
+    top = traj.position_extrema().q_max
+    assert np.all(top >= [0.8, 0.5])
+    plan([0.0, 1.0, 2.0], Q, method, position_lower=-1.0, position_upper=top)
+    with pytest.raises(PositionLimitError, match=r"joint 1 .*above the upper limit"):
+        plan([0.0, 1.0, 2.0], Q, method, position_lower=-1.0, position_upper=[top[0] - 1e-6, 10.0])
+    if method == "trapezoidal":
+        np.testing.assert_allclose(top, [0.8, 0.5], atol=1e-12)

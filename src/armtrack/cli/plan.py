@@ -94,11 +94,11 @@ def read_waypoints(args, robot) -> np.ndarray:
 
 
 def run(args) -> int:
-    from armtrack.planning import METHODS, plan
+    from armtrack.planning import METHODS, PROFILES, plan
 
     check_outputs(args)
-    if args.method not in METHODS:
-        closest(args.method, METHODS, "planner", "--method")
+    if args.method not in METHODS + PROFILES:
+        closest(args.method, METHODS + PROFILES, "planner", "--method")
     robot = robot_of(args)
     if args.cartesian_line:
         from armtrack.cli.plan_cartesian import run_cartesian_line
@@ -152,7 +152,7 @@ def run(args) -> int:
         over_limits.append(exc)
     try:  # between the waypoints too (a smooth curve can overshoot them), exactly
         traj.check_position_limits(robot.position_lower, robot.position_upper, joint_names=robot.joint_names,
-                                   hint=POSITION_HINT)
+                                   hint=position_hint(robot))
     except ArmtrackError as exc:
         if not args.allow_limit_violation:
             raise
@@ -168,10 +168,13 @@ def run(args) -> int:
     return 0
 
 
-#: What helps a plan that leaves the position limits, in the command line's words (the
-#: robots publish no acceleration limit, so --time-optimal needs --max-acceleration).
-POSITION_HINT = ("--time-optimal with --max-acceleration keeps positions inside; or add waypoints where the "
-                 "curve overshoots; or pass --allow-limit-violation to write it anyway")
+def position_hint(robot) -> str:
+    """What helps a plan that leaves the position limits, in the command line's words;
+    ``--time-optimal`` needs ``--max-acceleration`` where the robot publishes none."""
+    amax = robot.acceleration_limit
+    with_a = "" if amax is not None and bool(np.all(np.isfinite(amax))) else " with --max-acceleration"
+    return (f"--time-optimal{with_a} keeps positions inside; or add waypoints where the curve overshoots; "
+            "or pass --allow-limit-violation to write it anyway")
 
 
 def write_outputs(args, traj, robot) -> None:
@@ -183,7 +186,7 @@ def write_outputs(args, traj, robot) -> None:
     from armtrack.planning.trajectory import MAX_SAMPLES
 
     limits = {} if args.allow_limit_violation else dict(
-        position_lower=robot.position_lower, position_upper=robot.position_upper, hint=POSITION_HINT)
+        position_lower=robot.position_lower, position_upper=robot.position_upper, hint=position_hint(robot))
     if limits:  # before the first file is written
         traj.check_position_limits(joint_names=robot.joint_names, **limits)
 

@@ -315,6 +315,8 @@ def plan_cartesian(
     ------
     IKError
         If the first waypoint is unreachable.
+    PositionLimitError
+        If the joint curve between the IK samples leaves the robot's position limits.
     InputError
         For malformed inputs.
     """
@@ -437,6 +439,10 @@ def plan_cartesian(
         poses_all = np.concatenate(Ps)
         traj = Trajectory(method=METHOD, times=t_all, waypoints=Q_all,
                           curve=_quintic_hermite(t_all, Q_all, np.concatenate(Vs), np.concatenate(As)))
+        # the IK samples are inside the limits; the curve between them must be too
+        traj.check_position_limits(robot.position_lower, robot.position_upper, joint_names=robot.joint_names,
+                                   hint="a smaller max_step puts the IK samples closer together, or move the "
+                                        "waypoints away from the limit")
     if not return_info:
         return traj, fraction
     info = CartesianInfo(fraction, t_all, poses_all, np.array(durations), stop)
