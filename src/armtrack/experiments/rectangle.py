@@ -46,7 +46,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from armtrack._validate import as_array
+from armtrack._validate import as_array, unknown_name
 from armtrack.errors import IKError, InputError
 from armtrack.experiments import published
 from armtrack.planning import METHODS, Trajectory, plan
@@ -279,7 +279,7 @@ def run(
         raise InputError(f"n_dense: must be an integer in [2, {MAX_POINTS}], got {n_dense!r}")
     for m in methods:
         if m not in METHODS:
-            raise InputError(f"methods: unknown planner {m!r}; valid: {', '.join(METHODS)}")
+            raise InputError(unknown_name("methods", "planner", m, METHODS))
     if robot.dof < 3:
         raise InputError(f"robot: the rectangle needs at least 3 joints, {robot.name} has {robot.dof}")
     perimeter_cm = float(np.sum(np.linalg.norm(np.diff(np.vstack([CORNERS_CM, CORNERS_CM[:1]]), axis=0), axis=1)))
@@ -342,7 +342,9 @@ def run(
 
     results = {}
     for m in methods:
-        traj = plan(t_way_all, q_way, m)
+        # the robot's position limits hold on the whole curve, not only at the IK waypoints
+        traj = plan(t_way_all, q_way, m, position_lower=robot.position_lower, position_upper=robot.position_upper,
+                    joint_names=robot.joint_names)
         q_plan, dq_plan = traj(t_samp), traj(t_samp, 1)
         cart = np.array([np.linalg.norm(robot.tool_position(qq) - p) for qq, p in zip(q_plan, p_ideal)]) * 100.0
         dense = np.array([np.linalg.norm(robot.tool_position(qq) - p) for qq, p in zip(traj(dense_t), p_dense)]) * 100.0

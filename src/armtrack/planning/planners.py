@@ -11,11 +11,15 @@ from __future__ import annotations
 import numpy as np
 from scipy.interpolate import BPoly, CubicHermiteSpline, make_interp_spline
 
-from armtrack._validate import as_array, as_float_array, increasing_times, joint_vector, waypoint_array
+from armtrack._validate import as_array, as_float_array, increasing_times, joint_vector, unknown_name, waypoint_array
 from armtrack.errors import InputError
 from armtrack.planning.trajectory import Trajectory
 
 __all__ = ["plan", "allocate_times", "heuristic_via_slopes", "METHODS", "PROFILES"]
+
+#: Longest plan :func:`allocate_times` gives [s] (about 30 years): a speed cap that needs
+#: longer is a mistake (a unit, an exponent), refused by name before the times overflow.
+LONGEST_PLAN_S = 1e9
 
 METHODS = ("cubic", "quintic", "bspline5")
 #: Velocity profiles ``plan`` also takes, resting at every waypoint; not interpolators, so
@@ -80,6 +84,12 @@ def allocate_times(waypoints, max_velocity, *, min_segment_s: float = 0.1, t0: f
     Returns
     -------
     ndarray, shape (m+1,)
+
+    Raises
+    ------
+    InputError
+        Naming ``max_velocity``, when a cap is so small that the plan would last longer
+        than :data:`LONGEST_PLAN_S`.
     """
     Q = waypoint_array(waypoints)
     vmax = _as_vector(max_velocity, "max_velocity", Q.shape[1])
@@ -91,9 +101,19 @@ def allocate_times(waypoints, max_velocity, *, min_segment_s: float = 0.1, t0: f
         raise InputError(f"min_segment_s: must be > 0, got {min_segment_s!r}")
     if not np.isfinite(t0):
         raise InputError(f"t0: must be finite, got {t0!r}")
-    seg = np.max(np.abs(np.diff(Q, axis=0)) / vmax, axis=1)
-    seg = np.maximum(seg, min_segment_s)
-    return t0 + np.concatenate([[0.0], np.cumsum(seg)])
+    with np.errstate(over="ignore"):
+        per_joint = np.abs(np.diff(Q, axis=0)) / vmax
+    seg = np.maximum(np.max(per_joint, axis=1), min_segment_s)
+    times = t0 + np.concatenate([[0.0], np.cumsum(seg)])
+    if not (np.isfinite(times[-1]) and times[-1] - t0 <= LONGEST_PLAN_S):
+        # name the cap that asks for the longest move, not the times it overflows into
+        i, j = np.unravel_index(int(np.argmax(np.where(np.isfinite(per_joint), per_joint, np.inf))), per_joint.shape)
+        raise InputError(
+            f"max_velocity[{j}] (joint {j + 1}): must be large enough to move through the waypoints in at most "
+            f"{LONGEST_PLAN_S:g} s, got {float(vmax[j])!r} rad/s (its {abs(Q[i + 1, j] - Q[i, j]):.6g} rad move "
+            f"from waypoint {i} to {i + 1} alone would take {float(per_joint[i, j]):.3g} s)"
+        )
+    return times
 
 
 # --------------------------------------------------------------------------- the planner
@@ -111,6 +131,9 @@ def plan(
     max_velocity=None,
     min_segment_s: float = 0.1,
     max_acceleration=None,
+    position_lower=None,
+    position_upper=None,
+    joint_names=None,
 ) -> Trajectory:
     """Plan a smooth joint trajectory through waypoints.
 
@@ -143,21 +166,35 @@ def plan(
     max_acceleration : float or array_like, shape (n,), optional
         ``trapezoidal`` only, when ``times`` is None [rad/s²]: with ``max_velocity``, the
         per-joint caps of the fastest profile.
+    position_lower, position_upper : float or array_like, shape (n,), optional
+        Joint position limits [rad] (a robot's ``position_lower``/``position_upper``):
+        when given, the whole curve is checked against them exactly
+        (:meth:`Trajectory.check_position_limits`; ``joint_names`` are named in its
+        message). A smooth curve can overshoot between waypoints that are all inside.
 
     Returns
     -------
     Trajectory
+
+    Raises
+    ------
+    PositionLimitError
+        When the curve leaves the given position limits (a :class:`LimitError` naming the
+        joint, time, value and limit; ``plan_time_optimal`` keeps positions inside).
     """
     if not isinstance(method, str) or method not in METHODS + PROFILES:
-        raise InputError(f"method: unknown planner {method!r}; valid: {', '.join(METHODS + PROFILES)}")
+        raise InputError(unknown_name("method", "planner", method, METHODS + PROFILES))
     Q = waypoint_array(waypoints)
     if method in PROFILES:
         from armtrack.planning.trapezoidal import plan_trapezoidal
 
         ends = (("v0", v0), ("vf", vf), ("a0", a0), ("af", af), ("via_velocities", via_velocities),
                 ("via_accelerations", via_accelerations))
-        return plan_trapezoidal(times, Q, max_velocity=max_velocity, max_acceleration=max_acceleration,
+        traj = plan_trapezoidal(times, Q, max_velocity=max_velocity, max_acceleration=max_acceleration,
                                 min_segment_s=min_segment_s, ends=ends)
+        if position_lower is not None or position_upper is not None:
+            traj.check_position_limits(position_lower, position_upper, joint_names=joint_names)
+        return traj
     if max_acceleration is not None:
         raise InputError(f"max_acceleration: used only by method 'trapezoidal', not {method!r}")
     m1, n = Q.shape
@@ -168,7 +205,9 @@ def plan(
             raise InputError("via_velocities/via_accelerations: need explicit times (they do not scale with them)")
         from armtrack.planning.timing import plan_within_velocity
 
-        return plan_within_velocity(Q, max_velocity, method, v0=v0, vf=vf, a0=a0, af=af, min_segment_s=min_segment_s)
+        return plan_within_velocity(Q, max_velocity, method, v0=v0, vf=vf, a0=a0, af=af, min_segment_s=min_segment_s,
+                                    position_lower=position_lower, position_upper=position_upper,
+                                    joint_names=joint_names)
     t = increasing_times(times, "times", m1)
     a0_given, af_given = a0 is not None, af is not None
     v0, vf = _as_vector(v0, "v0", n), _as_vector(vf, "vf", n)
@@ -197,6 +236,8 @@ def plan(
             f"times: the shortest segment ({h!r} s) is too short for these waypoints; "
             "the trajectory or its derivatives overflow"
         )
+    if position_lower is not None or position_upper is not None:
+        traj.check_position_limits(position_lower, position_upper, joint_names=joint_names)
     return traj
 
 

@@ -23,6 +23,7 @@ import os
 from importlib.resources import files
 from pathlib import Path
 
+from armtrack._validate import unknown_name
 from armtrack.errors import InputError, InputTypeError
 
 from .builtin import BUILTINS, dh_transform
@@ -88,7 +89,7 @@ def load(name: str) -> Robot:
     if key in SHIPPED_URDF:
         return from_urdf(_shipped_path(key), name=key)
     if key not in BUILTINS:
-        raise InputError(f"robot name {name!r} unknown; valid: {', '.join(names())}")
+        raise InputError(unknown_name("name", "robot", name, names()))
     return BUILTINS[key][0]()
 
 
@@ -140,7 +141,5 @@ def load_any(name_or_path, *, tool_frame=None, joints=None, locked=None, limits=
     if key in SHIPPED_URDF:
         return from_urdf(_shipped_path(key), name=key, **options)
     if not _is_urdf_reference(name_or_path):
-        raise InputError(
-            f"{name}: unknown robot {name_or_path!r}; valid: {', '.join(names())}, a .urdf file or {PACKAGE_PREFIX}..."
-        )
+        raise InputError(unknown_name(name, "robot", name_or_path, names()) + f", a .urdf file or {PACKAGE_PREFIX}...")
     return from_urdf(urdf_path(name_or_path, base_dir), **options)

@@ -31,17 +31,23 @@ A drawn plant of a study (:mod:`armtrack.studies`) may differ from the controlle
 nominal model: ``[plant.model_error]`` holds ``link_mass_scale`` (per link, inertia
 scaled with the mass) and ``com_offset_m`` (per link ``[x, y, z]`` in its joint frame).
 
+The reference must stay inside the robot's position limits on its whole curve, not only at
+the waypoints (checked exactly); a scenario that means to run one that does not says
+``allow_limit_violation = true``, and its results then say ``reference_outside_limits``.
+Two events of one kind at one control instant, and metric windows at or after the end of
+the run, are refused.
+
 Errors name the key path and the value (``controller.gamma_w: must be > 0, got -1``);
-unknown keys are rejected with the closest valid key suggested.
+unknown keys and names are rejected with the closest valid one suggested.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import difflib
 import inspect
 import math
 import re
+import typing
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Annotated, Any, Literal, Union
@@ -51,13 +57,13 @@ from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag, Validatio
 
 from armtrack import control, robots
 from armtrack._files import read_toml
-from armtrack._validate import joint_vector
-from armtrack.errors import ArmtrackError, InputError
+from armtrack._validate import did_you_mean, joint_vector, unknown_name
+from armtrack.errors import ArmtrackError, InputError, PositionLimitError, SimulationError
 from armtrack.planning import METHODS, Trajectory, plan
 from armtrack.scenario.plants import default_plant
 from armtrack.sim import metrics as _metrics
 from armtrack.sim.plant import EVENT_KINDS, VECTOR_EVENT_KINDS, Event, PlantSpec
-from armtrack.sim.simulator import ENGINES, SimOptions, simulate
+from armtrack.sim.simulator import ENGINES, SimOptions, event_steps, simulate
 
 __all__ = ["Scenario", "ScenarioError", "load_scenario", "parse_scenario", "resolve", "SHARED_GAINS", "toml_safe"]
 
@@ -193,6 +199,7 @@ class ScenarioModel(_Strict):
     log_every: int = Field(default=_default(SimOptions, "log_every"), ge=1)
     position_margin_rad: float = Field(default=_default(SimOptions, "position_margin_rad"), ge=0)
     engine: Literal[ENGINES] = _arg_default(simulate, "engine")
+    allow_limit_violation: bool = False  # run a reference that leaves the position limits
     reference: ReferenceModel
     initial: InitialModel = InitialModel()
     gains: GainsModel = GainsModel()
@@ -237,6 +244,10 @@ def _model_at(loc):
     return model
 
 
+# What each enumerated key names, for "unknown planner 'x'".
+_CHOICE_NAMES = {"method": "planner", "kind": "event kind", "engine": "engine"}
+
+
 def _format(err: ValidationError) -> str:
     first = err.errors()[0]
     loc, kind = first["loc"], first["type"]
@@ -247,9 +258,14 @@ def _format(err: ValidationError) -> str:
     if kind == "extra_forbidden":
         model = _model_at(loc)
         valid = sorted(model.model_fields) if model else []
-        hint = difflib.get_close_matches(str(loc[-1]), valid, n=1)
-        tip = f" (did you mean '{hint[0]}'?)" if hint else (f"; valid keys: {', '.join(valid)}" if valid else "")
+        tip = did_you_mean(loc[-1], valid) or (f"; valid keys: {', '.join(valid)}" if valid else "")
         return f"{where}: unknown key{tip}"
+    if kind == "literal_error" and isinstance(value, str):
+        model = _model_at(loc)
+        field_ = model.model_fields.get(str(loc[-1])) if model else None
+        choices = typing.get_args(field_.annotation) if field_ else ()
+        if choices:
+            return unknown_name(where, _CHOICE_NAMES.get(str(loc[-1]), "value"), value, choices)
     if kind == "missing":
         return f"{where}: required key is missing"
     msg = first["msg"]
@@ -303,7 +319,7 @@ def _load_robot(name, base_dir: Path | None):
         return robots.from_urdf(_urdf_path(name, base_dir))
     if name.lower() not in robots.names():
         raise ScenarioError(
-            f"robot: unknown robot {name!r}; valid: {', '.join(robots.names())}, a .urdf path or a table {{urdf = \"...\"}}"
+            unknown_name("robot", "robot", name, robots.names()) + ", a .urdf path or a table {urdf = \"...\"}"
         )
     return robots.load(name)
 
@@ -317,12 +333,11 @@ def _reraise(where: str, exc: ArmtrackError):
 
 def _controller(name: str, n: int, gains: dict, own: dict, robot, where: str = "controller") -> control.ControllerBase:
     if name not in control.names():
-        raise ScenarioError(f"controller.name: unknown controller {name!r}; valid: {', '.join(control.names())}")
+        raise ScenarioError(unknown_name("controller.name", "controller", name, control.names()))
     allowed = set(control.param_fields(name)) - set(SHARED_GAINS)
     for key in own:
         if key not in allowed:
-            hint = difflib.get_close_matches(key, sorted(allowed | set(SHARED_GAINS)), n=1)
-            tip = f" (did you mean '{hint[0]}'?)" if hint else f"; valid keys: {', '.join(sorted(allowed))}"
+            tip = did_you_mean(key, sorted(allowed | set(SHARED_GAINS))) or f"; valid keys: {', '.join(sorted(allowed))}"
             if key in SHARED_GAINS:
                 raise ScenarioError(f"{where}.{key}: shared gains belong in [gains] so every controller uses them")
             raise ScenarioError(f"{where}.{key}: unknown key for controller {name!r}{tip}")
@@ -350,6 +365,9 @@ class Scenario:
     dq0: np.ndarray
     options: SimOptions
     base_dir: Path | None = field(default=None, repr=False)
+    #: The reference leaves the robot's position limits somewhere (only possible with
+    #: ``allow_limit_violation = true``; without it such a scenario is refused).
+    reference_outside_limits: bool = False
 
     @property
     def name(self) -> str:
@@ -357,12 +375,23 @@ class Scenario:
 
     def run(self, *, progress=None, engine: str | None = None, raise_on_failure: bool = True):
         """Simulate the scenario (see :func:`armtrack.sim.simulate`; with
-        ``raise_on_failure=False`` a diverged run returns its partial result)."""
-        return simulate(
-            self.robot, self.reference, self.controller, plant=self.plant, events=self.events,
-            q0=self.q0, dq0=self.dq0, options=self.options, engine=engine or self.model.engine, progress=progress,
-            raise_on_failure=raise_on_failure,
-        )
+        ``raise_on_failure=False`` a diverged run returns its partial result).
+
+        The result's ``info["reference_outside_limits"]`` says whether the reference
+        itself left the robot's position limits (:attr:`reference_outside_limits`).
+        """
+        try:
+            result = simulate(
+                self.robot, self.reference, self.controller, plant=self.plant, events=self.events,
+                q0=self.q0, dq0=self.dq0, options=self.options, engine=engine or self.model.engine,
+                progress=progress, raise_on_failure=raise_on_failure,
+            )
+        except SimulationError as exc:
+            if exc.partial is not None:
+                exc.partial.info["reference_outside_limits"] = self.reference_outside_limits
+            raise
+        result.info["reference_outside_limits"] = self.reference_outside_limits
+        return result
 
     def with_controller(self, name: str) -> "Scenario":
         """The same scenario with another controller: shared [gains], that controller's
@@ -449,6 +478,8 @@ class Scenario:
         }
         if others:
             out["controller_params"] = others
+        if m.allow_limit_violation:  # written only when set: every other scenario keeps its hash
+            out["allow_limit_violation"] = True
         return out
 
     def _robot_entry(self):
@@ -489,6 +520,14 @@ def _gain_value(v):
     if isinstance(v, list):
         return [_gain_value(x) for x in v]
     return v
+
+
+# What helps when a scenario's reference leaves the position limits. Slower times do not:
+# stretching them keeps the curve's shape.
+_REFERENCE_HINT = (
+    "move the waypoints away from the limit or add waypoints where the curve overshoots, "
+    "or set allow_limit_violation = true to run it anyway (the result then says reference_outside_limits)"
+)
 
 
 def resolve(model: ScenarioModel, base_dir: Path | None = None) -> Scenario:
@@ -545,6 +584,14 @@ def resolve(model: ScenarioModel, base_dir: Path | None = None) -> Scenario:
         raise ScenarioError("reference." + re.sub(r"\btimes\[", "times_s[", str(exc))) from None
     if traj.t0 != 0.0:
         raise ScenarioError(f"reference.times_s[0]: the reference must start at 0 s, got {traj.t0!r}")
+    try:
+        traj.check_position_limits(robot.position_lower, robot.position_upper, joint_names=robot.joint_names,
+                                   hint=_REFERENCE_HINT)
+        outside = False
+    except PositionLimitError as exc:
+        if not model.allow_limit_violation:
+            raise ScenarioError(f"reference: {exc}") from None
+        outside = True
     if model.duration_s > traj.tf + 1e-9:
         raise ScenarioError(
             f"duration_s: {model.duration_s!r} s is not covered by the reference trajectory, which ends at {traj.tf:g} s"
@@ -611,6 +658,21 @@ def resolve(model: ScenarioModel, base_dir: Path | None = None) -> Scenario:
             events.append(Event(ev.time_s, ev.kind, ev.value))
         except ArmtrackError as exc:
             raise ScenarioError(f"events[{i}]: {exc}") from None
+    try:  # two events of one kind at one control instant: only one could apply
+        event_steps(events, options.control_dt_s, options.n_steps, n)
+    except ArmtrackError as exc:
+        raise ScenarioError(str(exc)) from None
+
+    # -- metric windows: one that starts at or after the end would measure nothing
+    mm = model.metrics
+    for key in ("steady_state_window_s", "band_window_s"):
+        w = getattr(mm, key)
+        if w is not None and w[0] >= model.duration_s:
+            raise ScenarioError(f"metrics.{key}: starts at {w[0]:g} s, at or after the end of the run "
+                                f"(duration_s = {model.duration_s:g} s); must start before it, got {w!r}")
+    if mm.settling_time_s is not None and mm.settling_time_s >= model.duration_s:
+        raise ScenarioError(f"metrics.settling_time_s: {mm.settling_time_s:g} s is at or after the end of the run "
+                            f"(duration_s = {model.duration_s:g} s); must be before it")
 
     # -- controller
     gains = {k: _gain_value(getattr(model.gains, k)) for k in SHARED_GAINS}
@@ -623,10 +685,10 @@ def resolve(model: ScenarioModel, base_dir: Path | None = None) -> Scenario:
     # Each table is validated on its own first, so that an error names the table it is in.
     for cname, params in model.controller_params.items():
         if cname not in control.names():
-            raise ScenarioError(f"controller_params.{cname}: unknown controller; valid: {', '.join(control.names())}")
+            raise ScenarioError(unknown_name(f"controller_params.{cname}", "controller", cname, control.names()))
         _controller(cname, n, gains, params, robot, f"controller_params.{cname}")  # validate now, not mid-comparison
     _controller(model.controller.name, n, gains, dict(model.controller.model_extra or {}), robot)
     own = {**(model.controller.model_extra or {}), **model.controller_params.get(model.controller.name, {})}
     ctrl = _controller(model.controller.name, n, gains, own, robot)
 
-    return Scenario(model, robot, traj, ctrl, plant, tuple(events), q0, dq0, options, base_dir)
+    return Scenario(model, robot, traj, ctrl, plant, tuple(events), q0, dq0, options, base_dir, outside)
