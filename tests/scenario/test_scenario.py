@@ -443,12 +443,15 @@ def test_schema_takes_its_literals_and_defaults_from_the_domain():
 
     from armtrack import control
     from armtrack.planning import METHODS
-    from armtrack.scenario.core import EventModel, GainsModel, ReferenceModel, ScenarioModel
+    from armtrack.scenario.schema import EventModel, GainsModel, ReferenceModel, ScenarioModel
     from armtrack.sim import SimOptions
     from armtrack.sim.plant import EVENT_KINDS
     from armtrack.sim.simulator import ENGINES
 
     assert typing.get_args(ReferenceModel.model_fields["method"].annotation) == METHODS
+    from armtrack.planning import plan
+
+    assert ReferenceModel.model_fields["method"].default == __import__("inspect").signature(plan).parameters["method"].default
     assert typing.get_args(EventModel.model_fields["kind"].annotation) == EVENT_KINDS
     assert typing.get_args(ScenarioModel.model_fields["engine"].annotation) == ENGINES
     base = control.ControllerBase(n_dof=1)

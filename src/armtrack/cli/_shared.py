@@ -80,6 +80,17 @@ def load_robot(name_or_path: str, tool_frame: str | None = None, joints: str | N
     return robots.load_any(name_or_path, tool_frame=tool_frame, joints=names, name="--robot")
 
 
+def load_scenario_file(path):
+    """A scenario file validated first by its light schema (a mistake is refused before
+    the planners, controllers and robots are imported), then resolved."""
+    from armtrack.scenario import read_scenario
+
+    model = read_scenario(path)
+    from armtrack.scenario import resolve
+
+    return resolve(model, base_dir=Path(path).parent)
+
+
 def robot_of(args):
     return load_robot(args.robot, getattr(args, "tool_frame", None), getattr(args, "joints", None))
 

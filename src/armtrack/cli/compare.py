@@ -8,7 +8,7 @@ import sys
 from pathlib import Path
 
 from armtrack.cli._output import OutputDir
-from armtrack.cli._shared import Progress, add_force_option, closest, fmt_vec, status_lines
+from armtrack.cli._shared import Progress, add_force_option, closest, fmt_vec, load_scenario_file, status_lines
 from armtrack.cli.simulate import check_run_outputs
 from armtrack.errors import InputError
 
@@ -49,11 +49,10 @@ def parse_controllers(text: str) -> list[str]:
 
 def run(args) -> int:
     names = default_controllers() if args.controllers is None else parse_controllers(args.controllers)
+    sc = load_scenario_file(args.scenario)
     from armtrack.experiments.compare import compare, comparison_rows, published_beside
     from armtrack.report.figures import plot_comparison
-    from armtrack.scenario import load_scenario
 
-    sc = load_scenario(args.scenario)
     label = sc.name or Path(args.scenario).stem
     check_run_outputs(sc, len(names), len(names) if args.timeseries else 0, args.out, "compare")
     with OutputDir(args.out, "compare", force=args.force) as out:

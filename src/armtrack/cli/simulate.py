@@ -7,7 +7,7 @@ import sys
 from pathlib import Path
 
 from armtrack.cli._output import OutputDir, check_disk, check_memory
-from armtrack.cli._shared import Progress, add_force_option, closest, fmt_vec, status_lines
+from armtrack.cli._shared import Progress, add_force_option, closest, fmt_vec, load_scenario_file, status_lines
 
 
 def add_parser(sub) -> None:
@@ -47,11 +47,10 @@ def run(args) -> int:
 
     if args.controller is not None and args.controller not in control.names():
         closest(args.controller, control.names(), "controller", "--controller")
-    from armtrack.scenario.metrics import run_metrics
+    sc = load_scenario_file(args.scenario)
     from armtrack.report.figures import plot_tracking
-    from armtrack.scenario import load_scenario
+    from armtrack.scenario.metrics import run_metrics
 
-    sc = load_scenario(args.scenario)
     if args.controller is not None:
         sc = sc.with_controller(args.controller)
     label = sc.name or Path(args.scenario).stem

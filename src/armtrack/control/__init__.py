@@ -18,14 +18,9 @@ from __future__ import annotations
 
 from typing import Any
 
-from armtrack.control.afnnc import AFNNC, fnn_basis, fnn_basis_jacobians
-from armtrack.control.base import Controller, ControllerBase, lumped_reference
-from armtrack.control.classical import CTC, PD, SMC
-from armtrack.control.conformance import check_controller
-from armtrack.control.ntsm import NTSM
-from armtrack.control.rbf import RBF
+from armtrack._lazy import attach
+from armtrack.control import registry
 from armtrack.control.registry import Array, ControllerEntry, ParamLayout, Scalar, entries, entry, register
-from armtrack.control.registry import register_builtins
 from armtrack.errors import InputError, InputTypeError
 
 __all__ = ["AFNNC", "CTC", "NTSM", "PD", "RBF", "SMC", "Array", "Controller", "ControllerBase", "DEFAULT_CONTROLLER",
@@ -33,16 +28,25 @@ __all__ = ["AFNNC", "CTC", "NTSM", "PD", "RBF", "SMC", "Array", "Controller", "C
            "entry", "fnn_basis", "fnn_basis_jacobians", "lumped_reference", "make", "names",
            "param_fields", "register"]
 
+# The controllers' modules import numba: each is imported when one of its names is first
+# used (or a controller is made), not with this package.
+__getattr__, __dir__ = attach(__name__, {
+    "AFNNC": "afnnc", "fnn_basis": "afnnc", "fnn_basis_jacobians": "afnnc",
+    "Controller": "base", "ControllerBase": "base", "lumped_reference": "base",
+    "CTC": "classical", "PD": "classical", "SMC": "classical",
+    "check_controller": "conformance", "NTSM": "ntsm", "RBF": "rbf",
+})
+
 #: The controller a scenario runs when it names none: the paper's AFNNC.
 DEFAULT_CONTROLLER = "afnnc"
-
-register_builtins()
 
 
 def names(*, builtin: bool | None = None) -> tuple[str, ...]:
     """Registered controller names: the built-in ones in table order of docs/method.md §5,
     then the user's own (:func:`register`); ``builtin=True`` / ``False`` selects one group."""
-    return tuple(e.name for e in entries() if builtin is None or e.builtin == builtin)
+    if builtin is None:
+        return registry.names()  # without importing the controllers while only built-ins exist
+    return tuple(e.name for e in entries() if e.builtin == builtin)
 
 
 def controller_class(name: str) -> type:

@@ -202,6 +202,8 @@ def register(cls: type, *, kernel: Callable | None = None, layout: ParamLayout |
     layout = EMPTY if layout is None else layout
     if not isinstance(layout, ParamLayout):
         raise InputTypeError(f"register: layout of {name!r} must be a ParamLayout, got {layout!r}")
+    if not _builtin:
+        _load_builtins()  # a user's controller comes after the built-in ones, never in their place
     old = _ENTRIES.get(name)
     if old is not None and (old.builtin or not replace):
         raise InputError(f"register: a controller named {name!r} is already registered ({old.cls.__module__}."
@@ -216,11 +218,21 @@ def register(cls: type, *, kernel: Callable | None = None, layout: ParamLayout |
 
 def entries() -> tuple[ControllerEntry, ...]:
     """Every registered controller, built-in ones first (in the table order of docs/method.md §5)."""
+    _load_builtins()
     return tuple(_ENTRIES.values())
+
+
+def names() -> tuple[str, ...]:
+    """Registered names, built-in ones first; answered from :data:`BUILTIN_CONTROLLERS`
+    without importing the controllers (and numba) while no user controller is registered."""
+    if not _ENTRIES:
+        return tuple(row[0] for row in BUILTIN_CONTROLLERS)
+    return tuple(_ENTRIES)
 
 
 def entry(name_or_cls) -> ControllerEntry:
     """The entry of a controller name, class or instance; InputError listing the names otherwise."""
+    _load_builtins()
     if isinstance(name_or_cls, str):
         try:
             return _ENTRIES[name_or_cls]
@@ -261,6 +273,12 @@ BUILTIN_CONTROLLERS = (
     ("rbf", "rbf", "RBF", "rbf_kernel", "LAYOUT"),
     ("afnnc", "afnnc", "AFNNC", "afnnc_kernel", "LAYOUT"),
 )
+
+
+def _load_builtins() -> None:
+    """Register the built-in controllers on first use (their modules import numba)."""
+    if not _ENTRIES:
+        register_builtins()
 
 
 def register_builtins() -> None:

@@ -21,10 +21,7 @@ __all__ = ["plan", "allocate_times", "heuristic_via_slopes", "METHODS", "PROFILE
 #: longer is a mistake (a unit, an exponent), refused by name before the times overflow.
 LONGEST_PLAN_S = 1e9
 
-METHODS = ("cubic", "quintic", "bspline5")
-#: Velocity profiles ``plan`` also takes, resting at every waypoint; not interpolators, so
-#: not among the planners the studies, scenarios and the rectangle compare.
-PROFILES = ("trapezoidal",)
+from armtrack.planning.methods import DEFAULT_METHOD, METHODS, PROFILES  # noqa: E402  (re-exported)
 
 
 # --------------------------------------------------------------------------- validation
@@ -120,7 +117,7 @@ def allocate_times(waypoints, max_velocity, *, min_segment_s: float = 0.1, t0: f
 def plan(
     times,
     waypoints,
-    method: str = "bspline5",
+    method: str = DEFAULT_METHOD,
     *,
     v0=None,
     vf=None,

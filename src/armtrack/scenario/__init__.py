@@ -8,15 +8,15 @@ The scenario sits below ``studies`` and ``experiments`` (both run scenarios) and
 from importlib import resources
 from pathlib import Path
 
-from armtrack.scenario.core import (
-    SHARED_GAINS,
-    Scenario,
-    ScenarioError,
-    load_scenario,
-    parse_scenario,
-    resolve,
-)
-from armtrack.scenario.plants import default_plant, plant_defaults
+from armtrack._lazy import attach
+from armtrack.scenario.schema import SHARED_GAINS, ScenarioError, parse_scenario, read_scenario
+
+# Resolving a scenario needs the planners, controllers and robots (scipy, numba,
+# Pinocchio); validating one does not: those names are imported on first use.
+__getattr__, __dir__ = attach(__name__, {
+    "Scenario": "core", "load_scenario": "core", "resolve": "core", "toml_safe": "core",
+    "default_plant": "plants", "plant_defaults": "plants",
+})
 
 __all__ = [
     "SHARED_GAINS",
@@ -27,7 +27,9 @@ __all__ = [
     "load_scenario",
     "parse_scenario",
     "plant_defaults",
+    "read_scenario",
     "resolve",
+    "toml_safe",
 ]
 
 
