@@ -19,8 +19,9 @@ MAX_POINTS = 4000
 E_FLOOR_RAD = 1e-12
 
 
-def _bins(n_samples: int) -> int:
-    return max(1, math.ceil(n_samples / MAX_POINTS))
+def _bins(n_samples: int, max_bins: int = MAX_POINTS) -> int:
+    """Samples per bin so that at most ``max_bins`` bins remain."""
+    return max(1, math.ceil(n_samples / max_bins))
 
 
 def _binned(y: np.ndarray, b: int) -> np.ndarray:
@@ -40,9 +41,10 @@ def envelope_max(t: np.ndarray, y: np.ndarray):
     return t[::b], _binned(y, b).max(axis=1)
 
 
-def envelope_min_max(t: np.ndarray, y: np.ndarray):
-    """The min and the max of each bin, interleaved, as one curve (a drawn band)."""
-    b = _bins(len(t))
+def envelope_min_max(t: np.ndarray, y: np.ndarray, *, max_bins: int = MAX_POINTS):
+    """The min and the max of each bin, interleaved, as one curve (a drawn band); at most
+    ``max_bins`` bins (``2 max_bins`` points)."""
+    b = _bins(len(t), max_bins)
     if b == 1:
         return t, y
     yy, tb = _binned(y, b), t[::b]

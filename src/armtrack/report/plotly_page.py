@@ -1,0 +1,78 @@
+"""Plotly figures as plain dicts, written as HTML that opens offline.
+
+Every interactive figure of armtrack is a plotly figure *dict* (``{"data", "layout",
+"frames"}``), never a ``plotly.graph_objects.Figure``: building the graph objects validates
+every property, which for an animation of a thousand frames takes seconds. The dicts are
+written with ``plotly.io.to_html(..., validate=False)``.
+
+A page carries plotly.js once: :func:`page` inlines it before the first figure only, and
+:func:`fragment` gives a figure's ``<div>`` and script without it, for a page that already
+has it (:data:`PLOTLY_JS_MARK` counts it in a page's text).
+
+plotly is imported by the functions that write, not by this module, so that a command
+which writes no HTML never imports it.
+"""
+
+from __future__ import annotations
+
+import base64
+import html as _html
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["PLOTLY_JS_MARK", "CONFIG", "typed", "fragment", "page", "write_page", "plotly_js_count"]
+
+#: A string plotly.js's bundle holds once (its licence banner): counts the copies in a page.
+PLOTLY_JS_MARK = "plotly.js v"
+#: Plotly's page config: no link to the plotly cloud, the mode bar's image button kept.
+CONFIG = {"displaylogo": False, "responsive": True}
+
+
+def typed(values, dtype: str = "f8") -> dict:
+    """``values`` as a plotly.js typed array (``{"dtype", "bdata"}``: base64 of the
+    little-endian bytes): a float64 in 10.7 characters instead of up to 24 in JSON text.
+
+    ``dtype`` ``"f8"`` keeps every bit; ``"f4"`` (7 significant digits) is for curves
+    that are only looked at."""
+    a = np.ascontiguousarray(values, dtype="<" + dtype)
+    return {"dtype": dtype, "bdata": base64.b64encode(a.tobytes()).decode("ascii")}
+
+
+def fragment(fig: dict, *, include_plotlyjs: bool = False, div_id: str | None = None,
+             height: str = "100%") -> str:
+    """One figure as an HTML fragment (``<div>`` and ``<script>``), plotly.js inlined only
+    with ``include_plotlyjs``: a page holds it once, before its first figure."""
+    import plotly.io as pio
+
+    return pio.to_html(fig, config=CONFIG, auto_play=False, include_plotlyjs=bool(include_plotlyjs),
+                       full_html=False, validate=False, div_id=div_id, default_height=height)
+
+
+def page(figures, *, title: str, intro: str = "", heights=None, heading: bool = True) -> str:
+    """A whole self-contained page of ``figures`` (dicts), plotly.js inlined once.
+
+    ``heights`` (CSS lengths, one per figure) default to each figure's layout height;
+    ``heading`` puts ``title`` above them too (a single figure has its own)."""
+    figures = list(figures)
+    heights = list(heights) if heights is not None else [f"{f.get('layout', {}).get('height', 600)}px" for f in figures]
+    body = [fragment(f, include_plotlyjs=(i == 0), div_id=f"figure-{i + 1}", height=h)
+            for i, (f, h) in enumerate(zip(figures, heights))]
+    intro_html = f"<p>{_html.escape(intro)}</p>" if intro else ""
+    return ("<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
+            f"<title>{_html.escape(title)}</title>"
+            "<style>body{font-family:'DejaVu Sans',Arial,sans-serif;margin:0.5em 1em;color:#222}"
+            "h1{font-size:1.2em;margin:0.3em 0}p{font-size:.9em;color:#444;margin:0.2em 0}</style>"
+            "</head><body>" + (f"<h1>{_html.escape(title)}</h1>" if heading else "") + f"{intro_html}\n" + "\n".join(body) + "\n</body></html>\n")
+
+
+def write_page(path, figures, *, title: str, intro: str = "", heights=None, heading: bool = True) -> Path:
+    """Write :func:`page` to ``path`` (UTF-8); returns the path."""
+    path = Path(path)
+    path.write_text(page(figures, title=title, intro=intro, heights=heights, heading=heading), encoding="utf-8")
+    return path
+
+
+def plotly_js_count(text: str) -> int:
+    """How many copies of plotly.js the page ``text`` holds."""
+    return text.count(PLOTLY_JS_MARK)
