@@ -49,6 +49,12 @@ def fragment(fig: dict, *, include_plotlyjs: bool = False, div_id: str | None = 
                        full_html=False, validate=False, div_id=div_id, default_height=height)
 
 
+# plotly.js rejects the promise of an animation that a newer one interrupts (pause, the
+# slider) with no reason, and nothing awaits it: without this, every pause is a console error.
+_QUIET_INTERRUPTS = ("<script>window.addEventListener('unhandledrejection',"
+                     "e=>{if(e.reason===undefined)e.preventDefault();});</script>")
+
+
 def page(figures, *, title: str, intro: str = "", heights=None, heading: bool = True) -> str:
     """A whole self-contained page of ``figures`` (dicts), plotly.js inlined once.
 
@@ -60,7 +66,7 @@ def page(figures, *, title: str, intro: str = "", heights=None, heading: bool = 
             for i, (f, h) in enumerate(zip(figures, heights))]
     intro_html = f"<p>{_html.escape(intro)}</p>" if intro else ""
     return ("<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
-            f"<title>{_html.escape(title)}</title>"
+            f"<title>{_html.escape(title)}</title>{_QUIET_INTERRUPTS}"
             "<style>body{font-family:'DejaVu Sans',Arial,sans-serif;margin:0.5em 1em;color:#222}"
             "h1{font-size:1.2em;margin:0.3em 0}p{font-size:.9em;color:#444;margin:0.2em 0}</style>"
             "</head><body>" + (f"<h1>{_html.escape(title)}</h1>" if heading else "") + f"{intro_html}\n" + "\n".join(body) + "\n</body></html>\n")

@@ -1,0 +1,212 @@
+"""Animation pages in a real browser: Debian's Chromium, headless, through Playwright.
+
+WebGL runs on SwiftShader (software GL), so the 3-D scene draws without a GPU. Every
+network request other than the page's own file is blocked and recorded. Skips only where
+Chromium is absent outside CI (CI=1 installs it and must run this).
+"""
+
+import io
+import os
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from armtrack import robots
+from armtrack.report import animation
+from armtrack.report.plotly_page import plotly_js_count
+
+CHROMIUM = os.environ.get("ARMTRACK_CHROMIUM", "/usr/bin/chromium")
+# The report test's flags, with software WebGL (headless Chromium has no GPU)
+ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--no-first-run", "--disable-background-networking",
+        "--disable-component-update", "--disable-sync", "--enable-unsafe-swiftshader", "--use-angle=swiftshader"]
+# Software GL's performance notes are console warnings, at most errors in some builds
+GPU_NOISE = ("GL Driver Message", "WebGL", "GPU stall", "swiftshader", "SwiftShader")
+ARM_RGB = np.array([0xE0, 0x7B, 0x00])
+FK_TOL_M = 1e-9
+
+
+def _need_chromium():
+    if not Path(CHROMIUM).is_file():
+        if os.environ.get("CI"):
+            pytest.fail(f"CI: Chromium is required at {CHROMIUM} (.ci/run installs Debian's chromium)")
+        pytest.skip(f"Chromium not installed at {CHROMIUM} (apt-get install chromium); runs in CI")
+
+
+def _motion(robot, duration_s=22.0, dt=0.001, seed=0):
+    """A smooth motion around the middle of the joint ranges, a reference 1e-3 rad off."""
+    rng = np.random.default_rng(seed)
+    t = np.arange(int(round(duration_s / dt)) + 1) * dt
+    lo, hi = robot.position_lower, robot.position_upper
+    mid = np.where(np.isfinite(lo + hi), (lo + hi) / 2, 0.0)
+    amp = np.minimum(0.6, 0.3 * np.where(np.isfinite(hi - lo), hi - lo, 2.0))
+    w = rng.uniform(0.3, 0.9, robot.dof)
+    q = mid + amp * np.sin(np.outer(t, w) + rng.uniform(0, 6, robot.dof))
+    q_ref = q + 1e-3 * np.cos(np.outer(t, 3 * w))
+    return t, q, q_ref
+
+
+@pytest.fixture(scope="module")
+def browser(tmp_path_factory):
+    _need_chromium()
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as pw:
+        ctx = pw.chromium.launch_persistent_context(str(tmp_path_factory.mktemp("profile")), executable_path=CHROMIUM,
+                                                    headless=True, args=ARGS, viewport={"width": 1300, "height": 760})
+        try:
+            yield ctx
+        finally:
+            ctx.close()
+
+
+def _open(ctx, path: Path):
+    """The page at ``path``, with every other request blocked; (page, errors, blocked)."""
+    url = path.absolute().as_uri()
+    errors, blocked = [], []
+
+    def route(r):
+        if r.request.url == url:
+            r.continue_()
+        else:
+            blocked.append(r.request.url)
+            r.abort()
+
+    page = ctx.new_page()
+    page.route("**/*", route)
+    page.on("console", lambda m: errors.append(m.text) if m.type == "error" and not any(
+        s in m.text for s in GPU_NOISE) else None)
+    page.on("pageerror", lambda e: errors.append(str(e)))
+    page.goto(url, wait_until="load")
+    page.wait_for_function("document.querySelector('.plotly-graph-div') && "
+                           "document.querySelector('.plotly-graph-div')._fullLayout")
+    page.wait_for_timeout(300)
+    return page, errors, blocked
+
+
+def _trace(page, name):
+    return page.evaluate("n => document.querySelector('.plotly-graph-div').data.findIndex(d => d.name === n)", name)
+
+
+def _drawn_tool(page, i):
+    """The tool point plotly is showing now (its full data, typed arrays decoded)."""
+    return page.evaluate("i => { const d = document.querySelector('.plotly-graph-div')._fullData[i];"
+                         " return ['x', 'y', 'z'].filter(k => d[k] !== undefined).map(k => Array.from(d[k])) }", i)
+
+
+def _frames(page, i_tool):
+    """Every frame's name and its tool point, as the page holds them (base64 float64)."""
+    import base64
+
+    raw = page.evaluate("i => document.querySelector('.plotly-graph-div')._transitionData._frames.map(f =>"
+                        " [f.name, f.data[f.traces.indexOf(i)]])", i_tool)
+    out = []
+    for name, d in raw:
+        xyz = [np.frombuffer(base64.b64decode(d[k]["bdata"]), "<f8") for k in ("x", "y", "z") if k in d]
+        out.append((name, np.array(xyz).T[0]))
+    return out
+
+
+def _fk_at(robot, t, q, name, axes):
+    k = int(np.searchsorted(t, float(name)))
+    assert t[k] == float(name)  # a frame is a logged sample, not an interpolation
+    return robot.tool_position(q[k])[axes]
+
+
+def _png(page, clip=None):
+    from PIL import Image
+
+    return np.asarray(Image.open(io.BytesIO(page.screenshot(clip=clip))).convert("RGB")).astype(int)
+
+
+def _arm_pixels(img):
+    return int((np.abs(img - ARM_RGB).sum(axis=2) < 60).sum())
+
+
+def test_ur5_page_plays_offline_and_draws_the_model_fk(browser, tmp_path):
+    robot = robots.load("ur5")
+    t, q, q_ref = _motion(robot)
+    events = [{"time_s": 5.0, "kind": "payload_mass_kg", "value": 3.0}]
+    out = animation.animate(robot, t, q, tmp_path / "ur5.html", q_ref=q_ref, events=events,
+                            labels=["payload 2→3 kg"], title="ur5 test")
+    text = out.read_text(encoding="utf-8")
+    assert plotly_js_count(text) == 1
+    assert out.stat().st_size <= 6e6
+    page, errors, blocked = _open(browser, out)
+    try:
+        assert page.evaluate("!!document.createElement('canvas').getContext('webgl')")  # software GL works
+        scene = page.evaluate("(() => { const r = document.querySelector('.gl-container canvas')"
+                              ".getBoundingClientRect(); return [r.x, r.y, r.width, r.height] })()")
+        clip = {"x": scene[0], "y": scene[1], "width": min(scene[2], 700), "height": scene[3]}
+        before = _png(page, clip)
+        assert _arm_pixels(before) > 200, "the 3-D canvas shows no arm"
+        i_tool = _trace(page, "tool point")
+        start = _drawn_tool(page, i_tool)
+        page.get_by_text("▶ 2×").click()
+        page.wait_for_timeout(1500)
+        page.get_by_text("❚❚ pause").click()
+        page.wait_for_timeout(300)
+        after = _png(page, clip)
+        assert np.abs(after - before).sum(axis=2).astype(bool).sum() > 500, "pressing play did not move the arm"
+        assert _drawn_tool(page, i_tool) != start
+        # the slider: a click at 3/4 of its rail sets the frame there, and the tool drawn is FK(q(t))
+        rail = page.evaluate("(() => { const r = document.querySelector('.slider-rail-rect').getBoundingClientRect();"
+                             " return [r.x, r.y, r.width, r.height] })()")
+        page.mouse.click(rail[0] + 0.75 * rail[2], rail[1] + rail[3] / 2)
+        page.wait_for_timeout(800)
+        active = page.evaluate("document.querySelector('.plotly-graph-div')._fullLayout.sliders[0].active")
+        n_frames = page.evaluate("document.querySelector('.plotly-graph-div')._transitionData._frames.length")
+        assert abs(active - 0.75 * (n_frames - 1)) <= 0.02 * n_frames
+        name = page.evaluate("a => document.querySelector('.plotly-graph-div').layout.sliders[0].steps[a].args[0][0]",
+                             active)
+        drawn = np.array(_drawn_tool(page, i_tool))[:, 0]
+        assert np.abs(drawn - _fk_at(robot, t, q, name, [0, 1, 2])).max() <= FK_TOL_M
+        cursor = page.evaluate("i => Array.from(document.querySelector('.plotly-graph-div')._fullData[i].x)",
+                               _trace(page, "now"))
+        assert cursor == [float(name)] * 2  # the error plot's cursor is at that time
+        frames = _frames(page, i_tool)
+        assert 600 <= len(frames) <= 700  # ~30 per second of the 22 s motion
+        worst = max(np.abs(p - _fk_at(robot, t, q, n, [0, 1, 2])).max() for n, p in frames)
+        assert worst <= FK_TOL_M
+        assert not errors, errors
+        assert not blocked, blocked
+    finally:
+        page.close()
+
+
+def test_panda_urdf_page_in_3d(browser, tmp_path):
+    robot = robots.from_urdf(robots.panda_urdf_path())
+    t, q, q_ref = _motion(robot, duration_s=6.0)
+    out = animation.animate(robot, t, q, tmp_path / "panda.html", q_ref=q_ref)
+    page, errors, blocked = _open(browser, out)
+    try:
+        assert page.evaluate("document.querySelector('.plotly-graph-div')._fullData"
+                             ".filter(d => d.type === 'scatter3d').length") > 0
+        frames = _frames(page, _trace(page, "tool point"))
+        worst = max(np.abs(p - _fk_at(robot, t, q, n, [0, 1, 2])).max() for n, p in frames)
+        assert worst <= FK_TOL_M
+        assert _arm_pixels(_png(page)) > 200
+        assert not errors, errors
+        assert not blocked, blocked
+    finally:
+        page.close()
+
+
+def test_planar2_page_is_drawn_in_its_plane(browser, tmp_path):
+    robot = robots.load("planar2")
+    t, q, q_ref = _motion(robot, duration_s=4.0)
+    out = animation.animate(robot, t, q, tmp_path / "planar2.html", q_ref=q_ref)
+    page, errors, blocked = _open(browser, out)
+    try:
+        types = page.evaluate("document.querySelector('.plotly-graph-div')._fullData.map(d => d.type)")
+        assert "scatter3d" not in types
+        frames = _frames(page, _trace(page, "tool point"))
+        # the y–z plane: drawn (x, y) are the model's (y, z)
+        worst = max(np.abs(p - _fk_at(robot, t, q, n, [1, 2])).max() for n, p in frames)
+        assert worst <= FK_TOL_M
+        assert _arm_pixels(_png(page)) > 200
+        assert not errors, errors
+        assert not blocked, blocked
+        assert page.evaluate("document.querySelector('.plotly-graph-div').layout.xaxis.title.text") == "y [m]"
+    finally:
+        page.close()
