@@ -210,3 +210,31 @@ def test_planar2_page_is_drawn_in_its_plane(browser, tmp_path):
         assert page.evaluate("document.querySelector('.plotly-graph-div').layout.xaxis.title.text") == "y [m]"
     finally:
         page.close()
+
+
+def test_a_page_of_interactive_figures_draws_each_offline(browser, tmp_path):
+    from armtrack.report import interactive
+    from armtrack.report.plotly_page import write_page
+    from armtrack.sim.result import SimResult
+
+    t = np.arange(22001) * 0.001
+    q_ref = np.column_stack([np.sin(t), np.cos(t)])
+    e = 1e-4 * np.exp(-t)[:, None] * np.ones((1, 2)) + 1e-7
+    f = np.column_stack([np.where(t >= 5.0, 20.0, 10.0)] * 2)
+    z = np.zeros_like(q_ref)
+    r = SimResult(t=t, q=q_ref + e, dq=z, q_ref=q_ref, dq_ref=z, ddq_ref=z, tau=z, tau_command=z,
+                  saturated=z.astype(bool), f_true=f, f_hat=f - 0.1, controller="afnnc", joint_names=("j1", "j2"),
+                  events=({"time_s": 5.0, "kind": "payload_mass_kg", "value": 3.0},))
+    figs = [interactive.fig9_friction({"afnnc": r}, 10.0), interactive.fig10_load({"afnnc": r}, [5.0]),
+            interactive.tracking_figure(r), interactive.comparison_figure({"afnnc": r})]
+    out = write_page(tmp_path / "figures.html", figs, title="figures")
+    assert plotly_js_count(out.read_text(encoding="utf-8")) == 1
+    page, errors, blocked = _open(browser, out)
+    try:
+        drawn = page.evaluate("Array.from(document.querySelectorAll('.plotly-graph-div'))"
+                              ".map(g => !!g._fullLayout && g.querySelectorAll('.scatterlayer .trace').length)")
+        assert drawn == [len(f["data"]) for f in figs] == [2, 10, 4, 2]  # every figure drew its curves
+        assert not errors, errors
+        assert not blocked, blocked
+    finally:
+        page.close()

@@ -35,9 +35,9 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from armtrack._validate import as_array, check_scalar
+from armtrack._validate import as_array, check_scalar, fmt_value
 from armtrack.errors import InputError
-from armtrack.report.plotly_page import typed, write_page
+from armtrack.report.plotly_page import event_lines, log_range, typed, write_page
 from armtrack.report.series import E_FLOOR_RAD, envelope_min_max, event_labels
 from armtrack.robots.model import TOOL_FRAME_NAME
 
@@ -282,28 +282,6 @@ def _planar_axis(points: np.ndarray) -> int | None:
 
 
 # --------------------------------------------------------------------------- the figure
-def _decades(values) -> tuple[float, float]:
-    v = np.asarray(values, dtype=float)
-    v = v[np.isfinite(v) & (v > 0)]
-    if v.size == 0:
-        return -6.0, 0.0
-    lo = math.floor(math.log10(max(float(np.percentile(v, 1)), E_FLOOR_RAD)))
-    hi = math.ceil(math.log10(float(v.max())))
-    return float(lo), float(max(hi, lo + 1))
-
-
-def _event_decor(events, labels, xref: str, yref: str):
-    shapes, notes = [], []
-    for ev, text in zip(events, labels):
-        te = float(ev["time_s"])
-        shapes.append({"type": "line", "xref": xref, "yref": f"{yref} domain", "x0": te, "x1": te, "y0": 0, "y1": 1,
-                       "line": {"color": "#333", "width": 1, "dash": "dot"}})
-        notes.append({"xref": xref, "yref": f"{yref} domain", "x": te, "y": 1, "text": text, "textangle": -90,
-                      "showarrow": False, "xanchor": "right", "yanchor": "top", "font": {"size": 10, "color": "#333"},
-                      "bgcolor": "rgba(255,255,255,0.75)"})
-    return shapes, notes
-
-
 def animation_figure(robot, t, q, *, q_ref=None, events=(), labels=None, ideal_path_m=None,
                      extra_paths=None, title: str = "", urdf=None, joint_names=None, frame_rate_hz: float = FRAME_RATE_HZ,
                      max_frames: int = MAX_FRAMES) -> dict:
@@ -316,7 +294,7 @@ def animation_figure(robot, t, q, *, q_ref=None, events=(), labels=None, ideal_p
     bad = np.flatnonzero(np.diff(t) <= 0)
     if bad.size:
         i = int(bad[0]) + 1
-        raise InputError(f"t[{i}]: must be increasing, got {t[i]!r} after {t[i - 1]!r}")
+        raise InputError(f"t[{i}]: must be increasing, got {fmt_value(t[i])} after {fmt_value(t[i - 1])}")
     if q_ref is not None:
         q_ref = as_array(q_ref, "q_ref", (len(t), n), joint_axis=1)
     if ideal_path_m is not None:
@@ -408,7 +386,7 @@ def animation_figure(robot, t, q, *, q_ref=None, events=(), labels=None, ideal_p
     sx, sy = ("x2", "y2") if not scene3d else ("x", "y")
     if q_ref is not None:
         te, ae = envelope_min_max(t, np.maximum(np.abs(q - q_ref), E_FLOOR_RAD), max_bins=MAX_ERROR_BINS)
-        y_lo, y_hi = _decades(ae)
+        y_lo, y_hi = log_range(ae)
         yaxis = {"type": "log", "range": [y_lo, y_hi], "title": {"text": "|e_i| = |q_i − q_d,i| [rad]"},
                  "exponentformat": "power"}
         panel_y = ae
@@ -453,7 +431,7 @@ def animation_figure(robot, t, q, *, q_ref=None, events=(), labels=None, ideal_p
               "tickcolor": "#bbb", "font": {"size": 9}, "transition": {"duration": 0},
               "steps": [{"method": "animate", "label": f"{tk:.2f}", "args": [[fr["name"]], still]}
                         for tk, fr in zip(tf, frames)]}
-    shapes, notes = _event_decor(events, labels, sx, sy)
+    shapes, notes = event_lines(events, labels, sx, sy)
     rng = {a: [float(centre[a] - half), float(centre[a] + half)] for a in range(3)}
     layout = {
         "title": {"text": title or f"{robot.name}", "x": 0.01, "font": {"size": 15}},

@@ -17,11 +17,13 @@ from __future__ import annotations
 
 import base64
 import html as _html
+import math
 from pathlib import Path
 
 import numpy as np
 
-__all__ = ["PLOTLY_JS_MARK", "CONFIG", "typed", "fragment", "page", "write_page", "plotly_js_count"]
+__all__ = ["PLOTLY_JS_MARK", "CONFIG", "typed", "log_range", "event_lines", "fragment", "page", "write_page",
+           "plotly_js_count"]
 
 #: A string plotly.js's bundle holds once (its licence banner): counts the copies in a page.
 PLOTLY_JS_MARK = "plotly.js v"
@@ -37,6 +39,34 @@ def typed(values, dtype: str = "f8") -> dict:
     that are only looked at."""
     a = np.ascontiguousarray(values, dtype="<" + dtype)
     return {"dtype": dtype, "bdata": base64.b64encode(a.tobytes()).decode("ascii")}
+
+
+def log_range(values, floor: float = 1e-12) -> list[float]:
+    """A log axis' range in decades, ``[lo, hi]``: from the 1st percentile of the positive
+    finite ``values`` (a dip to 0 would otherwise take the axis down to ``floor``) to their max."""
+    v = np.concatenate([np.ravel(np.asarray(a, dtype=float)) for a in values]) if isinstance(values, (list, tuple)) \
+        else np.ravel(np.asarray(values, dtype=float))
+    v = v[np.isfinite(v) & (v > 0)]
+    if v.size == 0:
+        return [-6.0, 0.0]
+    lo = math.floor(math.log10(max(float(np.percentile(v, 1)), floor)))
+    hi = math.ceil(math.log10(float(v.max())))
+    return [float(lo), float(max(hi, lo + 1))]
+
+
+def event_lines(events, labels, xref: str = "x", yref: str = "y", *, label: bool = True):
+    """Layout ``shapes`` and ``annotations``: a dotted line at every event's ``time_s`` on
+    the axes ``xref``/``yref``, labelled (``"payload 2→3 kg"``) at its top if ``label``."""
+    shapes, notes = [], []
+    for ev, text in zip(events, labels):
+        te = float(ev["time_s"])
+        shapes.append({"type": "line", "xref": xref, "yref": f"{yref} domain", "x0": te, "x1": te, "y0": 0, "y1": 1,
+                       "line": {"color": "#333", "width": 1, "dash": "dot"}})
+        if label:
+            notes.append({"xref": xref, "yref": f"{yref} domain", "x": te, "y": 1, "text": text, "textangle": -90,
+                          "showarrow": False, "xanchor": "right", "yanchor": "top",
+                          "font": {"size": 10, "color": "#333"}, "bgcolor": "rgba(255,255,255,0.75)"})
+    return shapes, notes
 
 
 def fragment(fig: dict, *, include_plotlyjs: bool = False, div_id: str | None = None,

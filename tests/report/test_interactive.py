@@ -1,0 +1,95 @@
+"""Interactive figures (plotly dicts): what they draw, their zooms, plotly.js once per page."""
+
+import base64
+
+import numpy as np
+import pytest
+
+from armtrack.report import interactive
+from armtrack.report.plotly_page import fragment, page, plotly_js_count
+from armtrack.sim.result import SimResult
+
+EVENTS = ({"time_s": 5.0, "kind": "payload_mass_kg", "value": 3.0},
+          {"time_s": 17.0, "kind": "payload_mass_kg", "value": 2.0})
+
+
+def _decode(d):
+    return np.frombuffer(base64.b64decode(d["bdata"]), "<" + d["dtype"])
+
+
+def _run(n=2, duration_s=22.0, dt=0.001, seed=0, controller="afnnc", events=EVENTS):
+    rng = np.random.default_rng(seed)
+    t = np.arange(int(round(duration_s / dt)) + 1) * dt
+    q_ref = np.sin(np.outer(t, np.linspace(0.5, 1.0, n)))
+    e = 1e-4 * rng.standard_normal((len(t), n)) * np.exp(-t)[:, None] + 1e-6 * rng.standard_normal((len(t), n))
+    f = np.column_stack([np.where(t >= 5.0, 20.0, 10.0) + np.sin(t)] * n)
+    f_hat = f - np.exp(-np.mod(t - 5.0, 12.0) / 0.03)[:, None]
+    z = np.zeros((len(t), n))
+    return SimResult(t=t, q=q_ref + e, dq=z, q_ref=q_ref, dq_ref=z, ddq_ref=z, tau=100 * e, tau_command=100 * e,
+                     saturated=z.astype(bool), f_true=f, f_hat=f_hat, controller=controller,
+                     joint_names=tuple(f"j{i + 1}" for i in range(n)), events=events,
+                     info={"plant_initial": {"payload_mass_kg": 2.0}})
+
+
+def test_tracking_figure_draws_every_joint_and_labels_the_events():
+    r = _run(n=3)
+    fig = interactive.tracking_figure(r, scenario="demo")
+    names = [d["name"] for d in fig["data"]]
+    assert names == ["|e1| j1", "τ1 j1", "|e2| j2", "τ2 j2", "|e3| j3", "τ3 j3"]
+    for j in range(3):
+        y = _decode(fig["data"][2 * j]["y"])
+        assert len(y) <= 4000 and y.max() == np.float32(np.abs(r.e[:, j]).max())
+    assert fig["layout"]["yaxis"]["type"] == "log"
+    texts = [a["text"] for a in fig["layout"]["annotations"]]
+    assert texts == ["payload 2→3 kg", "payload 3→2 kg"] * 2  # labelled on the top row's two panels
+    assert len(fig["layout"]["shapes"]) == 2 * 6  # a line at each event on every panel
+
+
+def test_comparison_figure_has_one_legend_entry_per_controller():
+    runs = {c: _run(n=4, seed=i, controller=c) for i, c in enumerate(("afnnc", "rbf", "pd"))}
+    fig = interactive.comparison_figure(runs, scenario="demo")
+    shown = [d["name"] for d in fig["data"] if d["showlegend"]]
+    assert shown == ["afnnc", "rbf", "pd"]
+    assert len(fig["data"]) == 3 * 4
+    assert {d["yaxis"] for d in fig["data"]} == {"y", "y2", "y3", "y4"}
+
+
+def test_fig10_zooms_on_every_sample_after_each_jump():
+    runs = {"afnnc": _run(), "rbf": _run(seed=1, controller="rbf")}
+    fig = interactive.fig10_load(runs, [5.0, 17.0], labels=["payload 2→3 kg", "payload 3→2 kg"])
+    r = runs["afnnc"]
+    for k, te in enumerate((5.0, 17.0)):
+        for j in range(2):
+            ax = f"x{5 + 2 * k + j}"
+            assert fig["layout"][f"xaxis{5 + 2 * k + j}"]["range"] == [te - 0.025, te + 0.5]
+            zoom = [d for d in fig["data"] if d["xaxis"] == ax and d["name"] == "F̂ AFNNC"]
+            w = (r.t >= te - 0.025) & (r.t <= te + 0.5)
+            assert len(zoom) == 1
+            assert np.array_equal(_decode(zoom[0]["y"]), r.f_hat[w, j].astype(np.float32))  # not decimated
+    assert "±2 N·m" in fig["layout"]["title"]["text"]
+
+
+def test_fig9_and_sensitivity_skip_missing_runs():
+    runs = {"afnnc": _run(), "rbf": None}
+    fig9 = interactive.fig9_friction(runs, 10.0)
+    assert {d["name"] for d in fig9["data"]} == {"AFNNC"}
+    assert _decode(fig9["data"][0]["x"]).min() >= 9.0  # from a second before the step
+    fs = interactive.sensitivity_figure([("Ŵ(0)", [("D", _run()), ("E", None)]), ("Γ_w", [("a", _run(seed=2))])])
+    assert [d["name"] for d in fs["data"]] == ["D", "D", "a", "a"]
+
+
+def test_a_page_of_several_figures_holds_plotly_js_once(tmp_path):
+    figs = [interactive.fig9_friction({"afnnc": _run()}, 10.0), interactive.tracking_figure(_run())]
+    text = page(figs, title="two")
+    assert plotly_js_count(text) == 1
+    assert text.count('class="plotly-graph-div"') == 2
+    assert plotly_js_count(fragment(figs[0])) == 0
+    out = interactive.tracking_page(_run(), tmp_path / "tracking.html")
+    assert plotly_js_count(out.read_text(encoding="utf-8")) == 1
+    assert out.stat().st_size <= 6e6
+
+
+@pytest.mark.parametrize("bad", [{}, {"afnnc": None}])
+def test_fig10_without_runs_is_an_empty_figure(bad):
+    fig = interactive.fig10_load(bad, [5.0])
+    assert fig["data"] == []
