@@ -20,6 +20,7 @@ def add_parser(sub) -> None:
                    "(default: {controllers_paper_first}: every controller, the paper's four first)")
     s.add_argument("--out", required=True, help="output folder: comparison.csv, comparison.json, comparison.png")
     s.add_argument("--timeseries", action="store_true", help="also write DIR/<controller>/timeseries.csv for every run")
+    s.add_argument("--html", action="store_true", help="also write comparison.html: the comparison figure, zoomable (offline)")
     add_force_option(s)
     s.set_defaults(func=run)
 
@@ -79,13 +80,17 @@ def run(args) -> int:
         payload = {"scenario": sc.resolved_dict(), "runs": [r.metrics for r in runs], "published": paper}
         (out / "comparison.json").write_text(json.dumps(payload, indent=1, sort_keys=True) + "\n", encoding="utf-8")
         plot_comparison({r.name: r.result for r in runs}, out / "comparison.png", scenario=label)
+        if args.html:
+            from armtrack.report.interactive import comparison_page
+
+            comparison_page({r.name: r.result for r in runs}, out / "comparison.html", scenario=label)
         if args.timeseries:
             for r in runs:
                 (out / r.name).mkdir()
                 r.result.to_csv(out / r.name / "timeseries.csv")
         target = out.commit()
     print_table(label, sc, runs, paper)
-    extra = ", <controller>/timeseries.csv" if args.timeseries else ""
+    extra = (", comparison.html" if args.html else "") + (", <controller>/timeseries.csv" if args.timeseries else "")
     print(f"wrote {target / 'comparison.csv'}, comparison.json, comparison.png{extra}")
     code = 0
     for r in runs:

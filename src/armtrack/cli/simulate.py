@@ -16,6 +16,9 @@ def add_parser(sub) -> None:
     s.add_argument("--controller", metavar="NAME",
                    help="run this controller instead of the scenario's; one of: {controllers}")
     s.add_argument("--out", required=True, help="output folder: scenario.toml, timeseries.csv, metrics.json, tracking.png")
+    s.add_argument("--html", action="store_true", help="also write tracking.html: the tracking figure, zoomable (offline)")
+    s.add_argument("--animate", action="store_true",
+                   help="also write animation.html (the arm moving in 3-D, offline) and tracking.html")
     add_force_option(s)
     s.set_defaults(func=run)
 
@@ -40,6 +43,23 @@ def check_run_outputs(sc, n_runs: int, n_csv: int, out_arg: str, what: str) -> N
     rows, n = sc.options.n_steps // sc.options.log_every + 1, sc.robot.dof
     # ~22 characters per value at 17 significant digits
     check_disk(n_csv * rows * (1 + 8 * n) * 22, "the time series", out_arg)
+
+
+def write_pages(args, sc, result, out, label) -> list[str]:
+    """``--html``: tracking.html; ``--animate``: animation.html too (plotly is imported
+    only here, so a plain ``simulate`` costs nothing more)."""
+    pages = []
+    if args.html or args.animate:
+        from armtrack.report.interactive import tracking_page
+
+        tracking_page(result, out / "tracking.html", scenario=label)
+        pages.append("tracking.html")
+    if args.animate:
+        from armtrack.report.animation import animate_result
+
+        animate_result(sc.robot, result, out / "animation.html", title=label)
+        pages.append("animation.html")
+    return pages
 
 
 def run(args) -> int:
@@ -67,6 +87,7 @@ def run(args) -> int:
         (out / "metrics.json").write_text(json.dumps(metrics, indent=1, sort_keys=True) + "\n", encoding="utf-8")
         result.to_csv(out / "timeseries.csv")
         plot_tracking(result, out / "tracking.png", scenario=label)
+        pages = write_pages(args, sc, result, out, label)
         target = out.commit()
     w = metrics["windows_s"]
     print(f"{label}: {sc.controller.name} on {sc.robot.name}, {result.t[-1]:g} s of {sc.options.duration_s:g} s logged"
@@ -78,7 +99,7 @@ def run(args) -> int:
     for t, v in metrics["jump_error_rad"].items():
         print(f"  jump error at {t:>5} s  {fmt_vec(v)}")
     print(f"  steady-state [rad]     {fmt_vec(metrics['steady_state_error_rad'])}  over {w['steady_state']}")
-    print(f"  wrote {target / 'scenario.toml'}, timeseries.csv, metrics.json, tracking.png")
+    print(f"  wrote {target / 'scenario.toml'}, timeseries.csv, metrics.json, tracking.png" + "".join(f", {p}" for p in pages))
     lines, code = status_lines(sc.controller.name, result, target)
     for line in lines:
         print(line, file=sys.stderr)

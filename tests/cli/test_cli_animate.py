@@ -1,0 +1,82 @@
+"""``armtrack animate``, ``simulate --html/--animate`` and ``compare --html``."""
+
+import subprocess
+import sys
+
+import pytest
+
+from armtrack.cli import main
+from armtrack.report.plotly_page import plotly_js_count
+
+from test_cli_sim import run, scenario, write
+
+
+def _page(path):
+    text = path.read_text(encoding="utf-8")
+    assert plotly_js_count(text) == 1
+    return text
+
+
+def test_simulate_animate_writes_both_pages_and_animate_reads_the_run_back(tmp_path, capsys):
+    sc = write(tmp_path, scenario(duration_s=0.5))
+    code, out, _ = run(capsys, "simulate", sc, "--out", tmp_path / "run", "--animate")
+    assert code == 0
+    assert "tracking.png, tracking.html, animation.html" in out
+    for name in ("tracking.html", "animation.html"):
+        _page(tmp_path / "run" / name)
+    code, out, err = run(capsys, "animate", tmp_path / "run", "--out", tmp_path / "again.html")
+    assert code == 0, err
+    assert "wrote" in out and "MB" in out
+    assert '"name":"tool point"' in _page(tmp_path / "again.html")
+
+
+def test_simulate_html_writes_only_the_tracking_page(tmp_path, capsys):
+    sc = write(tmp_path, scenario(duration_s=0.2))
+    assert run(capsys, "simulate", sc, "--out", tmp_path / "run", "--html")[0] == 0
+    assert (tmp_path / "run" / "tracking.html").is_file()
+    assert not (tmp_path / "run" / "animation.html").exists()
+
+
+def test_a_plain_simulate_does_not_import_plotly(tmp_path):
+    sc = write(tmp_path, scenario(duration_s=0.2))
+    code = ("import sys; from armtrack.cli import main; "
+            f"assert main(['simulate', {str(sc)!r}, '--out', {str(tmp_path / 'run')!r}]) == 0; "
+            "assert 'plotly' not in sys.modules, 'plotly imported'")
+    subprocess.run([sys.executable, "-c", code], check=True, capture_output=True)
+    assert not (tmp_path / "run" / "tracking.html").exists()
+
+
+def test_compare_html(tmp_path, capsys):
+    sc = write(tmp_path, scenario(duration_s=0.2))
+    code, out, _ = run(capsys, "compare", sc, "--controllers", "afnnc,pd", "--out", tmp_path / "cmp", "--html")
+    assert code == 0 and "comparison.html" in out
+    text = _page(tmp_path / "cmp" / "comparison.html")
+    assert '"name":"afnnc' in text and '"name":"pd' in text  # one legend entry each (with a status if not ok)
+
+
+def test_animate_a_scenario_and_a_plan(tmp_path, capsys):
+    sc = write(tmp_path, scenario(duration_s=0.3))
+    assert run(capsys, "animate", sc, "--out", tmp_path / "sc.html")[0] == 0
+    _page(tmp_path / "sc.html")
+    wp = tmp_path / "wp.csv"
+    wp.write_text("0,0\n0.5,-0.3\n0.2,0.4\n")
+    assert main(["plan", "--robot", "planar2", "--waypoints", str(wp), "--out", str(tmp_path / "plan.csv"),
+                 "--save", str(tmp_path / "plan.json")]) == 0
+    capsys.readouterr()
+    code, _, err = run(capsys, "animate", tmp_path / "plan.json", "--out", tmp_path / "plan.html")
+    assert code == 2 and "--robot: a plan does not name its robot" in err
+    assert run(capsys, "animate", tmp_path / "plan.json", "--robot", "planar2", "--out", tmp_path / "plan.html")[0] == 0
+    assert '"name":"q1 joint1"' in _page(tmp_path / "plan.html")
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["animate", "{tmp}/nothing", "--out", "{tmp}/a.html"], "source: '{tmp}/nothing' does not exist"),
+    (["animate", "{tmp}", "--out", "{tmp}/a.png"], "--out: must name an .html file"),
+    (["animate", "{tmp}", "--robot", "ur5", "--out", "{tmp}/a.html"], "--robot: only a plan JSON needs a robot"),
+    (["animate", "{tmp}", "--out", "{tmp}/a.html"], "is not a folder written by armtrack simulate"),
+])
+def test_animate_bad_input_is_one_line_and_writes_nothing(tmp_path, capsys, argv, message):
+    code, _, err = run(capsys, *[a.format(tmp=tmp_path) for a in argv])
+    assert code == 2
+    assert message.format(tmp=tmp_path) in err and "Traceback" not in err
+    assert not (tmp_path / "a.html").exists()
