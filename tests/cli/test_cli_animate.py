@@ -66,7 +66,7 @@ def test_animate_a_scenario_and_a_plan(tmp_path, capsys):
     code, _, err = run(capsys, "animate", tmp_path / "plan.json", "--out", tmp_path / "plan.html")
     assert code == 2 and "--robot: a plan does not name its robot" in err
     assert run(capsys, "animate", tmp_path / "plan.json", "--robot", "planar2", "--out", tmp_path / "plan.html")[0] == 0
-    assert '"name":"q1 joint1"' in _page(tmp_path / "plan.html")
+    assert '"name":"q1"' in _page(tmp_path / "plan.html")
 
 
 @pytest.mark.parametrize("argv, message", [

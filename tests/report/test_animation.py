@@ -169,7 +169,7 @@ def test_a_plan_needs_a_robot_and_shows_the_reference(tmp_path):
     with pytest.raises(InputError, match="moves 2 joints, ur5 has 6"):
         animate_files.animate_source(tmp_path / "plan.json", tmp_path / "p.html", robot="ur5")
     out = animate_files.animate_source(tmp_path / "plan.json", tmp_path / "p.html", robot="planar2")
-    assert '"name":"q1 joint1"' in out.read_text(encoding="utf-8")
+    assert '"name":"q1"' in out.read_text(encoding="utf-8")
     with pytest.raises(InputError, match="must be a run folder, a plan .json or a scenario .toml"):
         animate_files.animate_source(tmp_path / "p.html", tmp_path / "q.html")
 

@@ -20,8 +20,10 @@ interpolation) at about :data:`FRAME_RATE_HZ` per second of motion, at most
 :data:`MAX_FRAMES`; their coordinates are float64, so the tool point drawn at time ``t``
 is the model's forward kinematics at ``q(t)`` bit for bit. Frames carry only what moves
 (the arm, its solids, the tool marker and the time cursor), so the page's size grows with
-the frame count, not with the length of the log; the error curves are min/max envelopes
-of at most :data:`MAX_ERROR_BINS` bins per joint.
+the frame count, not with the length of the log; the frames of a page take at most about
+:data:`FRAME_BYTES` (an arm with many points or solids, or a long motion, gets fewer frames
+per second), and the error curves are min/max envelopes of at most :data:`MAX_ERROR_BINS`
+bins per joint. With plotly.js inlined (4.8 MB) a page stays under 6 MB.
 """
 
 from __future__ import annotations
@@ -53,7 +55,7 @@ MAX_FRAMES = 3000
 #: Most bins of the |e| envelope per joint (min and max of each: twice as many points).
 MAX_ERROR_BINS = 2000
 #: Bytes the frames of a page may take: an arm with many points or solids gets fewer frames.
-FRAME_BYTES = 700_000
+FRAME_BYTES = 600_000
 #: Most samples of a drawn tool path.
 MAX_PATH_POINTS = 2000
 #: A drawn coordinate within this of a constant over the whole motion [m] makes the arm planar.
@@ -390,16 +392,18 @@ def animation_figure(robot, t, q, *, q_ref=None, events=(), labels=None, ideal_p
         yaxis = {"type": "log", "range": [y_lo, y_hi], "title": {"text": "|e_i| = |q_i − q_d,i| [rad]"},
                  "exponentformat": "power"}
         panel_y = ae
-        label = "|e{}| {}"
+        label, unit = "|e{}|", "rad"
     else:
         te, panel_y = envelope_min_max(t, q, max_bins=MAX_ERROR_BINS)
         span = float(np.ptp(panel_y)) or 1.0
         y_lo, y_hi = float(panel_y.min()) - 0.05 * span, float(panel_y.max()) + 0.05 * span
         yaxis = {"range": [y_lo, y_hi], "title": {"text": "q_i [rad]"}}
-        label = "q{} {}"
+        label, unit = "q{}", "rad"
     for j in range(n):
         data.append({"type": "scatter", "mode": "lines", "x": typed(te, "f4"), "y": typed(panel_y[:, j], "f4"),
-                     "xaxis": sx, "yaxis": sy, "name": label.format(j + 1, names[j] if j < len(names) else ""),
+                     "xaxis": sx, "yaxis": sy, "name": label.format(j + 1),
+                     "hovertemplate": f"%{{x:.4g}} s: %{{y:.4g}} {unit}<extra>{label.format(j + 1)} "
+                                      f"{names[j] if j < len(names) else ''}</extra>",
                      "line": {"width": 1.2}, "legend": "legend2"})
     cursor_lo, cursor_hi = (10 ** y_lo, 10 ** y_hi) if q_ref is not None else (y_lo, y_hi)
     moving.append(len(data))
