@@ -204,7 +204,13 @@ def test_planar2_page_is_drawn_in_its_plane(browser, tmp_path):
         # the y–z plane: drawn (x, y) are the model's (y, z)
         worst = max(np.abs(p - _fk_at(robot, t, q, n, [1, 2])).max() for n, p in frames)
         assert worst <= FK_TOL_M
-        assert _arm_pixels(_png(page)) > 200
+        before = _png(page)
+        assert _arm_pixels(before) > 200
+        page.get_by_text("▶ 1×").click()  # 2-D frames are drawn without a full redraw
+        page.wait_for_timeout(1000)
+        page.get_by_text("❚❚ pause").click()
+        page.wait_for_timeout(300)
+        assert np.abs(_png(page) - before).sum(axis=2).astype(bool).sum() > 500, "pressing play did not move the arm"
         assert not errors, errors
         assert not blocked, blocked
         assert page.evaluate("document.querySelector('.plotly-graph-div').layout.xaxis.title.text") == "y [m]"

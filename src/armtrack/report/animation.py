@@ -425,7 +425,9 @@ def animation_figure(robot, t, q, *, q_ref=None, events=(), labels=None, ideal_p
     still = {"mode": "immediate", "frame": {"duration": 0, "redraw": True}, "transition": {"duration": 0}}
     buttons = [{"label": f"▶ {s:g}×", "method": "animate",
                 "args": [None, {"mode": "immediate", "fromcurrent": True, "transition": {"duration": 0},
-                                "frame": {"duration": 1000.0 * frame_dt / s, "redraw": True}}]}
+                                # a 3-D scene shows each frame exactly only with a full redraw;
+                                # a 2-D one does without, at several times the frame rate
+                                "frame": {"duration": 1000.0 * frame_dt / s, "redraw": scene3d}}]}
                for s in (0.5, 1.0, 2.0)]
     buttons.append({"label": "❚❚ pause", "method": "animate",
                     "args": [[None], {"mode": "immediate", "frame": {"duration": 0, "redraw": False},
