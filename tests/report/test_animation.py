@@ -187,3 +187,22 @@ def test_report_animate_is_the_page_writer(tmp_path):
     t, q, q_ref = _motion(robot, 1.0)
     out = armtrack.report.animate(robot, t, q, tmp_path / "a.html", q_ref=q_ref)
     assert out.is_file() and plotly_js_count(out.read_text(encoding="utf-8")) == 1
+
+
+def test_the_rectangle_shows_every_plan_and_the_ideal_path():
+    from armtrack.planning import plan
+
+    robot = robots.load("ur5")
+    corners = np.array([[0.4, -0.1, 0.3], [0.4, 0.1, 0.3], [0.4, 0.1, 0.5], [0.4, -0.1, 0.5]])
+    q0 = robot.ik(corners[0])
+    waypoints = [q0] + [robot.ik(c, q0=q0) for c in corners[1:]] + [q0]
+    plans = {m: plan([0.0, 1.0, 2.0, 3.0, 4.0], waypoints, m) for m in ("cubic", "quintic", "bspline5")}
+    fig = animation.rectangle_figure(robot, plans, corners, arm="quintic", dt_s=0.01)
+    names = [d.get("name") for d in fig["data"]]
+    assert {"quintic tool path (the arm's)", "ideal path", "cubic tool path", "bspline5 tool path"} <= set(names)
+    ideal = fig["data"][names.index("ideal path")]
+    assert np.array_equal(_decode(ideal["x"]), np.r_[corners[:, 0], corners[0, 0]])
+    d = fig["data"][names.index("cubic tool path")]
+    assert np.allclose(_decode(d["y"])[0], corners[0, 1], atol=1e-6)  # every plan starts at p1
+    with pytest.raises(InputError, match="arm: must name one of the plans"):
+        animation.rectangle_figure(robot, plans, corners, arm="nope")

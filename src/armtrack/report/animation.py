@@ -285,8 +285,8 @@ def _planar_axis(points: np.ndarray) -> int | None:
 
 # --------------------------------------------------------------------------- the figure
 def animation_figure(robot, t, q, *, q_ref=None, events=(), labels=None, ideal_path_m=None,
-                     extra_paths=None, title: str = "", urdf=None, joint_names=None, frame_rate_hz: float = FRAME_RATE_HZ,
-                     max_frames: int = MAX_FRAMES) -> dict:
+                     extra_paths=None, path_name: str | None = None, title: str = "", urdf=None,
+                     joint_names=None, frame_rate_hz: float = FRAME_RATE_HZ, max_frames: int = MAX_FRAMES) -> dict:
     """The plotly figure (a dict) of :func:`animate`; same parameters, no file."""
     n = robot.dof
     t = as_array(t, "t", ndim=1)
@@ -315,7 +315,8 @@ def animation_figure(robot, t, q, *, q_ref=None, events=(), labels=None, ideal_p
 
     # per frame: float64 points (10.7 characters each in base64), float32 solids, the JSON around
     n_pts = robot.model.njoints + len(_skeleton_frames(robot)) + 1
-    per_frame = 10.7 * (3 * n_pts + 5) + 5.4 * 3 * sum(len(_unit_solid(v)[0]) for v in visuals) + 450
+    solids = [_unit_solid(v) for v in visuals]
+    per_frame = 10.7 * (3 * n_pts + 5) + 5.4 * 3 * sum(len(vv) for vv, _ in solids) + 450
     idx = frame_indices(t, frame_rate_hz=frame_rate_hz, max_frames=min(max_frames, int(FRAME_BYTES // per_frame)))
     tf = t[idx]
     pts, tool, verts, nj = _arm_kinematics(robot, q[idx], visuals)
@@ -357,7 +358,7 @@ def animation_figure(robot, t, q, *, q_ref=None, events=(), labels=None, ideal_p
         data.append(on_scene({"type": tr, "mode": "lines", **xyz(ref), "name": "reference path",
                               "line": {"color": "#1f77b4", "width": 3, "dash": "dash"}}))
     data.append(on_scene({"type": tr, "mode": "lines", **xyz(actual),
-                          "name": "tool path" if ref is not None else "reference path",
+                          "name": path_name or ("tool path" if ref is not None else "reference path"),
                           "line": {"color": "#d62728" if ref is not None else "#1f77b4", "width": 3}}))
     if ideal_path_m is not None:
         data.append(on_scene({"type": tr, "mode": "lines", **xyz(ideal_path_m), "name": "ideal path",
@@ -367,13 +368,12 @@ def animation_figure(robot, t, q, *, q_ref=None, events=(), labels=None, ideal_p
                               "line": {"color": _EXTRA_COLORS[i % len(_EXTRA_COLORS)], "width": 2}}))
     moving = []
     if visuals:
-        solids = [_unit_solid(v)[1] for v in visuals]
-        offs = np.cumsum([0] + [len(_unit_solid(v)[0]) for v in visuals])[:-1]
-        tris = np.vstack([s + o for s, o in zip(solids, offs)]).astype(np.int32)
+        offs = np.cumsum([0] + [len(vv) for vv, _ in solids])[:-1]
+        tris = np.vstack([tt + o for (_, tt), o in zip(solids, offs)]).astype(np.int32)
         moving.append(len(data))
-        data.append({"type": "mesh3d", **xyz(verts[0], "f4"), "i": typed(tris[:, 0], "i4"), "j": typed(tris[:, 1], "i4"),
-                     "k": typed(tris[:, 2], "i4"), "color": "#9aa7b8", "opacity": 0.55, "flatshading": True,
-                     "name": "URDF visuals", "hoverinfo": "skip", "showlegend": True})
+        data.append({"type": "mesh3d", **xyz(verts[0], "f4"), "i": typed(tris[:, 0], "i4"),
+                     "j": typed(tris[:, 1], "i4"), "k": typed(tris[:, 2], "i4"), "color": "#9aa7b8", "opacity": 0.55,
+                     "flatshading": True, "name": "URDF visuals", "hoverinfo": "skip", "showlegend": True})
     sizes = [7] + [9] * (nj - 1) + [4] * (pts.shape[1] - nj - 1) + [3]
     moving.append(len(data))
     data.append(on_scene({"type": tr, "mode": "lines+markers", **xyz(pts[0]), "name": "arm",
@@ -468,8 +468,8 @@ def animation_figure(robot, t, q, *, q_ref=None, events=(), labels=None, ideal_p
 
 
 def animate(robot, t, q, path, *, q_ref=None, events=(), labels=None, ideal_path_m=None,
-            extra_paths=None, title: str = "", urdf=None, joint_names=None, frame_rate_hz: float = FRAME_RATE_HZ,
-            max_frames: int = MAX_FRAMES) -> Path:
+            extra_paths=None, path_name: str | None = None, title: str = "", urdf=None,
+            joint_names=None, frame_rate_hz: float = FRAME_RATE_HZ, max_frames: int = MAX_FRAMES) -> Path:
     """Write one self-contained HTML page showing ``robot`` moving through ``q(t)``.
 
     Parameters
@@ -494,6 +494,8 @@ def animate(robot, t, q, path, *, q_ref=None, events=(), labels=None, ideal_path
         An ideal tool path in the base frame [m] (the rectangle's), drawn dotted.
     extra_paths : dict of str to array_like (m, 3), optional
         More tool paths in the base frame [m] to draw, by name (other planners' paths).
+    path_name : str, optional
+        Legend name of the path of ``q`` (default "tool path", or "reference path" for a plan).
     title : str
         The page's and the figure's title (default the robot's name).
     urdf : str, os.PathLike or False, optional
@@ -511,8 +513,8 @@ def animate(robot, t, q, path, *, q_ref=None, events=(), labels=None, ideal_path
         ``path``. The page needs no network: plotly.js is inlined once.
     """
     fig = animation_figure(robot, t, q, q_ref=q_ref, events=events, labels=labels,
-                           ideal_path_m=ideal_path_m, extra_paths=extra_paths, title=title, urdf=urdf, joint_names=joint_names,
-                           frame_rate_hz=frame_rate_hz, max_frames=max_frames)
+                           ideal_path_m=ideal_path_m, extra_paths=extra_paths, path_name=path_name, title=title,
+                           urdf=urdf, joint_names=joint_names, frame_rate_hz=frame_rate_hz, max_frames=max_frames)
     return write_page(path, [fig], title=fig["layout"]["title"]["text"], heights=["680px"], heading=False)
 
 
@@ -571,4 +573,5 @@ def rectangle_figure(robot, plans: dict, corners_m, *, arm: str | None = None, d
     others = {f"{name} tool path": _tool_path(robot, _plan_samples(tr, dt_s)[1][::step])
               for name, tr in plans.items() if name != arm}
     return animation_figure(robot, t, q, ideal_path_m=np.vstack([corners, corners[:1]]), extra_paths=others,
+                            path_name=f"{arm} tool path (the arm's)",
                             title=title or f"rectangle on the {robot.name}: the arm follows the {arm} plan")

@@ -178,7 +178,8 @@ def fig9_friction(runs: dict, t_event: float, *, t_before_s: float = 1.0) -> dic
             data.append(_line(te, ae[:, j], cells[j], _PAPER_CTRL.get(c, c), _COLORS.get(c, "#333"), legend=j == 0))
     lo_hi = log_range(drawn) if drawn else [-6.0, 0.0]
     for j, ref in enumerate(cells):
-        _axis(layout, ref[1]).update(type="log", range=lo_hi, exponentformat="power", title={"text": f"|e{j + 1}| [rad]"})
+        _axis(layout, ref[1]).update(type="log", range=lo_hi, exponentformat="power",
+                                     title={"text": f"|e{j + 1}| [rad]"})
         _share_x(layout, ref[0])
     _axis(layout, cells[-1][0]).update(title={"text": "time [s]"})
     _events_on(layout, cells, [{"time_s": t_event}], ["friction step"], label_cells=1)

@@ -99,7 +99,8 @@ def page(figures, *, title: str, intro: str = "", heights=None, heading: bool = 
             f"<title>{_html.escape(title)}</title>{_QUIET_INTERRUPTS}"
             "<style>body{font-family:'DejaVu Sans',Arial,sans-serif;margin:0.5em 1em;color:#222}"
             "h1{font-size:1.2em;margin:0.3em 0}p{font-size:.9em;color:#444;margin:0.2em 0}</style>"
-            "</head><body>" + (f"<h1>{_html.escape(title)}</h1>" if heading else "") + f"{intro_html}\n" + "\n".join(body) + "\n</body></html>\n")
+            "</head><body>" + (f"<h1>{_html.escape(title)}</h1>" if heading else "") + f"{intro_html}\n"
+            + "\n".join(body) + "\n</body></html>\n")
 
 
 def write_page(path, figures, *, title: str, intro: str = "", heights=None, heading: bool = True) -> Path:
