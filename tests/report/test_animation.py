@@ -3,6 +3,7 @@
 import base64
 import json
 import math
+import re
 import subprocess
 import sys
 
@@ -206,3 +207,21 @@ def test_the_rectangle_shows_every_plan_and_the_ideal_path():
     assert np.allclose(_decode(d["y"])[0], corners[0, 1], atol=1e-6)  # every plan starts at p1
     with pytest.raises(InputError, match="arm: must name one of the plans"):
         animation.rectangle_figure(robot, plans, corners, arm="nope")
+
+
+def test_a_diverged_run_is_shown_up_to_its_last_finite_sample(tmp_path):
+    from armtrack.sim.result import SimResult
+
+    robot = robots.load("planar2")
+    t, q, q_ref = _motion(robot, 1.0)
+    q[700:] = np.nan
+    z = np.zeros_like(q)
+    res = SimResult(t=t, q=q, dq=z, q_ref=q_ref, dq_ref=z, ddq_ref=z, tau=z, tau_command=z,
+                    saturated=z.astype(bool), f_true=z, f_hat=z, controller="pd", status="diverged", message="boom")
+    out = animation.animate_result(robot, res, tmp_path / "d.html")
+    text = out.read_text(encoding="utf-8")
+    frame_times = [float(x) for x in re.findall(r'"name":"(\d\.\d+)"', text)]
+    assert "[diverged]" in text and 0.66 <= max(frame_times) < 0.7  # frames every 33 ms, up to sample 699
+    for single in (t[:1], t[:2]):  # the shortest logs still make a page
+        fig = animation.animation_figure(robot, single, q_ref[:len(single)], q_ref=q_ref[:len(single)])
+        assert len(fig["frames"]) == 1  # 1 ms apart: one frame at 30 per second

@@ -526,7 +526,12 @@ def animate_result(robot, result, path, *, title: str = "", ideal_path_m=None, u
     events, labels = event_marks(result)
     head = title or robot.name
     status = "" if result.status == "ok" else f" [{result.status}]"
-    return animate(robot, result.t, result.q, path, q_ref=result.q_ref, events=events, labels=labels,
+    # a diverged run's last logged state may be non-finite: it is shown up to there
+    bad = np.flatnonzero(~(np.isfinite(result.q).all(axis=1) & np.isfinite(result.q_ref).all(axis=1)))
+    k = int(bad[0]) if bad.size else len(result.t)
+    if k == 0:
+        raise InputError(f"result: no finite sample to show ({result.status}: {result.message})")
+    return animate(robot, result.t[:k], result.q[:k], path, q_ref=result.q_ref[:k], events=events, labels=labels,
                    ideal_path_m=ideal_path_m, title=f"{head}: {result.controller} on {robot.name}{status}",
                    urdf=urdf, joint_names=result.joint_names or None)
 
