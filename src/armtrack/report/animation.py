@@ -302,7 +302,7 @@ def animation_figure(robot, t, q, *, q_ref=None, events=(), labels=None, ideal_p
     if ideal_path_m is not None:
         ideal_path_m = as_array(ideal_path_m, "ideal_path_m", (-1, 3))
     extra = {str(k): as_array(v, f"extra_paths[{k!r}]", (-1, 3)) for k, v in (extra_paths or {}).items()}
-    frame_rate_hz = check_scalar("frame_rate_hz", frame_rate_hz, gt=0.0)
+    frame_rate_hz = check_scalar(frame_rate_hz, "frame_rate_hz", gt=0.0)
     events = sorted(events, key=lambda e: e["time_s"])
     labels = list(labels) if labels is not None else event_labels(events)
     if len(labels) != len(events):
@@ -537,7 +537,7 @@ def animate_result(robot, result, path, *, title: str = "", ideal_path_m=None, u
 
 
 def _plan_samples(traj, dt_s: float):
-    dt_s = check_scalar("dt_s", dt_s, gt=0.0)
+    dt_s = check_scalar(dt_s, "dt_s", gt=0.0)
     n = max(2, int(round(traj.duration / dt_s)) + 1)
     t = np.linspace(traj.t0, traj.tf, n)
     return t, traj(t)
