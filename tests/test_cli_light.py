@@ -6,7 +6,7 @@ import os
 import subprocess
 import sys
 
-HEAVY = ("numba", "pinocchio", "scipy", "matplotlib", "pydantic")
+HEAVY = ("numba", "pinocchio", "scipy", "matplotlib", "pydantic", "plotly")
 
 
 def _modules_after(code: str) -> list[str]:
