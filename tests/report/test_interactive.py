@@ -93,3 +93,21 @@ def test_a_page_of_several_figures_holds_plotly_js_once(tmp_path):
 def test_fig10_without_runs_is_an_empty_figure(bad):
     fig = interactive.fig10_load(bad, [5.0])
     assert fig["data"] == []
+
+
+def test_the_reproductions_interactive_figures_come_from_its_runs():
+    from armtrack.experiments.reproduce import Reproduction
+    from armtrack.report.reproduction import interactive_figures
+
+    series = {("load_change", "afnnc"): _run(), ("load_change", "rbf"): _run(seed=1, controller="rbf"),
+              ("friction_step", "afnnc"): _run(events=({"time_s": 10.0, "kind": "friction_coefficient", "value": 1.0},)),
+              ("sensitivity", "w_init", 1): _run(seed=3)}
+    rep = Reproduction(data={"load_change": {"events": list(EVENTS)}}, series=series, scenarios={},
+                       rectangle_curves={})
+    figs = interactive_figures(rep)
+    assert set(figs) == {"fig6_w_init", "fig9_friction", "fig10_load", "load_change_animation"}  # others have no runs
+    notes = [a["text"] for a in figs["fig10_load"]["layout"]["annotations"]]
+    assert "payload 2→3 kg" in notes and "payload 3→2 kg" in notes
+    assert len(figs["load_change_animation"]["frames"]) == 667
+    text = page(list(figs.values()), title="report")
+    assert plotly_js_count(text) == 1

@@ -22,7 +22,7 @@ from armtrack.experiments import published
 from armtrack.experiments.reproduce import CONTROLLERS, SENSITIVITY_ROWS, Reproduction
 from armtrack.report import html, paper
 
-__all__ = ["write_report", "results_json"]
+__all__ = ["write_report", "results_json", "interactive_figures"]
 
 
 def results_json(data: dict) -> str:
@@ -78,3 +78,35 @@ def write_report(folder, rep: Reproduction, executor=None) -> Path:
         names.append(f"{stem}.toml")
     (folder / "results.json").write_text(results_json(rep.data), encoding="utf-8")
     return html.write(folder, rep.data, paper.FIGURES, names)
+
+
+def interactive_figures(rep: Reproduction) -> dict:
+    """The report's interactive figures, ``{stem: plotly figure dict}``: Fig. 6–8 (the
+    sensitivity rows), Fig. 9, Fig. 10 (with the zoom after each jump) and the load change
+    animated on planar2 (``load_change_animation``, from AFNNC's run). Embed them with
+    :func:`armtrack.report.plotly_page.fragment`, ``include_plotlyjs=True`` for the first
+    of the page only. Figures whose runs are missing are left out."""
+    from armtrack import robots
+    from armtrack.report import interactive
+    from armtrack.report.animation import animation_figure
+    from armtrack.report.series import event_marks
+
+    d = rep.data
+    out = {
+        "fig6_w_init": interactive.sensitivity_figure([("Ŵ(0)", _sens_runs(rep, "w_init"))]),
+        "fig7_c_init": interactive.sensitivity_figure([("c(0), κ(0)", _sens_runs(rep, "c_init"))]),
+        "fig8_gamma": interactive.sensitivity_figure([("(a) Γ_w", _sens_runs(rep, "gamma_w")),
+                                                      ("(b) Γ_c = Γ_κ", _sens_runs(rep, "gamma_c"))]),
+        "fig9_friction": interactive.fig9_friction({c: rep.series.get(("friction_step", c)) for c in CONTROLLERS}, 10.0),
+    }
+    load = {c: rep.series.get(("load_change", c)) for c in ("afnnc", "rbf")}
+    times = [e["time_s"] for e in d["load_change"]["events"]]
+    run = load.get("afnnc")
+    labels = event_marks(run)[1] if run is not None and len(run.events) == len(times) else None
+    out["fig10_load"] = interactive.fig10_load(load, times, labels=labels)
+    if run is not None and len(run.t):
+        events, marks = event_marks(run)
+        out["load_change_animation"] = animation_figure(
+            robots.load("planar2"), run.t, run.q, q_ref=run.q_ref, events=events, labels=marks,
+            title="Load change on planar2 (AFNNC): the arm, its tool path and |e|(t)")
+    return {k: v for k, v in out.items() if v["data"]}
