@@ -8,7 +8,7 @@ import sys
 
 import pytest
 
-HEAVY = ("numba", "pinocchio", "scipy", "matplotlib", "pydantic")
+HEAVY = ("numba", "pinocchio", "scipy", "matplotlib", "pydantic", "plotly")
 
 
 def _modules_after(code: str) -> list[str]:
