@@ -45,13 +45,18 @@ def write(tmp_path, data, name="sc.toml") -> Path:
     return p
 
 
+#: A progress line on a pipe ("pd: 40%, ETA 0:01"), shown when a run takes over 1 s.
+PROGRESS_LINE = re.compile(r"^[\w.-]+: \d+%")
+
+
 def messages(err: str) -> list[str]:
     """stderr lines without the progress bar ("\r…" redraws) and the one-off note that
     numba is compiling (first run in a fresh checkout)."""
     from armtrack.sim._kernels import COMPILING_MESSAGE
 
     text = re.sub(r"\r[^\r\n]*", "", err)
-    return [ln for ln in text.split("\n") if ln.strip() and ln.strip() != COMPILING_MESSAGE]
+    return [ln for ln in text.split("\n")
+            if ln.strip() and ln.strip() != COMPILING_MESSAGE and not PROGRESS_LINE.match(ln)]
 
 
 def error_line(err: str) -> str:

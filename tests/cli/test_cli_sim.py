@@ -57,14 +57,18 @@ def read_csv(path):
     return rows[0], rows[1:]
 
 
+PROGRESS_LINE = re.compile(r"^[\w.-]+: \d+%")
+
+
 def messages(err: str) -> list[str]:
     """stderr without the progress bar (shown when a run, e.g. a cold numba compile, takes > 1 s)
     and without the one-time compile notice."""
     from armtrack.sim._kernels import COMPILING_MESSAGE
 
-    # The bar redraws itself with "\r…" and ends with "\n"; drop those, keep message lines.
+    # On a terminal the bar redraws itself with "\r…"; on a pipe (here) it writes lines
+    # "pd: 40%, ETA 0:01". Drop both, keep message lines.
     return [line for line in re.sub(r"\r[^\r\n]*", "", err).split("\n")
-            if line.strip() and line.strip() != COMPILING_MESSAGE]
+            if line.strip() and line.strip() != COMPILING_MESSAGE and not PROGRESS_LINE.match(line)]
 
 
 def one_error_line(err: str) -> str:
