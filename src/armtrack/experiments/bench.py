@@ -65,10 +65,13 @@ class BenchReport:
 
 
 def _with_duration(scenario, duration_s: float):
-    """The scenario cut to ``duration_s`` (events after the cut dropped)."""
+    """The scenario cut to ``duration_s`` (events after the cut dropped, the metric windows
+    the defaults of the shorter run: timing needs no metric)."""
     m = scenario.model
     events = [e for e in m.events if e.time_s <= duration_s]
-    return resolve(m.model_copy(update={"duration_s": duration_s, "events": events}), base_dir=scenario.base_dir)
+    metrics = type(m.metrics)()
+    return resolve(m.model_copy(update={"duration_s": duration_s, "events": events, "metrics": metrics}),
+                   base_dir=scenario.base_dir)
 
 
 def _time(label, fn, steps, repeat) -> Timing:
