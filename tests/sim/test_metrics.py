@@ -35,6 +35,20 @@ def test_windowed_errors():
         M.band(r, (1.0, 0.5))
 
 
+def test_band_p95_ignores_a_single_spike_that_sets_the_max():
+    # 1000 samples of |e| = 1e-6 with one spike of 1e-3: the max is the spike, the 95th
+    # percentile (numpy's linear interpolation, an independent reference) the floor
+    e = np.full((1000, 2), 1e-6)
+    e[:, 1] = np.linspace(0.0, 1.0, 1000)
+    e[417, 0] = -1e-3
+    r = synthetic(e)
+    assert M.band(r)[0] == 1e-3
+    assert M.band_p95(r)[0] == pytest.approx(1e-6, rel=1e-12)
+    # a ramp 0..1: the 95th percentile of |e| is 0.95 by definition
+    assert M.band_p95(r)[1] == pytest.approx(0.95, rel=1e-12)
+    assert M.band_p95(r, (0.0, 0.5))[1] == pytest.approx(np.percentile(e[:500, 1], 95), rel=1e-12)
+
+
 def test_jump_error_and_convergence_time():
     t = np.arange(3001) * 1e-3
     e = np.where(t >= 1.0, 1e-3 * np.exp(-(t - 1.0) / 0.1), 0.0)[:, None] + 1e-3 * np.exp(-t / 0.05)[:, None]

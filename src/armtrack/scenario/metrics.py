@@ -26,6 +26,7 @@ max_abs_error        window_s                                         whole run
 mean_abs_error       window_s                                         whole run
 rms_error            window_s                                         scenario band window
 band                 window_s                                         scenario band window
+band_p95             window_s (95th percentile of |e|)                scenario band window
 steady_state         window_s                                         scenario steady-state
 jump_error           event_s (required), span_s                       [event, event + span]
 convergence_time     threshold_rad, after_s                           after ``after_s``
@@ -56,7 +57,7 @@ __all__ = ["DEFAULT_METRICS", "METRIC_KINDS", "SCALAR_METRICS", "MetricSpec", "d
            "resolve_specs", "run_metrics", "settling_time"]
 
 METRIC_KINDS = (
-    "initial_abs_error", "max_abs_error", "mean_abs_error", "rms_error", "band", "steady_state", "jump_error",
+    "initial_abs_error", "max_abs_error", "mean_abs_error", "rms_error", "band", "band_p95", "steady_state", "jump_error",
     "convergence_time", "approx_response_time", "approx_error_max", "control_effort", "chattering",
     "saturated_fraction",
 )
@@ -180,7 +181,7 @@ def resolve_specs(specs, scenario) -> tuple[MetricSpec, ...]:
     for s in specs:
         ch: dict[str, Any] = {}
         if s.window_s is None:
-            if s.kind in ("band", "rms_error", "approx_error_max"):
+            if s.kind in ("band", "band_p95", "rms_error", "approx_error_max"):
                 ch["window_s"] = band_w
             elif s.kind == "steady_state":
                 ch["window_s"] = ss_w
@@ -229,6 +230,8 @@ def _evaluate(result, s: MetricSpec):
         return M.rms_error(result, w)
     if k == "band":
         return M.band(result, w)
+    if k == "band_p95":
+        return M.band_p95(result, w)
     if k == "steady_state":
         return M.steady_state_error(result, w)
     if k == "jump_error":

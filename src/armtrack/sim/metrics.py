@@ -23,6 +23,7 @@ __all__ = [
     "max_abs_error",
     "rms_error",
     "band",
+    "band_p95",
     "mean_abs_error",
     "jump_error",
     "steady_state_error",
@@ -91,6 +92,13 @@ def mean_abs_error(result: SimResult, window=None) -> np.ndarray:
 def band(result: SimResult, window=None) -> np.ndarray:
     """The paper's "fluctuates within ±x": max |e| over the window [rad]."""
     return max_abs_error(result, window)
+
+
+def band_p95(result: SimResult, window=None) -> np.ndarray:
+    """The paper's "mainly fluctuates within ±x" read as a share: the 95th percentile of
+    |e| per joint over the logged samples in the window [rad] (one spike does not set it)."""
+    mask = window_mask(result, window)
+    return np.percentile(np.abs(result.e[mask]), 95.0, axis=0)
 
 
 def jump_error(result: SimResult, t_event: float, span_s: float = 0.5) -> np.ndarray:
