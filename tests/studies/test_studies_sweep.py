@@ -199,3 +199,32 @@ def test_selected_joints_keep_nominal_elsewhere():
     s = Sweep.from_dict(d)
     v = s.spec("smc", 0, 0).scenario_dict["plant"]["viscous_nms"]
     assert v[0] == short_base()["plant"]["viscous_nms"][0] and v[1] != short_base()["plant"]["viscous_nms"][1]
+
+
+def test_disturbance_phase_and_reference_waypoints_are_drawn_offsets():
+    d = mc_sweep(samples=3)
+    d["monte_carlo"]["disturbance_phase"] = {"low": 0.0, "high": 2 * math.pi, "apply": "absolute"}
+    d["monte_carlo"]["reference_waypoints"] = {"low": -0.05, "high": 0.05, "apply": "absolute"}
+    s = Sweep.from_dict(d)
+    drawn = s.draw(2)
+    nominal = short_base()
+    sd = s.spec("afnnc", 0, 2).scenario_dict
+    np.testing.assert_allclose(sd["plant"]["disturbance_phase_rad"],
+                               np.add(nominal["plant"]["disturbance_phase_rad"], drawn["disturbance_phase"]))
+    w0 = np.asarray(nominal["reference"]["waypoints"])
+    w = np.asarray(sd["reference"]["waypoints"])
+    dx = drawn["reference_waypoints"].reshape(w0.shape)
+    np.testing.assert_array_equal(w[[0, -1]], w0[[0, -1]])  # q(0) and the end stay
+    np.testing.assert_allclose(w[1:-1], w0[1:-1] + dx[1:-1])
+    assert np.all(np.abs(dx) <= 0.05) and np.any(dx[1:-1] != 0)
+    # the same draw for every controller (paired), other parameters' draws unchanged
+    assert s.spec("smc", 0, 2).scenario_dict["reference"]["waypoints"] == sd["reference"]["waypoints"]
+    np.testing.assert_array_equal(Sweep.from_dict(mc_sweep(samples=3)).draw(2)["link_mass"], drawn["link_mass"])
+    # the drawn scenario resolves and starts at the drawn offset from the (unmoved) first waypoint
+    sc = resolve(parse_scenario(sd))
+    np.testing.assert_allclose(sc.reference(0.0), w0[0])
+    for key in ("disturbance_phase", "reference_waypoints"):
+        bad = mc_sweep(samples=1)
+        bad["monte_carlo"][key] = {"low": 0.0, "high": 0.1}
+        with pytest.raises(SweepError, match=f"monte_carlo.{key}.apply: .* offset"):
+            Sweep.from_dict(bad)

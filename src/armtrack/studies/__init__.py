@@ -32,7 +32,9 @@ Sweep file (TOML)
     ``link_mass`` (each link's mass, its inertia scaled with it), ``com_offset`` (each
     link's centre of mass, metres, ``axes = ["y"]`` to choose axes), ``coulomb_friction``,
     ``viscous_friction``, ``payload`` (scales the payload and the payload events by
-    the same factor), ``disturbance_amplitude``, ``initial_error`` (q(0) − q_d(0)).
+    the same factor), ``disturbance_amplitude``, ``initial_error`` (q(0) − q_d(0)),
+    ``disturbance_phase`` and ``reference_waypoints`` (offsets in rad added to each
+    joint's phase and to the interior waypoints; ``apply = "absolute"``).
     Each table: ``dist = "uniform"`` (``low``, ``high``), ``"normal"`` (``mean``, ``std``)
     or ``"lognormal"`` (``mu``, ``sigma`` of log x), optional ``low``/``high`` bounds
     (the law truncated there), ``apply = "relative"`` (value = nominal·(1 + x), the

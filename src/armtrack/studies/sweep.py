@@ -41,6 +41,8 @@ MC_PARAMETERS = {
     "payload": 5,
     "disturbance_amplitude": 6,
     "initial_error": 7,
+    "disturbance_phase": 8,
+    "reference_waypoints": 9,
 }
 _AXES = {"x": 0, "y": 1, "z": 2}
 
@@ -100,6 +102,11 @@ class MonteCarloModel(_Strict):
     payload: Distribution | None = None
     disturbance_amplitude: Distribution | None = None
     initial_error: Distribution | None = None
+    #: offset added to each joint's disturbance phase [rad] (apply = "absolute")
+    disturbance_phase: Distribution | None = None
+    #: offset added to every joint of every interior reference waypoint [rad] (apply =
+    #: "absolute"; the first waypoint, which sets q(0), and the last stay)
+    reference_waypoints: Distribution | None = None
 
 
 class MetricEntry(_Strict):
@@ -455,6 +462,11 @@ class Sweep:
                     raise SweepError(f"{where}.axes: only com_offset has axes")
                 if pname == "com_offset" and dist.apply != "absolute":
                     raise SweepError(f"{where}.apply: a centre-of-mass offset is absolute [m], got {dist.apply!r}")
+                if pname == "reference_waypoints" and len((base.get("reference") or {}).get("waypoints") or []) < 3:
+                    raise SweepError(f"{where}: the base reference has no interior waypoint to perturb")
+                if pname in ("disturbance_phase", "reference_waypoints") and dist.apply != "absolute":
+                    raise SweepError(f"{where}.apply: {pname} is an offset [rad], give apply = \"absolute\", "
+                                     f"got {dist.apply!r}")
                 nonneg = pname in ("link_mass", "coulomb_friction", "viscous_friction", "payload")
                 if nonneg and dist.apply == "relative" and dist.low is not None and dist.low < -1:
                     raise SweepError(f"{where}.low: a relative draw below -1 gives a negative value, got {dist.low}")
@@ -498,6 +510,7 @@ class Sweep:
             "link_mass_kg": [float(robot.base_model.inertias[i + 1].mass) for i in range(robot.dof)],
             "q_ref0": base_sc.reference(0.0).tolist(),
             "n": robot.dof,
+            "n_waypoints": len((self.base.get("reference") or {}).get("waypoints") or []),
         }
         object.__setattr__(self, "_nominal", nominal)
         # every grid value, alone on the base of a controller that has it, must resolve
@@ -602,6 +615,8 @@ class Sweep:
                 continue
             rng = np.random.default_rng([mc.seed, draw_index, stream])
             size = 1 if pname == "payload" else (3 * n if pname == "com_offset" else n)
+            if pname == "reference_waypoints":
+                size = n * self._nominal["n_waypoints"]
             out[pname] = _draw_numbers(dist, rng, size)
         return out
 
@@ -709,6 +724,18 @@ class Sweep:
             e = sel("initial_error", new, e0)
             d["initial"]["q"] = (qref + np.asarray(e)).tolist()
             applied["mc.initial_error_rad"] = e
+        if "disturbance_phase" in drawn:
+            old = plant["disturbance_phase_rad"]
+            plant["disturbance_phase_rad"] = sel("disturbance_phase", np.asarray(old) + drawn["disturbance_phase"], old)
+            applied["mc.disturbance_phase_rad"] = plant["disturbance_phase_rad"]
+        if "reference_waypoints" in drawn:
+            joints = mc.reference_waypoints.joints or range(1, n + 1)
+            w = np.asarray(d["reference"]["waypoints"], dtype=float)
+            dx = drawn["reference_waypoints"].reshape(w.shape)
+            for j in joints:
+                w[1:-1, j - 1] += dx[1:-1, j - 1]
+            d["reference"]["waypoints"] = w.tolist()
+            applied["mc.reference_waypoints_rad"] = d["reference"]["waypoints"]
         return applied
 
 
