@@ -1,438 +1,845 @@
-"""The paper's claims, each judged by a rule computed from our numbers (docs/method.md §7).
+"""The paper's claims as data, each decided by a rule under every accepted alternative.
+
+:data:`CLAIMS` is the one table: for each claim its id, the paper's words and section,
+its kind (:data:`PAPER` or :data:`EXTENSION`, ours, listed apart and never counted), the
+metrics it reads, its rule, the alternatives a careful reader would accept for our
+choices (:data:`AXES`), and ``cannot_fail``, the reason a rule cannot fail by
+construction (such a claim is said to be so, not counted as confirmed). Every rule's
+text is generated from the constants that compute it.
 
 :func:`judge` takes the assembled results of :mod:`armtrack.experiments.reproduce` and
-returns one record per claim: the claim in the paper's words, the rule in ours, the
-verdict (``confirmed`` / ``not confirmed``, or ``not judged`` when a run it needs
-failed), the numbers that decided it and — for a claim not confirmed — the evidence our
-runs give about why. No verdict is written down anywhere: each is computed here.
-
-"At the paper's magnitude" means within a factor 2 of the paper's figure (both ways);
-"at or below" means at most twice the paper's figure.
+returns one :class:`ClaimResult` per claim. A claim is re-decided under each combination
+of its alternatives and, for the friction-step and load-change claims, over the seeded
+draws at tuned gains: *confirmed* if it holds in at least :data:`SHARE_CONFIRMED` of the
+draws under every alternative, *not confirmed* if in at most :data:`SHARE_REJECTED` under
+every alternative, otherwise *inconclusive*, naming the choice under which it flips. A
+planning or sensitivity claim (no draws) is decided over its alternatives alone. The
+same claims at the shared gains (one run each) are decided beside, not counted.
 """
 
 from __future__ import annotations
 
+import itertools
 import math
+from dataclasses import asdict, dataclass, field
+from typing import Callable
+
+import numpy as np
 
 from armtrack.experiments import published
 
-__all__ = ["judge", "MAGNITUDE_FACTOR", "CONFIRMED", "NOT_CONFIRMED", "NOT_JUDGED"]
+__all__ = [
+    "MAGNITUDE_FACTOR", "ORDER_TOLERANCE_REL", "ACC_JUMP_TOL", "BAND_STATS", "CONVERGENCE_THRESHOLDS_RAD",
+    "RECOVERY_THRESHOLDS_RAD", "IK_BRANCHES", "SHARE_CONFIRMED", "SHARE_REJECTED", "PAPER", "EXTENSION",
+    "CONFIRMED", "NOT_CONFIRMED", "INCONCLUSIVE", "CANNOT_FAIL", "NOT_JUDGED", "VERDICTS",
+    "Claim", "Outcome", "Number", "Decision", "ClaimResult", "CLAIMS", "AXES", "magnitude_rule_text",
+    "judge", "count", "as_dicts",
+]
 
-#: "At the paper's magnitude": within this factor of the paper's figure.
+# ----------------------------------------------------------------------------- constants
+#: A number the paper reports is matched when ours is within this factor of it, either
+#: way; a bound it states ("within", "not more than") is met when ours is at most this
+#: factor times the bound; "barely changes" means every setting within this factor of
+#: the smallest.
 MAGNITUDE_FACTOR = 2.0
-#: An acceleration jump above this [rad/s²] at a via point makes a planner's jerk unbounded.
+#: "a < b" holds only when a is below b by more than this share of b (equal numbers,
+#: e.g. a change every planner shares, do not order).
+ORDER_TOLERANCE_REL = 1e-6
+#: An acceleration jump above this [rad/s²] at a via point makes a planner's jerk an impulse.
 ACC_JUMP_TOL = 1e-3
-CONFIRMED, NOT_CONFIRMED, NOT_JUDGED = "confirmed", "not confirmed", "not judged"
+#: The band as the paper's "fluctuates within ±x": the strict max of |e| over the window,
+#: or its 95th percentile ("mainly fluctuates").
+BAND_STATS = {"max": "band", "p95": "band_p95"}
+#: Thresholds of "converged" for Γ_w's convergence time [rad] (1e-3 is the shipped one).
+CONVERGENCE_THRESHOLDS_RAD = (5e-4, 1e-3, 2e-3)
+#: Thresholds of "recovered" after the friction step, joint 1 [rad] (the paper's AFNNC band
+#: 2e-6, and 5e-6, 1e-5).
+RECOVERY_THRESHOLDS_RAD = (2e-6, 5e-6, 1e-5)
+#: The two valid IK branches of the rectangle, with how each is seeded.
+IK_BRANCHES = {
+    "elbow-up": "seeded from the home q = 0 (the paper's p0 = 0; our default)",
+    "elbow-down": "seeded from the elbow-up first solution with the elbow flipped (q2 + q3, −q3)",
+}
+#: Counted verdict: confirmed at or above this share of draws under every alternative ...
+SHARE_CONFIRMED = 0.95
+#: ... not confirmed at or below this share under every alternative.
+SHARE_REJECTED = 0.05
+
+#: Windows the rules read [s] (the studies of :mod:`armtrack.experiments.reproduce` measure
+#: over the same constants): the friction step, the band after it, Table 2's band start,
+#: Fig. 6-7's mean windows (joint 1, joint 2) and Fig. 8(b)'s max window.
+FRICTION_STEP_S = 10.0
+FRICTION_BAND_FROM_S = 10.5
+SENSITIVITY_BAND_FROM_S = 2.0
+MEAN_WINDOW_J1_S = (3.0, 3.3)
+MEAN_WINDOW_J2_S = (5.0, 5.3)
+GAMMA_C_WINDOW_S = (1.0, 2.0)
+
+PAPER, EXTENSION = "paper claim", "our extension"
+CONFIRMED, NOT_CONFIRMED, INCONCLUSIVE = "confirmed", "not confirmed", "inconclusive"
+CANNOT_FAIL, NOT_JUDGED = "cannot fail", "not judged"
+VERDICTS = (CONFIRMED, NOT_CONFIRMED, INCONCLUSIVE, CANNOT_FAIL, NOT_JUDGED)
+
 PLANNERS = published.PLANNERS
 FOUR = published.PAPER_CONTROLLERS
 
 
-def _verdict(ok) -> str:
-    if ok is None:
-        return NOT_JUDGED
-    return CONFIRMED if ok else NOT_CONFIRMED
+def _g(x: float) -> str:
+    return f"{x:g}"
 
 
-def _fmt(x, digits=3) -> str:
-    if x is None or (isinstance(x, float) and not math.isfinite(x)):
-        return "n/a"
-    return f"{x:.{digits}g}"
+def tag(x: float) -> str:
+    """A threshold as a metric-name suffix without a dot: 5e-4 -> "5e-4"."""
+    return f"{x:.0e}".replace("e-0", "e-").replace("e+0", "e")
 
 
-def _name(c: str) -> str:
-    return published.paper_name(c)
+def _w(window) -> str:
+    return f"[{window[0]:g}, {window[1]:g}) s"
 
 
-def _order_text(names, values) -> str:
-    return " < ".join(f"{_name(n)} {_fmt(values[n])}" for n in names)
+def magnitude_rule_text() -> str:
+    """The one magnitude rule, in words, from :data:`MAGNITUDE_FACTOR`."""
+    f = _g(MAGNITUDE_FACTOR)
+    return (f"A number the paper reports is matched when ours is within a factor {f} of it, either way; a bound "
+            f"it states (“within”, “not more than”) is met when ours is at most {f}× the bound; settings “barely "
+            f"differ” when each is within {f}× of the smallest. “a < b” holds when a is below b by more than "
+            f"{ORDER_TOLERANCE_REL:g} of b.")
 
 
-def _at_magnitude(ours, paper) -> bool:
+def at_magnitude(ours, paper) -> bool | None:
+    if ours is None or paper is None:
+        return None
     return paper / MAGNITUDE_FACTOR <= ours <= paper * MAGNITUDE_FACTOR
 
 
-def _claim(cid, section, claim, rule, ok, numbers, variant="", evidence=None) -> dict:
-    return {"id": cid, "section": section, "claim": claim, "rule": rule, "verdict": _verdict(ok),
-            "numbers": numbers, "variant": variant, "evidence": evidence or []}
+def within_bound(ours, bound) -> bool | None:
+    if ours is None:
+        return None
+    return ours <= MAGNITUDE_FACTOR * bound
+
+
+def lt(a, b) -> bool | None:
+    """a < b beyond :data:`ORDER_TOLERANCE_REL`; None (never settled) counts as +inf."""
+    a = math.inf if a is None else a
+    b = math.inf if b is None else b
+    if math.isinf(a) and math.isinf(b):
+        return False
+    return a < b - ORDER_TOLERANCE_REL * abs(b) if math.isfinite(b) else True
+
+
+def _all(*xs) -> bool | None:
+    if any(x is None for x in xs):
+        return None
+    return all(xs)
+
+
+# ----------------------------------------------------------------------------- axes
+#: Alternative axes: name -> (what it varies, values in display order, default).
+AXES = {
+    "ik_branch": ("IK branch of the rectangle", tuple(IK_BRANCHES), "elbow-up"),
+    "spacing_cm": ("waypoint spacing [cm] (the paper gives none)", None, 5.0),  # values: the run's spacings
+    "band_stat": ("band statistic", tuple(BAND_STATS), "max"),
+    "threshold_rad": ("convergence threshold [rad]", CONVERGENCE_THRESHOLDS_RAD, 1e-3),
+    "recovery_rad": ("recovery threshold after the friction step [rad]", RECOVERY_THRESHOLDS_RAD, 5e-6),
+}
+
+
+def _axis_values(axis: str, d: dict) -> tuple:
+    if axis == "spacing_cm":
+        return tuple(d["spacing_study"]["spacings_cm"])
+    return AXES[axis][1]
+
+
+def _alt_label(alt: dict) -> str:
+    parts = []
+    for k, v in alt.items():
+        if k == "spacing_cm":
+            parts.append(f"{v:g} cm spacing")
+        elif k == "band_stat":
+            parts.append(f"band = {v}")
+        elif k == "threshold_rad":
+            parts.append(f"threshold {tag(v)} rad")
+        elif k == "recovery_rad":
+            parts.append(f"recovery within {tag(v)} rad")
+        else:
+            parts.append(str(v))
+    return ", ".join(parts) or "the rule as stated"
+
+
+# ----------------------------------------------------------------------------- views
+class View:
+    """The numbers a rule reads under one alternative (and one draw): ``m(who, metric)``
+    resolves our generic metric names (``band``, ``convergence_time_s``...) to the stored
+    one the alternative picks."""
+
+    def __init__(self, values: dict, alt: dict):
+        self.values, self.alt = values, alt
+
+    def name(self, metric: str) -> str:
+        head, dot, joint = metric.partition(".")
+        if head == "band":
+            head = BAND_STATS[self.alt.get("band_stat", "max")]
+        elif head == "convergence_time_s":
+            head = f"convergence_time_s@{tag(self.alt.get('threshold_rad', 1e-3))}"
+        elif head == "recovery_s":
+            head = f"recovery_s@{tag(self.alt.get('recovery_rad', 5e-6))}"
+        return head + dot + joint
+
+    def m(self, who, metric: str):
+        v = self.values.get(who)
+        if v is None:
+            return None
+        return v.get(self.name(metric))
+
+
+# ----------------------------------------------------------------------------- the table
+@dataclass(frozen=True)
+class Claim:
+    """One claim of the paper (or one of ours), as data.
+
+    Attributes
+    ----------
+    id, section : str
+    words : the paper's words (abridged only where it repeats itself)
+    kind : :data:`PAPER` or :data:`EXTENSION`
+    experiment : ``rectangle`` | ``sensitivity`` | ``friction_step`` | ``load_change``
+    metrics : the metrics the rule reads (our generic names)
+    rule : ``View -> bool | None`` (None: a number it needs is missing)
+    rule_text : ``() -> str``, generated from the constants ``rule`` uses
+    alternatives : axes of :data:`AXES` the claim is re-decided over
+    numbers : ``View -> {label: value}``, what the page shows beside the paper's
+    paper : ``{label: the paper's number}`` for the same labels
+    cannot_fail : why the rule cannot fail by construction ("" if it can)
+    """
+
+    id: str
+    section: str
+    words: str
+    kind: str
+    experiment: str
+    metrics: tuple
+    rule: Callable = field(repr=False)
+    rule_text: Callable = field(repr=False)
+    alternatives: tuple = ()
+    numbers: Callable = field(default=lambda v: {}, repr=False)
+    paper: dict = field(default_factory=dict)
+    cannot_fail: str = ""
+
+
+def _pm(v, m, key):
+    x = v.values.get(m)
+    return None if x is None else x.get(key)
+
+
+def _mean_max(v, m, key):
+    x = _pm(v, m, key)
+    return None if x is None else max(abs(a) for a in x)
+
+
+def _jerk_max(v, m):
+    x = v.values.get(m)
+    if x is None:
+        return None
+    return math.inf if x.get("max_acceleration_jump_rad_s2", 0.0) > ACC_JUMP_TOL else x["max_jerk_max"]
+
+
+def _smallest(vals: dict, who) -> bool | None:
+    if any(x is None for x in vals.values()):
+        return None
+    return all(lt(vals[who], x) for k, x in vals.items() if k != who)
+
+
+_RECT_ALTS = ("ik_branch", "spacing_cm")
+_PR = published.rectangle()
+_T1 = published.table1()["summary"]
+_SP = published.sensitivity()
+_FB = published.friction_bands()
+_T3 = published.table3()
+_FR = published.fnn_response()
+_F = _g(MAGNITUDE_FACTOR)
+
+
+def _rect(cid, words, section, rule, text, numbers, paper, metrics, cannot_fail=""):
+    return Claim(cid, section, words, PAPER, "rectangle", metrics, rule, text, _RECT_ALTS, numbers, paper, cannot_fail)
+
+
+def _band_claims() -> list[Claim]:
+    def smallest(v):
+        return _all(*(_smallest({c: v.m(c, f"band.j{j}") for c in FOUR}, "afnnc") for j in (1, 2)))
+
+    def band_mag(v):
+        return within_bound(v.m("afnnc", "band"), max(_FB["afnnc"]))
+
+    def order(v):
+        j1 = {c: v.m(c, "band.j1") for c in FOUR}
+        j2 = {c: v.m(c, "band.j2") for c in FOUR}
+        if None in j1.values() or None in j2.values():
+            return None
+        want2 = sorted(FOUR, key=lambda c: _FB[c][1])
+        ok2 = all(lt(j2[a], j2[b]) for a, b in zip(want2, want2[1:]))
+        ok1 = lt(j1["afnnc"], j1["rbf"]) and lt(j1["rbf"], j1["ntsm"]) and lt(j1["rbf"], j1["smc"])
+        return ok1 and ok2
+
+    def faster(v):
+        a, r = v.m("afnnc", "recovery_s.j1"), v.m("rbf", "recovery_s.j1")
+        if v.values.get("afnnc") is None or v.values.get("rbf") is None:
+            return None
+        return lt(a, r)
+
+    bands = lambda v: {f"{published.paper_name(c)} band, joint {j} [rad]": v.m(c, f"band.j{j}")  # noqa: E731
+                       for j in (1, 2) for c in FOUR}
+    paper_b = {f"{published.paper_name(c)} band, joint {j} [rad]": _FB[c][j - 1] for j in (1, 2) for c in FOUR}
+    want2 = " < ".join(published.paper_name(c) for c in sorted(FOUR, key=lambda c: _FB[c][1]))
+    return [
+        Claim("fric_afnnc_smallest", "3.3 / Fig. 9",
+              "It shows that the performance of AFNNC controller studied is better: its error fluctuates within "
+              "±0.2×10⁻⁵ rad on both joints, RBF's within ±0.2×10⁻⁴ (joint 1) and ±0.3×10⁻⁴ rad (joint 2); NTS "
+              "and MAC have a wider error range.",
+              PAPER, "friction_step", ("band.j1", "band.j2"), smallest,
+              lambda: f"On each joint AFNNC's band after the step (over [{FRICTION_BAND_FROM_S:g} s, end)) is below RBF's, "
+                      "NTS's and MAC's.",
+              ("band_stat",), bands, paper_b),
+        Claim("fric_afnnc_band", "3.3 / Fig. 9; Sec. 4, conclusion 4",
+              "Its track tracking error mainly fluctuates in the range of ±0.2×10⁻⁵ rad.",
+              PAPER, "friction_step", ("band",), band_mag,
+              lambda: f"AFNNC's band after the step (max over joints) is at most {_F}× the paper's "
+                      f"{max(_FB['afnnc']):g} rad (a bound).",
+              ("band_stat",), lambda v: {"AFNNC band, max over joints [rad]": v.m("afnnc", "band")},
+              {"AFNNC band, max over joints [rad]": max(_FB["afnnc"])}),
+        Claim("fric_order", "3.3 / Fig. 9",
+              "For joint 2 ... AFNNC ±0.2×10⁻⁵ rad, RBF ±0.3×10⁻⁴ rad, NTS ±0.4×10⁻⁴ rad and MAC ±0.35×10⁻⁴ rad; "
+              "for joint 1 RBF ±0.2×10⁻⁴ rad, NTS and MAC wider.",
+              PAPER, "friction_step", ("band.j1", "band.j2"), order,
+              lambda: f"Our bands order joint 2 as {want2} and joint 1 as AFNNC < RBF < each of NTS and MAC.",
+              ("band_stat",), bands, paper_b),
+        Claim("fric_afnnc_faster_than_rbf", "3.3 / Fig. 9(a)",
+              "For joint 1, when the friction coefficient changes abruptly, the convergence speed of AFNNC is "
+              "faster than that of RBF controller.",
+              PAPER, "friction_step", ("recovery_s.j1",), faster,
+              lambda: "AFNNC's recovery time on joint 1 (from the step until |e1| stays below the recovery threshold; "
+                      "never = ∞) is shorter than RBF's.",
+              ("recovery_rad",), lambda v: {f"{published.paper_name(c)} recovery, joint 1 [s after the step]":
+                                            v.m(c, "recovery_s.j1") for c in ("afnnc", "rbf")}),
+    ]
+
+
+_COLS = (("jump_5s", 0, "jump error at the first load jump"), ("jump_17s", 1, "jump error at the second load jump"),
+         ("steady_state", 2, "steady-state error"))
+
+
+def _load_claims() -> list[Claim]:
+    def lowest(v):
+        out = []
+        for k, _, _ in _COLS:
+            vals = {c: v.m(c, k) for c in FOUR}
+            out.append(_smallest(vals, "afnnc"))
+        return _all(*out)
+
+    def values(v):
+        return _all(*(at_magnitude(v.m("afnnc", k), _T3["afnnc"][i]) for k, i, _ in _COLS))
+
+    def fnn(v):
+        return _all(*(within_bound(v.m("afnnc", k), _FR["response_time_s"])
+                      for k in ("approx_response_5s", "approx_response_17s")))
+
+    def fnn_rbf(v):
+        if v.values.get("afnnc") is None or v.values.get("rbf") is None:
+            return None
+        return all(lt(v.m("afnnc", k), v.m("rbf", k)) for k in ("approx_response_5s", "approx_response_17s"))
+
+    t3 = lambda v: {f"{published.paper_name(c)} {lab} [rad]": v.m(c, k) for k, _, lab in _COLS for c in FOUR}  # noqa: E731
+    t3p = {f"{published.paper_name(c)} {lab} [rad]": _T3[c][i] for k, i, lab in _COLS for c in FOUR}
+    resp = lambda v: {f"{published.paper_name(c)} response after jump {i} [s]": v.m(c, k)  # noqa: E731
+                      for c in ("afnnc", "rbf") for i, k in ((1, "approx_response_5s"), (2, "approx_response_17s"))}
+    out = [
+        Claim("load_table3", "3.3 / Table 3",
+              "The jump error of AFNNC is 2×10⁻⁴ rad when t = 5 s, and 0.6×10⁻³ rad when t = 17 s, which is lower "
+              "than RBF. Its steady-state error is 0.5×10⁻⁴ rad ... The jump error and steady-state error of NTS "
+              "and MAC are much larger than that of AFNNC.",
+              PAPER, "load_change", tuple(k for k, _, _ in _COLS), lowest,
+              lambda: "In each Table 3 column (both jump errors and the steady-state error, max over joints) AFNNC is "
+                      "below RBF, NTS and MAC.", (), t3, t3p),
+        Claim("load_afnnc_values", "3.3 / Table 3",
+              "AFNNC: jump error 2×10⁻⁴ rad at t = 5 s, 0.6×10⁻³ rad at t = 17 s, steady-state error 0.5×10⁻⁴ rad.",
+              PAPER, "load_change", tuple(k for k, _, _ in _COLS), values,
+              lambda: f"Each of AFNNC's three Table 3 numbers is within a factor {_F} of the paper's.", (),
+              lambda v: {f"AFNNC {lab} [rad]": v.m("afnnc", k) for k, _, lab in _COLS},
+              {f"AFNNC {lab} [rad]": _T3["afnnc"][i] for k, i, lab in _COLS}),
+        Claim("fnn_response", "3.3 / Fig. 10(b); Sec. 4, conclusion 4",
+              "The response time is within 0.03 s and the error range is ±2 Nm.",
+              PAPER, "load_change", ("approx_response_5s", "approx_response_17s"), fnn,
+              lambda: f"After each load jump AFNNC's response time (until |F − F̂| is back within "
+                      f"±{_FR['error_band_nm']:g} N·m for 0.1 s, max over joints) is at most {_F} × "
+                      f"{_FR['response_time_s']:g} s (a bound).", (), resp,
+              {"AFNNC response after jump 1 [s]": _FR["response_time_s"],
+               "AFNNC response after jump 2 [s]": _FR["response_time_s"]}),
+        Claim("fnn_faster_than_rbf", "3.3 / Fig. 10(b)",
+              "The approximation error curve of FNN converges faster and has less response time in case of sudden "
+              "change [than RBF's].",
+              PAPER, "load_change", ("approx_response_5s", "approx_response_17s"), fnn_rbf,
+              lambda: "After each load jump AFNNC's response time is shorter than RBF's.", (), resp),
+    ]
+    for k, i, lab in _COLS:
+        want = sorted(FOUR, key=lambda c: _T3[c][i])
+
+        def full(v, k=k, want=want):
+            vals = [v.m(c, k) for c in want]
+            if None in vals:
+                return None
+            return all(lt(a, b) for a, b in zip(vals, vals[1:]))
+
+        out.append(Claim(
+            f"ext_table3_order_{k}", "3.3 / Table 3", f"Table 3's full order by {lab}: "
+            + " < ".join(published.paper_name(c) for c in want) + " (the table's numbers; the text claims less).",
+            EXTENSION, "load_change", (k,), full,
+            lambda lab=lab, want=want: f"Sorting our {lab} gives " + " < ".join(published.paper_name(c) for c in want)
+            + ".", (), lambda v, k=k, lab=lab: {f"{published.paper_name(c)} {lab} [rad]": v.m(c, k) for c in FOUR},
+            {f"{published.paper_name(c)} {lab} [rad]": _T3[c][i] for c in FOUR}))
+    return out
+
+
+def _sens_claims() -> list[Claim]:
+    def rows(v, row):
+        return v.values.get(row) or []
+
+    def barely(v, row):
+        cells = rows(v, row)
+        if len(cells) != 3:
+            return None
+        out = []
+        for m in ("e1_mean_3s", "e2_mean_5s"):
+            vals = [c.get(m) for c in cells]
+            if None in vals or min(vals) <= 0:
+                return None
+            out.append(max(vals) <= MAGNITUDE_FACTOR * min(vals))
+        return all(out)
+
+    def gamma_w(v):
+        cells = rows(v, "gamma_w")
+        if len(cells) != 3:
+            return None
+        conv = [c.get(v.name("convergence_time_s")) for c in cells]
+        band = [c.get(v.name("band")) for c in cells]
+        if None in (band[0], band[2]):
+            return None
+        return lt(conv[2], conv[0]) and lt(band[2], band[0])
+
+    def gamma_c(v):
+        cells = rows(v, "gamma_c")
+        m = [c.get("max_e_1_2s") for c in cells]
+        if len(m) != 3 or None in m:
+            return None
+        return lt(m[0], m[2]) and lt(m[1], m[2])
+
+    def sens_numbers(row, metrics):
+        def f(v):
+            cells = rows(v, row)
+            return {f"{lab}, setting {k + 1}": c.get(v.name(m)) for m, lab in metrics for k, c in enumerate(cells)}
+        return f
+
+    w_lab = (("e1_mean_3s", "mean |e1| over 3–3.3 s [rad]"), ("e2_mean_5s", "mean |e2| over 5–5.3 s [rad]"))
+    wp = {f"{lab}, setting {k + 1}": x for (m, lab), key in zip(w_lab, ("w_init_mean_error_joint1_3_3p3s",
+                                                                       "w_init_mean_error_joint2_5_5p3s"))
+          for k, x in enumerate(_SP[key]["values"])}
+    cp = {f"{lab}, setting {k + 1}": x for (m, lab), key in zip(w_lab, ("c_init_mean_error_fig7b_3_3p3s",
+                                                                       "c_init_mean_error_fig7a_5_5p3s"))
+          for k, x in enumerate(_SP[key]["values"])}
+    t2 = published.table2()
+    return [
+        Claim("sens_w_init", "3.2 / Fig. 6",
+              "The tracking error results obtained by selecting different FNN weight coefficient matrices are not "
+              "different ... the weight coefficient matrix Ŵ(0) does not affect the controller performance "
+              "obviously (Fig. 6: 0.2, 0.3, 0.2×10⁻⁵ rad on joint 1 over 3–3.3 s; 0.15, 0.25, 0.2×10⁻⁵ rad on "
+              "joint 2 over 5–5.3 s).",
+              PAPER, "sensitivity", ("e1_mean_3s", "e2_mean_5s"), lambda v: barely(v, "w_init"),
+              lambda: f"Across the three Ŵ(0) settings (D, E, F) the largest mean |e1| over {_w(MEAN_WINDOW_J1_S)} and "
+                      f"mean |e2| over {_w(MEAN_WINDOW_J2_S)} are each within {_F}× of the smallest.",
+              (), sens_numbers("w_init", w_lab), wp),
+        Claim("sens_c_init", "3.2 / Fig. 7",
+              "The tracking error results of different initial values of Gausky function are not significantly "
+              "different, and the overall trend is basically the same (Fig. 7: 0.2, 0.25, 0.2×10⁻⁵ rad; 0.25, "
+              "0.33, 0.3×10⁻⁵ rad).",
+              PAPER, "sensitivity", ("e1_mean_3s", "e2_mean_5s"), lambda v: barely(v, "c_init"),
+              lambda: f"Across the three c(0)-with-κ(0) settings the largest mean |e1| over {_w(MEAN_WINDOW_J1_S)} and "
+                      f"mean |e2| over {_w(MEAN_WINDOW_J2_S)} are each within {_F}× of the smallest.",
+              (), sens_numbers("c_init", w_lab), cp,
+              cannot_fail=f"Table 2's base Ŵ(0) is uniform (all {t2['w_init'][1]!r}: 10): the normalised firing "
+                          "strengths sum to 1, so F̂(0) = 10 for every c(0) and κ(0); the three settings start from "
+                          "the same estimate and differ only through the adaptation that follows."),
+        Claim("sens_gamma_w", "3.2 / Fig. 8(a)",
+              "When the value of Γ_w is small, the error convergence speed is slow, about 0.14 s before convergence, "
+              "and the fluctuation range of steady-state error is large, within ±0.1×10⁻³ rad ... When Γ_w is "
+              "large, its convergence speed is faster. It completes convergence in about 0.07 s, and has small "
+              "steady-state error.",
+              PAPER, "sensitivity", ("convergence_time_s", "band"), gamma_w,
+              lambda: f"With Γ_w = {t2['gamma_w'][2]:g} (setting 3) the convergence time (until |e| stays below the "
+                      f"threshold, max over joints) is shorter and the band over "
+                      f"[{SENSITIVITY_BAND_FROM_S:g} s, end) (max over joints) "
+                      f"smaller than with Γ_w = {t2['gamma_w'][0]:g} (setting 1).",
+              ("threshold_rad", "band_stat"),
+              sens_numbers("gamma_w", (("convergence_time_s", "convergence time [s]"), ("band", "band [rad]"))),
+              {"convergence time [s], setting 1": _SP["gamma_w_small"]["convergence_time_s"],
+               "convergence time [s], setting 3": _SP["gamma_w_large"]["convergence_time_s"],
+               "band [rad], setting 1": _SP["gamma_w_small"]["band_rad"],
+               "band [rad], setting 3": _SP["gamma_w_large"]["band_rad"]}),
+        Claim("sens_gamma_c", "3.2 / Fig. 8(b)",
+              "The value of Γ_c, Γ_κ is too small (case 3), and the tracking error is relatively large. Within 1–2 s, "
+              "the maximum error is 0.9×10⁻⁴ rad, and the error difference of other values is not large.",
+              PAPER, "sensitivity", ("max_e_1_2s",), gamma_c,
+              lambda: f"With Γ_c = Γ_κ = {t2['gamma_c'][2]:g} (setting 3) max |e| over {_w(GAMMA_C_WINDOW_S)} (max over joints) "
+                      f"is larger than with {t2['gamma_c'][0]:g} and {t2['gamma_c'][1]:g}.",
+              (), sens_numbers("gamma_c", (("max_e_1_2s", "max |e| over 1–2 s [rad]"),)),
+              {"max |e| over 1–2 s [rad], setting 3": _SP["gamma_c_small"]["max_error_rad"]}),
+    ]
+
+
+def _rect_claims() -> list[Claim]:
+    def change(v):
+        c = {m: _pm(v, m, "joint1_displacement_change_rad") for m in PLANNERS}
+        if None in c.values():
+            return None
+        return _all(lt(c["bspline5"], c["quintic"]), lt(c["quintic"], c["cubic"]),
+                    *(at_magnitude(c[m], _PR["joint1_displacement_change_rad"][m]) for m in PLANNERS))
+
+    def vel(v):
+        b = {m: _pm(v, m, "joint1_velocity_band_rad_s") for m in ("cubic", "bspline5")}
+        if None in b.values():
+            return None
+        return _all(lt(b["bspline5"], b["cubic"]),
+                    *(within_bound(b[m], _PR["joint1_velocity_band_rad_s"][m]) for m in ("cubic", "bspline5")))
+
+    def smooth(v):
+        j2 = {m: _pm(v, m, "jerk_squared_integral_total") for m in PLANNERS}
+        jm = {m: _jerk_max(v, m) for m in PLANNERS}
+        return _all(_smallest(j2, "bspline5"), _smallest(jm, "bspline5"))
+
+    def cart(v):
+        return _smallest({m: _pm(v, m, "max_cartesian_error_cm") for m in PLANNERS}, "bspline5")
+
+    def cart_values(v):
+        return _all(*(at_magnitude(_pm(v, m, "max_cartesian_error_cm"), _PR["max_cartesian_error_cm"][m])
+                      for m in PLANNERS))
+
+    def degree(v):
+        a, b = _pm(v, "quintic", "max_cartesian_error_cm"), _pm(v, "cubic", "max_cartesian_error_cm")
+        return None if None in (a, b) else lt(a, b)
+
+    def mean_err(v):
+        p = {m: _mean_max(v, m, "mean_position_error_rad") for m in PLANNERS}
+        q = {m: _mean_max(v, m, "mean_velocity_error_rad_s") for m in PLANNERS}
+        return _all(_smallest(p, "bspline5"), _smallest(q, "bspline5"))
+
+    def bounds(v):
+        return _all(within_bound(_mean_max(v, "bspline5", "mean_position_error_rad"),
+                                 _T1["bspline5_position_error_bound_rad"]),
+                    within_bound(_mean_max(v, "bspline5", "mean_velocity_error_rad_s"),
+                                 _T1["bspline5_velocity_error_bound_rad_s"]))
+
+    per = lambda key, lab: (lambda v: {f"{m}: {lab}": _pm(v, m, key) for m in PLANNERS})  # noqa: E731
+    cart_n = per("max_cartesian_error_cm", "max Cartesian error [cm]")
+    cart_p = {f"{m}: max Cartesian error [cm]": _PR["max_cartesian_error_cm"][m] for m in PLANNERS}
+    mean_n = lambda v: {**{f"{m}: max |mean position error| [rad]": _mean_max(v, m, "mean_position_error_rad")  # noqa: E731
+                           for m in PLANNERS},
+                        **{f"{m}: max |mean velocity error| [rad/s]": _mean_max(v, m, "mean_velocity_error_rad_s")
+                           for m in PLANNERS}}
+    t1 = published.table1()
+    mean_p = {**{f"{m}: max |mean position error| [rad]": max(abs(x) for x in t1["mean_position_error_rad"][m])
+                 for m in PLANNERS},
+              **{f"{m}: max |mean velocity error| [rad/s]": max(abs(x) for x in t1["mean_velocity_error_rad_s"][m])
+                 for m in PLANNERS}}
+    return [
+        _rect("plan_joint1_change",
+              "When the cubic polynomial is used for trajectory planning, the angular displacement change of joint 1 "
+              "is 0.26 rad ... quintic polynomial 0.24 rad ... 5-B interpolation 0.22 rad.", "3.1 / Fig. 4(a)",
+              change, lambda: f"Joint 1's displacement change over the first second is smallest for 5-B and largest "
+                              f"for the cubic, each within {_F}× of the paper's.",
+              per("joint1_displacement_change_rad", "joint-1 change [rad]"),
+              {f"{m}: joint-1 change [rad]": _PR["joint1_displacement_change_rad"][m] for m in PLANNERS},
+              ("joint1_displacement_change_rad",)),
+        _rect("plan_joint1_velocity",
+              "The curve of cubic polynomial has the largest movement amplitude and moves within ±0.3 rad/s ... the "
+              "motion trajectory of 5-B interpolation method is smoother, the motion amplitude is smaller, and it "
+              "moves within ±0.2 rad/s.", "3.1 / Fig. 4(b); Sec. 4, conclusion 1",
+              vel, lambda: f"Joint 1's max |dq1| over the first second is smaller for 5-B than for the cubic, and "
+                           f"each is at most {_F}× the paper's bound.",
+              per("joint1_velocity_band_rad_s", "joint-1 max |dq1| [rad/s]"),
+              {f"{m}: joint-1 max |dq1| [rad/s]": v for m, v in _PR["joint1_velocity_band_rad_s"].items()},
+              ("joint1_velocity_band_rad_s",)),
+        _rect("plan_smoothest",
+              "The curve obtained by 5-B interpolation method is smoother and the number of mutation points is the "
+              "least.", "3.1 / Fig. 4", smooth,
+              lambda: f"5-B has the smallest ∫ jerk² dt (sum over joints) and the smallest max |jerk|; a planner whose "
+                      f"acceleration jumps by more than {ACC_JUMP_TOL:g} rad/s² at a via point has a jerk impulse "
+                      "there (max |jerk| = ∞).",
+              lambda v: {**{f"{m}: ∫ jerk² dt": _pm(v, m, "jerk_squared_integral_total") for m in PLANNERS},
+                         **{f"{m}: max |jerk| [rad/s³]": _jerk_max(v, m) for m in PLANNERS}},
+              {}, ("jerk_squared_integral_total", "max_jerk_max")),
+        _rect("plan_min_cartesian",
+              "The trajectory error of the research method planning is the smallest, and its maximum value is "
+              "0.026 cm.", "3.1 / Fig. 5; Sec. 4, conclusion 1", cart,
+              lambda: "5-B's max Cartesian error over the 200 sample instants is the smallest of the three planners.",
+              cart_n, cart_p, ("max_cartesian_error_cm",)),
+        _rect("plan_cartesian_values",
+              "The trajectory error of cubic polynomial programming is the highest, and its maximum error value is "
+              "0.037 cm. While it is 0.028 cm in the trajectory error of quintic polynomial programming ... 0.026 cm.",
+              "3.1 / Fig. 5", cart_values,
+              lambda: f"Each planner's max Cartesian error is within a factor {_F} of the paper's.",
+              cart_n, cart_p, ("max_cartesian_error_cm",)),
+        _rect("plan_degree",
+              "In the polynomial programming method, the higher the degree, the smaller the planning path error.",
+              "3.1", degree, lambda: "The quintic's max Cartesian error is below the cubic's.",
+              per("max_cartesian_error_cm", "max Cartesian error [cm]"), cart_p, ("max_cartesian_error_cm",)),
+        _rect("plan_mean_errors",
+              "The average error of the research method is the smallest.", "3.1 / Table 1", mean_err,
+              lambda: "5-B has the smallest max over joints of |mean position error| and of |mean velocity error| "
+                      "against the ideal joint trajectory.", mean_n, mean_p,
+              ("mean_position_error_rad", "mean_velocity_error_rad_s")),
+        _rect("plan_table1_bounds",
+              "The position error is not more than 0.10 rad, and the maximum speed error is 0.09 rad/s.",
+              "3.1 / Table 1; Sec. 4, conclusion 2", bounds,
+              lambda: f"5-B's max |mean position error| is at most {_F} × "
+                      f"{_T1['bspline5_position_error_bound_rad']:g} rad and its max |mean velocity error| at most "
+                      f"{_F} × {_T1['bspline5_velocity_error_bound_rad_s']:g} rad/s (bounds).",
+              lambda v: {"bspline5: max |mean position error| [rad]": _mean_max(v, "bspline5", "mean_position_error_rad"),
+                         "bspline5: max |mean velocity error| [rad/s]":
+                             _mean_max(v, "bspline5", "mean_velocity_error_rad_s")},
+              {"bspline5: max |mean position error| [rad]": _T1["bspline5_position_error_bound_rad"],
+               "bspline5: max |mean velocity error| [rad/s]": _T1["bspline5_velocity_error_bound_rad_s"]},
+              ("mean_position_error_rad", "mean_velocity_error_rad_s")),
+    ]
+
+
+#: Every claim, the paper's first in the paper's order, then our extensions.
+CLAIMS: tuple[Claim, ...] = tuple(_rect_claims() + _sens_claims() + _band_claims() + _load_claims())
+
+
+# ----------------------------------------------------------------------------- results
+@dataclass(frozen=True)
+class Outcome:
+    """The claim under one alternative: ``share`` of the draws in which it holds (1 or 0
+    for a single run; None: not computed), over ``n`` draws."""
+
+    alternative: dict
+    label: str
+    share: float | None
+    n: int
+
+
+@dataclass(frozen=True)
+class Number:
+    """One number beside the paper's: ``ours`` (a single run) or the median over draws with
+    the 2.5–97.5 % range over draws (``low``, ``high``)."""
+
+    label: str
+    paper: float | None
+    ours: float | None
+    low: float | None = None
+    high: float | None = None
+
+
+@dataclass(frozen=True)
+class Decision:
+    """A verdict and how it was reached: every alternative's outcome, and the flip."""
+
+    verdict: str
+    outcomes: tuple
+    flips: str
+    basis: str  # "draws at tuned gains", "one run at the shared gains", "alternatives"
+    numbers: tuple
+
+
+@dataclass(frozen=True)
+class ClaimResult:
+    id: str
+    section: str
+    words: str
+    kind: str
+    experiment: str
+    metrics: tuple
+    rule: str
+    alternatives: dict
+    cannot_fail: str
+    verdict: str
+    decision: Decision
+    shared: Decision | None
+    evidence: tuple
+
+
+def _decide(outcomes: list[Outcome]) -> tuple[str, str]:
+    shares = [o.share for o in outcomes if o.share is not None]
+    if not shares:
+        return NOT_JUDGED, "a run it needs failed or a number is missing"
+    missing = [o.label for o in outcomes if o.share is None]
+    if all(s >= SHARE_CONFIRMED for s in shares):
+        v = CONFIRMED
+    elif all(s <= SHARE_REJECTED for s in shares):
+        v = NOT_CONFIRMED
+    else:
+        v = INCONCLUSIVE
+    flips = ""
+    if v == INCONCLUSIVE:
+        def txt(o):
+            return o.label if o.n <= 1 else f"{o.label} ({100 * o.share:.0f} % of {o.n} draws)"
+        holds = [txt(o) for o in outcomes if o.share is not None and o.share >= SHARE_CONFIRMED]
+        fails = [txt(o) for o in outcomes if o.share is not None and o.share <= SHARE_REJECTED]
+        mixed = [txt(o) for o in outcomes if o.share is not None and SHARE_REJECTED < o.share < SHARE_CONFIRMED]
+        parts = []
+        if holds:
+            parts.append("holds under " + "; ".join(holds))
+        if fails:
+            parts.append("fails under " + "; ".join(fails))
+        if mixed:
+            parts.append("undecided over the draws under " + "; ".join(mixed))
+        flips = ", ".join(parts)
+    if missing:
+        flips = (flips + "; " if flips else "") + "not computed under " + "; ".join(missing)
+    return v, flips
+
+
+def _alternatives(claim: Claim, d: dict) -> list[dict]:
+    axes = [(a, _axis_values(a, d)) for a in claim.alternatives]
+    return [dict(zip([a for a, _ in axes], combo)) for combo in itertools.product(*[v for _, v in axes])]
+
+
+def _default_alt(claim: Claim, d: dict) -> dict:
+    out = {}
+    for a in claim.alternatives:
+        vals = _axis_values(a, d)
+        out[a] = AXES[a][2] if AXES[a][2] in vals else vals[0]
+    return out
+
+
+def _experiment_views(claim: Claim, d: dict, alt: dict, variant: str) -> list[dict] | None:
+    """The values one rule reads under ``alt``: a list (one per draw; one for a single run)."""
+    exp = claim.experiment
+    if exp == "rectangle":
+        r = d["rectangle_branches"].get(alt["ik_branch"], {}).get(_g(alt["spacing_cm"]))
+        return [r] if r is not None else [{}]
+    if exp == "sensitivity":
+        return [{row: [c.get("metrics", {}) if c.get("status") in ("ok", "limits_exceeded") else {}
+                       for c in cells] for row, cells in d["sensitivity"]["rows"].items()}]
+    if variant == "shared":
+        runs = d[exp]["runs"]
+        return [{c: (r["metrics"] if r.get("status") in ("ok", "limits_exceeded") else None) for c, r in runs.items()}]
+    draws = d.get("draws", {}).get(exp)
+    if not draws:
+        return None
+    n = d["draws"]["n"]
+    return [{c: (rs[i]["metrics"] if i < len(rs) and rs[i]["status"] in ("ok", "limits_exceeded") else None)
+             for c, rs in draws["runs"].items()} for i in range(n)]
+
+
+def _numbers(claim: Claim, views: list[dict], alt: dict) -> tuple:
+    per = [claim.numbers(View(v, alt)) for v in views]
+    if not per:
+        return ()
+    out = []
+    for label in per[0]:
+        vals = [p.get(label) for p in per]
+        vals = [x for x in vals if x is not None and math.isfinite(x)]
+        paper = claim.paper.get(label)
+        if len(per) == 1:
+            out.append(Number(label, paper, vals[0] if vals else None))
+        elif vals:
+            lo, med, hi = np.percentile(vals, [2.5, 50.0, 97.5])
+            out.append(Number(label, paper, float(med), float(lo), float(hi)))
+        else:
+            out.append(Number(label, paper, None))
+    return tuple(out)
+
+
+def _decision(claim: Claim, d: dict, variant: str) -> Decision | None:
+    outcomes = []
+    for alt in _alternatives(claim, d):
+        views = _experiment_views(claim, d, alt, variant)
+        if views is None:
+            return None
+        res = [claim.rule(View(v, alt)) for v in views]
+        known = [r for r in res if r is not None]
+        share = (sum(bool(r) for r in known) / len(known)) if known else None
+        outcomes.append(Outcome(alt, _alt_label(alt), share, len(known)))
+    verdict, flips = _decide(outcomes)
+    alt = _default_alt(claim, d)
+    views = _experiment_views(claim, d, alt, variant) or [{}]
+    basis = {"rectangle": "its alternatives", "sensitivity": "its alternatives"}.get(claim.experiment)
+    if basis is None:
+        basis = "one run at the shared gains" if variant == "shared" else \
+            f"{d['draws']['n']} draws at {'placeholder' if d['tuned']['placeholder'] else 'tuned'} gains"
+    return Decision(verdict, tuple(outcomes), flips, basis, _numbers(claim, views, alt))
 
 
 # ----------------------------------------------------------------------------- evidence
-def _spacing_evidence(d) -> str:
-    st = d["spacing_study"]
-    smallest = ", ".join(f"{sp:g} cm {st['ranking'][i][0]}" for i, sp in enumerate(st["spacings_cm"]))
-    reach = st["paper_magnitude_spacing_cm"]
-    paper = published.rectangle()["max_cartesian_error_cm"]
-    r = "; ".join(
-        f"{m} reaches the paper's {paper[m]} cm (within 2×) at spacings ≤ {reach[m]:g} cm" if reach[m] is not None
-        else f"{m} does not reach the paper's {paper[m]} cm at any spacing tried"
-        for m in PLANNERS)
-    return (f"Spacing study: the planner with the smallest max Cartesian error is, by spacing, {smallest}; {r}. "
-            "The paper does not give its spacing, and the ranking depends on it.")
-
-
-def _consistency_evidence(d) -> str:
-    c = d["table1_consistency"]
-    imp, pap = c["implied_max_cartesian_error_cm"], c["paper_max_cartesian_error_cm"]
-    lo, hi = min(imp.values()), max(imp.values())
-    ratio_lo = min(c["ratio"].values())
-    text = (f"Table 1 consistency check: the paper's own mean joint errors (0.04–0.20 rad), put on the ideal UR5 "
-            f"trajectory, move the tool by {_fmt(lo)}–{_fmt(hi)} cm, against the paper's published max Cartesian "
-            f"errors of {min(pap.values())}–{max(pap.values())} cm")
-    if ratio_lo > 10:
-        text += f" (≥ {ratio_lo:.0f}×): the paper's Table 1 and its Fig. 5 cannot both describe the same arm and path."
-    else:
-        text += "."
-    return text
-
-
-def _gamma_w_evidence(d) -> str:
-    cells = d["sensitivity"]["rows"].get("gamma_w", [])
-    parts = [f"Γ_w {c['params']['gamma_w']:g}: band {_fmt(c['metrics'].get('band'))} rad, convergence "
-             f"{_fmt(c['metrics'].get('convergence_time_s'))} s" for c in cells if c.get("metrics")]
-    return ("Sensitivity of AFNNC's band to Γ_w (nominal plant, Table 2 base): " + "; ".join(parts)
-            + ". The paper does not give the Γ_w, gains or arm of its Sec. 3.3 runs; our shared gains use Γ_w = "
-            + f"{_fmt(d['load_change']['afnnc'].get('gamma_w'))}.")
-
-
-def _initial_values_evidence(d) -> str:
-    parts = []
-    for row, label in (("w_init", "Ŵ(0)"), ("c_init", "c(0), κ(0)")):
-        cells = d["sensitivity"]["rows"].get(row, [])
-        for m, name in (("e1_mean_3s", "mean |e1| over 3–3.3 s"), ("e2_mean_5s", "mean |e2| over 5–5.3 s")):
-            vals = [c.get("metrics", {}).get(m) for c in cells]
-            bands = [c.get("metrics", {}).get("band") for c in cells]
-            if not vals or None in vals or None in bands:
-                continue
-            spread = max(vals) - min(vals)
-            parts.append(f"{label}, {name}: {', '.join(_fmt(v) for v in vals)} rad, spread {_fmt(spread)} rad = "
-                         f"{100 * spread / max(bands):.2g} % of the band ({_fmt(max(bands))} rad)")
-    return ("The settings' mean errors, and how far apart they are against the error band: " + "; ".join(parts)
-            + ". Where the spread is a small fraction of the band, the settings barely differ in absolute terms "
-              "although the ratio rule fails: these means are of the order of the paper's 1e-6 rad.")
-
-
-def _convergence_evidence(d) -> str:
-    cells = d["sensitivity"]["rows"].get("gamma_w", [])
-    sat = [c.get("metrics", {}).get("saturated_0_05s") for c in cells]
-    if not cells or None in sat:
-        return _gamma_w_evidence(d)
-    text = ("Torque at its limit during the first 0.5 s (fraction of steps, Γ_w settings 1–3): "
-            + ", ".join(f"{100 * x:.0f} %" for x in sat) + ".")
-    if min(sat) > 0.05:
-        text += (" The initial error (0.05 rad) is taken up with saturated torque whatever Γ_w is, so the time to "
-                 "reach 1e-3 rad measures the saturated start, not the adaptation.")
-    return text + " " + _gamma_w_evidence(d)
-
-
-def _fairness_evidence(d, exp, shared_ok, best_ok) -> str | None:
-    if shared_ok is None or best_ok is None or shared_ok == best_ok:
-        return None
-    how = "confirmed" if best_ok else "not confirmed"
-    return (f"Fairness check: at each controller's best grid point the claim is {how}, at the shared gains it is "
-            f"{'confirmed' if shared_ok else 'not confirmed'}: the verdict depends on the baselines' own gains.")
-
-
-# ----------------------------------------------------------------------------- rectangle claims
-def _rect_claims(d) -> list[dict]:
-    out = []
-    rm = d["rectangle"]["methods"]
-    sp = d["rectangle"]["spacing_cm"]
-    st = d["spacing_study"]
-    paper = published.rectangle()
-    ev = [_spacing_evidence(d), _consistency_evidence(d)]
-
-    cart = {m: rm[m]["max_cartesian_error_cm"] for m in PLANNERS}
-    order = sorted(PLANNERS, key=cart.get)
-    ok = order[0] == "bspline5"
-    out.append(_claim(
-        "rect_min_cartesian", "3.1",
-        "The quintic B-spline (5-B) has the smallest max Cartesian error of the three planners "
-        f"(paper: cubic {paper['max_cartesian_error_cm']['cubic']}, quintic {paper['max_cartesian_error_cm']['quintic']}, "
-        f"5-B {paper['max_cartesian_error_cm']['bspline5']} cm).",
-        "bspline5's max Cartesian error over the 200 sample instants is the smallest of the three, "
-        f"at the default spacing ({sp:g} cm).",
-        ok, {"max_cartesian_error_cm": cart, "order": " < ".join(f"{m} {_fmt(cart[m])}" for m in order)},
-        evidence=None if ok else ev))
-    per = [st["ranking"][i][0] == "bspline5" for i in range(len(st["spacings_cm"]))]
-    ok = all(per)
-    out.append(_claim(
-        "rect_min_cartesian_every_spacing", "3.1",
-        "The same, at every waypoint spacing (the paper does not give its spacing).",
-        "bspline5 is the smallest at every spacing of the spacing study.",
-        ok, {"smallest_per_spacing": {f"{s:g} cm": st["ranking"][i][0] for i, s in enumerate(st["spacings_cm"])}},
-        evidence=None if ok else ev))
-
-    pos = {m: max(abs(x) for x in rm[m]["mean_position_error_rad"]) for m in PLANNERS}
-    vel = {m: max(abs(x) for x in rm[m]["mean_velocity_error_rad_s"]) for m in PLANNERS}
-    ok = min(pos, key=pos.get) == "bspline5" and min(vel, key=vel.get) == "bspline5"
-    out.append(_claim(
-        "rect_min_mean_errors", "3.1 / Table 1",
-        "5-B has the smallest mean position and velocity errors (Table 1: |mean| ≤ 0.09 rad and ≤ 0.09 rad/s, "
-        "against up to 0.20 rad and 0.23 rad/s for the cubic).",
-        "bspline5 has the smallest max over joints of |mean position error| and of |mean velocity error| "
-        f"against the ideal joint trajectory, at {sp:g} cm.",
-        ok, {"max_abs_mean_position_error_rad": pos, "max_abs_mean_velocity_error_rad_s": vel},
-        evidence=None if ok else ev))
-    per = []
-    for i in range(len(st["spacings_cm"])):
-        p = {m: st["max_abs_mean_position_error_rad"][m][i] for m in PLANNERS}
-        v = {m: st["max_abs_mean_velocity_error_rad_s"][m][i] for m in PLANNERS}
-        per.append(min(p, key=p.get) == "bspline5" and min(v, key=v.get) == "bspline5")
-    ok = all(per)
-    out.append(_claim(
-        "rect_min_mean_errors_every_spacing", "3.1 / Table 1",
-        "The same, at every waypoint spacing.",
-        "bspline5 has the smallest max |mean position error| and max |mean velocity error| at every spacing.",
-        ok, {"bspline5_smallest_per_spacing": {f"{s:g} cm": per[i] for i, s in enumerate(st["spacings_cm"])}},
-        evidence=None if ok else ev))
-
-    j2 = {m: rm[m]["jerk_squared_integral_total"] for m in PLANNERS}
-    jumps = {m: rm[m].get("max_acceleration_jump_rad_s2", 0.0) for m in PLANNERS}
-    # an acceleration jump at a via point is a jerk impulse: that planner's max |jerk| is unbounded
-    jm = {m: (math.inf if jumps[m] > ACC_JUMP_TOL else rm[m]["max_jerk_max"]) for m in PLANNERS}
-    ok = min(j2, key=j2.get) == "bspline5" and min(jm, key=jm.get) == "bspline5"
-    out.append(_claim(
-        "rect_smoothest", "3.1 / Fig. 4",
-        "5-B is the smoothest of the three planners.",
-        "bspline5 has the smallest ∫ jerk² dt (summed over joints) and the smallest max |jerk| (max over joints); "
-        f"a planner whose acceleration jumps by more than {ACC_JUMP_TOL:g} rad/s² at a via point has an "
-        "unbounded jerk there (an impulse), so its max |jerk| counts as infinite.",
-        ok, {"jerk_squared_integral_total": j2, "max_jerk_rad_s3": {m: rm[m]["max_jerk_max"] for m in PLANNERS},
-             "max_acceleration_jump_rad_s2": jumps}, evidence=None if ok else ev))
-
-    ok = cart["quintic"] < cart["cubic"]
-    out.append(_claim(
-        "rect_degree", "3.1",
-        "Among the polynomial planners, the higher the degree, the smaller the path error (quintic 0.028 < cubic 0.037 cm).",
-        f"quintic's max Cartesian error is below cubic's at {sp:g} cm.",
-        ok, {"max_cartesian_error_cm": {m: cart[m] for m in ("cubic", "quintic")}}, evidence=None if ok else ev))
-    return out
-
-
-# ----------------------------------------------------------------------------- sensitivity claims
-def _sens(d, row):
-    return d["sensitivity"]["rows"].get(row, [])
-
-
-def _all_ok(cells) -> bool:
-    return bool(cells) and all(c.get("status") in ("ok", "limits_exceeded") for c in cells)
-
-
-def _sens_claims(d) -> list[dict]:
-    out = []
-    spread = {}
-    for row in ("w_init", "c_init"):
-        cells = _sens(d, row)
-        if not _all_ok(cells):
-            spread[row] = None
-            continue
-        for m in ("e1_mean_3s", "e2_mean_5s"):
-            vals = [c["metrics"].get(m) for c in cells]
-            if any(v is None for v in vals) or min(vals) <= 0:
-                spread[f"{row}:{m}"] = None
-            else:
-                spread[f"{row}:{m}"] = {"values_rad": vals, "max_over_min": max(vals) / min(vals)}
-    ok = None if any(v is None for v in spread.values()) else all(
-        v["max_over_min"] <= MAGNITUDE_FACTOR for v in spread.values())
-    out.append(_claim(
-        "sens_initial_values", "3.2 / Fig. 6–7",
-        "The initial values Ŵ(0), c(0) and κ(0) barely change the tracking error (Fig. 6: 0.2/0.3/0.2e-5 rad on "
-        "joint 1 over 3–3.3 s; 0.15/0.25/0.2e-5 rad on joint 2 over 5–5.3 s).",
-        "Across the three settings of the Ŵ(0) row, and of the c(0)-with-κ(0) row, the largest mean |e1| over "
-        "[3, 3.3) s and mean |e2| over [5, 5.3) s are each within 2× of the smallest.",
-        ok, spread, evidence=None if ok is not False else [_initial_values_evidence(d)]))
-
-    cells = _sens(d, "gamma_w")
-    if _all_ok(cells):
-        conv = [c["metrics"].get("convergence_time_s") for c in cells]
-        band = [c["metrics"].get("band") for c in cells]
-        ok = None if None in (conv[0], conv[2], band[0], band[2]) else (conv[2] < conv[0] and band[2] < band[0])
-        sp = published.sensitivity()
-        nums = {"gamma_w": [c["params"]["gamma_w"] for c in cells], "convergence_time_s": conv, "band_rad": band,
-                "paper": {"small": {"convergence_time_s": sp["gamma_w_small"]["convergence_time_s"],
-                                    "band_rad": sp["gamma_w_small"]["band_rad"]},
-                          "large": {"convergence_time_s": sp["gamma_w_large"]["convergence_time_s"],
-                                    "band_rad": sp["gamma_w_large"]["band_rad"]}}}
-    else:
-        ok, nums = None, {}
-    out.append(_claim(
-        "sens_gamma_w", "3.2 / Fig. 8(a)",
-        "A larger Γ_w converges faster (about 0.14 s at the small Γ_w, 0.07 s at the large one) with a smaller "
-        "band (±0.1e-3 rad against ±0.3e-4 rad).",
-        "With Γ_w = 2e4 (setting 3) the convergence time to 1e-3 rad (max over joints) is shorter and the band "
-        "over [2, 20) s (max over joints) is smaller than with Γ_w = 1e3 (setting 1).",
-        ok, nums, evidence=None if ok is not False else [_convergence_evidence(d)]))
-
-    cells = _sens(d, "gamma_c")
-    if _all_ok(cells):
-        m12 = [c["metrics"].get("max_e_1_2s") for c in cells]
-        ok = None if None in m12 else (m12[2] > m12[0] and m12[2] > m12[1])
-        nums = {"gamma_c": [c["params"]["gamma_c"] for c in cells], "max_abs_error_1_2s_rad": m12,
-                "paper_setting3_rad": published.sensitivity()["gamma_c_small"]["max_error_rad"]}
-    else:
-        ok, nums = None, {}
-    out.append(_claim(
-        "sens_gamma_c", "3.2 / Fig. 8(b)",
-        "Too small Γ_c and Γ_κ give a larger error (max 0.9e-4 rad within 1–2 s at Γ_c = Γ_κ = 10).",
-        "With Γ_c = Γ_κ = 10 (setting 3) max |e| over [1, 2) s (max over joints) is larger than with 200 and 50.",
-        ok, nums, evidence=None if ok is not False else ["no explanation found in our runs"]))
-    return out
-
-
-# ----------------------------------------------------------------------------- comparison claims
-def _values(d, exp, metric, variant) -> dict | None:
-    """{controller: value} for the four compared controllers, or None if one is missing."""
-    out = {}
-    for c in FOUR:
-        if variant == "shared":
-            r = d[exp]["runs"].get(c, {})
-            if r.get("status") not in ("ok", "limits_exceeded"):
-                return None
-            v = r.get("metrics", {}).get(metric)
-        else:
-            b = d["fairness"][exp]["best"].get(c)
-            if b is None:
-                return None
-            v = b["metrics"].get(metric)
-        if v is None:
-            return None
-        out[c] = v
-    return out
-
-
-_VARIANTS = (("shared", "shared gains"), ("best", "each controller's best"))
-
-
-def _friction_claims(d) -> list[dict]:
-    out = []
-    paper = published.friction_bands()
-    verdicts = {}
-    for var, label in _VARIANTS:
-        band = _values(d, "friction_step", "band", var)
-        if band is None:
-            ok, nums = None, {}
-        else:
-            smallest = min(band, key=band.get) == "afnnc"
-            mag = _at_magnitude(band["afnnc"], max(paper["afnnc"]))
-            ok = smallest and mag
-            order = sorted(band, key=band.get)
-            nums = {"band_rad_max_over_joints": band, "order": _order_text(order, band),
-                    "afnnc_over_paper": band["afnnc"] / max(paper["afnnc"])}
-        verdicts[var] = ok
-        out.append(_claim(
-            f"friction_afnnc_band_{var}", "3.3 / Fig. 9",
-            "After the friction step AFNNC has the smallest error band of the four, ±0.2e-5 rad on both joints.",
-            "afnnc's band over [10.5, 20) s (max over joints) is the smallest of afnnc, rbf, ntsm, smc, and within "
-            "2× of the paper's 2e-6 rad.",
-            ok, nums, variant=label))
-    for c in out[-2:]:
-        if c["verdict"] == NOT_CONFIRMED:
-            c["evidence"] = [e for e in (_fairness_evidence(d, "friction_step", verdicts["shared"], verdicts["best"]),
-                                         _gamma_w_evidence(d)) if e]
-    # the paper's ordering of the friction bands: joint 2 has all four; joint 1 afnnc < rbf < the other two
-    for var, label in _VARIANTS:
-        j1 = _values(d, "friction_step", "band.j1", var)
-        j2 = _values(d, "friction_step", "band.j2", var)
-        if j1 is None or j2 is None:
-            ok, nums = None, {}
-        else:
-            want2 = sorted(FOUR, key=lambda c: paper[c][1])
-            got2 = sorted(FOUR, key=j2.get)
-            ok1 = j1["afnnc"] < j1["rbf"] < min(j1["ntsm"], j1["smc"])
-            ok = got2 == want2 and ok1
-            nums = {"joint2_ours": _order_text(got2, j2), "joint2_paper": " < ".join(_name(c) for c in want2),
-                    "joint1_ours": _order_text(sorted(FOUR, key=j1.get), j1),
-                    "joint1_paper": "AFNNC < RBF < NTS, MAC"}
-        verdicts[f"o{var}"] = ok
-        out.append(_claim(
-            f"friction_order_{var}", "3.3 / Fig. 9",
-            "The friction-step bands order the controllers AFNNC < RBF < MAC < NTS on joint 2 (±0.2e-5, ±0.3e-4, "
-            "±0.35e-4, ±0.4e-4 rad), and AFNNC < RBF < NTS, MAC on joint 1.",
-            "Our bands over [10.5, 20) s give the same order on joint 2, and on joint 1 afnnc < rbf < both ntsm and smc.",
-            ok, nums, variant=label))
-    for c in out[-2:]:
-        if c["verdict"] == NOT_CONFIRMED:
-            e = _fairness_evidence(d, "friction_step", verdicts["oshared"], verdicts["obest"])
-            c["evidence"] = [e] if e else ["no explanation found in our runs"]
-    return out
-
-
-def _load_claims(d) -> list[dict]:
-    out = []
-    t3 = published.table3()
-    cols = (("jump_5s", 0, "jump error at 5 s"), ("jump_17s", 1, "jump error at 17 s"),
-            ("steady_state", 2, "steady-state error"))
-    verdicts = {}
-    for var, label in _VARIANTS:
-        vals = {k: _values(d, "load_change", k, var) for k, _, _ in cols}
-        if any(v is None for v in vals.values()):
-            ok, nums = None, {}
-        else:
-            smallest = all(min(vals[k], key=vals[k].get) == "afnnc" for k, _, _ in cols)
-            below = all(vals[k]["afnnc"] <= MAGNITUDE_FACTOR * t3["afnnc"][i] for k, i, _ in cols)
-            ok = smallest and below
-            nums = {k: {"ours": vals[k], "paper_afnnc": t3["afnnc"][i]} for k, i, _ in cols}
-        verdicts[var] = ok
-        out.append(_claim(
-            f"load_afnnc_{var}", "3.3 / Table 3",
-            "Under the load change AFNNC has the smallest jump errors (2e-4 rad at 5 s, 0.6e-3 rad at 17 s) and the "
-            "smallest steady-state error (0.5e-4 rad).",
-            "In each Table 3 column (max over joints) afnnc is the smallest of the four and at most 2× Table 3's "
-            "AFNNC figure.",
-            ok, nums, variant=label))
-    for c in out[-2:]:
-        if c["verdict"] == NOT_CONFIRMED:
-            e = _fairness_evidence(d, "load_change", verdicts["shared"], verdicts["best"])
-            c["evidence"] = [e] if e else ["no explanation found in our runs"]
-    for k, i, label_col in cols:
-        want = sorted(FOUR, key=lambda c: t3[c][i])
-        vv = {}
-        for var, label in _VARIANTS:
-            vals = _values(d, "load_change", k, var)
-            if vals is None:
-                ok, nums = None, {}
-            else:
-                got = sorted(FOUR, key=vals.get)
-                ok = got == want
-                nums = {"ours": _order_text(got, vals), "paper": _order_text(want, {c: t3[c][i] for c in FOUR})}
-            vv[var] = ok
-            out.append(_claim(
-                f"load_order_{k}_{var}", "3.3 / Table 3",
-                f"Table 3's order of the four controllers by {label_col}: " + " < ".join(_name(c) for c in want) + ".",
-                f"Sorting our {label_col} (max over joints) gives the same order.",
-                ok, nums, variant=label))
-        for c in out[-2:]:
-            if c["verdict"] == NOT_CONFIRMED:
-                e = _fairness_evidence(d, "load_change", vv["shared"], vv["best"])
-                c["evidence"] = [e] if e else ["no explanation found in our runs"]
-    return out
-
-
-def _fnn_claim(d) -> list[dict]:
-    paper = published.fnn_response()
-    r = d["load_change"]["runs"].get("afnnc", {})
-    m = r.get("metrics", {})
-    times = [m.get("approx_response_5s"), m.get("approx_response_17s")]
-    rbf = d["load_change"]["runs"].get("rbf", {}).get("metrics", {})
-    if r.get("status") not in ("ok", "limits_exceeded") or any(t is None for t in times):
-        ok = None if r.get("status") not in ("ok", "limits_exceeded") else False
-    else:
-        ok = max(times) <= MAGNITUDE_FACTOR * paper["response_time_s"]
-    nums = {"afnnc_response_time_s": {"5 s": times[0], "17 s": times[1]},
-            "rbf_response_time_s": {"5 s": rbf.get("approx_response_5s"), "17 s": rbf.get("approx_response_17s")},
-            "band_nm": paper["error_band_nm"], "paper_response_time_s": paper["response_time_s"]}
+def _evidence(claim: Claim, res: Decision, d: dict) -> tuple:
+    """What our runs say about a claim that is not confirmed, once, for this claim."""
+    if res.verdict == CONFIRMED:
+        return ()
     ev = []
-    if ok is False:
-        ev = [("The response time counts until |F − F̂| is back within ±2 N·m and stays there for 0.1 s "
-               "(docs/method.md §6); the paper does not define it, nor give Γ_w, the network input, or the arm, "
-               "all of which set how fast Ŵ re-adapts after the payload jump. " + _gamma_w_evidence(d))]
-    return [_claim(
-        "fnn_response", "3.3 / Fig. 10(b)",
-        "After the load jumps the FNN's approximation error settles within 0.03 s and stays within ±2 N·m.",
-        "afnnc's response time (max over joints) after both load jumps is at most 2 × 0.03 s = 0.06 s.",
-        ok, nums, evidence=ev)]
+    cid = claim.id
+    if cid == "plan_joint1_change":
+        ch = {m: d["rectangle"]["methods"][m]["joint1_displacement_change_rad"] for m in PLANNERS}
+        if max(ch.values()) - min(ch.values()) <= ORDER_TOLERANCE_REL * max(ch.values()):
+            ev.append(f"All three planners give the same change ({ch['cubic']:.4g} rad): over the first second "
+                      "joint 1 reaches its extremes at waypoints, which every planner passes through.")
+    if cid in ("plan_min_cartesian", "plan_cartesian_values", "plan_degree", "plan_mean_errors"):
+        st = d["spacing_study"]
+        by = ", ".join(f"{sp:g} cm: {st['ranking'][i][0]}" for i, sp in enumerate(st["spacings_cm"]))
+        ev.append(f"Smallest max Cartesian error by spacing (elbow-up): {by}. The paper gives no spacing.")
+    if cid == "plan_cartesian_values":
+        c = d["table1_consistency"]
+        imp, deg = c["implied_max_cartesian_error_cm"], c["implied_if_degrees_cm"]
+        ev.append("Table 1 consistency: the paper's own mean joint errors (read as rad), put on the ideal UR5 path, "
+                  f"move the tool by {min(imp.values()):.3g}–{max(imp.values()):.3g} cm, against its published "
+                  f"{min(c['paper_max_cartesian_error_cm'].values()):g}–"
+                  f"{max(c['paper_max_cartesian_error_cm'].values()):g} cm; read as degrees they would move it by "
+                  f"{min(deg.values()):.2g}–{max(deg.values()):.2g} cm, still not the published numbers. Table 1 and "
+                  "Fig. 5 cannot both describe one arm and path.")
+    if cid == "sens_gamma_w":
+        cells = d["sensitivity"]["rows"].get("gamma_w", [])
+        sat = [c.get("metrics", {}).get("saturated_0_05s") for c in cells]
+        if sat and None not in sat:
+            ev.append("Share of control steps with a torque at its limit over the first 0.5 s, Γ_w settings 1–3: "
+                      + ", ".join(f"{100 * x:.0f} %" for x in sat) + ": the start offset is taken up at the torque "
+                      "limit, so the convergence time measures the saturated start more than the adaptation.")
+    if cid == "fric_afnnc_band":
+        ev.append("The paper's “mainly fluctuates” fits a percentile better than a strict max: a single spike at a "
+                  "joint-1 velocity reversal sets the max; the p95 alternative reads the band without it.")
+    if cid == "fnn_response":
+        ev.append(f"The response time counts until |F − F̂| is back within ±{_FR['error_band_nm']:g} N·m and stays "
+                  "there 0.1 s; the paper defines neither this nor its Γ_w, network inputs or arm, all of which set "
+                  "how fast Ŵ re-adapts after the payload jump.")
+    return tuple(ev)
 
 
-def judge(d: dict) -> list[dict]:
-    """Every claim of the paper's evaluation with its verdict, rule and deciding numbers."""
-    return _rect_claims(d) + _sens_claims(d) + _friction_claims(d) + _load_claims(d) + _fnn_claim(d)
+# ----------------------------------------------------------------------------- judge
+def judge(d: dict) -> list[ClaimResult]:
+    """Every claim of :data:`CLAIMS` decided on the assembled results ``d``."""
+    out = []
+    for c in CLAIMS:
+        main = _decision(c, d, "tuned")
+        shared = None
+        if c.experiment in ("friction_step", "load_change"):
+            shared = _decision(c, d, "shared")
+            if main is None:
+                main, shared = shared, None
+        verdict = CANNOT_FAIL if c.cannot_fail and main.verdict != NOT_JUDGED else main.verdict
+        alts = {a: [x if isinstance(x, str) else float(x) for x in _axis_values(a, d)] for a in c.alternatives}
+        out.append(ClaimResult(c.id, c.section, c.words, c.kind, c.experiment, c.metrics, c.rule_text(), alts,
+                               c.cannot_fail, verdict, main, shared, _evidence(c, main, d)))
+    return out
+
+
+def count(results) -> dict:
+    """``{verdict: number}`` of the paper's claims (extensions are not counted) and ``n``."""
+    paper = [r for r in results if _get(r, "kind") == PAPER]
+    out = {v: sum(_get(r, "verdict") == v for r in paper) for v in VERDICTS}
+    out["n"] = len(paper)
+    return out
+
+
+def _get(r, key):
+    return r[key] if isinstance(r, dict) else getattr(r, key)
+
+
+def as_dicts(results) -> list[dict]:
+    """results.json's ``claims``: each :class:`ClaimResult` as a plain dict."""
+    return [asdict(r) for r in results]

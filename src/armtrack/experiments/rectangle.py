@@ -251,6 +251,7 @@ def run(
     base_offset=None,
     n_dense: int = 2001,
     cartesian_line: bool = True,
+    ik_seed=None,
 ) -> RectangleResult:
     """Run the rectangle benchmark on ``robot`` (any robot with ≥ 3 joints).
 
@@ -269,6 +270,9 @@ def run(
         path is known in closed form, so no IK is needed there: |FK(q_plan(t)) − p(t)|)
     cartesian_line : also plan the Cartesian straight-line row (robots with >= 6 joints;
         :class:`CartesianLineResult`)
+    ik_seed : array_like (n,), optional
+        Seed of the first IK solve (at p1), which chooses the IK branch the whole path
+        follows; default the start configuration. The start q(0) stays the default seed.
     """
     for name, v in (("spacing_cm", spacing_cm), ("t_start_s", t_start_s), ("edge_s", edge_s), ("ik_grid_cm", ik_grid_cm)):
         if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
@@ -312,7 +316,7 @@ def run(
     all_t = np.unique(np.concatenate([grid, t_way, t_samp, w]))
     positions, velocities = path(all_t)
     q_start = default_seed(robot)  # 0 seeds p1 (paper: "initial joint coordinate p0 = 0")
-    q = q_start.copy()
+    q = q_start.copy() if ik_seed is None else as_array(ik_seed, "ik_seed", (robot.dof,))
     q_path = np.empty((len(all_t), robot.dof))
     for i, p in enumerate(positions):
         try:

@@ -7,12 +7,15 @@ What runs, and where:
   calls, submitted to the same process pool as the studies;
 * the **Table 1 consistency check** — forward kinematics of the ideal joint trajectory
   displaced by the paper's own mean joint errors;
-* five studies on the sweep engine (:mod:`armtrack.studies`), each stored in
+* the rectangle on both valid IK branches (:data:`armtrack.experiments.claims.IK_BRANCHES`)
+  at every spacing, for the claims' alternatives;
+* studies on the sweep engine (:mod:`armtrack.studies`), each stored in
   ``<studies_dir>/<name>/runs.sqlite`` so that a re-run resumes: ``sensitivity``
   (Table 2: every setting of every row, base = setting 2 of every row), ``friction_step``
-  and ``load_change`` (six controllers at shared gains, time series kept for the
-  figures), ``fairness_friction`` and ``fairness_load`` (each controller's own gains over
-  one declared grid).
+  and ``load_change`` (six controllers at the shared gains, one run each, time series kept
+  for the figures), and ``draws_<experiment>_<controller>``: each of the paper's four at
+  its gains from ``tuned_gains.toml`` over :attr:`Settings.draws` seeded Monte Carlo draws
+  (:data:`DRAW_MODEL`, seed :data:`DRAW_SEED`), the runs the counted verdicts use.
 
 :func:`run` returns a :class:`Reproduction`: ``data`` is the JSON-ready dict that becomes
 ``results.json`` (every number of the report; schema in :data:`RESULTS_SCHEMA_DOC`),
@@ -37,6 +40,7 @@ import numpy as np
 
 from armtrack import __version__
 from armtrack.errors import InputError
+from armtrack.experiments import claims as C
 from armtrack.experiments import published
 
 __all__ = [
@@ -61,9 +65,26 @@ COMPARED = published.PAPER_CONTROLLERS
 #: Waypoint spacings of the spacing study [cm].
 SPACINGS_CM = (10.0, 5.0, 2.0, 1.0, 0.5, 0.2)
 #: Study folders under ``studies/``.
-STUDY_NAMES = ("sensitivity", "friction_step", "load_change", "fairness_friction", "fairness_load")
+#: The two experiments repeated over seeded draws.
+DRAWN = ("friction_step", "load_change")
+STUDY_NAMES = ("sensitivity", "friction_step", "load_change") + tuple(
+    f"draws_{exp}_{c}" for exp in DRAWN for c in COMPARED)
 #: Version of the results.json layout.
-RESULTS_SCHEMA = "armtrack.reproduce/1"
+RESULTS_SCHEMA = "armtrack.reproduce/2"
+#: Monte Carlo seed of the draws: disjoint from the tuner's seeds (its ``meta.seed`` must
+#: differ; :func:`run` refuses a file whose seed is this one).
+DRAW_SEED = 1000
+#: What each draw varies: the start offset (±50 %), the disturbance phase, the plant's
+#: masses, friction and payload (±10 %), the interior reference waypoints (±0.05 rad).
+DRAW_MODEL = {
+    "initial_error": {"low": -0.5, "high": 0.5},
+    "disturbance_phase": {"low": 0.0, "high": 2 * math.pi, "apply": "absolute"},
+    "link_mass": {"low": -0.1, "high": 0.1},
+    "coulomb_friction": {"low": -0.1, "high": 0.1},
+    "viscous_friction": {"low": -0.1, "high": 0.1},
+    "payload": {"low": -0.1, "high": 0.1},
+    "reference_waypoints": {"low": -0.05, "high": 0.05, "apply": "absolute"},
+}
 
 #: Table 2 rows in the report's order: (key, label, paper's setting labels).
 SENSITIVITY_ROWS = (
@@ -122,14 +143,16 @@ class Settings:
     ----------
     quick : bool
     seed : int, seed of Table 2's random Ŵ(0) (setting F)
-    fairness_values : optional ``((dot path, (values...)), ...)`` replacing the fairness grid
+    draws : int, Monte Carlo draws of the friction-step and load-change comparisons
+    tuned_gains : path of a tuned-gains file (default: the one shipped in the package)
     base_overrides : optional ``((dot path, value), ...)`` set on the friction-step and
         load-change scenarios (tests use it to make runs fail on purpose)
     """
 
     quick: bool = False
     seed: int = 0
-    fairness_values: tuple | None = None
+    draws: int = 20
+    tuned_gains: str | None = None
     base_overrides: tuple = ()
 
     @property
@@ -164,13 +187,6 @@ class Settings:
     def load_steady_window_s(self) -> tuple[float, float]:
         return (7.0, 9.0) if self.quick else (13.0, 17.0)
 
-    @property
-    def fairness_grid(self) -> dict[str, list[float]]:
-        if self.fairness_values is not None:
-            return {k: list(v) for k, v in self.fairness_values}
-        if self.quick:
-            return {"gains.ks": [2.0, 20.0], "gains.kd": [200.0], "gains.lam": [50.0]}
-        return {"gains.ks": [2.0, 6.0, 20.0], "gains.kd": [100.0, 200.0, 400.0], "gains.lam": [25.0, 50.0, 100.0]}
 
     def as_dict(self) -> dict:
         return {
@@ -184,7 +200,9 @@ class Settings:
             "load_events_s": list(self.load_events_s),
             "load_duration_s": self.load_duration_s,
             "load_steady_window_s": list(self.load_steady_window_s),
-            "fairness_grid": self.fairness_grid,
+            "draws": self.draws,
+            "draw_seed": DRAW_SEED,
+            "tuned_gains": self.tuned_gains or "package:tuned_gains.toml",
             "base_overrides": {k: v for k, v in self.base_overrides},
         }
 
@@ -210,8 +228,8 @@ def _friction_base(s: Settings) -> dict:
     d = _shipped("planar2_friction_step")
     d["name"] = "planar2 friction step" + (" (quick)" if s.quick else "")
     d["duration_s"] = s.friction_duration_s
-    d["metrics"]["band_window_s"] = [10.5, s.friction_duration_s]
-    d["metrics"]["steady_state_window_s"] = [10.5, s.friction_duration_s]
+    d["metrics"]["band_window_s"] = [C.FRICTION_BAND_FROM_S, s.friction_duration_s]
+    d["metrics"]["steady_state_window_s"] = [C.FRICTION_BAND_FROM_S, s.friction_duration_s]
     return _override(d, s)
 
 
@@ -248,7 +266,8 @@ def _sensitivity_base(s: Settings) -> dict:
         "kappa_init": t2["kappa_init"][1],
         "seed": s.seed,
     }
-    d["metrics"] = {"band_window_s": [2.0, s.sensitivity_duration_s], "convergence_threshold_rad": 1e-3}
+    d["metrics"] = {"band_window_s": [C.SENSITIVITY_BAND_FROM_S, s.sensitivity_duration_s],
+                    "convergence_threshold_rad": C.AXES["threshold_rad"][2]}
     return d
 
 
@@ -273,8 +292,14 @@ def sensitivity_points(s: Settings) -> list[tuple[str, int, dict]]:
     return out
 
 
-def study_definitions(s: Settings) -> dict[str, dict]:
-    """The five sweeps, as sweep dicts (the sweep-file schema of :mod:`armtrack.studies`)."""
+def study_definitions(s: Settings, tuned=None) -> dict[str, dict]:
+    """Every sweep, as sweep dicts (the sweep-file schema of :mod:`armtrack.studies`);
+    ``tuned`` (:class:`armtrack.experiments.tuned.TunedGains`, default ``settings.tuned_gains``)
+    gives the draws' gains."""
+    from armtrack.experiments import tuned as tuned_mod
+
+    if tuned is None:
+        tuned = tuned_mod.load(s.tuned_gains, COMPARED)
     fric, load = _friction_base(s), _load_base(s)
     t5, t17 = s.load_events_s
     sens_pts = sensitivity_points(s)
@@ -283,11 +308,16 @@ def study_definitions(s: Settings) -> dict[str, dict]:
     for k in keys:
         sens_grid[f"controller.{k}"] = [p[k] for _, _, p in sens_pts]
     T = s.sensitivity_duration_s
+    fw = [C.FRICTION_BAND_FROM_S, s.friction_duration_s]
     friction_metrics = {
         "primary": "band",
-        "band": {"kind": "band", "window_s": [10.5, s.friction_duration_s]},
-        "jump_10s": {"kind": "jump_error", "event_s": 10.0},
+        "band": {"kind": "band", "window_s": fw},
+        "band_p95": {"kind": "band_p95", "window_s": fw},
+        "jump_10s": {"kind": "jump_error", "event_s": C.FRICTION_STEP_S},
     }
+    for thr in C.RECOVERY_THRESHOLDS_RAD:
+        friction_metrics[f"recovery_s@{C.tag(thr)}"] = {"kind": "convergence_time", "threshold_rad": thr,
+                                                   "after_s": C.FRICTION_STEP_S, "joints": [1]}
     load_metrics = {
         "primary": "steady_state",
         "jump_5s": {"kind": "jump_error", "event_s": t5},
@@ -297,44 +327,63 @@ def study_definitions(s: Settings) -> dict[str, dict]:
         "approx_response_17s": {"kind": "approx_response_time", "event_s": t17, "band_nm": 2.0},
         "approx_error_max": {"kind": "approx_error_max", "window_s": [1.0, s.load_duration_s]},
     }
-    fair = dict(s.fairness_grid)
-    fair["mode"] = "product"
+    sens_metrics = {
+        "primary": "band",
+        "e1_mean_3s": {"kind": "mean_abs_error", "window_s": list(C.MEAN_WINDOW_J1_S), "joints": [1]},
+        "e2_mean_5s": {"kind": "mean_abs_error", "window_s": list(C.MEAN_WINDOW_J2_S), "joints": [2]},
+        "band": {"kind": "band", "window_s": [C.SENSITIVITY_BAND_FROM_S, T]},
+        "band_p95": {"kind": "band_p95", "window_s": [C.SENSITIVITY_BAND_FROM_S, T]},
+        "max_e_1_2s": {"kind": "max_abs_error", "window_s": list(C.GAMMA_C_WINDOW_S)},
+        "saturated_0_05s": {"kind": "saturated_fraction", "window_s": [0.0, 0.5]},
+    }
+    for thr in C.CONVERGENCE_THRESHOLDS_RAD:
+        sens_metrics[f"convergence_time_s@{C.tag(thr)}"] = {"kind": "convergence_time", "threshold_rad": thr}
+    draws = {}
+    for exp, base, metrics in (("friction_step", fric, friction_metrics), ("load_change", load, load_metrics)):
+        for c in COMPARED:
+            draws[f"draws_{exp}_{c}"] = {
+                "name": f"draws_{exp}_{c}", "base": copy.deepcopy(base), "controllers": [c],
+                "overrides": dict(tuned.overrides[exp][c]), "metrics": copy.deepcopy(metrics),
+                "monte_carlo": {"samples": s.draws, "seed": DRAW_SEED, **copy.deepcopy(DRAW_MODEL)},
+            }
     return {
         "sensitivity": {
             "name": "sensitivity",
             "base": _sensitivity_base(s),
             "controllers": ["afnnc"],
             "grid": sens_grid,
-            "metrics": {
-                "primary": "band",
-                "e1_mean_3s": {"kind": "mean_abs_error", "window_s": [3.0, 3.3], "joints": [1]},
-                "e2_mean_5s": {"kind": "mean_abs_error", "window_s": [5.0, 5.3], "joints": [2]},
-                "convergence_time_s": {"kind": "convergence_time", "threshold_rad": 1e-3},
-                "band": {"kind": "band", "window_s": [2.0, T]},
-                "max_e_1_2s": {"kind": "max_abs_error", "window_s": [1.0, 2.0]},
-                "saturated_0_05s": {"kind": "saturated_fraction", "window_s": [0.0, 0.5]},
-            },
+            "metrics": sens_metrics,
             "series": True,
         },
         "friction_step": {"name": "friction_step", "base": fric, "controllers": list(CONTROLLERS),
                           "metrics": friction_metrics, "series": True},
         "load_change": {"name": "load_change", "base": load, "controllers": list(CONTROLLERS),
                         "metrics": load_metrics, "series": True},
-        "fairness_friction": {"name": "fairness_friction", "base": fric, "controllers": list(CONTROLLERS),
-                              "grid": fair, "metrics": friction_metrics},
-        "fairness_load": {"name": "fairness_load", "base": load, "controllers": list(CONTROLLERS),
-                          "grid": copy.deepcopy(fair), "metrics": load_metrics},
+        **draws,
     }
 
 
 # ----------------------------------------------------------------------------- rectangle tasks
-def _rectangle_task(spacing_cm: float, ik_grid_cm: float, full: bool) -> dict:
+def elbow_down_seed(robot) -> np.ndarray:
+    """The seed of the elbow-down branch: the elbow-up first solution at p1 (seeded from
+    the home q = 0) with the elbow flipped, (q2, q3) -> (q2 + q3, −q3)."""
+    from armtrack.experiments import rectangle
+    from armtrack.robots.ik import default_seed
+
+    q = robot.ik(rectangle.CORNERS_CM[0] / 100.0, q0=default_seed(robot))
+    q = np.array(q, dtype=float)
+    q[1], q[2] = q[1] + q[2], -q[2]
+    return q
+
+
+def _rectangle_task(spacing_cm: float, ik_grid_cm: float, full: bool, branch: str = "elbow-up") -> dict:
     """One rectangle run in a worker (plain data back; no Trajectory crosses processes)."""
     from armtrack import robots
     from armtrack.experiments import rectangle
 
     ur5 = robots.load("ur5")
-    res = rectangle.run(ur5, spacing_cm=spacing_cm, ik_grid_cm=ik_grid_cm, cartesian_line=full)
+    seed = None if branch == "elbow-up" else elbow_down_seed(ur5)
+    res = rectangle.run(ur5, spacing_cm=spacing_cm, ik_grid_cm=ik_grid_cm, cartesian_line=full, ik_seed=seed)
     methods = {}
     for m, r in res.methods.items():
         d = {
@@ -362,7 +411,8 @@ def _rectangle_task(spacing_cm: float, ik_grid_cm: float, full: bool) -> dict:
                 "joint1_ddq": r.joint1_ddq.tolist(),
             }
         methods[m] = d
-    out = {"spacing_cm": float(spacing_cm), "n_waypoints": int(len(res.waypoint_times)),
+    out = {"spacing_cm": float(spacing_cm), "n_waypoints": int(len(res.waypoint_times)), "branch": branch,
+           "first_solution_rad": res.joint_waypoints[1].tolist(),
            "max_waypoint_step_rad": res.max_waypoint_step_rad, "methods": methods}
     if full:
         out["sample_times_s"] = res.sample_times.tolist()
@@ -391,11 +441,12 @@ def _table1_consistency(robot, res) -> dict:
     max over the sample instants of |FK(q_ideal + δq) − FK(q_ideal)| [cm], δq = the
     paper's mean position error per joint (docs/method.md §7)."""
     paper = published.table1()["mean_position_error_rad"]
-    out = {}
+    out = {"rad": {}, "deg": {}}
     for m, dq in paper.items():
-        delta = np.asarray(dq, dtype=float)
-        disp = [np.linalg.norm(robot.tool_position(q + delta) - robot.tool_position(q)) for q in res.ideal_q]
-        out[m] = float(np.max(disp) * 100.0)
+        for unit, scale in (("rad", 1.0), ("deg", math.pi / 180.0)):
+            delta = scale * np.asarray(dq, dtype=float)
+            disp = [np.linalg.norm(robot.tool_position(q + delta) - robot.tool_position(q)) for q in res.ideal_q]
+            out[unit][m] = float(np.max(disp) * 100.0)
     return out
 
 
@@ -528,22 +579,37 @@ def run(
         raise InputError(f"workers: must be an integer >= 1, got {workers!r}")
     studies_dir = Path(studies_dir)
     studies_dir.mkdir(parents=True, exist_ok=True)
+    from armtrack.experiments import tuned as tuned_mod
+
+    if not (isinstance(settings.draws, int) and settings.draws >= 1):
+        raise InputError(f"draws: must be an integer >= 1, got {settings.draws!r}")
+    tuned = tuned_mod.load(settings.tuned_gains, COMPARED)
+    if tuned.seed == DRAW_SEED:
+        raise InputError(f"tuned gains: {tuned.source}: meta.seed = {tuned.seed} is the draws' seed; the draws must "
+                         "be disjoint from the tuner's, so tune with another seed")
     t_all = time.perf_counter()
-    defs = study_definitions(settings)
+    defs = study_definitions(settings, tuned)
     sweeps = {name: Sweep.from_dict(copy.deepcopy(d), base_dir=None) for name, d in defs.items()}
     spacings = list(settings.spacings_cm)
-    bar = _Progress(len(spacings) + sum(len(sw) for sw in sweeps.values()), progress)
+    rect_jobs = [(b, sp) for b in C.IK_BRANCHES for sp in spacings]
+    bar = _Progress(len(rect_jobs) + sum(len(sw) for sw in sweeps.values()), progress)
     own = executor is None
     pool = make_executor(workers) if own else executor
     wall: dict[str, float] = {}
     try:
         # rectangle work first: it runs in the pool while the studies are fed to it
         rect_futs = {}
-        for sp in spacings:
-            full = sp == settings.rectangle_spacing_cm
-            f = pool.submit(_rectangle_task, sp, settings.ik_grid_cm, full)
-            f.add_done_callback(lambda _f: bar.step())
-            rect_futs[sp] = f
+        rect_done = []
+
+        def _rect_done(_f):
+            rect_done.append(time.perf_counter())
+            bar.step()
+
+        for branch, sp in rect_jobs:
+            full = branch == "elbow-up" and sp == settings.rectangle_spacing_cm
+            f = pool.submit(_rectangle_task, sp, settings.ik_grid_cm, full, branch)
+            f.add_done_callback(_rect_done)
+            rect_futs[(branch, sp)] = f
         summaries = {}
         for name, sw in sweeps.items():
             t0 = time.perf_counter()
@@ -558,13 +624,17 @@ def run(
                 summaries[name] = run_sweep(sw, studies_dir / name, executor=pool, workers=workers or 2,
                                             progress=bar.study(name))
             wall[f"study:{name}"] = time.perf_counter() - t0
-        rect = {sp: f.result() for sp, f in rect_futs.items()}
+        rect = {key: f.result() for key, f in rect_futs.items()}
+        wall["rectangle (finished at)"] = max(rect_done) - t_all if rect_done else 0.0
     finally:
         if own:
             pool.shutdown(wait=True, cancel_futures=True)
     wall["runs_total"] = time.perf_counter() - t_all
     results = {name: load_results(studies_dir / name) for name in sweeps}
-    return _assemble(settings, defs, sweeps, results, rect, studies_dir, wall)
+    t0 = time.perf_counter()
+    rep = _assemble(settings, defs, sweeps, results, rect, studies_dir, wall, tuned)
+    wall["assemble_and_judge"] = time.perf_counter() - t0
+    return rep
 
 
 # ----------------------------------------------------------------------------- assembly
@@ -597,7 +667,7 @@ def _grid_params(r) -> dict:
     return {k: v for k, v in r.params.items() if "." in k}
 
 
-def _assemble(settings, defs, sweeps, results, rect, studies_dir, wall) -> Reproduction:
+def _assemble(settings, defs, sweeps, results, rect, studies_dir, wall, tuned) -> Reproduction:
     paper = published.load()
     data: dict = {
         "schema": RESULTS_SCHEMA,
@@ -607,17 +677,21 @@ def _assemble(settings, defs, sweeps, results, rect, studies_dir, wall) -> Repro
         "settings": settings.as_dict(),
         "paper": paper,
     }
-    failures = []
+    failures, limited = [], []
     for name, res in results.items():
         for r in res:
+            if r.status == "limits_exceeded":
+                limited.append({"study": name, "controller": r.controller, "params": _clean(_grid_params(r)),
+                                "draw": r.params.get("draw"), "status": r.status, "error": r.error or ""})
             if r.status in ("diverged", "failed"):
                 failures.append({"study": name, "controller": r.controller, "params": _clean(_grid_params(r)),
                                  "status": r.status, "error": r.error or ""})
     failures.sort(key=lambda f: (f["study"], f["controller"], str(f["params"])))
     data["failures"] = failures
+    data["limits_exceeded"] = sorted(limited, key=lambda f: (f["study"], f["controller"], str(f["draw"])))
 
     # -- rectangle and spacing study
-    main = rect[settings.rectangle_spacing_cm]
+    main = rect[("elbow-up", settings.rectangle_spacing_cm)]
     curves = {m: d.pop("curves") for m, d in main["methods"].items()}
     curves["sample_times_s"] = main["sample_times_s"]
     data["rectangle"] = {
@@ -634,28 +708,34 @@ def _assemble(settings, defs, sweeps, results, rect, studies_dir, wall) -> Repro
     }
     paper_cart = published.rectangle()["max_cartesian_error_cm"]
     sp_list = list(settings.spacings_cm)
+    up = {sp: rect[("elbow-up", sp)] for sp in sp_list}
     study = {"spacings_cm": sp_list, "max_cartesian_error_cm": {}, "max_abs_mean_position_error_rad": {},
-             "max_abs_mean_velocity_error_rad_s": {}, "n_waypoints": [rect[s]["n_waypoints"] for s in sp_list]}
+             "max_abs_mean_velocity_error_rad_s": {}, "n_waypoints": [up[s]["n_waypoints"] for s in sp_list]}
     for m in published.PLANNERS:
-        study["max_cartesian_error_cm"][m] = [rect[s]["methods"][m]["max_cartesian_error_cm"] for s in sp_list]
+        study["max_cartesian_error_cm"][m] = [up[s]["methods"][m]["max_cartesian_error_cm"] for s in sp_list]
         study["max_abs_mean_position_error_rad"][m] = [
-            float(np.max(np.abs(rect[s]["methods"][m]["mean_position_error_rad"]))) for s in sp_list]
+            float(np.max(np.abs(up[s]["methods"][m]["mean_position_error_rad"]))) for s in sp_list]
         study["max_abs_mean_velocity_error_rad_s"][m] = [
-            float(np.max(np.abs(rect[s]["methods"][m]["mean_velocity_error_rad_s"]))) for s in sp_list]
+            float(np.max(np.abs(up[s]["methods"][m]["mean_velocity_error_rad_s"]))) for s in sp_list]
     study["ranking"] = [
         sorted(published.PLANNERS, key=lambda m: study["max_cartesian_error_cm"][m][i]) for i in range(len(sp_list))
     ]
     reach = {}
     for m in published.PLANNERS:
-        ok = [s for s, v in zip(sp_list, study["max_cartesian_error_cm"][m]) if v <= 2.0 * paper_cart[m]]
+        ok = [s for s, v in zip(sp_list, study["max_cartesian_error_cm"][m]) if C.at_magnitude(v, paper_cart[m])]
         reach[m] = max(ok) if ok else None
     study["paper_magnitude_spacing_cm"] = reach
     data["spacing_study"] = study
+    data["rectangle_branches"] = {
+        b: {f"{sp:g}": rect[(b, sp)]["methods"] for sp in sp_list} for b in C.IK_BRANCHES}
+    data["ik_branches"] = {b: {"seed": C.IK_BRANCHES[b], "first_solution_rad": rect[(b, sp_list[0])]["first_solution_rad"]}
+                           for b in C.IK_BRANCHES}
     cons = main["consistency"]
     data["table1_consistency"] = {
-        "implied_max_cartesian_error_cm": cons,
+        "implied_max_cartesian_error_cm": cons["rad"],
+        "implied_if_degrees_cm": cons["deg"],
         "paper_max_cartesian_error_cm": paper_cart,
-        "ratio": {m: cons[m] / paper_cart[m] for m in cons},
+        "ratio": {m: cons["rad"][m] / paper_cart[m] for m in cons["rad"]},
         "rule": "max over the 200 sample instants of |FK(q_ideal + dq_paper) - FK(q_ideal)|, "
                 "dq_paper = the paper's Table 1 mean position error of each joint",
     }
@@ -711,44 +791,62 @@ def _assemble(settings, defs, sweeps, results, rect, studies_dir, wall) -> Repro
             s = _load_series(studies_dir / name, r.run_id)
             if s is not None:
                 series[(name, c)] = s
+                runs[c]["csv"] = f"runs/{stem}.csv"
         base = defs[name]["base"]
         data[name] = {"runs": runs, "primary": sw.primary, "gains": _clean(base["gains"]),
                       "afnnc": _clean({k: v for k, v in base["controller"].items() if k != "name"}),
                       "control_dt_s": base["control_dt_s"], "duration_s": base["duration_s"],
                       "events": _clean(base["events"])}
 
-    # -- fairness
-    fair = {"grid": settings.fairness_grid, "budget": {}, "rule": "best = the grid point with the lowest primary "
-            "metric (friction step: band, max over joints; load change: steady-state error, max over joints)"}
-    for name, exp in (("fairness_friction", "friction_step"), ("fairness_load", "load_change")):
-        sw, res = sweeps[name], results[name]
-        primary = sw.primary
-        out = {"primary": primary, "best": {}, "runs": []}
-        specs = _specs_by_run_id(sw)
-        for c in CONTROLLERS:
-            mine = [r for r in res if r.controller == c]
-            fair["budget"][c] = len(sw.grid_points(c))
-            for r in sorted(mine, key=lambda r: _key(_grid_params(r))):
-                out["runs"].append({"controller": c, "params": _clean(_grid_params(r)), "status": r.status,
-                                    "value": _clean(r.metrics.get(primary)), "error": r.error or ""})
-            scored = [r for r in mine if r.status in ("ok", "limits_exceeded") and r.metrics.get(primary) is not None]
-            if not scored:
-                out["best"][c] = None
-                continue
-            best = min(scored, key=lambda r: (r.metrics[primary], _key(_grid_params(r))))
-            stem = f"{exp}_{c}_best"
-            out["best"][c] = {"params": _clean(_grid_params(best)), "value": _clean(best.metrics[primary]),
-                              "metrics": _clean(best.metrics), "status": best.status,
-                              "scenario": f"scenarios/{stem}.toml"}
-            scenarios[stem] = _resolved_toml(specs[best.run_id])
-        fair[exp] = out
-    data["fairness"] = fair
+    # -- draws at the tuned gains
+    data["tuned"] = {"source": tuned.source, "placeholder": tuned.placeholder, "seed": tuned.seed,
+                     "meta": _clean(tuned.meta), "gains": _clean(tuned.overrides), "definition_check": {}}
+    for exp in DRAWN:
+        obj = (tuned.meta.get("objectives") or {}).get(exp) or {}
+        want = obj.get("definition_sha256") or ""
+        metric = obj.get("metric", "")
+        spec = _objective_spec(defs, exp, metric)
+        ours = tuned_mod_hash(metric, spec, obj.get("aggregate", ""))
+        data["tuned"]["definition_check"][exp] = {
+            "metric": metric, "aggregate": obj.get("aggregate", ""), "file_sha256": want, "ours_sha256": ours,
+            "spec": spec, "match": (want == ours) if want else None}
+    draws = {"seed": DRAW_SEED, "n": settings.draws, "indices": [0, settings.draws], "tuner_seed": tuned.seed,
+             "model": DRAW_MODEL, "status": {}}
+    for exp in DRAWN:
+        runs, status = {}, {}
+        for c in COMPARED:
+            name = f"draws_{exp}_{c}"
+            recs = sorted(results[name], key=lambda r: r.params.get("draw", 0))
+            runs[c] = [{"draw": r.params.get("draw"), "status": r.status, "error": r.error or "",
+                        "metrics": _clean(r.metrics)} for r in recs]
+            status[c] = {k: sum(r.status == k for r in recs) for k in ("ok", "limits_exceeded", "diverged", "failed")}
+            specs = _specs_by_run_id(sweeps[name])
+            if recs and recs[0].run_id in specs:
+                scenarios[f"{exp}_{c}_tuned_draw0"] = _resolved_toml(specs[recs[0].run_id])
+        draws[exp] = {"runs": runs}
+        draws["status"][exp] = status
+    data["draws"] = draws
 
-    from armtrack.experiments import claims as claims_mod
-
-    data["claims"] = claims_mod.judge(data)
+    results_ = C.judge(data)
+    data["claims"] = C.as_dicts(results_)
+    data["count"] = C.count(results_)
     data = _clean(data)
     return Reproduction(data=data, series=series, scenarios=scenarios, rectangle_curves=curves, wall_s=wall)
+
+
+def tuned_mod_hash(metric: str, spec: dict | None, aggregate: str) -> str:
+    from armtrack.experiments.tuned import definition_sha256
+
+    return definition_sha256(metric, spec or {}, aggregate)
+
+
+def _objective_spec(defs: dict, exp: str, metric: str) -> dict | None:
+    """Our definition of a tuner's objective metric (a name of the metric vocabulary, or
+    one of the study's named metrics), as the hash is taken of it."""
+    named = defs[exp]["metrics"]
+    alias = {"band_rad": "band", "steady_state_error_rad": "steady_state", "band_p95_rad": "band_p95"}
+    key = alias.get(metric, metric)
+    return named.get(key) if isinstance(named.get(key), dict) else None
 
 
 def defs_base_params(settings: Settings) -> dict:

@@ -4,8 +4,9 @@ Every function takes plain data (the ``results.json`` dict of
 :mod:`armtrack.experiments.reproduce`, or logged runs) and a folder, writes
 ``<stem>.png`` and ``<stem>.svg`` there and returns the stem. Output is byte-stable:
 PNGs carry no software tag, SVGs no date, and SVG element ids come from a fixed salt.
-Long time series are reduced to a per-bin envelope before plotting (the max of |e| per
-bin keeps every band and peak visible at a fraction of the file size).
+Long time series are reduced to a per-bin envelope before plotting by
+:mod:`armtrack.report.series` (the one reducer of every figure: the max of |e| per bin
+keeps every band and peak visible at a fraction of the file size).
 """
 
 from __future__ import annotations
@@ -18,6 +19,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from armtrack.report.series import envelope_max, envelope_min_max, event_marks  # noqa: E402
+
 __all__ = [
     "FIGURES",
     "save",
@@ -27,7 +30,7 @@ __all__ = [
     "sensitivity_figure",
     "fig9_friction",
     "fig10_load",
-    "fairness_figure",
+    "fig10_zoom",
 ]
 
 #: Stem -> caption of every figure the report shows.
@@ -40,7 +43,7 @@ FIGURES = {
     "fig8_gamma": "Fig. 8: tracking error with the three Γ_w (a) and the three Γ_c = Γ_κ (b).",
     "fig9_friction": "Fig. 9: tracking error around the friction step (k_f 0.75 → 1.0 at 10 s).",
     "fig10_load": "Fig. 10: lumped unknown torque F and the networks' estimates F̂ (a), approximation error F − F̂ (b).",
-    "fairness": "Fairness check: each controller's primary metric at the shared gains and at its best grid point.",
+    "fig10_zoom": "Fig. 10 zoomed: F − F̂ over the half-second after each load jump (the paper's 0.03 s against ours).",
 }
 _PLANNER = {"cubic": "cubic", "quintic": "quintic", "bspline5": "quintic B-spline (5-B)"}
 _PAPER_CTRL = {"afnnc": "AFNNC", "rbf": "RBF", "ntsm": "NTS (ntsm)", "smc": "MAC (smc)", "ctc": "ctc", "pd": "pd"}
@@ -64,32 +67,23 @@ def _figure(*args, **kw):
         return plt.subplots(*args, **kw)
 
 
-def _envelope(t: np.ndarray, y: np.ndarray, n_bins: int = 600):
-    """Per-bin max of |y| (shape (k, n) or (k,)) at the bins' centre times."""
-    t = np.asarray(t)
-    y = np.abs(np.asarray(y))
-    if len(t) <= 2 * n_bins:
-        return t, y
-    edges = np.linspace(0, len(t), n_bins + 1).astype(int)
-    tc = np.array([t[a:b].mean() for a, b in zip(edges[:-1], edges[1:])])
-    yc = np.array([y[a:b].max(axis=0) for a, b in zip(edges[:-1], edges[1:])])
-    return tc, yc
+def _envelope(t, y):
+    """Per-bin max of |y| (:func:`armtrack.report.series.envelope_max`)."""
+    return envelope_max(np.asarray(t), np.abs(np.asarray(y)))
 
 
-def _minmax(t: np.ndarray, y: np.ndarray, n_bins: int = 600):
-    """Per-bin min and max of a signed signal, interleaved (keeps its extremes)."""
-    t, y = np.asarray(t), np.asarray(y)
-    if len(t) <= 2 * n_bins:
-        return t, y
-    edges = np.linspace(0, len(t), n_bins + 1).astype(int)
-    tt, yy = [], []
-    for a, b in zip(edges[:-1], edges[1:]):
-        seg = y[a:b]
-        i, j = int(np.argmin(seg)), int(np.argmax(seg))
-        for k in sorted((i, j)):
-            tt.append(t[a + k])
-            yy.append(seg[k])
-    return np.array(tt), np.array(yy)
+def _label_events(ax, events, labels, *, y=0.97) -> None:
+    """Dotted lines at the events, each labelled with what it changed."""
+    trans = matplotlib.transforms.blended_transform_factory(ax.transData, ax.transAxes)
+    for ev, text in zip(events, labels):
+        ax.axvline(ev["time_s"], color="k", lw=0.6, ls=":")
+        ax.text(ev["time_s"], y, " " + text, transform=trans, rotation=90, va="top", ha="right", fontsize=7,
+                color="0.2", bbox=dict(boxstyle="round,pad=0.15", fc="white", ec="none", alpha=0.75))
+
+
+def _marks(runs):
+    first = next((r for r in runs.values() if r is not None and len(r.t)), None)
+    return event_marks(first) if first is not None else ([], [])
 
 
 def _floor(y, lo=1e-9):
@@ -137,17 +131,26 @@ def fig4_joint1(curves: dict, folder) -> str:
 
 
 def fig5_cartesian_error(curves: dict, paper: dict, folder) -> str:
-    fig, ax = _figure(figsize=(7, 3.8))
-    t = curves["sample_times_s"]
+    """Our Cartesian error of each planner on a log axis whose floor sits three decades
+    under the smallest maximum (the error is 0 at the waypoints), with the paper's
+    maxima as labelled dashed lines, one style each."""
+    fig, ax = _figure(figsize=(7.5, 4.2))
+    t = np.asarray(curves["sample_times_s"])
+    peaks = []
     for m in ("cubic", "quintic", "bspline5"):
-        ax.plot(t, curves[m]["cartesian_error_cm"], color=_COLORS[m], lw=1.2, label=_PLANNER[m])
-        ax.axhline(paper[m], color=_COLORS[m], ls="--", lw=0.8)
-    _log_axis(ax)
+        y = np.asarray(curves[m]["cartesian_error_cm"])
+        peaks.append(float(y.max()))
+        ax.plot(t, np.maximum(y, 1e-12), color=_COLORS[m], lw=1.2, label=f"ours: {_PLANNER[m]}")
+    for m, ls in zip(("cubic", "quintic", "bspline5"), ("--", "-.", ":")):
+        ax.axhline(paper[m], color=_COLORS[m], ls=ls, lw=1.1, label=f"paper's max, {_PLANNER[m]}: {paper[m]:g} cm")
+    hi = max(peaks + list(paper.values()))
+    lo = min(min(peaks), min(paper.values())) / 1e3
+    _log_axis(ax, 10 ** np.floor(np.log10(lo)), 10 ** np.ceil(np.log10(hi)))
     ax.set_xlabel("time [s]")
     ax.set_ylabel("|FK(q(t)) − p_ideal(t)| [cm]")
-    ax.set_title("Cartesian error along the rectangle (dashed: the paper's max)")
+    ax.set_title("Cartesian error along the rectangle (0 at the waypoints, below the axis)")
     ax.grid(alpha=0.3, which="both")
-    ax.legend(fontsize=8)
+    ax.legend(fontsize=7, ncol=2, loc="lower center")
     fig.tight_layout()
     return save(fig, folder, "fig5_cartesian_error")
 
@@ -155,11 +158,13 @@ def fig5_cartesian_error(curves: dict, paper: dict, folder) -> str:
 def spacing_study(study: dict, paper: dict, folder) -> str:
     fig, ax = _figure(figsize=(6.5, 4.2))
     sp = study["spacings_cm"]
-    for m in ("cubic", "quintic", "bspline5"):
+    for m, ls in zip(("cubic", "quintic", "bspline5"), ("--", "-.", ":")):
         ax.plot(sp, study["max_cartesian_error_cm"][m], "o-", color=_COLORS[m], label=_PLANNER[m])
-        ax.axhline(paper[m], color=_COLORS[m], ls="--", lw=0.8)
+        ax.axhline(paper[m], color=_COLORS[m], ls=ls, lw=1.0, label=f"paper, {_PLANNER[m]}: {paper[m]:g} cm")
     ax.set_xscale("log")
     ax.set_yscale("log")
+    ax.set_xticks(sp, [f"{x:g}" for x in sp])
+    ax.xaxis.set_minor_locator(matplotlib.ticker.NullLocator())
     ax.invert_xaxis()
     ax.set_xlabel("waypoint spacing [cm] (finer →)")
     ax.set_ylabel("max Cartesian error [cm]")
@@ -198,7 +203,9 @@ def sensitivity_figure(stem: str, panels: list, folder) -> str:
 
 
 # ----------------------------------------------------------------------------- friction, load
-def fig9_friction(runs: dict, t_event: float, folder) -> str:
+def fig9_friction(runs: dict, events: list, folder) -> str:
+    t_event = min(e["time_s"] for e in events)
+    marks = _marks(runs)
     fig, axes = _figure(2, 1, figsize=(8, 6), sharex=True)
     drawn = []
     for c, res in runs.items():
@@ -211,7 +218,7 @@ def fig9_friction(runs: dict, t_event: float, folder) -> str:
             axes[j].plot(t, _floor(y[:, j]), lw=0.9, color=_COLORS.get(c), label=_PAPER_CTRL.get(c, c))
     lo, hi = _limits(drawn)
     for j in range(2):
-        axes[j].axvline(t_event, color="k", lw=0.6, ls=":")
+        _label_events(axes[j], *marks)
         _log_axis(axes[j], lo, hi)
         axes[j].set_ylabel(f"|e{j + 1}| [rad]")
         axes[j].grid(alpha=0.3, which="both")
@@ -225,6 +232,7 @@ def fig9_friction(runs: dict, t_event: float, folder) -> str:
 def fig10_load(runs: dict, events: list, folder, *, t_from_s: float = 1.0) -> str:
     """F and F̂ (top) and F − F̂ (bottom) per joint, from ``t_from_s`` on (the start-up
     transient, hundreds of N·m while the initial error is taken up, would hide the jumps)."""
+    marks = _marks(runs)
     fig, axes = _figure(2, 2, figsize=(10, 6), sharex=True)
     for c in ("afnnc", "rbf"):
         res = runs.get(c)
@@ -234,11 +242,11 @@ def fig10_load(runs: dict, events: list, folder, *, t_from_s: float = 1.0) -> st
         tt = res.t[keep]
         for j in range(2):
             if c == "afnnc":
-                t, f = _minmax(tt, res.f_true[keep, j])
+                t, f = envelope_min_max(tt, res.f_true[keep, j])
                 axes[0, j].plot(t, f, color="k", lw=1.6, label="F (true)")
-            t, fh = _minmax(tt, res.f_hat[keep, j])
+            t, fh = envelope_min_max(tt, res.f_hat[keep, j])
             axes[0, j].plot(t, fh, color=_COLORS[c], lw=0.8, label=f"F̂ {_PAPER_CTRL[c]}")
-            t, err = _minmax(tt, res.f_true[keep, j] - res.f_hat[keep, j])
+            t, err = envelope_min_max(tt, res.f_true[keep, j] - res.f_hat[keep, j])
             axes[1, j].plot(t, err, color=_COLORS[c], lw=0.8, label=_PAPER_CTRL[c])
     for j in range(2):
         axes[0, j].set_title(f"joint {j + 1} (from {t_from_s:g} s)")
@@ -246,9 +254,12 @@ def fig10_load(runs: dict, events: list, folder, *, t_from_s: float = 1.0) -> st
         axes[1, j].set_ylabel("F − F̂ [N·m]")
         axes[1, j].axhspan(-2.0, 2.0, color="0.88", zorder=0, label="±2 N·m")
         axes[1, j].set_xlabel("time [s]")
-        for ax in axes[:, j]:
-            for te in events:
-                ax.axvline(te, color="k", lw=0.6, ls=":")
+        for r, ax in enumerate(axes[:, j]):
+            if r == 0:
+                _label_events(ax, *marks)
+            else:
+                for ev in marks[0]:
+                    ax.axvline(ev["time_s"], color="k", lw=0.6, ls=":")
             ax.grid(alpha=0.3)
     axes[0, 0].legend(fontsize=7)
     axes[1, 0].legend(fontsize=7)
@@ -256,22 +267,33 @@ def fig10_load(runs: dict, events: list, folder, *, t_from_s: float = 1.0) -> st
     return save(fig, folder, "fig10_load")
 
 
-def fairness_figure(fair: dict, shared: dict, folder) -> str:
-    """Bars: each controller's primary metric at the shared gains and at its best."""
-    exps = (("friction_step", "friction step: band [rad]"), ("load_change", "load change: steady-state error [rad]"))
-    fig, axes = _figure(1, 2, figsize=(10, 3.8))
-    for ax, (exp, title) in zip(axes, exps):
-        primary = fair[exp]["primary"]
-        ctrls = list(shared[exp]["runs"])
-        x = np.arange(len(ctrls))
-        sh = [shared[exp]["runs"][c].get("metrics", {}).get(primary) for c in ctrls]
-        be = [(fair[exp]["best"].get(c) or {}).get("value") for c in ctrls]
-        ax.bar(x - 0.2, [v if v else np.nan for v in sh], 0.4, label="shared gains", color="0.6")
-        ax.bar(x + 0.2, [v if v else np.nan for v in be], 0.4, label="own best", color="C3")
-        ax.set_xticks(x, [_PAPER_CTRL.get(c, c) for c in ctrls], rotation=20, fontsize=8)
-        _log_axis(ax)
-        ax.set_title(title, fontsize=9)
-        ax.grid(alpha=0.3, which="both", axis="y")
-    axes[0].legend(fontsize=8)
+def fig10_zoom(runs: dict, events: list, folder, *, span_s: float = 0.5, band_nm: float = 2.0) -> str:
+    """F − F̂ of each estimating controller over ``span_s`` after each load jump (one
+    column per jump, one row per joint; every sample drawn), with the ±``band_nm`` band and
+    the paper's 0.03 s response time marked."""
+    marks, labels = _marks(runs)
+    jumps = marks or sorted(events, key=lambda e: e["time_s"])
+    labels = labels or [""] * len(jumps)
+    fig, axes = _figure(2, len(jumps), figsize=(5 * len(jumps), 5.5), squeeze=False)
+    for k, (ev, lab) in enumerate(zip(jumps, labels)):
+        te = ev["time_s"]
+        for c in ("afnnc", "rbf"):
+            res = runs.get(c)
+            if res is None or len(res.t) == 0:
+                continue
+            keep = (res.t >= te - 0.05) & (res.t <= te + span_s)
+            for j in range(2):
+                axes[j, k].plot(res.t[keep] - te, res.f_true[keep, j] - res.f_hat[keep, j], color=_COLORS[c],
+                                lw=1.0, label=_PAPER_CTRL[c])
+        for j in range(2):
+            ax = axes[j, k]
+            ax.axhspan(-band_nm, band_nm, color="0.88", zorder=0, label=f"±{band_nm:g} N·m")
+            ax.axvline(0.0, color="k", lw=0.6, ls=":")
+            ax.axvline(0.03, color="C3", lw=0.8, ls="--", label="paper: 0.03 s")
+            ax.set_title(f"joint {j + 1}, after {lab or f'the jump at {te:g} s'} at {te:g} s", fontsize=8)
+            ax.set_ylabel("F − F̂ [N·m]")
+            ax.grid(alpha=0.3)
+        axes[-1, k].set_xlabel(f"time after {te:g} s [s]")
+    axes[0, 0].legend(fontsize=7)
     fig.tight_layout()
-    return save(fig, folder, "fairness")
+    return save(fig, folder, "fig10_zoom")

@@ -7,6 +7,7 @@ it into place)::
     results.json        every number of the report (schema: RESULTS_SCHEMA_DOC)
     figures/*.png|svg   the figures
     scenarios/*.toml    the resolved scenario of every run a table or figure shows
+    runs/*.csv          the time series of the shared-gain runs (every k-th sample)
     studies/<name>/     the studies' run stores (written by the pipeline itself)
 
 ``timings.json`` (wall times, machine load) is written by the caller: it is the one file
@@ -22,7 +23,11 @@ from armtrack.experiments import published
 from armtrack.experiments.reproduce import CONTROLLERS, SENSITIVITY_ROWS, Reproduction
 from armtrack.report import html, paper
 
-__all__ = ["write_report", "results_json", "interactive_figures"]
+__all__ = ["write_report", "results_json", "interactive_figures", "CSV_MAX_SAMPLES"]
+
+#: A shown run's CSV holds at most about this many samples (every k-th): the full series
+#: re-runs from its scenario file.
+CSV_MAX_SAMPLES = 2000
 
 
 def results_json(data: dict) -> str:
@@ -47,11 +52,12 @@ def _figure_tasks(rep: Reproduction, figs_dir: Path) -> list:
         (paper.sensitivity_figure, ("fig7_c_init", [("c(0), κ(0)", _sens_runs(rep, "c_init"))], figs_dir)),
         (paper.sensitivity_figure, ("fig8_gamma", [("(a) Γ_w", _sens_runs(rep, "gamma_w")),
                                                    ("(b) Γ_c = Γ_κ", _sens_runs(rep, "gamma_c"))], figs_dir)),
-        (paper.fig9_friction, ({c: rep.series.get(("friction_step", c)) for c in CONTROLLERS}, 10.0, figs_dir)),
+        (paper.fig9_friction, ({c: rep.series.get(("friction_step", c)) for c in CONTROLLERS},
+                               d["friction_step"]["events"], figs_dir)),
         (paper.fig10_load, ({c: rep.series.get(("load_change", c)) for c in ("afnnc", "rbf")},
-                            [e["time_s"] for e in d["load_change"]["events"]], figs_dir)),
-        (paper.fairness_figure, (d["fairness"], {"friction_step": d["friction_step"],
-                                                 "load_change": d["load_change"]}, figs_dir)),
+                            d["load_change"]["events"], figs_dir)),
+        (paper.fig10_zoom, ({c: rep.series.get(("load_change", c)) for c in ("afnnc", "rbf")},
+                            d["load_change"]["events"], figs_dir)),
     ]
 
 
@@ -72,6 +78,13 @@ def write_report(folder, rep: Reproduction, executor=None) -> Path:
     else:
         for fut in [executor.submit(fn, *args) for fn, args in tasks]:
             fut.result()
+    runs_dir = folder / "runs"
+    runs_dir.mkdir(parents=True, exist_ok=True)
+    for exp in ("friction_step", "load_change"):
+        for c, r in rep.data[exp]["runs"].items():
+            res = rep.series.get((exp, c))
+            if r.get("csv") and res is not None:
+                res.decimated(CSV_MAX_SAMPLES).to_csv(folder / r["csv"])
     names = []
     for stem in sorted(rep.scenarios):
         (scen_dir / f"{stem}.toml").write_text(rep.scenarios[stem], encoding="utf-8")
@@ -97,7 +110,8 @@ def interactive_figures(rep: Reproduction) -> dict:
         "fig7_c_init": interactive.sensitivity_figure([("c(0), κ(0)", _sens_runs(rep, "c_init"))]),
         "fig8_gamma": interactive.sensitivity_figure([("(a) Γ_w", _sens_runs(rep, "gamma_w")),
                                                       ("(b) Γ_c = Γ_κ", _sens_runs(rep, "gamma_c"))]),
-        "fig9_friction": interactive.fig9_friction({c: rep.series.get(("friction_step", c)) for c in CONTROLLERS}, 10.0),
+        "fig9_friction": interactive.fig9_friction({c: rep.series.get(("friction_step", c)) for c in CONTROLLERS},
+                                                   min(e["time_s"] for e in d["friction_step"]["events"])),
     }
     load = {c: rep.series.get(("load_change", c)) for c in ("afnnc", "rbf")}
     times = [e["time_s"] for e in d["load_change"]["events"]]
