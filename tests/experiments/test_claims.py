@@ -1,174 +1,189 @@
-"""Claim verdicts follow from the numbers: each rule flips when the deciding number does."""
+"""The claims' table decided on results the pipeline produced (the shared ``--quick``
+report): the counting, the decision rule re-implemented here, shares recomputed from the
+draws, rules that flip when their numbers do, texts generated from the constants, and the
+``cannot_fail`` reasons backed by a computation."""
 
 import copy
+import json
 
+import numpy as np
 import pytest
 
-from armtrack.experiments import claims
-
-PLANNERS = ("cubic", "quintic", "bspline5")
-CTRLS = ("afnnc", "rbf", "ntsm", "smc", "ctc", "pd")
-
-
-def _method(cart, pos, vel, j2, jmax, acc_jump=0.0):
-    return {"max_cartesian_error_cm": cart, "mean_position_error_rad": [pos] * 6,
-            "mean_velocity_error_rad_s": [vel] * 6, "jerk_squared_integral_total": j2, "max_jerk_max": jmax,
-            "max_acceleration_jump_rad_s2": acc_jump}
+from armtrack import control
+from armtrack.experiments import claims as C
+from armtrack.experiments import published
 
 
-def _run(**m):
-    metrics = {}
-    for k, v in m.items():
-        metrics[k] = max(v) if isinstance(v, tuple) else v
-        if isinstance(v, tuple):
-            for j, x in enumerate(v, start=1):
-                metrics[f"{k}.j{j}"] = x
-    return {"status": "ok", "error": "", "metrics": metrics}
+@pytest.fixture(scope="module")
+def d(quick_report):
+    return json.loads((quick_report / "results.json").read_text(encoding="utf-8"))
 
 
-def _fake():
-    """A results dict where every paper claim holds (the paper's own numbers, roughly)."""
-    sens_cell = lambda k, **m: {"setting": k, "label": str(k), "status": "ok", "error": "", "params": m.pop("params"),  # noqa: E731
-                                "metrics": m}
-    d = {
-        "rectangle": {"spacing_cm": 5.0, "methods": {
-            "cubic": _method(0.037, -0.18, -0.23, 30.0, 9.0, acc_jump=2.0),
-            "quintic": _method(0.028, -0.07, -0.14, 20.0, 8.0),
-            "bspline5": _method(0.026, -0.04, -0.08, 10.0, 5.0)}},
-        "spacing_study": {"spacings_cm": [5.0, 1.0],
-                          "max_cartesian_error_cm": {"cubic": [0.037, 0.01], "quintic": [0.028, 0.008],
-                                                     "bspline5": [0.026, 0.005]},
-                          "max_abs_mean_position_error_rad": {"cubic": [0.2, 0.1], "quintic": [0.1, 0.05],
-                                                              "bspline5": [0.05, 0.01]},
-                          "max_abs_mean_velocity_error_rad_s": {"cubic": [0.2, 0.1], "quintic": [0.1, 0.05],
-                                                                "bspline5": [0.05, 0.01]},
-                          "ranking": [["bspline5", "quintic", "cubic"]] * 2,
-                          "paper_magnitude_spacing_cm": {"cubic": 5.0, "quintic": 5.0, "bspline5": 5.0}},
-        "table1_consistency": {"implied_max_cartesian_error_cm": {"cubic": 0.04, "quintic": 0.03, "bspline5": 0.027},
-                               "paper_max_cartesian_error_cm": {"cubic": 0.037, "quintic": 0.028, "bspline5": 0.026},
-                               "ratio": {"cubic": 1.1, "quintic": 1.1, "bspline5": 1.04}},
-        "sensitivity": {"rows": {
-            "w_init": [sens_cell(k, params={}, e1_mean_3s=v, e2_mean_5s=v) for k, v in ((1, 2e-6), (2, 3e-6), (3, 2e-6))],
-            "c_init": [sens_cell(k, params={}, e1_mean_3s=v, e2_mean_5s=v) for k, v in ((1, 2e-6), (2, 2.5e-6), (3, 2e-6))],
-            "gamma_w": [sens_cell(k, params={"gamma_w": g}, convergence_time_s=c, band=b)
-                        for k, g, c, b in ((1, 1e3, 0.14, 1e-4), (2, 5e3, 0.1, 5e-5), (3, 2e4, 0.07, 3e-5))],
-            "gamma_c": [sens_cell(k, params={"gamma_c": g}, max_e_1_2s=m)
-                        for k, g, m in ((1, 200.0, 2e-5), (2, 50.0, 2e-5), (3, 10.0, 9e-5))],
-        }},
-        "friction_step": {"runs": {
-            "afnnc": _run(band=(2e-6, 2e-6)), "rbf": _run(band=(2e-5, 3e-5)), "ntsm": _run(band=(4e-5, 4e-5)),
-            "smc": _run(band=(3.5e-5, 3.5e-5)), "ctc": _run(band=(1e-4, 1e-4)), "pd": _run(band=(1e-3, 1e-3))}},
-        "load_change": {"afnnc": {"gamma_w": 1e5}, "runs": {
-            "afnnc": _run(jump_5s=2e-4, jump_17s=6e-4, steady_state=5e-5, approx_response_5s=0.02,
-                          approx_response_17s=0.03),
-            "rbf": _run(jump_5s=7e-4, jump_17s=1.1e-3, steady_state=1.5e-4),
-            "ntsm": _run(jump_5s=8e-4, jump_17s=1.5e-3, steady_state=1.42e-4),
-            "smc": _run(jump_5s=6e-4, jump_17s=1.3e-3, steady_state=1.26e-4),
-            "ctc": _run(jump_5s=1e-3, jump_17s=2e-3, steady_state=2e-4),
-            "pd": _run(jump_5s=1e-3, jump_17s=2e-3, steady_state=2e-4)}},
-    }
-    d["fairness"] = {exp: {"best": {c: {"metrics": copy.deepcopy(r["metrics"])} for c, r in d[exp]["runs"].items()}}
-                     for exp in ("friction_step", "load_change")}
-    return d
+def _by_id(claims):
+    return {c["id"]: c for c in claims}
 
 
-def _verdicts(d):
-    return {c["id"]: c["verdict"] for c in claims.judge(d)}
+def _rejudge(d):
+    return _by_id(C.as_dicts(C.judge(d)))
 
 
-def test_the_papers_own_numbers_confirm_every_claim():
-    v = _verdicts(_fake())
-    assert len(v) >= 20
-    assert set(v.values()) == {"confirmed"}, {k: x for k, x in v.items() if x != "confirmed"}
+def test_each_paper_claim_once_extensions_apart_and_the_count(d):
+    ids = [c["id"] for c in d["claims"]]
+    assert len(ids) == len(set(ids)) == len(C.CLAIMS)
+    paper = [c for c in d["claims"] if c["kind"] == C.PAPER]
+    ext = [c for c in d["claims"] if c["kind"] == C.EXTENSION]
+    assert len(paper) == d["count"]["n"] == 20 and ext
+    assert sum(d["count"][v] for v in C.VERDICTS) == d["count"]["n"]
+    # the claims the earlier report did not judge are in, Table 3 judged as its text claims
+    for cid in ("plan_joint1_velocity", "plan_joint1_change", "plan_table1_bounds", "fric_afnnc_faster_than_rbf",
+                "fnn_faster_than_rbf", "load_table3"):
+        assert cid in ids
+    assert all(c["id"].startswith("ext_table3_order_") for c in ext)
+    # every claim states the paper's words, a section, a rule and how it was decided
+    for c in d["claims"]:
+        assert c["words"] and c["section"] and c["rule"] and c["decision"]["basis"]
+        assert c["verdict"] in C.VERDICTS
 
 
-def test_planner_claims_flip_with_the_ranking():
-    d = _fake()
-    d["rectangle"]["methods"]["cubic"]["max_cartesian_error_cm"] = 0.01
-    d["spacing_study"]["ranking"][1] = ["cubic", "bspline5", "quintic"]
-    v = _verdicts(d)
-    assert v["rect_min_cartesian"] == "not confirmed"
-    assert v["rect_degree"] == "not confirmed"  # quintic 0.028 no longer below cubic
-    assert v["rect_min_cartesian_every_spacing"] == "not confirmed"
-    not_conf = next(c for c in claims.judge(d) if c["id"] == "rect_min_cartesian")
-    assert any("Spacing study" in e for e in not_conf["evidence"])
-    assert any("Table 1 consistency" in e for e in not_conf["evidence"])
+def test_results_json_is_the_serialisation_of_the_typed_results(d):
+    from armtrack.report.reproduction import results_json
+    from armtrack.experiments.reproduce import _clean
+
+    again = json.loads(results_json(_clean(C.as_dicts(C.judge(d)))))
+    assert _by_id(again) == _by_id(d["claims"])
+    assert all(isinstance(r, C.ClaimResult) and isinstance(r.decision, C.Decision) for r in C.judge(d))
 
 
-def test_an_acceleration_jump_makes_a_planner_rough():
-    d = _fake()
-    d["rectangle"]["methods"]["cubic"]["max_jerk_max"] = 1.0  # smallest finite max |jerk| ...
-    assert _verdicts(d)["rect_smoothest"] == "confirmed"  # ... but its acceleration jumps
-    d["rectangle"]["methods"]["cubic"]["max_acceleration_jump_rad_s2"] = 0.0
-    assert _verdicts(d)["rect_smoothest"] == "not confirmed"
+def test_verdicts_follow_the_stated_share_rule(d):
+    for c in d["claims"]:
+        dec = c["decision"]
+        shares = [o["share"] for o in dec["outcomes"] if o["share"] is not None]
+        if c["cannot_fail"]:
+            assert c["verdict"] == C.CANNOT_FAIL
+            continue
+        if all(s >= 0.95 for s in shares):
+            want = C.CONFIRMED
+        elif all(s <= 0.05 for s in shares):
+            want = C.NOT_CONFIRMED
+        else:
+            want = C.INCONCLUSIVE
+        assert c["verdict"] == want, c["id"]
+        if want == C.INCONCLUSIVE:
+            flip = [o["label"] for o in dec["outcomes"] if o["share"] is not None and o["share"] < 0.95]
+            assert all(lab in dec["flips"] for lab in flip), (c["id"], dec["flips"])
 
 
-def test_magnitude_is_within_a_factor_two_both_ways():
-    for band, want in ((3.9e-6, "confirmed"), (4.1e-6, "not confirmed"), (1.1e-6, "confirmed"),
-                       (0.9e-6, "not confirmed")):
-        d = _fake()
-        d["friction_step"]["runs"]["afnnc"] = _run(band=(band, band))
-        assert _verdicts(d)["friction_afnnc_band_shared"] == want, band
+def test_alternatives_are_the_accepted_ones(d):
+    by = _by_id(d["claims"])
+    assert set(by["fric_afnnc_band"]["alternatives"]["band_stat"]) == {"max", "p95"}
+    assert by["sens_gamma_w"]["alternatives"]["threshold_rad"] == [5e-4, 1e-3, 2e-3]
+    rect = by["plan_min_cartesian"]["alternatives"]
+    assert rect["ik_branch"] == ["elbow-up", "elbow-down"]
+    assert rect["spacing_cm"] == d["spacing_study"]["spacings_cm"]
+    assert len(by["plan_min_cartesian"]["decision"]["outcomes"]) == 2 * len(rect["spacing_cm"])
+    # the two branches are different solutions of the same corner (the elbow flipped)
+    up, down = (np.asarray(d["ik_branches"][b]["first_solution_rad"]) for b in ("elbow-up", "elbow-down"))
+    assert np.sign(up[2]) != np.sign(down[2])
 
 
-def test_shared_and_best_verdicts_are_separate_and_the_difference_is_explained():
-    d = _fake()
-    # at its own best gains ntsm beats afnnc's jump at 5 s
-    d["fairness"]["load_change"]["best"]["ntsm"]["metrics"]["jump_5s"] = 1e-4
-    v = _verdicts(d)
-    assert v["load_afnnc_shared"] == "confirmed"
-    assert v["load_afnnc_best"] == "not confirmed"
-    best = next(c for c in claims.judge(d) if c["id"] == "load_afnnc_best")
-    assert "Fairness check" in best["evidence"][0]
+def test_shares_recomputed_from_the_draws(d):
+    by = _by_id(d["claims"])
+    runs = d["draws"]["friction_step"]["runs"]["afnnc"]
+    assert len(runs) == d["draws"]["n"] >= 20
+    bound = C.MAGNITUDE_FACTOR * max(published.friction_bands()["afnnc"])
+    for stat, name in C.BAND_STATS.items():
+        vals = [r["metrics"][name] for r in runs if r["status"] in ("ok", "limits_exceeded")]
+        share = np.mean([v <= bound for v in vals])
+        o = next(o for o in by["fric_afnnc_band"]["decision"]["outcomes"] if o["alternative"]["band_stat"] == stat)
+        assert o["share"] == pytest.approx(share) and o["n"] == len(vals)
+    # the median and the range over draws are numpy's percentiles of the same numbers
+    num = by["fric_afnnc_band"]["decision"]["numbers"][0]
+    vals = [r["metrics"]["band"] for r in runs if r["status"] in ("ok", "limits_exceeded")]
+    assert (num["low"], num["ours"], num["high"]) == pytest.approx(tuple(np.percentile(vals, [2.5, 50, 97.5])))
 
 
-def test_orderings_compare_whole_rankings():
-    d = _fake()
-    d["load_change"]["runs"]["smc"] = _run(jump_5s=7.5e-4, jump_17s=1.3e-3, steady_state=1.26e-4)
-    v = _verdicts(d)
-    assert v["load_order_jump_5s_shared"] == "not confirmed"  # RBF now before MAC
-    assert v["load_order_jump_17s_shared"] == "confirmed"
+def test_draw_seed_is_recorded_and_disjoint_from_the_tuners(d):
+    from armtrack.experiments import reproduce as R
+
+    assert d["draws"]["seed"] == R.DRAW_SEED != d["draws"]["tuner_seed"]
+    assert d["draws"]["indices"] == [0, d["draws"]["n"]]
 
 
-def test_sensitivity_rules():
-    d = _fake()
-    d["sensitivity"]["rows"]["w_init"][1]["metrics"]["e1_mean_3s"] = 5e-6  # 2.5x the smallest
-    d["sensitivity"]["rows"]["gamma_w"][2]["metrics"]["band"] = 2e-4  # larger than setting 1
-    d["sensitivity"]["rows"]["gamma_c"][2]["metrics"]["max_e_1_2s"] = 1e-5
-    v = _verdicts(d)
-    assert v["sens_initial_values"] == "not confirmed"
-    assert v["sens_gamma_w"] == "not confirmed"
-    assert v["sens_gamma_c"] == "not confirmed"
+def test_a_band_out_of_the_papers_magnitude_in_every_draw_is_not_confirmed(d):
+    d = copy.deepcopy(d)
+    for r in d["draws"]["friction_step"]["runs"]["afnnc"]:
+        for k in list(r["metrics"]):
+            if k.startswith("band"):
+                r["metrics"][k] = 1e-3
+    assert _rejudge(d)["fric_afnnc_band"]["verdict"] == C.NOT_CONFIRMED
+    # one draw in ten holding again: 10 % is neither <= 5 % nor >= 95 %
+    for r in d["draws"]["friction_step"]["runs"]["afnnc"][: max(2, d["draws"]["n"] // 10)]:
+        for k in list(r["metrics"]):
+            if k.startswith("band"):
+                r["metrics"][k] = 1e-7
+    c = _rejudge(d)["fric_afnnc_band"]
+    assert c["verdict"] == C.INCONCLUSIVE and "band = max" in c["decision"]["flips"]
 
 
-def test_fnn_response_rule_and_failed_runs_are_not_judged():
-    d = _fake()
-    d["load_change"]["runs"]["afnnc"]["metrics"]["approx_response_17s"] = 0.07
-    assert _verdicts(d)["fnn_response"] == "not confirmed"
-    d = _fake()
-    d["load_change"]["runs"]["rbf"]["status"] = "diverged"
-    v = _verdicts(d)
-    assert v["load_afnnc_shared"] == "not judged"
-    assert v["load_afnnc_best"] == "confirmed"  # the fairness runs of rbf still finished
+def test_a_verdict_that_changes_with_one_spacing_is_inconclusive_and_names_it(d):
+    d = copy.deepcopy(d)
+    for b in d["rectangle_branches"].values():
+        for methods in b.values():
+            methods["quintic"]["max_cartesian_error_cm"] = 0.5 * methods["cubic"]["max_cartesian_error_cm"]
+    assert _rejudge(d)["plan_degree"]["verdict"] == C.CONFIRMED
+    sp = f"{d['spacing_study']['spacings_cm'][-1]:g}"
+    m = d["rectangle_branches"]["elbow-down"][sp]
+    m["quintic"]["max_cartesian_error_cm"] = 2.0 * m["cubic"]["max_cartesian_error_cm"]
+    c = _rejudge(d)["plan_degree"]
+    assert c["verdict"] == C.INCONCLUSIVE
+    assert f"fails under elbow-down, {sp} cm spacing" in c["decision"]["flips"]
 
 
-@pytest.mark.parametrize("claim", claims.judge(_fake()))
-def test_every_claim_states_rule_and_numbers(claim):
-    assert claim["rule"] and claim["claim"] and claim["numbers"]
-    assert claim["verdict"] in ("confirmed", "not confirmed", "not judged")
+def test_failed_runs_are_left_out_and_all_failed_is_not_judged(d):
+    d = copy.deepcopy(d)
+    for r in d["draws"]["load_change"]["runs"]["rbf"]:
+        r["status"] = "diverged"
+    c = _rejudge(d)["load_table3"]
+    assert c["verdict"] == C.NOT_JUDGED
+    assert c["shared"]["verdict"] != C.NOT_JUDGED  # the shared run of rbf is still there
 
 
-def test_evidence_for_sensitivity_differences_is_computed():
-    d = _fake()
-    for c in d["sensitivity"]["rows"]["w_init"]:
-        c["metrics"]["band"] = 2e-4
-    d["sensitivity"]["rows"]["w_init"][1]["metrics"]["e1_mean_3s"] = 5e-6
-    out = {c["id"]: c for c in claims.judge(d)}
-    ev = out["sens_initial_values"]["evidence"][0]
-    assert "spread 3e-06 rad = 1.5 % of the band" in ev
-    d = _fake()
-    for c, sat in zip(d["sensitivity"]["rows"]["gamma_w"], (0.4, 0.4, 0.4)):
-        c["metrics"]["saturated_0_05s"] = sat
-    d["sensitivity"]["rows"]["gamma_w"][2]["metrics"]["convergence_time_s"] = 0.2
-    ev = {c["id"]: c for c in claims.judge(d)}["sens_gamma_w"]["evidence"][0]
-    assert "40 %, 40 %, 40 %" in ev and "saturated start" in ev
+def test_rule_texts_are_generated_from_the_constants(monkeypatch):
+    text = {c.id: c.rule_text() for c in C.CLAIMS}
+    assert "2× the paper's 2e-6 rad" in text["fric_afnnc_band"]
+    assert f"[{C.FRICTION_BAND_FROM_S:g} s, end)" in text["fric_afnnc_smallest"]
+    monkeypatch.setattr(C, "MAGNITUDE_FACTOR", 3.0)
+    monkeypatch.setattr(C, "FRICTION_BAND_FROM_S", 11.0)
+    again = {c.id: c.rule_text() for c in C.CLAIMS}
+    assert "3× the paper's 2e-6 rad" in again["fric_afnnc_band"]
+    assert "[11 s, end)" in again["fric_afnnc_smallest"]
+    assert "factor 3" in C.magnitude_rule_text()
+
+
+def test_one_magnitude_rule():
+    f = C.MAGNITUDE_FACTOR
+    assert C.at_magnitude(2e-6 * f, 2e-6) and not C.at_magnitude(2e-6 * f * 1.01, 2e-6)
+    assert C.at_magnitude(2e-6 / f, 2e-6) and not C.at_magnitude(2e-6 / f / 1.01, 2e-6)
+    assert C.within_bound(1e-12, 2e-6) and not C.within_bound(2e-6 * f * 1.01, 2e-6)
+    assert not C.lt(1.0, 1.0 + 1e-9) and C.lt(1.0, 1.1) and C.lt(1.0, None) and not C.lt(None, None)
+
+
+def test_cannot_fail_reason_of_the_c_init_claim_holds():
+    # Table 2's base Ŵ(0) is uniform: F̂ = Ŵ L with normalised firing strengths L
+    # (they sum to 1), so F̂(0) is the same for every c(0), κ(0) of the row
+    t2 = published.table2()
+    assert t2["w_init"][1] == "tens"
+    rng = np.random.default_rng(5)
+    for w_init, same in (("tens", True), ("random", False)):
+        fhat = []
+        for c0, k0 in zip(t2["c_init"], t2["kappa_init"]):
+            ctrl = control.make("afnnc", 2, w_init=w_init, c_init=c0, kappa_init=k0, seed=3)
+            W, c, k = ctrl.unpack(ctrl.init_state())
+            x = rng.normal(size=c.shape[0])
+            from armtrack.control.afnnc import fnn_basis
+
+            fhat.append(W @ fnn_basis(x, c, k))
+        spread = np.ptp(np.array(fhat), axis=0).max()
+        assert (spread < 1e-12) == same, (w_init, spread)
+    claim = next(c for c in C.CLAIMS if c.id == "sens_c_init")
+    assert "uniform" in claim.cannot_fail

@@ -15,7 +15,7 @@ from armtrack.experiments import reproduce as R
 from armtrack.scenario import load_scenario
 
 FIGURES = ("fig4_joint1", "fig5_cartesian_error", "spacing_study", "fig6_w_init", "fig7_c_init", "fig8_gamma",
-           "fig9_friction", "fig10_load", "fairness")
+           "fig9_friction", "fig10_load", "fig10_zoom")
 
 
 def _results(out):
@@ -35,15 +35,32 @@ def test_report_folder_holds_every_part(quick_report):
     d = _results(out)
     assert d["schema"] == R.RESULTS_SCHEMA and d["quick"] is True and d["seed"] == 0
     assert d["paper"] == json.loads(json.dumps(published.load()))
-    assert {c["verdict"] for c in d["claims"]} <= {"confirmed", "not confirmed", "not judged"}
-    assert len(d["claims"]) >= 20
-    # every claim not confirmed carries evidence, shown in the differences section
     page = (out / "index.html").read_text(encoding="utf-8")
     for c in d["claims"]:
         assert f'data-claim="{c["id"]}"' in page
-        if c["verdict"] == "not confirmed":
-            assert c["evidence"], c["id"]
-            assert f'data-difference="{c["id"]}"' in page
+        for ev in c["evidence"]:
+            assert f'data-evidence="{c["id"]}"' in page
+    # no raw key dumps or Python literals on the page, each evidence paragraph once
+    text = page.split("<body>")[1]
+    import re
+
+    for bad in ("False", "True", "None", "nan"):
+        assert f">{bad}<" not in text and f" {bad} " not in text, bad
+    assert not re.search(r"\de-0\d|\d\.\d{3,}e[-+]?\d", re.sub(r"<[^>]+>", " ", text))
+    for c in d["claims"]:
+        for ev in c["evidence"]:
+            import html as _h
+
+            assert page.count(_h.escape(ev, quote=True)) == 1, ev
+    # the gains sentence is gone: the paper gives no gains
+    assert "the paper gives every controller the same gains" not in page
+    # runs that exceeded a limit are counted and shown, never "failed runs 0"
+    n_lim = len(d["limits_exceeded"])
+    assert f"{n_lim} runs exceeded a limit" in page
+    # every shown run has its CSV
+    for exp in ("friction_step", "load_change"):
+        for c, r in d[exp]["runs"].items():
+            assert (out / r["csv"]).is_file(), r["csv"]
     assert "http://" not in page.replace("http://www.w3.org", "") and "https://" not in page
 
 
@@ -63,13 +80,12 @@ def test_numbers_match_independent_computations(quick_report):
     for i, rank in enumerate(st["ranking"]):
         errs = [st["max_cartesian_error_cm"][m][i] for m in rank]
         assert errs == sorted(errs)
-    # the fairness best is the minimum of the grid runs' primary metric
+    # the draws ran at the tuned-gains file's overrides, each of the paper's four over every draw
+    assert d["tuned"]["placeholder"] is True
     for exp in ("friction_step", "load_change"):
-        f = d["fairness"][exp]
-        for c, best in f["best"].items():
-            vals = [r["value"] for r in f["runs"] if r["controller"] == c and r["value"] is not None]
-            assert best["value"] == min(vals)
-        assert d["fairness"]["budget"]["afnnc"] == d["fairness"]["budget"]["rbf"] == d["fairness"]["budget"]["ntsm"]
+        for c in published.PAPER_CONTROLLERS:
+            assert len(d["draws"][exp]["runs"][c]) == d["draws"]["n"]
+            assert sum(d["draws"]["status"][exp][c].values()) == d["draws"]["n"]
 
 
 def test_the_cartesian_line_row_reaches_results_but_no_claim(quick_report):
@@ -165,17 +181,18 @@ def test_diverging_runs_are_reported_and_the_rest_is_produced(quick_report, tmp_
 
     studies = tmp_path / "studies"
     shutil.copytree(quick_report / "studies" / "sensitivity", studies / "sensitivity")  # unchanged: resumed
-    settings = R.Settings(quick=True, fairness_values=(("gains.ks", (2.0,)), ("gains.kd", (200.0,)),
-                                                       ("gains.lam", (50.0, 5000.0))),
-                          base_overrides=(("plant.saturate", False), ("gains.tau_limit", [1e9, 1e9])))
+    settings = R.Settings(quick=True, draws=1,
+                          base_overrides=(("plant.saturate", False), ("gains.tau_limit", [1e9, 1e9]),
+                                          ("gains.lam", 5000.0)))
     rep = R.run(studies, settings, workers=2)
     fails = rep.data["failures"]
     assert fails and all(f["status"] in ("diverged", "failed") for f in fails)
-    assert any(f["params"].get("gains.lam") == 5000.0 and "diverged" in f["error"] for f in fails)
+    assert any("diverged" in f["error"] for f in fails)
     write_report(tmp_path / "out", rep)
     page = (tmp_path / "out" / "index.html").read_text(encoding="utf-8")
     assert 'data-table="failures"' in page and "diverged" in page
     assert all(c["verdict"] for c in rep.data["claims"])
+    assert "not judged" in {c["shared"]["verdict"] for c in rep.data["claims"] if c["shared"]}
     assert (tmp_path / "out" / "figures" / "fig9_friction.png").is_file()
 
 

@@ -16,17 +16,21 @@ PNG = b"\x89PNG\r\n\x1a\n"
 @pytest.fixture
 def captured(monkeypatch):
     """The figures each plot function saves (still open), besides writing the PNG."""
-    figs = []
-    real = F._save
+    figs, paths = [], []
 
     def keep(fig, path):
         figs.append(fig)
+        paths.append(path)
         fig.savefig(path, **F._SAVE)
         return path
 
     monkeypatch.setattr(F, "_save", keep)
     yield figs
-    assert real is not None
+    # every figure a test drew was written as a PNG
+    assert len(paths) == len(figs)
+    for p in paths:
+        with open(p, "rb") as fh:
+            assert fh.read(8) == PNG, p
 
 
 @pytest.fixture(scope="module")

@@ -5,26 +5,42 @@ import numpy as np
 from armtrack.report import paper
 
 
-def test_envelope_keeps_the_max_of_every_bin():
+def test_report_figures_reduce_with_the_one_envelope_of_report_series():
+    from armtrack.report import series
+
     rng = np.random.default_rng(3)
     t = np.linspace(0, 10, 20001)
     y = rng.normal(size=(t.size, 2))
-    tc, yc = paper._envelope(t, y, n_bins=100)
-    assert tc.shape == (100,) and yc.shape == (100, 2)
-    np.testing.assert_array_equal(yc.max(axis=0), np.abs(y).max(axis=0))
-    edges = np.linspace(0, t.size, 101).astype(int)
-    np.testing.assert_array_equal(yc[7], np.abs(y[edges[7]:edges[8]]).max(axis=0))
-    t2, y2 = paper._envelope(t[:50], y[:50], n_bins=100)  # short: untouched
-    np.testing.assert_array_equal(y2, np.abs(y[:50]))
+    tc, yc = paper._envelope(t, y)
+    ts, ys = series.envelope_max(t, np.abs(y))
+    np.testing.assert_array_equal(tc, ts)
+    np.testing.assert_array_equal(yc, ys)
+    assert yc.max(axis=0).tolist() == np.abs(y).max(axis=0).tolist()
+    assert not hasattr(paper, "_minmax")
 
 
-def test_minmax_keeps_both_extremes_in_time_order():
-    t = np.linspace(0, 1, 10001)
-    y = np.sin(40 * t) + 0.01 * np.cos(900 * t)
-    tt, yy = paper._minmax(t, y, n_bins=50)
-    assert yy.max() == y.max() and yy.min() == y.min()
-    assert np.all(np.diff(tt) >= 0)
-    np.testing.assert_array_equal(np.interp(tt, t, y), yy)
+def test_spacing_figure_is_ticked_at_its_spacings_and_names_the_papers_lines(tmp_path, monkeypatch):
+    drawn = []
+    real = paper.save
+    monkeypatch.setattr(paper, "save", lambda fig, folder, stem: (drawn.append(fig), real(fig, folder, stem))[1])
+    study = {"spacings_cm": [10.0, 5.0, 2.0, 1.0, 0.5, 0.2],
+             "max_cartesian_error_cm": {m: [1.0, 0.5, 0.2, 0.1, 0.05, 0.02] for m in ("cubic", "quintic", "bspline5")}}
+    pc = {"cubic": 0.037, "quintic": 0.028, "bspline5": 0.026}
+    paper.spacing_study(study, pc, tmp_path)
+    ax = drawn[-1].axes[0]
+    assert sorted(ax.get_xticks()) == sorted(study["spacings_cm"])
+    labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert sum(lab.startswith("paper") for lab in labels) == 3
+    curves = {"sample_times_s": list(np.linspace(2, 10, 200))}
+    for m in pc:
+        curves[m] = {"cartesian_error_cm": list(np.abs(np.sin(np.linspace(0, 20, 200))) * 0.01)}
+    paper.fig5_cartesian_error(curves, pc, tmp_path)
+    ax = drawn[-1].axes[0]
+    lo, hi = ax.get_ylim()
+    assert lo >= 1e-6 and hi >= max(pc.values())  # not 1e-13: the floor follows the data
+    labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert [lab for lab in labels if lab.startswith("paper")] == [
+        "paper's max, cubic: 0.037 cm", "paper's max, quintic: 0.028 cm", "paper's max, quintic B-spline (5-B): 0.026 cm"]
 
 
 def test_figures_are_byte_stable(tmp_path):

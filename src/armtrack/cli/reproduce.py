@@ -69,9 +69,11 @@ def run(args) -> int:
     from armtrack.report.html import headline_markdown
 
     d = rep.data
-    n_ok = sum(c["verdict"] == "confirmed" for c in d["claims"])
+    n = d["count"]
     print(headline_markdown(d))
-    print(f"{n_ok} of {len(d['claims'])} claims confirmed; {len(d['failures'])} failed runs")
+    print(f"of {n['n']} claims of the paper: {n['confirmed']} confirmed, {n['not confirmed']} not confirmed, "
+          f"{n['inconclusive']} inconclusive, {n['cannot fail']} cannot fail, {n['not judged']} not judged; "
+          f"{len(d['limits_exceeded'])} runs exceeded a limit, {len(d['failures'])} diverged or failed")
     print(f"wrote {out / 'index.html'} (results.json, figures/, scenarios/, studies/) in {time.perf_counter() - t0:.1f} s")
     if args.open:
         import webbrowser

@@ -103,7 +103,7 @@ def magnitude_rule_text() -> str:
     return (f"A number the paper reports is matched when ours is within a factor {f} of it, either way; a bound "
             f"it states (“within”, “not more than”) is met when ours is at most {f}× the bound; settings “barely "
             f"differ” when each is within {f}× of the smallest. “a < b” holds when a is below b by more than "
-            f"{ORDER_TOLERANCE_REL:g} of b.")
+            f"{tag(ORDER_TOLERANCE_REL)} of b.")
 
 
 def at_magnitude(ours, paper) -> bool | None:
@@ -256,7 +256,6 @@ _SP = published.sensitivity()
 _FB = published.friction_bands()
 _T3 = published.table3()
 _FR = published.fnn_response()
-_F = _g(MAGNITUDE_FACTOR)
 
 
 def _rect(cid, words, section, rule, text, numbers, paper, metrics, cannot_fail=""):
@@ -302,8 +301,8 @@ def _band_claims() -> list[Claim]:
         Claim("fric_afnnc_band", "3.3 / Fig. 9; Sec. 4, conclusion 4",
               "Its track tracking error mainly fluctuates in the range of ±0.2×10⁻⁵ rad.",
               PAPER, "friction_step", ("band",), band_mag,
-              lambda: f"AFNNC's band after the step (max over joints) is at most {_F}× the paper's "
-                      f"{max(_FB['afnnc']):g} rad (a bound).",
+              lambda: f"AFNNC's band after the step (max over joints) is at most {_g(MAGNITUDE_FACTOR)}× the paper's "
+                      f"{tag(max(_FB['afnnc']))} rad (a bound).",
               ("band_stat",), lambda v: {"AFNNC band, max over joints [rad]": v.m("afnnc", "band")},
               {"AFNNC band, max over joints [rad]": max(_FB["afnnc"])}),
         Claim("fric_order", "3.3 / Fig. 9",
@@ -362,14 +361,14 @@ def _load_claims() -> list[Claim]:
         Claim("load_afnnc_values", "3.3 / Table 3",
               "AFNNC: jump error 2×10⁻⁴ rad at t = 5 s, 0.6×10⁻³ rad at t = 17 s, steady-state error 0.5×10⁻⁴ rad.",
               PAPER, "load_change", tuple(k for k, _, _ in _COLS), values,
-              lambda: f"Each of AFNNC's three Table 3 numbers is within a factor {_F} of the paper's.", (),
+              lambda: f"Each of AFNNC's three Table 3 numbers is within a factor {_g(MAGNITUDE_FACTOR)} of the paper's.", (),
               lambda v: {f"AFNNC {lab} [rad]": v.m("afnnc", k) for k, _, lab in _COLS},
               {f"AFNNC {lab} [rad]": _T3["afnnc"][i] for k, i, lab in _COLS}),
         Claim("fnn_response", "3.3 / Fig. 10(b); Sec. 4, conclusion 4",
               "The response time is within 0.03 s and the error range is ±2 Nm.",
               PAPER, "load_change", ("approx_response_5s", "approx_response_17s"), fnn,
               lambda: f"After each load jump AFNNC's response time (until |F − F̂| is back within "
-                      f"±{_FR['error_band_nm']:g} N·m for 0.1 s, max over joints) is at most {_F} × "
+                      f"±{_FR['error_band_nm']:g} N·m for 0.1 s, max over joints) is at most {_g(MAGNITUDE_FACTOR)} × "
                       f"{_FR['response_time_s']:g} s (a bound).", (), resp,
               {"AFNNC response after jump 1 [s]": _FR["response_time_s"],
                "AFNNC response after jump 2 [s]": _FR["response_time_s"]}),
@@ -453,7 +452,7 @@ def _sens_claims() -> list[Claim]:
               "joint 2 over 5–5.3 s).",
               PAPER, "sensitivity", ("e1_mean_3s", "e2_mean_5s"), lambda v: barely(v, "w_init"),
               lambda: f"Across the three Ŵ(0) settings (D, E, F) the largest mean |e1| over {_w(MEAN_WINDOW_J1_S)} and "
-                      f"mean |e2| over {_w(MEAN_WINDOW_J2_S)} are each within {_F}× of the smallest.",
+                      f"mean |e2| over {_w(MEAN_WINDOW_J2_S)} are each within {_g(MAGNITUDE_FACTOR)}× of the smallest.",
               (), sens_numbers("w_init", w_lab), wp),
         Claim("sens_c_init", "3.2 / Fig. 7",
               "The tracking error results of different initial values of Gausky function are not significantly "
@@ -461,7 +460,7 @@ def _sens_claims() -> list[Claim]:
               "0.33, 0.3×10⁻⁵ rad).",
               PAPER, "sensitivity", ("e1_mean_3s", "e2_mean_5s"), lambda v: barely(v, "c_init"),
               lambda: f"Across the three c(0)-with-κ(0) settings the largest mean |e1| over {_w(MEAN_WINDOW_J1_S)} and "
-                      f"mean |e2| over {_w(MEAN_WINDOW_J2_S)} are each within {_F}× of the smallest.",
+                      f"mean |e2| over {_w(MEAN_WINDOW_J2_S)} are each within {_g(MAGNITUDE_FACTOR)}× of the smallest.",
               (), sens_numbers("c_init", w_lab), cp,
               cannot_fail=f"Table 2's base Ŵ(0) is uniform (all {t2['w_init'][1]!r}: 10): the normalised firing "
                           "strengths sum to 1, so F̂(0) = 10 for every c(0) and κ(0); the three settings start from "
@@ -552,7 +551,7 @@ def _rect_claims() -> list[Claim]:
               "When the cubic polynomial is used for trajectory planning, the angular displacement change of joint 1 "
               "is 0.26 rad ... quintic polynomial 0.24 rad ... 5-B interpolation 0.22 rad.", "3.1 / Fig. 4(a)",
               change, lambda: f"Joint 1's displacement change over the first second is smallest for 5-B and largest "
-                              f"for the cubic, each within {_F}× of the paper's.",
+                              f"for the cubic, each within {_g(MAGNITUDE_FACTOR)}× of the paper's.",
               per("joint1_displacement_change_rad", "joint-1 change [rad]"),
               {f"{m}: joint-1 change [rad]": _PR["joint1_displacement_change_rad"][m] for m in PLANNERS},
               ("joint1_displacement_change_rad",)),
@@ -561,7 +560,7 @@ def _rect_claims() -> list[Claim]:
               "motion trajectory of 5-B interpolation method is smoother, the motion amplitude is smaller, and it "
               "moves within ±0.2 rad/s.", "3.1 / Fig. 4(b); Sec. 4, conclusion 1",
               vel, lambda: f"Joint 1's max |dq1| over the first second is smaller for 5-B than for the cubic, and "
-                           f"each is at most {_F}× the paper's bound.",
+                           f"each is at most {_g(MAGNITUDE_FACTOR)}× the paper's bound.",
               per("joint1_velocity_band_rad_s", "joint-1 max |dq1| [rad/s]"),
               {f"{m}: joint-1 max |dq1| [rad/s]": v for m, v in _PR["joint1_velocity_band_rad_s"].items()},
               ("joint1_velocity_band_rad_s",)),
@@ -583,7 +582,7 @@ def _rect_claims() -> list[Claim]:
               "The trajectory error of cubic polynomial programming is the highest, and its maximum error value is "
               "0.037 cm. While it is 0.028 cm in the trajectory error of quintic polynomial programming ... 0.026 cm.",
               "3.1 / Fig. 5", cart_values,
-              lambda: f"Each planner's max Cartesian error is within a factor {_F} of the paper's.",
+              lambda: f"Each planner's max Cartesian error is within a factor {_g(MAGNITUDE_FACTOR)} of the paper's.",
               cart_n, cart_p, ("max_cartesian_error_cm",)),
         _rect("plan_degree",
               "In the polynomial programming method, the higher the degree, the smaller the planning path error.",
@@ -597,9 +596,9 @@ def _rect_claims() -> list[Claim]:
         _rect("plan_table1_bounds",
               "The position error is not more than 0.10 rad, and the maximum speed error is 0.09 rad/s.",
               "3.1 / Table 1; Sec. 4, conclusion 2", bounds,
-              lambda: f"5-B's max |mean position error| is at most {_F} × "
+              lambda: f"5-B's max |mean position error| is at most {_g(MAGNITUDE_FACTOR)} × "
                       f"{_T1['bspline5_position_error_bound_rad']:g} rad and its max |mean velocity error| at most "
-                      f"{_F} × {_T1['bspline5_velocity_error_bound_rad_s']:g} rad/s (bounds).",
+                      f"{_g(MAGNITUDE_FACTOR)} × {_T1['bspline5_velocity_error_bound_rad_s']:g} rad/s (bounds).",
               lambda v: {"bspline5: max |mean position error| [rad]": _mean_max(v, "bspline5", "mean_position_error_rad"),
                          "bspline5: max |mean velocity error| [rad/s]":
                              _mean_max(v, "bspline5", "mean_velocity_error_rad_s")},
@@ -780,10 +779,17 @@ def _evidence(claim: Claim, res: Decision, d: dict) -> tuple:
         if max(ch.values()) - min(ch.values()) <= ORDER_TOLERANCE_REL * max(ch.values()):
             ev.append(f"All three planners give the same change ({ch['cubic']:.4g} rad): over the first second "
                       "joint 1 reaches its extremes at waypoints, which every planner passes through.")
-    if cid in ("plan_min_cartesian", "plan_cartesian_values", "plan_degree", "plan_mean_errors"):
-        st = d["spacing_study"]
+    st = d["spacing_study"]
+    if cid == "plan_min_cartesian":
         by = ", ".join(f"{sp:g} cm: {st['ranking'][i][0]}" for i, sp in enumerate(st["spacings_cm"]))
-        ev.append(f"Smallest max Cartesian error by spacing (elbow-up): {by}. The paper gives no spacing.")
+        ev.append(f"Smallest max Cartesian error by spacing (elbow-up): {by}. The paper gives no spacing, and the "
+                  "ranking depends on it and on the IK branch.")
+    if cid == "plan_degree":
+        cart = st["max_cartesian_error_cm"]
+        by = ", ".join(f"{sp:g} cm: {cart['quintic'][i] / cart['cubic'][i]:.2f}" for i, sp in enumerate(st["spacings_cm"]))
+        ev.append(f"Quintic over cubic max Cartesian error by spacing (elbow-up): {by}. Both interpolate the same "
+                  "waypoints with the same heuristic via velocities; the quintic's heuristic via accelerations "
+                  "add curvature between them that the cubic does not have.")
     if cid == "plan_cartesian_values":
         c = d["table1_consistency"]
         imp, deg = c["implied_max_cartesian_error_cm"], c["implied_if_degrees_cm"]

@@ -59,6 +59,8 @@ def fmt(x, digits: int = 3) -> str:
         return x
     if isinstance(x, int):
         return str(x)
+    if isinstance(x, (list, tuple)):
+        return "(" + ", ".join(fmt(v, digits) for v in x) + ")"
     x = float(x)
     if math.isnan(x):
         return "—"

@@ -106,7 +106,7 @@ def _limits(arrays, floor=1e-9):
     vals = [v[v > 0] for v in vals if v.size]
     vals = [v for v in vals if v.size]
     if not vals:
-        return None, None
+        return 1e-9, 1.0  # nothing drawn (every run stopped): an empty axis, still a log one
     hi = max(float(v.max()) for v in vals)
     lo = max(floor, min(float(np.percentile(v, 1)) for v in vals))
     return 10 ** np.floor(np.log10(lo)), 10 ** np.ceil(np.log10(hi))
