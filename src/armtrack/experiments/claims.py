@@ -645,6 +645,7 @@ class Decision:
     flips: str
     basis: str  # "draws at tuned gains", "one run at the shared gains", "alternatives"
     numbers: tuple
+    numbers_under: str  # the alternative the numbers are shown under
 
 
 @dataclass(frozen=True)
@@ -764,7 +765,7 @@ def _decision(claim: Claim, d: dict, variant: str) -> Decision | None:
     if basis is None:
         basis = "one run at the shared gains" if variant == "shared" else \
             f"{d['draws']['n']} draws at {'placeholder' if d['tuned']['placeholder'] else 'tuned'} gains"
-    return Decision(verdict, tuple(outcomes), flips, basis, _numbers(claim, views, alt))
+    return Decision(verdict, tuple(outcomes), flips, basis, _numbers(claim, views, alt), _alt_label(alt))
 
 
 # ----------------------------------------------------------------------------- evidence
@@ -799,6 +800,17 @@ def _evidence(claim: Claim, res: Decision, d: dict) -> tuple:
                   f"{max(c['paper_max_cartesian_error_cm'].values()):g} cm; read as degrees they would move it by "
                   f"{min(deg.values()):.2g}–{max(deg.values()):.2g} cm, still not the published numbers. Table 1 and "
                   "Fig. 5 cannot both describe one arm and path.")
+    if cid in ("sens_w_init", "sens_c_init"):
+        row = "w_init" if cid == "sens_w_init" else "c_init"
+        cells = d["sensitivity"]["rows"].get(row, [])
+        band = [c.get("metrics", {}).get("band") for c in cells]
+        p95 = [c.get("metrics", {}).get("band_p95") for c in cells]
+        e1 = [c.get("metrics", {}).get("e1_mean_3s") for c in cells]
+        if cells and None not in band + p95 + e1:
+            ev.append(f"Over the whole run from {SENSITIVITY_BAND_FROM_S:g} s the three settings' bands (max over "
+                      "joints) are " + ", ".join(f"{x:.2g}" for x in band) + " rad and their 95th percentiles "
+                      + ", ".join(f"{x:.2g}" for x in p95) + f" rad (largest over smallest {max(band) / min(band):.1f} "
+                      f"and {max(p95) / min(p95):.1f}); the windows' mean |e1| ratio is {max(e1) / min(e1):.1f}.")
     if cid == "sens_gamma_w":
         cells = d["sensitivity"]["rows"].get("gamma_w", [])
         sat = [c.get("metrics", {}).get("saturated_0_05s") for c in cells]

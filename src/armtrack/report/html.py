@@ -163,8 +163,10 @@ def _claim_html(c: dict) -> str:
             head.append("shared gains (one run)")
         out.append(_table(head, rows, tid=f"alternatives-{c['id']}"))
     if dec["numbers"]:
-        head = ["number", "paper", "ours" + (" (median [range over draws])" if any(
-            x.get("low") is not None for x in dec["numbers"]) else "")]
+        draws = any(x.get("low") is not None for x in dec["numbers"])
+        parts = (["median [range over draws]"] if draws else []) + (
+            [dec["numbers_under"]] if len(dec["outcomes"]) > 1 else [])
+        head = ["number", "paper", "ours" + (f" ({', '.join(parts)})" if parts else "")]
         shared_nums = {x["label"]: x for x in (sh or {}).get("numbers", [])}
         if sh:
             head.append("ours, shared gains")
