@@ -12,6 +12,7 @@ import pytest
 from armtrack import cli, robots
 from armtrack.experiments import published
 from armtrack.experiments import reproduce as R
+from armtrack.report.html import PNG_ONLY
 from armtrack.scenario import load_scenario
 
 FIGURES = ("fig4_joint1", "fig5_cartesian_error", "spacing_study", "fig6_w_init", "fig7_c_init", "fig8_gamma",
@@ -28,6 +29,8 @@ def test_report_folder_holds_every_part(quick_report):
         assert (out / name).is_file(), name
     for stem in FIGURES:
         assert (out / "figures" / f"{stem}.png").stat().st_size > 1000
+        if stem in PNG_ONLY:
+            continue
         svg = (out / "figures" / f"{stem}.svg").read_text(encoding="utf-8")
         assert "<dc:date>" not in svg
     for name in R.STUDY_NAMES:

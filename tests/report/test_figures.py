@@ -186,6 +186,15 @@ def test_fig5_dense_grid_matches_forward_kinematics_and_marks_samples_and_corner
     dense = [ln for ln in ax.lines if len(ln.get_xdata()) == len(rect.dense_times)]
     assert len(markers) == len(rect.methods) == len(dense)
     assert sorted(t.get_text().strip() for t in ax.texts) == ["p1", "p1", "p2", "p3", "p4"]
+    # the paper's maxima, when given, are labelled lines (armtrack reproduce draws Fig. 5 here too)
+    pc = {"cubic": 0.037, "quintic": 0.028, "bspline5": 0.026}
+    F.plot_rectangle_cartesian_error(rect, tmp_path / "f5p.png", paper=pc)
+    ax = captured[-1].axes[0]
+    labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert [lab for lab in labels if lab.startswith("paper")] == [
+        "paper's max, cubic: 0.037 cm", "paper's max, quintic: 0.028 cm", "paper's max, quintic B-spline (5-B): 0.026 cm"]
+    assert ax.get_ylim()[0] == 0 and {
+        ln.get_linestyle() for ln in ax.lines if ln.get_label().startswith("paper")} == {"--", "-.", ":"}
 
 
 def test_fig4_shows_the_ideal_joint1(rect, captured, tmp_path):

@@ -31,16 +31,6 @@ def test_spacing_figure_is_ticked_at_its_spacings_and_names_the_papers_lines(tmp
     assert sorted(ax.get_xticks()) == sorted(study["spacings_cm"])
     labels = [t.get_text() for t in ax.get_legend().get_texts()]
     assert sum(lab.startswith("paper") for lab in labels) == 3
-    curves = {"sample_times_s": list(np.linspace(2, 10, 200))}
-    for m in pc:
-        curves[m] = {"cartesian_error_cm": list(np.abs(np.sin(np.linspace(0, 20, 200))) * 0.01)}
-    paper.fig5_cartesian_error(curves, pc, tmp_path)
-    ax = drawn[-1].axes[0]
-    lo, hi = ax.get_ylim()
-    assert lo >= 1e-6 and hi >= max(pc.values())  # not 1e-13: the floor follows the data
-    labels = [t.get_text() for t in ax.get_legend().get_texts()]
-    assert [lab for lab in labels if lab.startswith("paper")] == [
-        "paper's max, cubic: 0.037 cm", "paper's max, quintic: 0.028 cm", "paper's max, quintic B-spline (5-B): 0.026 cm"]
 
 
 def test_figures_are_byte_stable(tmp_path):

@@ -813,11 +813,20 @@ def _evidence(claim: Claim, res: Decision, d: dict) -> tuple:
                       f"and {max(p95) / min(p95):.1f}); the windows' mean |e1| ratio is {max(e1) / min(e1):.1f}.")
     if cid == "sens_gamma_w":
         cells = d["sensitivity"]["rows"].get("gamma_w", [])
-        sat = [c.get("metrics", {}).get("saturated_0_05s") for c in cells]
-        if sat and None not in sat:
-            ev.append("Share of control steps with a torque at its limit over the first 0.5 s, Γ_w settings 1–3: "
-                      + ", ".join(f"{100 * x:.0f} %" for x in sat) + ": the start offset is taken up at the torque "
-                      "limit, so the convergence time measures the saturated start more than the adaptation.")
+        if len(cells) == 3:
+            m1, m3 = cells[0].get("metrics", {}), cells[2].get("metrics", {})
+            parts = []
+            for thr in CONVERGENCE_THRESHOLDS_RAD:
+                a, b = m1.get(f"convergence_time_s@{tag(thr)}"), m3.get(f"convergence_time_s@{tag(thr)}")
+                parts.append(f"{tag(thr)} rad: {'never' if a is None else f'{a:.3g} s'} against "
+                             f"{'never' if b is None else f'{b:.3g} s'}")
+            ev.append("Convergence time of Γ_w setting 1 against setting 3, by threshold: " + "; ".join(parts)
+                      + ". Which of the two converges first depends on the threshold; the paper names none.")
+            sat = [c.get("metrics", {}).get("saturated_0_05s") for c in cells]
+            if None not in sat and min(sat) > 0.05:
+                ev.append("Share of control steps with a torque at its limit over the first 0.5 s, settings 1–3: "
+                          + ", ".join(f"{100 * x:.0f} %" for x in sat) + ": the start offset is taken up at the "
+                          "torque limit whatever Γ_w is.")
     if cid == "fric_afnnc_band":
         ev.append("The paper's “mainly fluctuates” fits a percentile better than a strict max: a single spike at a "
                   "joint-1 velocity reversal sets the max; the p95 alternative reads the band without it.")

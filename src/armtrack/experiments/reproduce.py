@@ -415,6 +415,12 @@ def _rectangle_task(spacing_cm: float, ik_grid_cm: float, full: bool, branch: st
            "first_solution_rad": res.joint_waypoints[1].tolist(),
            "max_waypoint_step_rad": res.max_waypoint_step_rad, "methods": methods}
     if full:
+        import dataclasses
+
+        # what report.figures draws Fig. 4 and Fig. 5 from (the CLI's figures): the result
+        # without its trajectories (they stay in the worker), the paper's planners only
+        out["figure_result"] = dataclasses.replace(res, methods={
+            m: dataclasses.replace(r, trajectory=None) for m, r in res.methods.items() if m in published.PLANNERS})
         out["sample_times_s"] = res.sample_times.tolist()
         out["consistency"] = _table1_consistency(ur5, res)
         out["t_start_s"], out["edge_s"] = res.t_start_s, res.edge_s
@@ -694,6 +700,7 @@ def _assemble(settings, defs, sweeps, results, rect, studies_dir, wall, tuned) -
     main = rect[("elbow-up", settings.rectangle_spacing_cm)]
     curves = {m: d.pop("curves") for m, d in main["methods"].items()}
     curves["sample_times_s"] = main["sample_times_s"]
+    curves["figure_result"] = main.pop("figure_result")
     data["rectangle"] = {
         "robot": "ur5",
         "spacing_cm": main["spacing_cm"],

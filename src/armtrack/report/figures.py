@@ -153,9 +153,14 @@ def plot_rectangle_joint1(result, path) -> Path:
     return _save(fig, path)
 
 
-def plot_rectangle_cartesian_error(result, path) -> Path:
+def plot_rectangle_cartesian_error(result, path, *, paper: dict | None = None) -> Path:
     """Paper Fig. 5: Cartesian error |FK(q(t)) − p_ideal(t)| of each plan [cm], on a dense
-    grid, with the paper's 200 evaluation samples marked and the corner instants."""
+    grid, with the paper's 200 evaluation samples marked and the corner instants.
+
+    ``paper`` (``{planner: max error [cm]}``), if given, draws the paper's published
+    maxima as labelled horizontal lines, one line style each. ``armtrack rectangle`` and
+    ``armtrack reproduce`` draw Fig. 5 with this one function (the CLI and the report).
+    """
     fig = _figure(figsize=(8, 4.5))
     ax = fig.subplots()
     dense = result.dense_times is not None
@@ -168,6 +173,10 @@ def plot_rectangle_cartesian_error(result, path) -> Path:
         else:
             ax.plot(result.sample_times, r.cartesian_error_cm, lw=1.3, color=color, label=label)
     ax.plot([], [], "o", ms=3, color="0.3", mfc="none", label=f"the {len(result.sample_times)} evaluation samples")
+    colors = {m: f"C{i}" for i, m in enumerate(result.methods)}
+    for (m, v), ls in zip((paper or {}).items(), ("--", "-.", ":", (0, (5, 1)))):
+        ax.axhline(v, color=colors.get(m, "0.3"), ls=ls, lw=1.1,
+                   label=f"paper's max, {_METHOD_LABEL.get(m, m)}: {v:g} cm")
     if result.corner_times is not None:
         trans = mtransforms.blended_transform_factory(ax.transData, ax.transAxes)
         for k, tc in enumerate(result.corner_times):

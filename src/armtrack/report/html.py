@@ -108,7 +108,14 @@ def _status(s: str, err: str = "") -> _Raw:
     return _Raw(f'<span class="{cls}" title="{_e(err)}">{_e(s.replace("_", " "))}</span>')
 
 
+#: Figures drawn as PNG only (by report.figures, the CLI's figures).
+PNG_ONLY = ("fig4_joint1", "fig5_cartesian_error")
+
+
 def _figure(stem: str, caption: str) -> str:
+    if stem in PNG_ONLY:
+        return (f'<figure><img src="figures/{stem}.png" alt="{_e(caption)}">'
+                f'<figcaption>{_e(caption)}</figcaption></figure>')
     return (f'<figure><a href="figures/{stem}.svg"><img src="figures/{stem}.png" alt="{_e(caption)}"></a>'
             f'<figcaption>{_e(caption)} (<a href="figures/{stem}.svg">SVG</a>)</figcaption></figure>')
 

@@ -24,8 +24,6 @@ from armtrack.report.series import envelope_max, envelope_min_max, event_marks  
 __all__ = [
     "FIGURES",
     "save",
-    "fig4_joint1",
-    "fig5_cartesian_error",
     "spacing_study",
     "sensitivity_figure",
     "fig9_friction",
@@ -35,8 +33,10 @@ __all__ = [
 
 #: Stem -> caption of every figure the report shows.
 FIGURES = {
-    "fig4_joint1": "Fig. 4: joint 1 position, velocity and acceleration over the first second of the rectangle.",
-    "fig5_cartesian_error": "Fig. 5: Cartesian error of the three planned trajectories along the rectangle.",
+    "fig4_joint1": "Fig. 4: joint 1 position, velocity and acceleration over the first second of the rectangle "
+                   "(drawn by report.figures, as armtrack rectangle draws it).",
+    "fig5_cartesian_error": "Fig. 5: Cartesian error of the three planned trajectories along the rectangle, with the "
+                            "paper's maxima (drawn by report.figures, as armtrack rectangle draws it).",
     "spacing_study": "Spacing study: max Cartesian error against waypoint spacing (log–log); dashed: the paper's figures.",
     "fig6_w_init": "Fig. 6: tracking error with the three initial weight matrices Ŵ(0) (D, E, F).",
     "fig7_c_init": "Fig. 7: tracking error with the three initial Gaussian centres and widths c(0), κ(0).",
@@ -113,48 +113,6 @@ def _limits(arrays, floor=1e-9):
 
 
 # ----------------------------------------------------------------------------- rectangle
-def fig4_joint1(curves: dict, folder) -> str:
-    fig, axes = _figure(3, 1, figsize=(7, 6.5), sharex=True)
-    labels = ("position q1 [rad]", "velocity dq1 [rad/s]", "acceleration ddq1 [rad/s²]")
-    for m in ("cubic", "quintic", "bspline5"):
-        c = curves[m]
-        for ax, key in zip(axes, ("joint1_q", "joint1_dq", "joint1_ddq")):
-            ax.plot(c["joint1_t"], c[key], color=_COLORS[m], lw=1.3, label=_PLANNER[m])
-    for ax, lab in zip(axes, labels):
-        ax.set_ylabel(lab)
-        ax.grid(alpha=0.3)
-    axes[0].legend(fontsize=8)
-    axes[-1].set_xlabel("time [s]")
-    axes[0].set_title("Joint 1 over the first second of the rectangle (UR5)")
-    fig.tight_layout()
-    return save(fig, folder, "fig4_joint1")
-
-
-def fig5_cartesian_error(curves: dict, paper: dict, folder) -> str:
-    """Our Cartesian error of each planner on a log axis whose floor sits three decades
-    under the smallest maximum (the error is 0 at the waypoints), with the paper's
-    maxima as labelled dashed lines, one style each."""
-    fig, ax = _figure(figsize=(7.5, 4.2))
-    t = np.asarray(curves["sample_times_s"])
-    peaks = []
-    for m in ("cubic", "quintic", "bspline5"):
-        y = np.asarray(curves[m]["cartesian_error_cm"])
-        peaks.append(float(y.max()))
-        ax.plot(t, np.maximum(y, 1e-12), color=_COLORS[m], lw=1.2, label=f"ours: {_PLANNER[m]}")
-    for m, ls in zip(("cubic", "quintic", "bspline5"), ("--", "-.", ":")):
-        ax.axhline(paper[m], color=_COLORS[m], ls=ls, lw=1.1, label=f"paper's max, {_PLANNER[m]}: {paper[m]:g} cm")
-    hi = max(peaks + list(paper.values()))
-    lo = min(min(peaks), min(paper.values())) / 1e3
-    _log_axis(ax, 10 ** np.floor(np.log10(lo)), 10 ** np.ceil(np.log10(hi)))
-    ax.set_xlabel("time [s]")
-    ax.set_ylabel("|FK(q(t)) − p_ideal(t)| [cm]")
-    ax.set_title("Cartesian error along the rectangle (0 at the waypoints, below the axis)")
-    ax.grid(alpha=0.3, which="both")
-    ax.legend(fontsize=7, ncol=2, loc="lower center")
-    fig.tight_layout()
-    return save(fig, folder, "fig5_cartesian_error")
-
-
 def spacing_study(study: dict, paper: dict, folder) -> str:
     fig, ax = _figure(figsize=(6.5, 4.2))
     sp = study["spacings_cm"]

@@ -21,7 +21,7 @@ from pathlib import Path
 
 from armtrack.experiments import published
 from armtrack.experiments.reproduce import CONTROLLERS, SENSITIVITY_ROWS, Reproduction
-from armtrack.report import html, paper
+from armtrack.report import figures, html, paper
 
 __all__ = ["write_report", "results_json", "interactive_figures", "CSV_MAX_SAMPLES"]
 
@@ -40,13 +40,17 @@ def _sens_runs(rep: Reproduction, row: str):
     return [(f"{k}: {labels[k - 1]}", rep.series.get(("sensitivity", row, k))) for k in (1, 2, 3)]
 
 
+def _fig5(result, pc, path):
+    return figures.plot_rectangle_cartesian_error(result, path, paper=pc)
+
+
 def _figure_tasks(rep: Reproduction, figs_dir: Path) -> list:
     """(function, args) of every figure; independent, so they may run in parallel."""
     d = rep.data
     pc = published.rectangle()["max_cartesian_error_cm"]
     return [
-        (paper.fig4_joint1, (rep.rectangle_curves, figs_dir)),
-        (paper.fig5_cartesian_error, (rep.rectangle_curves, pc, figs_dir)),
+        (figures.plot_rectangle_joint1, (rep.rectangle_curves["figure_result"], figs_dir / "fig4_joint1.png")),
+        (_fig5, (rep.rectangle_curves["figure_result"], pc, figs_dir / "fig5_cartesian_error.png")),
         (paper.spacing_study, (d["spacing_study"], pc, figs_dir)),
         (paper.sensitivity_figure, ("fig6_w_init", [("Ŵ(0)", _sens_runs(rep, "w_init"))], figs_dir)),
         (paper.sensitivity_figure, ("fig7_c_init", [("c(0), κ(0)", _sens_runs(rep, "c_init"))], figs_dir)),
