@@ -95,7 +95,7 @@ SENSITIVITY_ROWS = (
 )
 
 RESULTS_SCHEMA_DOC = """\
-results.json (schema "armtrack.reproduce/1"); every length in the unit its key names,
+results.json (schema "armtrack.reproduce/2"); every length in the unit its key names,
 per-joint lists in joint order 1..n; null = not computed (a run that failed or never
 reached the window).
 
@@ -105,30 +105,44 @@ rectangle: robot, spacing_cm, n_samples, t_window_s, methods.<planner>.{
     mean_velocity_error_rad_s[6], max_abs_velocity_error_rad_s[6],
     joint1_displacement_change_rad, joint1_velocity_band_rad_s, max_jerk_rad_s3[6],
     jerk_squared_integral[6], jerk_squared_integral_total, max_jerk_max, max_path_error_cm,
-    jerk_squared_integral_rectangle_total},
+    jerk_squared_integral_rectangle_total, max_acceleration_jump_rad_s2}  (the elbow-up
+    branch at the default spacing),
     cartesian_line.{fraction, stop, tool_rpy_rad[3], duration_s, segment_durations_s[4],
     max_path_error_cm, max_sample_error_m, max_orientation_error_rad, max_jerk[6],
     jerk_squared_integral[6], jerk_squared_integral_total, n_samples} (the Cartesian
     straight-line plan: not one of the paper's planners, in no claim or ordering;
     path error = distance of the tool from the rectangle)
+rectangle_branches.<branch>.<spacing "5">.<planner>: the same per planner, for both IK
+    branches ("elbow-up", "elbow-down") at every spacing
+ik_branches.<branch>: seed (how it is seeded), first_solution_rad[6]
 spacing_study: spacings_cm[k], max_cartesian_error_cm.<planner>[k],
     max_abs_mean_position_error_rad.<planner>[k], max_abs_mean_velocity_error_rad_s.<planner>[k],
     ranking[k] (planners, smallest max Cartesian error first),
     paper_magnitude_spacing_cm.<planner> (largest spacing at which the planner's max
-    Cartesian error is within 2x of the paper's figure or below; null: none)
-table1_consistency: implied_max_cartesian_error_cm.<planner>, paper_max_cartesian_error_cm.<planner>,
-    ratio.<planner> (implied / published)
+    Cartesian error is at the paper's magnitude; null: none)
+table1_consistency: implied_max_cartesian_error_cm.<planner>, implied_if_degrees_cm.<planner>,
+    paper_max_cartesian_error_cm.<planner>, ratio.<planner> (implied / published), rule
 sensitivity: base (the setting-2 parameters), rows.<row>[3].{setting, label, params,
-    status, error, metrics.{e1_mean_3s, e2_mean_5s, convergence_time_s, band, max_e_1_2s,
-    saturated_0_05s (fraction of steps with a torque at its limit over [0, 0.5) s)}
-    (each the max over its joints, plus per joint "<name>.j<k>")}
-friction_step, load_change: runs.<controller>.{status, error, metrics}, scenario (file name)
-fairness: grid (dot path -> values), budget.<controller> (grid points run),
-    friction_step|load_change.{primary, best.<controller>.{params, value, metrics}, runs[...]}
+    status, error, metrics.{e1_mean_3s, e2_mean_5s, convergence_time_s@<5e-4|1e-3|2e-3>,
+    band, band_p95, max_e_1_2s, saturated_0_05s}} (each the max over its joints, plus
+    per joint "<name>.j<k>")
+friction_step, load_change: the shared-gain runs: runs.<controller>.{status, error,
+    metrics, scenario, csv}, gains, afnnc, control_dt_s, duration_s, events
+tuned: source, placeholder (bool: the shipped gains, not tuned ones), seed (the tuner's),
+    meta, gains.<experiment>.<controller> (dotted overrides), definition_check.<experiment>
+    .{metric, aggregate, file_sha256, ours_sha256, spec, match (null: not recorded)}
+draws: seed, n, indices [first, end), tuner_seed, model (what each draw varies),
+    status.<experiment>.<controller>.{ok, limits_exceeded, diverged, failed},
+    <experiment>.runs.<controller>[n].{draw, status, error, metrics}
 paper: the published values (armtrack.experiments.published.load())
-claims[]: id, section, claim, rule, verdict ("confirmed" | "not confirmed" | "not judged"),
-    numbers (what decided it), variant ("shared gains" | "each controller's best" | ""),
-    evidence[] (for a not-confirmed claim: what our runs say about why)
+claims[]: id, section, words (the paper's), kind ("paper claim" | "our extension"),
+    experiment, metrics, rule (text), alternatives.<axis>[values], cannot_fail (reason or ""),
+    verdict ("confirmed" | "not confirmed" | "inconclusive" | "cannot fail" | "not judged"),
+    decision.{verdict, outcomes[].{alternative, label, share, n}, flips, basis,
+    numbers[].{label, paper, ours, low, high} (low/high: the 2.5-97.5 % range over draws),
+    numbers_under}, shared (the same at the shared gains, or null), evidence[]
+count: confirmed, not confirmed, inconclusive, cannot fail, not judged, n (paper claims only)
+limits_exceeded[]: study, controller, params, draw, status, error (counted, shown)
 failures[]: study, controller, params, status, error (every run that diverged or failed)
 """
 
@@ -137,7 +151,7 @@ failures[]: study, controller, params, status, error (every run that diverged or
 @dataclass(frozen=True)
 class Settings:
     """Parameters of one reproduction; ``quick`` shortens every part (a coarser rectangle,
-    fewer spacings, shorter runs, a smaller fairness grid).
+    fewer spacings, shorter runs).
 
     Parameters
     ----------
@@ -616,20 +630,30 @@ def run(
             f = pool.submit(_rectangle_task, sp, settings.ik_grid_cm, full, branch)
             f.add_done_callback(_rect_done)
             rect_futs[(branch, sp)] = f
-        summaries = {}
-        for name, sw in sweeps.items():
+        def one(name, sw):
             t0 = time.perf_counter()
             try:
-                summaries[name] = run_sweep(sw, studies_dir / name, executor=pool, workers=workers or 2,
-                                            progress=bar.study(name))
+                run_sweep(sw, studies_dir / name, executor=pool, workers=workers or 2, progress=bar.study(name))
             except StoreError:
                 # a store of another version of this study (e.g. an older armtrack): the
                 # report owns it, so it is run afresh rather than mixed or refused
                 shutil.rmtree(studies_dir / name)
                 bar.reset_study(name)
-                summaries[name] = run_sweep(sw, studies_dir / name, executor=pool, workers=workers or 2,
-                                            progress=bar.study(name))
-            wall[f"study:{name}"] = time.perf_counter() - t0
+                run_sweep(sw, studies_dir / name, executor=pool, workers=workers or 2, progress=bar.study(name))
+            return time.perf_counter() - t0, time.perf_counter() - t_all
+
+        # every study feeds the one pool at once (one thread each waits on its own runs),
+        # so no study's last runs leave the workers idle
+        from concurrent.futures import ThreadPoolExecutor
+
+        feeders = ThreadPoolExecutor(max_workers=len(sweeps), thread_name_prefix="study")
+        try:
+            futs = {name: feeders.submit(one, name, sw) for name, sw in sweeps.items()}
+            for name, f in futs.items():
+                wall[f"study:{name}"], wall[f"study:{name} (finished at)"] = f.result()
+        finally:
+            # on an error or Ctrl-C the caller cancels the pool's runs; the feeders then end
+            feeders.shutdown(wait=False, cancel_futures=True)
         rect = {key: f.result() for key, f in rect_futs.items()}
         wall["rectangle (finished at)"] = max(rect_done) - t_all if rect_done else 0.0
     finally:
