@@ -340,6 +340,22 @@ def _rectangle(d: dict, figs: dict) -> str:
         else:
             rows.append(["cartesian line", _Raw(f"stopped at fraction {_f(line['fraction'])}: {_e(line['stop'])}"), None])
         out.append(_table(["plan", "path error [cm]", "∫ jerk² over the rectangle"], rows, tid="rectangle_cartesian_line"))
+    line = r.get("cartesian_line")
+    if line is not None:
+        out.append("<h3>Against a Cartesian straight-line plan</h3><p>Not one of the paper's planners, and in no "
+                   "claim: the tool on straight lines p1 → p2 → p3 → p4 → p1 with one orientation held, IK every 5 mm "
+                   "seeded by the previous sample, at rest at each corner, 2 s per edge. Its time law is not the "
+                   "ideal's, so the rows are compared by the <b>path error</b> (largest distance of the tool from the "
+                   "rectangle) and by ∫ jerk² over the rectangle part (sum of joints) — what joint-space "
+                   "interpolation through the same corners costs against a Cartesian path.</p>")
+        rows = [[m, r["methods"][m].get("max_path_error_cm"), r["methods"][m].get("jerk_squared_integral_rectangle_total")]
+                for m in published.PLANNERS]
+        if line["fraction"] == 1.0:
+            rows.append(["cartesian line", line["max_path_error_cm"], line["jerk_squared_integral_total"]])
+        else:
+            rows.append(["cartesian line", _Raw(f"stopped at fraction {_e(fmt(line['fraction']))}: {_e(line['stop'])}"),
+                         None])
+        out.append(_table(["plan", "path error [cm]", "∫ jerk² over the rectangle"], rows, tid="rectangle_cartesian_line"))
     out.append("<h3>Spacing study</h3><p>The paper calls its waypoints equidistant but gives no spacing. "
                "The same benchmark at each spacing (elbow-up):</p>")
     out.append(_figure("spacing_study", figs["spacing_study"]))
