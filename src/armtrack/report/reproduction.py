@@ -20,6 +20,7 @@ import json
 from pathlib import Path
 
 from armtrack.experiments import published
+from armtrack.experiments.claims import FRICTION_STEP_S
 from armtrack.experiments.reproduce import CONTROLLERS, SENSITIVITY_ROWS, Reproduction
 from armtrack.report import figures, html, paper
 
@@ -115,7 +116,7 @@ def interactive_figures(rep: Reproduction) -> dict:
         "fig8_gamma": interactive.sensitivity_figure([("(a) Γ_w", _sens_runs(rep, "gamma_w")),
                                                       ("(b) Γ_c = Γ_κ", _sens_runs(rep, "gamma_c"))]),
         "fig9_friction": interactive.fig9_friction({c: rep.series.get(("friction_step", c)) for c in CONTROLLERS},
-                                                   min(e["time_s"] for e in d["friction_step"]["events"])),
+                                                   FRICTION_STEP_S),
     }
     load = {c: rep.series.get(("load_change", c)) for c in ("afnnc", "rbf")}
     times = [e["time_s"] for e in d["load_change"]["events"]]
