@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import os
 import shutil
+import sys
 import time
 from pathlib import Path
 
@@ -22,6 +23,8 @@ def add_parser(sub) -> None:
     s.add_argument("--out", help=f"report folder (default {DEFAULT_OUT}, with --quick {DEFAULT_OUT_QUICK})")
     s.add_argument("--quick", action="store_true", help="the same pipeline, shortened (a coarser rectangle, shorter runs)")
     s.add_argument("--workers", type=int, help="worker processes (default: cores, at most 4)")
+    s.add_argument("--tuned-gains", metavar="FILE", help="each controller's gains for the counted verdicts "
+                   "(default: the package's experiments/tuned_gains.toml)")
     s.add_argument("--open", action="store_true", help="open the report in a browser when done")
     s.add_argument("--force", action="store_true", help="write into an existing folder that is not an armtrack "
                    "report, or replace a full report by a --quick one")
@@ -75,6 +78,13 @@ def run(args) -> int:
           f"{n['inconclusive']} inconclusive, {n['cannot fail']} cannot fail, {n['not judged']} not judged; "
           f"{len(d['limits_exceeded'])} runs exceeded a limit, {len(d['failures'])} diverged or failed")
     print(f"wrote {out / 'index.html'} (results.json, figures/, scenarios/, studies/) in {time.perf_counter() - t0:.1f} s")
+    for exp, chk in d["tuned"]["definition_check"].items():
+        if chk["match"] is False:
+            print(f"warning: tuned gains: the {exp} objective ({chk['metric']}, {chk['aggregate']}) was tuned for "
+                  "another definition than this report measures (definition_sha256 differs); re-tune",
+                  file=sys.stderr)
+    if d["tuned"]["placeholder"]:
+        print("note: the gains are untuned placeholders (the shipped gains)", file=sys.stderr)
     if args.open:
         import webbrowser
 
@@ -85,7 +95,7 @@ def run(args) -> int:
 def _run_pipeline(R, stage: Path, args, bar):
     from armtrack.report.reproduction import write_report
 
-    settings = R.Settings(quick=args.quick)
+    settings = R.Settings(quick=args.quick, tuned_gains=getattr(args, "tuned_gains", None))
     pool = R.make_executor(args.workers)
     try:
         rep = R.run(stage / "studies", settings, executor=pool, workers=args.workers,

@@ -831,16 +831,8 @@ def _assemble(settings, defs, sweeps, results, rect, studies_dir, wall, tuned) -
 
     # -- draws at the tuned gains
     data["tuned"] = {"source": tuned.source, "placeholder": tuned.placeholder, "seed": tuned.seed,
-                     "meta": _clean(tuned.meta), "gains": _clean(tuned.overrides), "definition_check": {}}
-    for exp in DRAWN:
-        obj = (tuned.meta.get("objectives") or {}).get(exp) or {}
-        want = obj.get("definition_sha256") or ""
-        metric = obj.get("metric", "")
-        spec = _objective_spec(defs, exp, metric)
-        ours = tuned_mod_hash(metric, spec, obj.get("aggregate", ""))
-        data["tuned"]["definition_check"][exp] = {
-            "metric": metric, "aggregate": obj.get("aggregate", ""), "file_sha256": want, "ours_sha256": ours,
-            "spec": spec, "match": (want == ours) if want else None}
+                     "meta": _clean(tuned.meta), "gains": _clean(tuned.overrides),
+                     "definition_check": definition_check(defs, tuned)}
     draws = {"seed": DRAW_SEED, "n": settings.draws, "indices": [0, settings.draws], "tuner_seed": tuned.seed,
              "model": DRAW_MODEL, "status": {}}
     for exp in DRAWN:
@@ -865,10 +857,21 @@ def _assemble(settings, defs, sweeps, results, rect, studies_dir, wall, tuned) -
     return Reproduction(data=data, series=series, scenarios=scenarios, rectangle_curves=curves, wall_s=wall)
 
 
-def tuned_mod_hash(metric: str, spec: dict | None, aggregate: str) -> str:
+def definition_check(defs: dict, tuned) -> dict:
+    """Per experiment, whether the tuned-gains file's objective was defined as this
+    reproduction measures it: ``{metric, aggregate, file_sha256, ours_sha256, spec, match}``
+    (``match`` None: the file records no hash)."""
     from armtrack.experiments.tuned import definition_sha256
 
-    return definition_sha256(metric, spec or {}, aggregate)
+    out = {}
+    for exp in DRAWN:
+        obj = (tuned.meta.get("objectives") or {}).get(exp) or {}
+        want, metric, agg = obj.get("definition_sha256") or "", obj.get("metric", ""), obj.get("aggregate", "")
+        spec = _objective_spec(defs, exp, metric)
+        ours = definition_sha256(metric, spec or {}, agg)
+        out[exp] = {"metric": metric, "aggregate": agg, "file_sha256": want, "ours_sha256": ours, "spec": spec,
+                    "match": (want == ours) if want else None}
+    return out
 
 
 def _objective_spec(defs: dict, exp: str, metric: str) -> dict | None:
