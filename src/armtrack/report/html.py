@@ -94,7 +94,8 @@ def _table(header: list[str], rows: list[list], paper_cols=(), tid: str = "", le
         for i, c in enumerate(r):
             cls = (["l"] if i in left_cols else []) + (["paper"] if i in paper_cols else [])
             attr = f' class="{" ".join(cls)}"' if cls else ""
-            cells.append(f"<td{attr}>{c if isinstance(c, _Raw) else _n(c)}</td>")
+            text = c if isinstance(c, _Raw) else (_e(c) if isinstance(c, str) else _n(c))
+            cells.append(f"<td{attr}>{text}</td>")
         body.append("<tr>" + "".join(cells) + "</tr>")
     idattr = f' id="{_e(tid)}"' if tid else ""
     return (f'<div class="wrap"><table{idattr} data-table="{_e(tid)}"><thead><tr>{h}</tr></thead><tbody>'
@@ -325,21 +326,6 @@ def _rectangle(d: dict, figs: dict) -> str:
             rows.append([_Raw(f"{_e(m)} (paper)")] + t1[key][m])
         out.append(f"<h3>Table 1: {title} [{unit}], ours beside the paper's</h3>")
         out.append(_table(["planner"] + [f"joint {j}" for j in range(1, 7)], rows, tid=f"table1_{key}"))
-    line = r.get("cartesian_line")
-    if line is not None:
-        out.append("<h3>Against a Cartesian straight-line plan</h3><p>Not one of the paper's planners, and in no "
-                   "claim: the tool on straight lines p1 → p2 → p3 → p4 → p1 with one orientation held, IK every 5 mm "
-                   "seeded by the previous sample, at rest at each corner, 2 s per edge. Its time law is not the "
-                   "ideal's, so the rows are compared by the <b>path error</b> (largest distance of the tool from the "
-                   "rectangle) and by ∫ jerk² over the rectangle part (sum of joints) — what joint-space "
-                   "interpolation through the same corners costs against a Cartesian path.</p>")
-        rows = [[m, r["methods"][m].get("max_path_error_cm"), r["methods"][m].get("jerk_squared_integral_rectangle_total")]
-                for m in published.PLANNERS]
-        if line["fraction"] == 1.0:
-            rows.append(["cartesian line", line["max_path_error_cm"], line["jerk_squared_integral_total"]])
-        else:
-            rows.append(["cartesian line", _Raw(f"stopped at fraction {_f(line['fraction'])}: {_e(line['stop'])}"), None])
-        out.append(_table(["plan", "path error [cm]", "∫ jerk² over the rectangle"], rows, tid="rectangle_cartesian_line"))
     line = r.get("cartesian_line")
     if line is not None:
         out.append("<h3>Against a Cartesian straight-line plan</h3><p>Not one of the paper's planners, and in no "
