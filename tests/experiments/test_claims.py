@@ -187,3 +187,10 @@ def test_cannot_fail_reason_of_the_c_init_claim_holds():
         assert (spread < 1e-12) == same, (w_init, spread)
     claim = next(c for c in C.CLAIMS if c.id == "sens_c_init")
     assert "uniform" in claim.cannot_fail
+
+
+def test_numbers_are_formatted_for_people():
+    cases = {8e-05: "8×10⁻⁵", -3.27e-20: "0", 2.07e-7: "2.07×10⁻⁷", 1.5e-6: "1.5×10⁻⁶", 0.0013: "0.0013",
+             999.7: "1000", 1234.5: "1234", 12345.0: "1.23×10⁴", 9.9996e-5: "1×10⁻⁴", -5.5e-7: "−5.5×10⁻⁷",
+             None: "—", False: "no", float("inf"): "∞", 3: "3"}
+    assert {x: C.fmt(x) for x in cases} == cases

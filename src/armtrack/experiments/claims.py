@@ -88,6 +88,41 @@ def _g(x: float) -> str:
     return f"{x:g}"
 
 
+_SUP = str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹")
+
+
+def fmt(x, digits: int = 3) -> str:
+    """A number for people (the page's one formatter): ``digits`` significant digits,
+    ``2.07×10⁻⁷`` for small or large magnitudes, "0" for a rounding residue, "yes"/"no",
+    "∞", "—" for none; a list as ``(a, b)``."""
+    if x is None:
+        return "—"
+    if isinstance(x, bool):
+        return "yes" if x else "no"
+    if isinstance(x, str):
+        return x
+    if isinstance(x, int):
+        return str(x)
+    if isinstance(x, (list, tuple)):
+        return "(" + ", ".join(fmt(v, digits) for v in x) + ")"
+    x = float(x)
+    if math.isnan(x):
+        return "—"
+    if math.isinf(x):
+        return "∞" if x > 0 else "−∞"
+    if abs(x) < 1e-15:
+        return "0"
+    e = math.floor(math.log10(abs(x)))
+    if -3 <= e < 4:
+        r = f"{x:.{digits}g}"
+        return (str(int(round(x))) if "e" in r else r).replace("-", "−")
+    m = x / 10 ** e
+    ms = f"{m:.{digits - 1}f}".rstrip("0").rstrip(".")
+    if ms in ("10", "−10", "-10"):
+        ms, e = "1", e + 1
+    return f"{ms.replace('-', '−')}×10{str(e).translate(_SUP)}"
+
+
 def tag(x: float) -> str:
     """A threshold as a metric-name suffix without a dot: 5e-4 -> "5e-4"."""
     return f"{x:.0e}".replace("e-0", "e-").replace("e+0", "e")
@@ -778,7 +813,7 @@ def _evidence(claim: Claim, res: Decision, d: dict) -> tuple:
     if cid == "plan_joint1_change":
         ch = {m: d["rectangle"]["methods"][m]["joint1_displacement_change_rad"] for m in PLANNERS}
         if max(ch.values()) - min(ch.values()) <= ORDER_TOLERANCE_REL * max(ch.values()):
-            ev.append(f"All three planners give the same change ({ch['cubic']:.4g} rad): over the first second "
+            ev.append(f"All three planners give the same change ({fmt(ch['cubic'], 4)} rad): over the first second "
                       "joint 1 reaches its extremes at waypoints, which every planner passes through.")
     st = d["spacing_study"]
     if cid == "plan_min_cartesian":
@@ -795,10 +830,10 @@ def _evidence(claim: Claim, res: Decision, d: dict) -> tuple:
         c = d["table1_consistency"]
         imp, deg = c["implied_max_cartesian_error_cm"], c["implied_if_degrees_cm"]
         ev.append("Table 1 consistency: the paper's own mean joint errors (read as rad), put on the ideal UR5 path, "
-                  f"move the tool by {min(imp.values()):.3g}–{max(imp.values()):.3g} cm, against its published "
+                  f"move the tool by {fmt(min(imp.values()))}–{fmt(max(imp.values()))} cm, against its published "
                   f"{min(c['paper_max_cartesian_error_cm'].values()):g}–"
                   f"{max(c['paper_max_cartesian_error_cm'].values()):g} cm; read as degrees they would move it by "
-                  f"{min(deg.values()):.2g}–{max(deg.values()):.2g} cm, still not the published numbers. Table 1 and "
+                  f"{fmt(min(deg.values()), 2)}–{fmt(max(deg.values()), 2)} cm, still not the published numbers. Table 1 and "
                   "Fig. 5 cannot both describe one arm and path.")
     if cid in ("sens_w_init", "sens_c_init"):
         row = "w_init" if cid == "sens_w_init" else "c_init"
@@ -808,8 +843,8 @@ def _evidence(claim: Claim, res: Decision, d: dict) -> tuple:
         e1 = [c.get("metrics", {}).get("e1_mean_3s") for c in cells]
         if cells and None not in band + p95 + e1:
             ev.append(f"Over the whole run from {SENSITIVITY_BAND_FROM_S:g} s the three settings' bands (max over "
-                      "joints) are " + ", ".join(f"{x:.2g}" for x in band) + " rad and their 95th percentiles "
-                      + ", ".join(f"{x:.2g}" for x in p95) + f" rad (largest over smallest {max(band) / min(band):.1f} "
+                      "joints) are " + ", ".join(fmt(x, 2) for x in band) + " rad and their 95th percentiles "
+                      + ", ".join(fmt(x, 2) for x in p95) + f" rad (largest over smallest {max(band) / min(band):.1f} "
                       f"and {max(p95) / min(p95):.1f}); the windows' mean |e1| ratio is {max(e1) / min(e1):.1f}.")
     if cid == "sens_gamma_w":
         cells = d["sensitivity"]["rows"].get("gamma_w", [])
@@ -818,8 +853,8 @@ def _evidence(claim: Claim, res: Decision, d: dict) -> tuple:
             parts = []
             for thr in CONVERGENCE_THRESHOLDS_RAD:
                 a, b = m1.get(f"convergence_time_s@{tag(thr)}"), m3.get(f"convergence_time_s@{tag(thr)}")
-                parts.append(f"{tag(thr)} rad: {'never' if a is None else f'{a:.3g} s'} against "
-                             f"{'never' if b is None else f'{b:.3g} s'}")
+                parts.append(f"{tag(thr)} rad: {'never' if a is None else fmt(a) + ' s'} against "
+                             f"{'never' if b is None else fmt(b) + ' s'}")
             ev.append("Convergence time of Γ_w setting 1 against setting 3, by threshold: " + "; ".join(parts)
                       + ". Which of the two converges first depends on the threshold; the paper names none.")
             sat = [c.get("metrics", {}).get("saturated_0_05s") for c in cells]

@@ -660,6 +660,16 @@ def run(
         if own:
             pool.shutdown(wait=True, cancel_futures=True)
     wall["runs_total"] = time.perf_counter() - t_all
+    # the budget's stages, each from the start to its last run (they share the pool)
+    fin = {k[len("study:"):-len(" (finished at)")]: v for k, v in wall.items() if k.endswith("(finished at)")
+           and k.startswith("study:")}
+    wall["stages (finished at)"] = {
+        "rectangle": wall.get("rectangle (finished at)"),
+        "sensitivity": fin.get("sensitivity"),
+        "friction step (shared gains)": fin.get("friction_step"),
+        "load change (shared gains)": fin.get("load_change"),
+        "draws": max((v for k, v in fin.items() if k.startswith("draws_")), default=None),
+    }
     results = {name: load_results(studies_dir / name) for name in sweeps}
     t0 = time.perf_counter()
     rep = _assemble(settings, defs, sweeps, results, rect, studies_dir, wall, tuned)

@@ -12,10 +12,10 @@ the files.
 from __future__ import annotations
 
 import html
-import math
 from pathlib import Path
 
 from armtrack.experiments import claims as C
+from armtrack.experiments.claims import fmt
 from armtrack.experiments import published
 
 __all__ = ["render", "write", "headline_markdown", "fmt"]
@@ -41,41 +41,9 @@ code{background:#f4f4f4;padding:0 .2em}
 .words{font-style:italic}
 """
 
-_SUP = str.maketrans("-0123456789", "⁻⁰¹²³⁴⁵⁶⁷⁸⁹")
-
 
 def _e(x) -> str:
     return html.escape(str(x), quote=True)
-
-
-def fmt(x, digits: int = 3) -> str:
-    """A number for people: 3 significant digits, ``2.07×10⁻⁷`` for small or large
-    magnitudes, "0" for a rounding residue, "yes"/"no", "∞", "—" for none."""
-    if x is None:
-        return "—"
-    if isinstance(x, bool):
-        return "yes" if x else "no"
-    if isinstance(x, str):
-        return x
-    if isinstance(x, int):
-        return str(x)
-    if isinstance(x, (list, tuple)):
-        return "(" + ", ".join(fmt(v, digits) for v in x) + ")"
-    x = float(x)
-    if math.isnan(x):
-        return "—"
-    if math.isinf(x):
-        return "∞" if x > 0 else "−∞"
-    if abs(x) < 1e-15:
-        return "0"
-    e = math.floor(math.log10(abs(x)))
-    if -3 <= e < 4:
-        return f"{x:.{digits}g}".replace("-", "−")
-    m = x / 10 ** e
-    ms = f"{m:.{digits - 1}f}".rstrip("0").rstrip(".")
-    if ms in ("10", "−10"):
-        ms, e = "1", e + 1
-    return f"{ms.replace('-', '−')}×10{str(e).translate(_SUP)}"
 
 
 def _n(x, digits: int = 3) -> str:
