@@ -102,7 +102,7 @@ def source(path: str) -> str:
 
 def paper_name(name: str) -> str:
     """The paper's name for an armtrack planner or controller (``smc`` -> ``MAC``)."""
-    return load()["names"].get(name, name)
+    return _parsed()["names"].get(name, name)  # a string from the cached file: no copy of the whole file
 
 
 def _methods(entry: dict, keys) -> dict:
