@@ -242,6 +242,23 @@ def _rules_text(d: dict) -> str:
             "shared gains (one run) are shown beside, not counted.</p>")
 
 
+def _flips_short(dec: dict) -> str:
+    """The flip in a line: every alternative when there are at most three, else how many
+    hold, with one example each way (the claim's card lists them all)."""
+    outs = [o for o in dec["outcomes"] if o["share"] is not None]
+    if len(outs) <= 3:
+        return dec["flips"]
+    hold = [o["label"] for o in outs if o["share"] >= C.SHARE_CONFIRMED]
+    fail = [o["label"] for o in outs if o["share"] <= C.SHARE_REJECTED]
+    mixed = len(outs) - len(hold) - len(fail)
+    parts = [f"holds under {len(hold)} of {len(outs)} alternatives" + (f" (e.g. {hold[0]})" if hold else "")]
+    if fail:
+        parts.append(f"fails under {len(fail)} (e.g. {fail[0]})")
+    if mixed:
+        parts.append(f"undecided over the draws under {mixed}")
+    return "; ".join(parts)
+
+
 def _summary(d: dict) -> str:
     rows = []
     for c in d["claims"]:
@@ -249,7 +266,8 @@ def _summary(d: dict) -> str:
             continue
         sh = c.get("shared")
         rows.append([_Raw(f'<a href="#claim-{_e(c["id"])}">{_e(c["words"])}</a>'), _Raw(_e(c["section"])),
-                     _badge(c["verdict"]), _Raw(_e(c["decision"]["flips"]) if c["verdict"] == C.INCONCLUSIVE else ""),
+                     _badge(c["verdict"]),
+                     _Raw(_e(_flips_short(c["decision"])) if c["verdict"] == C.INCONCLUSIVE else ""),
                      _badge(sh["verdict"]) if sh else _Raw("")])
     return _table(["the paper's claim (its words)", "section", "verdict", "flips under", "shared gains"], rows,
                   tid="claims", left_cols=(0, 1, 3))
