@@ -7,6 +7,7 @@ it into place)::
     results.json        every number of the report (schema: RESULTS_SCHEMA_DOC)
     figures/*.png|svg   the figures
     scenarios/*.toml    the resolved scenario of every run a table or figure shows
+    runs/*.csv          the time series of the shared-gain runs (every k-th sample)
     studies/<name>/     the studies' run stores (written by the pipeline itself)
 
 ``timings.json`` (wall times, machine load) is written by the caller: it is the one file
@@ -19,10 +20,15 @@ import json
 from pathlib import Path
 
 from armtrack.experiments import published
+from armtrack.experiments.claims import FRICTION_STEP_S
 from armtrack.experiments.reproduce import CONTROLLERS, SENSITIVITY_ROWS, Reproduction
-from armtrack.report import html, paper
+from armtrack.report import figures, html, paper
 
-__all__ = ["write_report", "results_json", "interactive_figures"]
+__all__ = ["write_report", "results_json", "interactive_figures", "CSV_MAX_SAMPLES"]
+
+#: A shown run's CSV holds at most about this many samples (every k-th): the full series
+#: re-runs from its scenario file.
+CSV_MAX_SAMPLES = 2000
 
 
 def results_json(data: dict) -> str:
@@ -35,23 +41,28 @@ def _sens_runs(rep: Reproduction, row: str):
     return [(f"{k}: {labels[k - 1]}", rep.series.get(("sensitivity", row, k))) for k in (1, 2, 3)]
 
 
+def _fig5(result, pc, path):
+    return figures.plot_rectangle_cartesian_error(result, path, paper=pc)
+
+
 def _figure_tasks(rep: Reproduction, figs_dir: Path) -> list:
     """(function, args) of every figure; independent, so they may run in parallel."""
     d = rep.data
     pc = published.rectangle()["max_cartesian_error_cm"]
     return [
-        (paper.fig4_joint1, (rep.rectangle_curves, figs_dir)),
-        (paper.fig5_cartesian_error, (rep.rectangle_curves, pc, figs_dir)),
+        (figures.plot_rectangle_joint1, (rep.rectangle_curves["figure_result"], figs_dir / "fig4_joint1.png")),
+        (_fig5, (rep.rectangle_curves["figure_result"], pc, figs_dir / "fig5_cartesian_error.png")),
         (paper.spacing_study, (d["spacing_study"], pc, figs_dir)),
         (paper.sensitivity_figure, ("fig6_w_init", [("Ŵ(0)", _sens_runs(rep, "w_init"))], figs_dir)),
         (paper.sensitivity_figure, ("fig7_c_init", [("c(0), κ(0)", _sens_runs(rep, "c_init"))], figs_dir)),
         (paper.sensitivity_figure, ("fig8_gamma", [("(a) Γ_w", _sens_runs(rep, "gamma_w")),
                                                    ("(b) Γ_c = Γ_κ", _sens_runs(rep, "gamma_c"))], figs_dir)),
-        (paper.fig9_friction, ({c: rep.series.get(("friction_step", c)) for c in CONTROLLERS}, 10.0, figs_dir)),
+        (paper.fig9_friction, ({c: rep.series.get(("friction_step", c)) for c in CONTROLLERS},
+                               d["friction_step"]["events"], figs_dir)),
         (paper.fig10_load, ({c: rep.series.get(("load_change", c)) for c in ("afnnc", "rbf")},
-                            [e["time_s"] for e in d["load_change"]["events"]], figs_dir)),
-        (paper.fairness_figure, (d["fairness"], {"friction_step": d["friction_step"],
-                                                 "load_change": d["load_change"]}, figs_dir)),
+                            d["load_change"]["events"], figs_dir)),
+        (paper.fig10_zoom, ({c: rep.series.get(("load_change", c)) for c in ("afnnc", "rbf")},
+                            d["load_change"]["events"], figs_dir)),
     ]
 
 
@@ -72,6 +83,13 @@ def write_report(folder, rep: Reproduction, executor=None) -> Path:
     else:
         for fut in [executor.submit(fn, *args) for fn, args in tasks]:
             fut.result()
+    runs_dir = folder / "runs"
+    runs_dir.mkdir(parents=True, exist_ok=True)
+    for exp in ("friction_step", "load_change"):
+        for c, r in rep.data[exp]["runs"].items():
+            res = rep.series.get((exp, c))
+            if r.get("csv") and res is not None:
+                res.decimated(CSV_MAX_SAMPLES).to_csv(folder / r["csv"])
     names = []
     for stem in sorted(rep.scenarios):
         (scen_dir / f"{stem}.toml").write_text(rep.scenarios[stem], encoding="utf-8")
@@ -97,7 +115,8 @@ def interactive_figures(rep: Reproduction) -> dict:
         "fig7_c_init": interactive.sensitivity_figure([("c(0), κ(0)", _sens_runs(rep, "c_init"))]),
         "fig8_gamma": interactive.sensitivity_figure([("(a) Γ_w", _sens_runs(rep, "gamma_w")),
                                                       ("(b) Γ_c = Γ_κ", _sens_runs(rep, "gamma_c"))]),
-        "fig9_friction": interactive.fig9_friction({c: rep.series.get(("friction_step", c)) for c in CONTROLLERS}, 10.0),
+        "fig9_friction": interactive.fig9_friction({c: rep.series.get(("friction_step", c)) for c in CONTROLLERS},
+                                                   FRICTION_STEP_S),
     }
     load = {c: rep.series.get(("load_change", c)) for c in ("afnnc", "rbf")}
     times = [e["time_s"] for e in d["load_change"]["events"]]
