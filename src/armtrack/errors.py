@@ -2,7 +2,8 @@
 
 Every error a user can cause is a ``ValueError`` or ``TypeError`` subclass so that
 callers who do not know armtrack can still catch it; the CLI turns any
-:class:`ArmtrackError` into one readable line and exit status 2.
+:class:`ArmtrackError` into one readable line and exit status 2, except
+:class:`InfrastructureError` (a lost machine, not the user's mistake), which gives exit 1.
 """
 
 from __future__ import annotations
@@ -64,4 +65,23 @@ class SimulationError(ArmtrackError, RuntimeError):
 
 class InfrastructureError(ArmtrackError, RuntimeError):
     """A study lost the processes it ran on (a worker, the pool, the scheduler): not the
-    user's mistake and not a controller's failure; the command line exits 1."""
+    user's mistake and not a controller's failure; the command line exits 1. Nothing lost
+    is stored, and the same command resumes.
+
+    Attributes
+    ----------
+    cause : str, what was lost
+    remaining : int, runs still to do
+    """
+
+    def __init__(self, message: str, *, cause: str = "", remaining: int = 0):
+        super().__init__(message)
+        self.cause = cause
+        self.remaining = remaining
+
+    def __reduce__(self):  # keeps its attributes through pickling (process pools, Dask)
+        return (_infrastructure_error, (str(self), self.cause, self.remaining))
+
+
+def _infrastructure_error(message: str, cause: str, remaining: int) -> InfrastructureError:
+    return InfrastructureError(message, cause=cause, remaining=remaining)

@@ -21,11 +21,20 @@ class RunStatus(str, Enum):
     on some joint, or a joint left its velocity or position limits (by less than the
     divergence margin); the result is not what a real arm would do. ``diverged``: the run
     stopped early (non-finite state, or a joint far outside its position limits).
+    ``failed``: the run raised (a study keeps its error text); a simulation never returns
+    it. The same four values are a run store's statuses.
     """
 
     OK = "ok"
     LIMITS_EXCEEDED = "limits_exceeded"
     DIVERGED = "diverged"
+    FAILED = "failed"
+
+    @property
+    def is_failure(self) -> bool:
+        """``diverged`` or ``failed``: what a study's failure rate counts (``limits_exceeded``
+        runs finished; they are counted beside it)."""
+        return self in (RunStatus.DIVERGED, RunStatus.FAILED)
 
     def __str__(self) -> str:
         return self.value
@@ -111,7 +120,7 @@ class SimResult:
     @property
     def completed(self) -> bool:
         """True if the run reached its end (``ok`` or ``limits_exceeded``)."""
-        return self.status is not RunStatus.DIVERGED
+        return self.status in (RunStatus.OK, RunStatus.LIMITS_EXCEEDED)
 
     @property
     def e(self) -> np.ndarray:
