@@ -152,6 +152,14 @@ class Scenario:
     def name(self) -> str:
         return self.model.name
 
+    @property
+    def files_read(self) -> tuple[Path, ...]:
+        """Absolute paths of the files a run of this scenario reads (its URDF, if any;
+        meshes are never read): a study records their contents' hashes."""
+        r = self.model.robot
+        urdf = r.urdf if isinstance(r, RobotModel) else (r if r.endswith(".urdf") else None)
+        return () if urdf is None else (_urdf_path(urdf, self.base_dir),)
+
     def run(self, *, progress=None, engine: str | None = None, raise_on_failure: bool = True):
         """Simulate the scenario (see :func:`armtrack.sim.simulate`; with
         ``raise_on_failure=False`` a diverged run returns its partial result).

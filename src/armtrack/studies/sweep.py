@@ -23,11 +23,18 @@ from armtrack.errors import ArmtrackError, InputError
 from armtrack.scenario import SHARED_GAINS, parse_scenario, resolve
 from armtrack.scenario.metrics import KIND_KEYS, METRIC_KINDS, MetricSpec, resolve_specs
 
-__all__ = ["Sweep", "SweepError", "RunSpec", "SCHEMA_VERSION", "MC_PARAMETERS"]
+__all__ = ["Sweep", "SweepError", "RunSpec", "SCHEMA_VERSION", "MC_PARAMETERS", "file_digests"]
 
 #: Version of the sweep semantics and of the run store; a store of another version is refused.
 #: 3: the default metrics are named as the one metric vocabulary names them (``band_rad``…).
-SCHEMA_VERSION = 3
+#: 4: the store keeps the sha256 of the robot files and no run lost with its machine.
+SCHEMA_VERSION = 4
+#: Why each version's stores cannot be read by the next (quoted when an older store is refused).
+SCHEMA_CHANGES = {
+    3: "since version 3 the default metrics are named as the one metric vocabulary names them",
+    4: "since version 4 a store records the sha256 of the robot files its runs read and keeps no run lost "
+       "to a worker, the pool or the scheduler as a failure",
+}
 #: The metric that ranks runs when a sweep names none (one of the default metrics).
 DEFAULT_PRIMARY = "steady_state_error_rad"
 
@@ -199,6 +206,18 @@ def canonical_json(obj) -> str:
     return json.dumps(obj, sort_keys=True, separators=(",", ":"), allow_nan=False)
 
 
+def file_digests(paths) -> dict[str, str]:
+    """``{path: sha256 hex digest of its bytes}`` for each path (read now), in path order."""
+    out = {}
+    for p in sorted(map(str, paths)):
+        h = hashlib.sha256()
+        with open(p, "rb") as f:
+            for block in iter(lambda: f.read(1 << 20), b""):
+                h.update(block)
+        out[p] = h.hexdigest()
+    return out
+
+
 def _hash(obj, n: int = 24) -> str:
     return hashlib.sha256(canonical_json(obj).encode()).hexdigest()[:n]
 
@@ -325,6 +344,7 @@ class Sweep:
     base_dir: Path | None = field(default=None, repr=False)
     _per_controller: dict = field(default=None, repr=False, compare=False)  # type: ignore[assignment]
     _nominal: dict = field(default=None, repr=False, compare=False)  # type: ignore[assignment]
+    _files: tuple = field(default=(), repr=False, compare=False)
 
     # -------------------------------------------------------------- construction
     @classmethod
@@ -513,6 +533,7 @@ class Sweep:
             "n_waypoints": len((self.base.get("reference") or {}).get("waypoints") or []),
         }
         object.__setattr__(self, "_nominal", nominal)
+        files = set(base_sc.files_read)
         # every grid value, alone on the base of a controller that has it, must resolve
         for key, values in self.grid.items():
             c = next(c for c in self.controllers if self._applies(key, c))
@@ -522,8 +543,10 @@ class Sweep:
                 try:
                     point = resolve(parse_scenario(d), base_dir=self.base_dir)
                     resolve_specs(self.metric_specs(), point)  # e.g. a window after this duration_s
+                    files.update(point.files_read)
                 except ArmtrackError as exc:
                     raise SweepError(f'grid."{key}"[{i}]: {exc}') from None
+        object.__setattr__(self, "_files", tuple(sorted(map(str, files))))
 
     # -------------------------------------------------------------- queries
     def _applies(self, key: str, controller: str) -> bool:
@@ -548,6 +571,12 @@ class Sweep:
                 seen.add(tag)
                 out.append(point)
         return out
+
+    @property
+    def files(self) -> tuple[str, ...]:
+        """Absolute paths of the files the runs read (URDFs; meshes are never read), sorted:
+        a run store keeps their hashes and refuses a changed file."""
+        return self._files
 
     @property
     def n_draws(self) -> int:
