@@ -85,7 +85,8 @@ def test_resume_skips_finished_runs(sweep, tmp_path):
     assert again["done"] == 8 and again["skipped"] == 8 and again["ok"] + again["limits_exceeded"] == 0
     con = sqlite3.connect(tmp_path / "runs.sqlite")
     assert con.execute("SELECT COUNT(*), COUNT(DISTINCT run_id) FROM runs").fetchone() == (8, 8)
-    assert con.execute("PRAGMA journal_mode").fetchone()[0] == "wal"
+    # the coordinator checkpointed and left the file without -wal/-shm (WAL only while it writes)
+    assert con.execute("PRAGMA journal_mode").fetchone()[0] == "delete"
     meta = dict(con.execute("SELECT key, value FROM meta"))
     assert meta["schema_version"] == str(SCHEMA_VERSION) and meta["sweep_hash"] == sweep.hash
     assert Sweep.from_normalized(json.loads(meta["sweep"])).hash == sweep.hash

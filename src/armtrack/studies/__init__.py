@@ -65,17 +65,21 @@ controller and (grid, draw) index; ``controller``; ``params`` and ``metrics`` as
 ``status`` ok / limits_exceeded / diverged / failed; ``error``; ``wall_s``;
 ``finished_at``; ``reference_outside_limits``, 1 when the run's reference left the robot's
 position limits, as a base with ``allow_limit_violation = true`` lets it) and table
-``meta`` (schema version, sweep hash, the sweep). WAL mode, one transaction per finished
-run: re-running resumes, a killed sweep loses at most the runs in flight, and a store of
-another sweep is refused.
+``meta`` (schema version, sweep hash, the sweep, its number of runs, the sha256 of every
+robot file its runs read). One transaction per finished run: re-running resumes, a killed
+sweep loses at most the runs in flight, a store of another sweep, or whose robot file
+changed, is refused. One sweep writes into a folder at a time (``flock`` on
+``DIR/.lock``; a second one raises :class:`StoreBusyError`, or waits with ``wait=True``).
+A run lost with its worker, the pool or the scheduler is never stored as the controller's
+failure (see :mod:`armtrack.studies.execute`).
 """
 
 from armtrack.studies.execute import SweepSummary, dask_executor, run, warm_worker
 from armtrack.studies.results import Results, load_results
-from armtrack.studies.store import RunRecord, RunStore, StoreError
+from armtrack.studies.store import RunRecord, RunStore, StoreBusyError, StoreError
 from armtrack.studies.sweep import RunSpec, Sweep, SweepError
 
 __all__ = [
-    "Results", "RunRecord", "RunSpec", "RunStore", "StoreError", "Sweep", "SweepError", "SweepSummary",
+    "Results", "RunRecord", "RunSpec", "RunStore", "StoreBusyError", "StoreError", "Sweep", "SweepError", "SweepSummary",
     "dask_executor", "load_results", "run", "warm_worker",
 ]

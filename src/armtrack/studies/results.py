@@ -22,6 +22,8 @@ class Results:
     sweep_data : dict, the normalized sweep the store was made for
     sweep_hash : str
     path : Path of the store's folder
+    total : int or None, the sweep's number of runs (more than ``len(records)`` while the
+        store is partial: still being filled, or left by a sweep that stopped)
     """
 
     records: tuple[RunRecord, ...]
@@ -29,6 +31,7 @@ class Results:
     sweep_hash: str
     path: Path
     base_dir: Path | None = field(default=None, repr=False)
+    total: int | None = None
 
     def __len__(self) -> int:
         return len(self.records)
@@ -38,6 +41,11 @@ class Results:
 
     def __getitem__(self, i):
         return self.records[i]
+
+    @property
+    def partial(self) -> bool:
+        """True if the sweep has runs the store does not hold yet."""
+        return self.total is not None and len(self.records) < self.total
 
     @property
     def controllers(self) -> tuple[str, ...]:
@@ -74,7 +82,8 @@ class Results:
 
 
 def load_results(out) -> Results:
-    """Read every finished run of the store in folder ``out`` (``out/runs.sqlite``).
+    """Read every finished run of the store in folder ``out`` (``out/runs.sqlite``),
+    read-only: a sweep may be writing into it meanwhile.
 
     Raises
     ------
@@ -83,6 +92,6 @@ def load_results(out) -> Results:
     """
     with RunStore(out, None, schema_version=SCHEMA_VERSION) as store:
         records = tuple(store.records())
-        meta = store.meta
+        meta, total = store.meta, store.total
     base_dir = Path(meta["base_dir"]) if meta.get("base_dir") else None
-    return Results(records, json.loads(meta["sweep"]), meta["sweep_hash"], Path(out), base_dir)
+    return Results(records, json.loads(meta["sweep"]), meta["sweep_hash"], Path(out), base_dir, total)

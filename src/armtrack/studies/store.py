@@ -1,10 +1,17 @@
 """The run store: one SQLite database per sweep, ``DIR/runs.sqlite``.
 
 Table ``runs`` holds one row per finished run (see :class:`RunRecord`); table ``meta`` the
-schema version, the hash of the resolved sweep and the sweep itself (so that a report can
-rebuild any run's scenario). The database is in WAL mode and each run is committed in its
-own transaction, so a process killed at any moment loses at most the runs it had not yet
-committed. Only the coordinating process writes.
+schema version, the hash of the resolved sweep, the sweep itself (so that a report can
+rebuild any run's scenario), its number of runs and the sha256 of every file its runs
+read. Each run is committed in its own transaction (WAL mode while a sweep writes), so a
+process killed at any moment loses at most the runs it had not yet committed.
+
+One coordinator per store: a writer holds ``fcntl.flock`` on ``DIR/.lock`` (released by
+the kernel when its process dies, however it dies; unreliable on NFS) and writes its PID
+and host into it for the message of a second writer. A store is created under a
+temporary name and renamed into place, so it is never seen half made. When the writer
+closes, it checkpoints and leaves the file in ``journal_mode = DELETE``; readers open it
+read-only (``mode=ro``) and leave no file beside it.
 """
 
 from __future__ import annotations
@@ -12,17 +19,23 @@ from __future__ import annotations
 import json
 import math
 import os
+import socket
 import sqlite3
+import time
 from dataclasses import dataclass
 from datetime import datetime, timezone
 from pathlib import Path
 
 from armtrack.errors import InputError
+from armtrack.sim.result import RunStatus
 
-__all__ = ["RunStore", "StoreError", "RunRecord", "STATUSES", "DB_NAME"]
+__all__ = ["RunStore", "StoreError", "StoreBusyError", "RunRecord", "STATUSES", "DB_NAME", "LOCK_NAME"]
 
 DB_NAME = "runs.sqlite"
-STATUSES = ("ok", "limits_exceeded", "diverged", "failed")
+LOCK_NAME = ".lock"
+#: A run's status in the store: the values of :class:`armtrack.sim.RunStatus`.
+STATUSES = tuple(s.value for s in RunStatus)
+_FAILURES = tuple(s.value for s in RunStatus if s.is_failure)
 
 _SCHEMA = f"""
 CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
@@ -41,7 +54,12 @@ CREATE TABLE IF NOT EXISTS runs (
 
 
 class StoreError(InputError):
-    """The run store cannot be used (corrupt, another sweep's, another schema)."""
+    """The run store cannot be used (corrupt, another sweep's, another schema, a robot
+    file changed since it was made)."""
+
+
+class StoreBusyError(StoreError):
+    """Another coordinator (named by its PID and host) is writing into the store."""
 
 
 @dataclass(frozen=True)
@@ -54,7 +72,8 @@ class RunRecord:
     controller : str
     params : dict, the varied values (``grid`` and ``draw`` indices among them)
     metrics : dict, metric name -> value (None where it could not be computed)
-    status : "ok", "limits_exceeded", "diverged" or "failed"
+    status : str, a :class:`~armtrack.sim.RunStatus` value: "ok", "limits_exceeded",
+        "diverged" or "failed" (the run raised)
     error : str, why a run is not ok ("" when it is)
     wall_s : float, the run's wall time in its worker [s]
     finished_at : str, ISO 8601 UTC time of the commit
@@ -86,6 +105,54 @@ def _json(obj) -> str:
     return json.dumps(clean(obj), sort_keys=True, separators=(",", ":"), allow_nan=False)
 
 
+class _Lock:
+    """``flock`` on ``DIR/.lock``, held until :meth:`release` or the process's death."""
+
+    def __init__(self, folder: Path, *, wait: bool):
+        import fcntl
+
+        self.path = folder / LOCK_NAME
+        self.fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            if wait:
+                fcntl.flock(self.fd, fcntl.LOCK_EX)
+            else:
+                try:
+                    fcntl.flock(self.fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                except BlockingIOError:
+                    holder = self._holder()
+                    raise StoreBusyError(
+                        f"{folder}: another sweep ({holder}) is writing there; wait for it to end "
+                        "(--wait), or use another --out folder") from None
+            os.ftruncate(self.fd, 0)
+            os.pwrite(self.fd, f"PID {os.getpid()} on host {socket.gethostname()}\n".encode(), 0)
+        except BaseException:
+            os.close(self.fd)
+            raise
+
+    def _holder(self) -> str:
+        # the holder writes its name just after it locks: give it a moment
+        for _ in range(20):
+            text = os.pread(self.fd, 512, 0).decode("utf-8", "replace").strip()
+            if text:
+                return text
+            time.sleep(0.01)
+        return "PID and host unknown"
+
+    def release(self) -> None:
+        if self.fd is not None:
+            os.close(self.fd)  # closing the last descriptor releases the flock
+            self.fd = None
+
+
+def _schema_refusal(path: Path, found, version: int) -> StoreError:
+    from armtrack.studies.sweep import SCHEMA_CHANGES
+
+    why = "; ".join(SCHEMA_CHANGES[v] for v in sorted(SCHEMA_CHANGES) if found is None or int(found) < v <= version)
+    return StoreError(f"{path}: run store schema version {found}, this armtrack reads version {version}"
+                      + (f" ({why})" if why else "") + "; re-run the sweep into another --out folder")
+
+
 class RunStore:
     """Open (or create) ``DIR/runs.sqlite`` for the sweep with hash ``sweep_hash``.
 
@@ -95,79 +162,115 @@ class RunStore:
     sweep_hash : str, or None to open read-only whatever sweep it holds
     sweep : dict, the normalized sweep stored in ``meta`` on creation
     schema_version : int
+    base_dir : folder the sweep's relative paths were read from
+    files : dict, ``{path: sha256}`` of the files the runs read (checked against the
+        store's on every opening for writing)
+    total : int, the sweep's number of runs (kept for reports on a partial store)
+    wait : bool
+        If another coordinator writes into ``out``, wait for it to end instead of raising
+        :class:`StoreBusyError`.
 
     Raises
     ------
+    StoreBusyError
+        If another process writes into ``out`` (and not ``wait``).
     StoreError
         If the file is not an SQLite database or not a run store, or belongs to another
-        sweep or schema version.
+        sweep or schema version, or a file its runs read has changed.
     """
 
     def __init__(self, out, sweep_hash: str | None, *, sweep: dict | None = None, schema_version: int = 1,
-                 base_dir: Path | None = None):
+                 base_dir: Path | None = None, files: dict | None = None, total: int | None = None,
+                 wait: bool = False):
         self.out = Path(out)
         self.path = self.out / DB_NAME
-        readonly = sweep_hash is None
-        if readonly:
+        self.readonly = sweep_hash is None
+        self._lock = None
+        if self.readonly:
             if not self.path.is_file():
                 raise StoreError(f"{self.path}: no run store here (run `armtrack sweep FILE --out {self.out}` first)")
         else:
             if self.out.exists() and not self.out.is_dir():
                 raise StoreError(f"--out {self.out}: exists and is not a folder")
             self.out.mkdir(parents=True, exist_ok=True)
-        fresh = not self.path.exists() or self.path.stat().st_size == 0
+            self._lock = _Lock(self.out, wait=wait)
+        self.conn = None
         try:
-            self.conn = sqlite3.connect(self.path, timeout=30.0, isolation_level=None)
-            if not fresh:
-                tables = {r[0] for r in self.conn.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
-                if not {"meta", "runs"} <= tables:
-                    raise StoreError(f"{self.path}: not an armtrack run store (no 'meta' and 'runs' tables); "
-                                     "use another --out folder")
-            elif readonly:
-                raise StoreError(f"{self.path}: empty file, not a run store")
-            if not readonly:
-                self.conn.execute("PRAGMA journal_mode = WAL")
-                self.conn.execute("PRAGMA synchronous = NORMAL")
-            self.conn.executescript(_SCHEMA) if fresh else None
+            self._open(sweep_hash, sweep, schema_version, base_dir, files or {}, total)
+        except BaseException:
+            if self.conn is not None:
+                self.conn.close()
+            self.release()
+            raise
+
+    def _open(self, sweep_hash, sweep, schema_version, base_dir, files, total) -> None:
+        if self.readonly and self.path.stat().st_size == 0:
+            raise StoreError(f"{self.path}: empty file, not a run store")
+        if not self.readonly and (not self.path.exists() or self.path.stat().st_size == 0):
+            self._create(sweep_hash, sweep, schema_version, base_dir, files, total)
+        try:
+            if self.readonly:
+                self.conn = sqlite3.connect(f"{self.path.resolve().as_uri()}?mode=ro", uri=True, timeout=30.0,
+                                            isolation_level=None)
+            else:
+                self.conn = sqlite3.connect(self.path, timeout=30.0, isolation_level=None)
+            tables = {r[0] for r in self.conn.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
+            if not {"meta", "runs"} <= tables:
+                raise StoreError(f"{self.path}: not an armtrack run store (no 'meta' and 'runs' tables); "
+                                 "use another --out folder")
             meta = dict(self.conn.execute("SELECT key, value FROM meta"))
         except sqlite3.DatabaseError as exc:
             raise StoreError(f"{self.path}: not a usable run store ({exc}); use another --out folder") from None
-        if fresh:
-            now = _now()
-            with self.conn:
-                self.conn.execute("BEGIN")
-                self.conn.executemany("INSERT INTO meta VALUES (?, ?)", [
-                    ("schema_version", str(schema_version)),
-                    ("sweep_hash", sweep_hash),
-                    ("sweep", json.dumps(sweep or {}, sort_keys=True)),
-                    ("base_dir", str(base_dir.resolve()) if base_dir else ""),
-                    ("created_at", now),
-                ])
-            meta = dict(self.conn.execute("SELECT key, value FROM meta"))
         if meta.get("schema_version") != str(schema_version):
-            raise StoreError(f"{self.path}: run store schema version {meta.get('schema_version')!r}, this armtrack "
-                             f"writes version {schema_version}; use another --out folder")
-        if not readonly and meta.get("sweep_hash") != sweep_hash:
-            raise StoreError(f"{self.path}: holds another sweep (hash {meta.get('sweep_hash', '?')[:12]}…, this sweep "
-                             f"{sweep_hash[:12]}…); results are never mixed: use another --out folder or delete it")
+            raise _schema_refusal(self.path, meta.get("schema_version"), schema_version)
+        if not self.readonly:
+            stored = json.loads(meta.get("files", "{}"))
+            for path in sorted(set(stored) & set(files)):
+                if stored[path] != files[path]:
+                    raise StoreError(f"robot file {path} changed since this store was created (sha256 "
+                                     f"{stored[path][:12]}… then, {files[path][:12]}… now): put it back, or run the "
+                                     f"sweep into another --out folder than {self.out}")
+            if meta.get("sweep_hash") != sweep_hash:
+                raise StoreError(f"{self.path}: holds another sweep (hash {meta.get('sweep_hash', '?')[:12]}…, this "
+                                 f"sweep {sweep_hash[:12]}…); results are never mixed: use another --out folder or "
+                                 "delete it")
+            self.conn.execute("PRAGMA journal_mode = WAL")
+            self.conn.execute("PRAGMA synchronous = NORMAL")
         self.meta = meta
-        # stores written before the reference_outside_limits column: every run was inside
-        columns = {r[1] for r in self.conn.execute("PRAGMA table_info(runs)")}
-        self._flag = "reference_outside_limits" if "reference_outside_limits" in columns else "0"
-        if self._flag == "0" and not readonly:
-            self.conn.execute("ALTER TABLE runs ADD COLUMN reference_outside_limits INTEGER NOT NULL DEFAULT 0")
-            self._flag = "reference_outside_limits"
-        self.conn.execute("PRAGMA query_only = ON") if readonly else None
+
+    def _create(self, sweep_hash, sweep, schema_version, base_dir, files, total) -> None:
+        """Write a complete empty store under a temporary name, then rename it into place
+        (this process holds the lock: no other writer can race it)."""
+        tmp = self.out / f".{DB_NAME}.creating"
+        tmp.unlink(missing_ok=True)  # left by a writer killed while creating
+        conn = sqlite3.connect(tmp, isolation_level=None)
+        try:
+            conn.executescript(_SCHEMA)
+            conn.execute("BEGIN")
+            conn.executemany("INSERT INTO meta VALUES (?, ?)", [
+                ("schema_version", str(schema_version)),
+                ("sweep_hash", sweep_hash),
+                ("sweep", json.dumps(sweep or {}, sort_keys=True)),
+                ("base_dir", str(base_dir.resolve()) if base_dir else ""),
+                ("files", json.dumps(files, sort_keys=True)),
+                ("total_runs", str(int(total)) if total is not None else ""),
+                ("created_at", _now()),
+            ])
+            conn.execute("COMMIT")
+        finally:
+            conn.close()
+        os.replace(tmp, self.path)
 
     # ------------------------------------------------------------------ writes
     def add(self, rec: dict) -> None:
         """Commit one finished run in its own transaction (a repeated run_id is ignored)."""
+        status = RunStatus(rec["status"]).value
         self.conn.execute("BEGIN IMMEDIATE")
         try:
             self.conn.execute(
                 "INSERT OR IGNORE INTO runs (run_id, controller, params, metrics, status, error, wall_s, finished_at, "
                 "reference_outside_limits) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)",
-                (rec["run_id"], rec["controller"], _json(rec["params"]), _json(rec["metrics"]), rec["status"],
+                (rec["run_id"], rec["controller"], _json(rec["params"]), _json(rec["metrics"]), status,
                  rec.get("error") or "", float(rec.get("wall_s") or 0.0), _now(),
                  int(bool(rec.get("reference_outside_limits")))),
             )
@@ -177,24 +280,49 @@ class RunStore:
             raise
 
     # ------------------------------------------------------------------ reads
+    @property
+    def total(self) -> int | None:
+        """The sweep's number of runs, as recorded when the store was created."""
+        v = self.meta.get("total_runs")
+        return int(v) if v else None
+
     def has(self, run_id: str) -> bool:
         return self.conn.execute("SELECT 1 FROM runs WHERE run_id = ?", (run_id,)).fetchone() is not None
 
     def count(self) -> tuple[int, int]:
         """(runs stored, of which diverged or failed)."""
         n, bad = self.conn.execute(
-            "SELECT COUNT(*), COALESCE(SUM(status IN ('diverged', 'failed')), 0) FROM runs").fetchone()
+            f"SELECT COUNT(*), COALESCE(SUM(status IN ({', '.join('?' * len(_FAILURES))})), 0) FROM runs",
+            _FAILURES).fetchone()
         return int(n), int(bad)
 
     def records(self):
         for row in self.conn.execute(
                 "SELECT run_id, controller, params, metrics, status, error, wall_s, finished_at, "
-                f"{self._flag} FROM runs ORDER BY rowid"):
+                "reference_outside_limits FROM runs ORDER BY rowid"):
             yield RunRecord(row[0], row[1], json.loads(row[2]), json.loads(row[3]), row[4], row[5] or "", row[6], row[7],
                             bool(row[8]))
 
     def close(self) -> None:
-        self.conn.close()
+        """Close; a writer first checkpoints and leaves the file in ``journal_mode =
+        DELETE`` (no ``-wal``/``-shm`` beside it), then releases the lock."""
+        conn = self.conn
+        if conn is not None:
+            if not self.readonly:
+                try:
+                    conn.execute("PRAGMA busy_timeout = 2000")
+                    conn.execute("PRAGMA wal_checkpoint(TRUNCATE)")
+                    conn.execute("PRAGMA journal_mode = DELETE")
+                except sqlite3.OperationalError:
+                    pass  # a reader has it open: it stays in WAL mode, every run committed
+            conn.close()
+            self.conn = None
+        self.release()
+
+    def release(self) -> None:
+        if self._lock is not None:
+            self._lock.release()
+            self._lock = None
 
     def __enter__(self):
         return self

@@ -2,8 +2,10 @@
 win rates, 2-D grid tables and each controller's worst-case plant.
 
 Conventions: every metric is "lower is better". Statistics are over the runs that
-produced a value (``n``); a run that diverged or failed counts in ``failure_rate`` and, in
-a paired comparison, loses to any run that has a value (two missing values tie).
+produced a value (``n``); a run that diverged or failed (:attr:`RunStatus.is_failure`)
+counts in ``failure_rate`` and, in a paired comparison, loses to any run that has a value
+(two missing values tie); a run that finished outside the limits is counted beside it
+(``limits_exceeded_rate``), not inside it.
 ``p95`` is numpy's linear-interpolated 95th percentile; ``worst`` the largest value.
 """
 
@@ -17,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
+from armtrack.sim.result import RunStatus
 from armtrack.studies.results import Results
 
 __all__ = ["controller_stats", "failure_table", "win_rates", "grid_table", "worst_runs", "write_report"]
@@ -55,18 +58,21 @@ def controller_stats(res: Results, metrics=None) -> list[dict]:
 
 
 def failure_table(res: Results) -> list[dict]:
-    """Per controller: runs by status and ``failure_rate`` = (diverged + failed) / runs."""
+    """Per controller: runs by status, ``failure_rate`` = (diverged + failed) / runs and,
+    beside it, ``limits_exceeded_rate`` = limits_exceeded / runs."""
     rows = []
     for c in res.controllers:
         counts = defaultdict(int)
         for r in res:
             if r.controller == c:
-                counts[r.status] += 1
+                counts[RunStatus(r.status)] += 1
         n = sum(counts.values())
-        bad = counts["diverged"] + counts["failed"]
-        rows.append({"controller": c, "runs": n, "ok": counts["ok"], "limits_exceeded": counts["limits_exceeded"],
-                     "diverged": counts["diverged"], "failed": counts["failed"],
-                     "failure_rate": bad / n if n else None})
+        bad = sum(k for s, k in counts.items() if s.is_failure)
+        row = {"controller": c, "runs": n}
+        row.update({s.value: counts[s] for s in RunStatus})
+        row.update(failure_rate=bad / n if n else None,
+                   limits_exceeded_rate=counts[RunStatus.LIMITS_EXCEEDED] / n if n else None)
+        rows.append(row)
     return rows
 
 
@@ -143,7 +149,7 @@ def worst_runs(res: Results, metric: str | None = None) -> dict:
             if r.controller != c:
                 continue
             v = _value(r, metric)
-            key = math.inf if (v is None or r.status in ("diverged", "failed")) else v
+            key = math.inf if (v is None or RunStatus(r.status).is_failure) else v
             if key > wv:
                 worst, wv = r, key
         if worst is not None:
