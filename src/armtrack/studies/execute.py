@@ -4,10 +4,21 @@ The coordinator walks :meth:`Sweep.runs` lazily, skips runs the store already ho
 submits batches of runs to the executor (a bounded number in flight, so its memory does
 not grow with the sweep), and commits each finished run to the store. A task names its
 runs by ``(controller, grid index, draw index)`` beside the sweep itself (its normalized
-JSON, a few kB, scattered once to a Dask cluster): each worker rebuilds the sweep once
-and each run's scenario from it. Workers send back a small record (metrics, status, wall time):
-time series never travel back (with ``series = true`` the worker writes them itself to
+JSON, a few kB, sent with every task, so that a worker that joins late, or replaces a
+lost one, has all it needs) and the sha256 of the robot files (a worker refuses a file
+edited since the store was made): each worker rebuilds the sweep once and each run's
+scenario from it. Workers send back a small record (metrics, status, wall time): time
+series never travel back (with ``series = true`` the worker writes them itself to
 ``DIR/series/<run_id>.npz``, through a temporary name and a rename).
+
+A run's own failure (it raised, diverged, exceeded the limits) is stored with its
+status. A run lost with its worker is never stored as the controller's: it is sent again,
+alone, up to :data:`MAX_LOSSES` times in all; if its worker died each time while other runs
+finished in between, the run itself kills workers (a segfault, out of memory on that
+plant) and is stored ``failed``; if no run finished in between, the machines are at fault
+and the sweep stops with :class:`~armtrack.errors.InfrastructureError`, as it does at once
+when the local pool breaks, when the Dask scheduler is lost, or when no Dask worker is
+left for ``worker_timeout_s``. The same command then resumes.
 
 Executors: a local :class:`~concurrent.futures.ProcessPoolExecutor` (default, all cores),
 a Dask ``distributed.Client`` (its ``get_executor()``, or the client itself), or any
@@ -22,15 +33,21 @@ import math
 import os
 import time
 import traceback
-from concurrent.futures import FIRST_COMPLETED, Executor, ProcessPoolExecutor, wait
+from concurrent.futures import FIRST_COMPLETED, BrokenExecutor, Executor, ProcessPoolExecutor
+from concurrent.futures import wait as wait_futures
 from pathlib import Path
 from typing import Callable
 
-from armtrack.errors import InputError
-from armtrack.studies.store import RunStore
-from armtrack.studies.sweep import SCHEMA_VERSION, RunSpec, Sweep
+from armtrack.errors import ArmtrackError, InfrastructureError, InputError
+from armtrack.sim.result import RunStatus
+from armtrack.studies.store import RunStore, StoreError
+from armtrack.studies.sweep import SCHEMA_VERSION, RunSpec, Sweep, file_digests
 
-__all__ = ["run", "run_one", "warm_worker", "SweepSummary", "dask_executor"]
+__all__ = ["run", "run_one", "warm_worker", "SweepSummary", "dask_executor", "MAX_LOSSES"]
+
+#: Times a run may be lost with its worker before it is stored ``failed`` (other runs
+#: finished meanwhile) or the sweep stops (none did).
+MAX_LOSSES = 3
 
 
 # ------------------------------------------------------------------------------ worker
@@ -70,7 +87,7 @@ def run_one(spec: RunSpec, metric_entries: dict, base_dir: str | None, series_di
             os.replace(tmp, path)
     except Exception as exc:  # a study goes on: the run is recorded as failed, with why
         rec["metrics"] = {}
-        rec["status"] = "failed"
+        rec["status"] = RunStatus.FAILED.value
         last = traceback.extract_tb(exc.__traceback__)[-1] if exc.__traceback__ else None
         where = f" ({Path(last.filename).name}:{last.lineno})" if last else ""
         rec["error"] = f"{type(exc).__name__}: {exc}{where}"
@@ -85,21 +102,38 @@ def _worker_sweep(sweep_json: str, base_dir: str | None) -> Sweep:
 
 
 def run_batch(sweep_json: str, items: list, metric_entries: dict, base_dir: str | None,
-              series_dir: str | None) -> list[dict]:
+              series_dir: str | None, files: dict | None = None) -> list[dict]:
     """Several small runs in one task (one round trip to the executor for all of them).
 
     ``items``: ``(controller, grid index, draw index, run id)`` of each run of ``sweep_json`` (the
     sweep's :meth:`~Sweep.normalized` form as JSON). A task carries these instead of every
     run's scenario: a Dask scheduler in the coordinating process (``--dask-local``) keeps
     what it was sent, and full scenarios made it grow with every run.
+    ``files``: ``{path: sha256}`` the runs' files must still have.
+
+    Raises
+    ------
+    StoreError
+        If a file of ``files`` changed or cannot be read here.
     """
+    if files:
+        try:
+            now = file_digests(files)
+        except OSError as exc:
+            raise StoreError(f"robot file {exc.filename} cannot be read by the worker on {os.uname().nodename} "
+                             f"({exc.strerror})") from None
+        for path, digest in files.items():
+            if now[path] != digest:
+                raise StoreError(f"robot file {path} changed since this store was created (the worker read sha256 "
+                                 f"{now[path][:12]}…, the store holds {digest[:12]}…): put it back, or run the sweep "
+                                 "into another --out folder")
     sweep = _worker_sweep(sweep_json, base_dir)
     records = []
     for c, gi, di, run_id in items:
         spec = sweep.spec(c, gi, di)
         if spec.run_id != run_id:  # never run another scenario under this run's id
             records.append({"run_id": run_id, "controller": c, "params": {"grid": gi, "draw": di}, "metrics": {},
-                            "status": "failed", "wall_s": 0.0,
+                            "status": RunStatus.FAILED.value, "wall_s": 0.0,
                             "error": f"the worker rebuilt run {spec.run_id} for ({c}, grid {gi}, draw {di}), "
                                      f"not {run_id}: the sweep did not survive its round trip"})
             continue
@@ -109,7 +143,8 @@ def run_batch(sweep_json: str, items: list, metric_entries: dict, base_dir: str 
 
 # ------------------------------------------------------------------------------ coordinator
 class SweepSummary(dict):
-    """``{"total", "done", "skipped", "ok", "limits_exceeded", "diverged", "failed", "wall_s"}``."""
+    """``{"total", "done", "skipped", "ok", "limits_exceeded", "diverged", "failed",
+    "retried", "wall_s"}`` (``retried``: runs sent again after their worker was lost)."""
 
 
 def _n_workers(executor, workers: int | None) -> int:
@@ -130,13 +165,43 @@ def _as_executor(executor):
     ``concurrent.futures`` executor, its workers warmed first."""
     if hasattr(executor, "get_executor") and hasattr(executor, "scheduler_info"):
         executor.run(warm_worker)
-        return executor.get_executor(), executor
+        # pure=False: a run sent again gets a new key, never the lost task's
+        return executor.get_executor(pure=False), executor
     client = getattr(executor, "_client", None)  # a Client's executor given directly
     return executor, client if hasattr(client, "scatter") else None
 
 
+def _what(exc: BaseException) -> str:
+    text = str(exc).strip().splitlines()
+    return type(exc).__name__ + (f": {text[0]}" if text else "")
+
+
+def _lost_machine(exc: BaseException, client, own: bool) -> str | None:
+    """What ``exc`` (from a task or a submission) says was lost for good, or None if the
+    task alone was lost (its worker died, it was cancelled) and may be sent again."""
+    if isinstance(exc, BrokenExecutor):
+        return (f"a process of the local pool died ({_what(exc)})" if own
+                else f"the executor broke ({_what(exc)})")
+    if client is not None:
+        status = getattr(client, "status", "running")
+        if type(exc).__name__ == "ClosedClientError" or status != "running":
+            address = getattr(getattr(client, "scheduler", None), "address", "?")
+            return f"lost the Dask scheduler at {address} (client {status}; {_what(exc)})"
+    if isinstance(exc, RuntimeError) and "after shutdown" in str(exc):
+        return f"the executor was shut down ({_what(exc)})"
+    return None
+
+
+def _dask_workers(client) -> int | None:
+    try:
+        return len(client.scheduler_info()["workers"])
+    except Exception:  # noqa: BLE001 - the scheduler itself is unreachable: said elsewhere
+        return None
+
+
 def run(sweep: Sweep, out, executor: Executor | None = None, *, workers: int | None = None,
-        progress: Callable[[int, int, int], None] | None = None, batch_size: int | None = None) -> SweepSummary:
+        progress: Callable[[int, int, int], None] | None = None, batch_size: int | None = None,
+        wait: bool = False, worker_timeout_s: float = 60.0, resume: str | None = None) -> SweepSummary:
     """Run every run of ``sweep`` not yet in ``out/runs.sqlite``; resumable.
 
     Parameters
@@ -153,6 +218,14 @@ def run(sweep: Sweep, out, executor: Executor | None = None, *, workers: int | N
         whole sweep, runs finished in earlier sessions included.
     batch_size : int, optional
         Runs per task; default ``ceil(pending / (8 · workers))`` capped to 1…8.
+    wait : bool
+        If another sweep writes into ``out``, wait until it ends (then resume what it
+        left) instead of raising :class:`~armtrack.studies.StoreBusyError`.
+    worker_timeout_s : float
+        With Dask: how long to wait for a worker when the cluster has none, before
+        stopping with :class:`~armtrack.errors.InfrastructureError` [s].
+    resume : str, optional
+        The command that resumes this sweep, quoted in an ``InfrastructureError``.
 
     Returns
     -------
@@ -160,27 +233,45 @@ def run(sweep: Sweep, out, executor: Executor | None = None, *, workers: int | N
 
     Raises
     ------
+    StoreBusyError
+        If another sweep writes into ``out`` (and not ``wait``).
     StoreError
-        If ``out`` holds another sweep's store, another schema, or a corrupt file.
+        If ``out`` holds another sweep's store, another schema, or a corrupt file, or a
+        robot file changed since the store was created.
+    InfrastructureError
+        If the machines failed (see the module's docstring); every stored run is complete.
     """
     if workers is not None and (not isinstance(workers, int) or workers < 1):
         raise InputError(f"workers: must be an integer >= 1, got {workers!r}")
     if batch_size is not None and (not isinstance(batch_size, int) or batch_size < 1):
         raise InputError(f"batch_size: must be an integer >= 1, got {batch_size!r}")
+    if not isinstance(worker_timeout_s, (int, float)) or not worker_timeout_s > 0:
+        raise InputError(f"worker_timeout_s: must be a number > 0 [s], got {worker_timeout_s!r}")
     out = Path(out)
     t_start = time.perf_counter()
-    store = RunStore(out, sweep.hash, sweep=sweep.normalized(), schema_version=SCHEMA_VERSION, base_dir=sweep.base_dir)
+    files = file_digests(sweep.files)
+    total = len(sweep)
+    store = RunStore(out, sweep.hash, sweep=sweep.normalized(), schema_version=SCHEMA_VERSION, base_dir=sweep.base_dir,
+                     files=files, total=total, wait=wait)
+    try:
+        return _run(sweep, store, out, executor, workers, progress, batch_size, worker_timeout_s, resume, files,
+                    t_start)
+    finally:
+        store.close()
+
+
+def _run(sweep, store, out, executor, workers, progress, batch_size, worker_timeout_s, resume, files, t_start):
     series_dir = None
     if sweep.series:
         (out / "series").mkdir(exist_ok=True)
         series_dir = str((out / "series").resolve())
     total = len(sweep)
     done, failed = store.count()
-    summary = SweepSummary(total=total, done=done, skipped=done, ok=0, limits_exceeded=0, diverged=0, failed=0)
+    summary = SweepSummary(total=total, done=done, skipped=done, ok=0, limits_exceeded=0, diverged=0, failed=0,
+                           retried=0)
     if progress:
         progress(done, failed, total)
     if done >= total:
-        store.close()
         summary["wall_s"] = time.perf_counter() - t_start
         return summary
     own = executor is None
@@ -202,8 +293,6 @@ def run(sweep: Sweep, out, executor: Executor | None = None, *, workers: int | N
     base_dir = str(sweep.base_dir) if sweep.base_dir else None
     # (key order kept: the grid's key order fixes its product order, hence the grid indices)
     sweep_json = json.dumps(sweep.normalized())
-    if client is not None:  # sent to every worker once; each task then refers to it
-        sweep_json = client.scatter(sweep_json, broadcast=True, hash=False)
 
     def batches():
         batch = []
@@ -217,45 +306,98 @@ def run(sweep: Sweep, out, executor: Executor | None = None, *, workers: int | N
         if batch:
             yield batch
 
+    def stop(cause: str, exc: BaseException | None = None):
+        remaining = total - summary["done"]
+        how = resume or f"run the same sweep into {out} again"
+        raise InfrastructureError(f"{cause}; {remaining} of {total} runs still to do (every stored run is complete); "
+                                  f"to resume: {how}", cause=cause, remaining=remaining) from exc
+
+    def commit(rec):
+        nonlocal failed
+        store.add(rec)
+        summary["done"] += 1
+        summary[rec["status"]] += 1
+        if RunStatus(rec["status"]).is_failure:
+            failed += 1
+        if progress:
+            progress(summary["done"], failed, total)
+
+    commits = 0  # runs committed in this session: did any finish between two losses of a run?
+    losses: dict[str, tuple[int, int]] = {}  # run_id -> (commits at its first loss, times lost)
+    retry: list = []  # lost runs, sent again one per task
+
+    def lost(specs, exc):
+        for s in specs:
+            first, n = losses.pop(s.run_id, (commits, 0))
+            n += 1
+            if n < MAX_LOSSES:
+                losses[s.run_id] = (first, n)
+                retry.append(s)
+                summary["retried"] += 1
+            elif commits > first:
+                commit({"run_id": s.run_id, "controller": s.controller, "params": s.params, "metrics": {},
+                        "status": RunStatus.FAILED.value, "wall_s": 0.0,
+                        "error": f"worker died running it ×{MAX_LOSSES} (last: {_what(exc)})"})
+            else:
+                stop(f"run {s.run_id} was lost with its worker {MAX_LOSSES} times and no run finished in between "
+                     f"(last: {_what(exc)})", exc)
+
+    def submit(specs):
+        items = [(sp.controller, sp.grid_index, sp.draw_index, sp.run_id) for sp in specs]
+        try:
+            fut = executor.submit(run_batch, sweep_json, items, entries, base_dir, series_dir, files)
+        except Exception as exc:  # noqa: BLE001 - the executor itself is gone
+            stop(_lost_machine(exc, client, own) or f"the executor refused a task ({_what(exc)})", exc)
+        in_flight[fut] = specs
+
     it = batches()
     in_flight: dict = {}
+    no_worker_since = None
     try:
         exhausted = False
         while True:
-            while not exhausted and len(in_flight) < max_in_flight:
+            while len(in_flight) < max_in_flight and (retry or not exhausted):
+                if retry:
+                    submit([retry.pop(0)])
+                    continue
                 b = next(it, None)
                 if b is None:
                     exhausted = True
                     break
-                items = [(sp.controller, sp.grid_index, sp.draw_index, sp.run_id) for sp in b]
-                in_flight[executor.submit(run_batch, sweep_json, items, entries, base_dir, series_dir)] = b
+                submit(b)
             if not in_flight:
                 break
-            finished, _ = wait(list(in_flight), return_when=FIRST_COMPLETED)
+            finished, _ = wait_futures(list(in_flight), timeout=1.0, return_when=FIRST_COMPLETED)
+            if not finished and client is not None:  # nothing moves: is there still a cluster?
+                if getattr(client, "status", "running") != "running":
+                    stop(_lost_machine(RuntimeError("no answer"), client, own))
+                if _dask_workers(client) == 0:
+                    no_worker_since = no_worker_since or time.monotonic()
+                    if time.monotonic() - no_worker_since > worker_timeout_s:
+                        stop(f"every Dask worker was lost and none came back within {worker_timeout_s:g} s")
+                else:
+                    no_worker_since = None
             for fut in finished:
                 specs = in_flight.pop(fut)
                 try:
                     records = fut.result()
-                except Exception as exc:  # the worker itself died: record, go on
-                    records = [{"run_id": s.run_id, "controller": s.controller, "params": s.params, "metrics": {},
-                                "status": "failed", "error": f"worker lost: {type(exc).__name__}: {exc}", "wall_s": 0.0}
-                               for s in specs]
-                    if own and "BrokenProcessPool" in type(exc).__name__:
-                        raise
+                except ArmtrackError:
+                    raise  # the user's (a robot file changed): stop with it
+                except Exception as exc:  # noqa: BLE001 - the task was lost, not its runs
+                    cause = _lost_machine(exc, client, own)
+                    if cause:
+                        stop(cause, exc)
+                    lost(specs, exc)
+                    continue
                 for rec in records:
-                    store.add(rec)
-                    summary["done"] += 1
-                    summary[rec["status"]] += 1
-                    if rec["status"] in ("diverged", "failed"):
-                        failed += 1
-                    if progress:
-                        progress(summary["done"], failed, total)
+                    losses.pop(rec["run_id"], None)
+                    commit(rec)
+                    commits += 1
     finally:
         for fut in in_flight:
             fut.cancel()
         if own:
             executor.shutdown(wait=True, cancel_futures=True)
-        store.close()
     summary["wall_s"] = time.perf_counter() - t_start
     return summary
 
@@ -275,6 +417,11 @@ def dask_executor(*, scheduler: str | None = None, local_workers: int | None = N
         raise InputError("Dask is not installed: pip install 'armtrack[cluster]' (dask[distributed])") from None
     if scheduler:
         return Client(scheduler, timeout="30s")
-    cluster = LocalCluster(n_workers=int(local_workers or os.cpu_count() or 1), threads_per_worker=1,
-                           processes=True, dashboard_address=":0")
+    import dask
+
+    # allowed-failures 0: a task whose worker dies comes back to the coordinator at once,
+    # which sends it again itself and tells a run that kills workers from a lost cluster
+    with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
+        cluster = LocalCluster(n_workers=int(local_workers or os.cpu_count() or 1), threads_per_worker=1,
+                               processes=True, dashboard_address=":0")
     return Client(cluster)
