@@ -19,7 +19,7 @@ def _rows(db):
     if not db.exists():
         return 0
     try:
-        con = sqlite3.connect(db, timeout=1.0)
+        con = sqlite3.connect(f"{db.as_uri()}?mode=ro", uri=True, timeout=1.0)
         try:
             return con.execute("SELECT COUNT(*) FROM runs").fetchone()[0]
         finally:
@@ -54,11 +54,18 @@ def test_sigkill_then_resume(tmp_path):
     assert 4 <= at_kill < n, f"{at_kill} of {n} runs when killed: the sweep was not interrupted part way"
     kept = _rows(db)
     assert at_kill <= kept < n
+    # a report of the killed sweep's store reads it as it is (its -wal holds committed
+    # runs), says it is partial, and adds or removes no file
+    before = sorted(os.listdir(out))
+    partial = load_results(out)
+    assert partial.partial and (len(partial), partial.total) == (kept, n)
+    assert sorted(os.listdir(out)) == before
     # resume (in-process, one worker thread), and an uninterrupted sweep to compare with
     with ThreadPoolExecutor(1) as ex:
         summary = run(sweep, out, ex)
         run(sweep, tmp_path / "whole", ex)
     assert summary["skipped"] == kept and summary["done"] == n
+    assert sorted(os.listdir(out)) == [".lock", "runs.sqlite"]  # checkpointed, journal_mode DELETE
     con = sqlite3.connect(db)
     assert con.execute("SELECT COUNT(*), COUNT(DISTINCT run_id) FROM runs").fetchone() == (n, n)
     resumed = {r.run_id: (r.status, r.metrics) for r in load_results(out)}
