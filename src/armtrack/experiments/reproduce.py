@@ -592,7 +592,7 @@ def run(
 
     import shutil
 
-    from armtrack.studies import StoreError, Sweep, load_results
+    from armtrack.studies import StoreBusyError, StoreError, Sweep, load_results
     from armtrack.studies import run as run_sweep
 
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
@@ -634,6 +634,8 @@ def run(
             t0 = time.perf_counter()
             try:
                 run_sweep(sw, studies_dir / name, executor=pool, workers=workers or 2, progress=bar.study(name))
+            except StoreBusyError:
+                raise  # another process writes into it: its work is never deleted
             except StoreError:
                 # a store of another version of this study (e.g. an older armtrack): the
                 # report owns it, so it is run afresh rather than mixed or refused
