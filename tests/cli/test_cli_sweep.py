@@ -92,3 +92,51 @@ def test_sweep_errors(tmp_path, capsys, monkeypatch):
     (tmp_path / "bad" / "runs.sqlite").write_text("garbage" * 100)
     code, _, err = run(capsys, "sweep-report", tmp_path / "bad")
     assert code == 2 and "not a usable run store" in err
+
+
+def _two_commands(path, out, *extra):
+    """Two ``armtrack sweep`` processes on ``out``, started at the same moment."""
+    import os
+    import subprocess
+
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(sys.path))
+    cmd = [sys.executable, "-m", "armtrack.cli", "sweep", str(path), "--out", str(out), "--workers", "1", *extra]
+    procs = [subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+             for _ in range(2)]
+    return [(p.pid, p.returncode, o, e) for p in procs for o, e in [p.communicate(timeout=300)]]
+
+
+def test_a_second_sweep_on_the_same_fresh_folder_is_told_who_writes_there(tmp_path):
+    import socket
+
+    path = _write(tmp_path, monte_carlo={"samples": 3, "seed": 1, "payload": {"low": 1.0, "high": 3.0,
+                                                                              "apply": "absolute"}})
+    out = tmp_path / "out"
+    first, second = sorted(_two_commands(path, out), key=lambda r: r[1])
+    assert first[1] == 0 and "6 of 6 runs" in first[2], first[3]
+    assert second[1] == 2 and second[3].splitlines()[-1] == (
+        f"armtrack: error: {out}: another sweep (PID {first[0]} on host {socket.gethostname()}) is writing there; "
+        "wait for it to end (--wait), or use another --out folder"), second[3]
+    # with --wait the second one waits, then finds nothing left to do
+    out2 = tmp_path / "out2"
+    runs = _two_commands(path, out2, "--wait")
+    assert [r[1] for r in runs] == [0, 0], runs
+    assert sorted("(6 from before" in r[2] for r in runs) == [False, True]
+
+
+def test_report_of_a_partial_store_says_so(tmp_path, capsys):
+    import sqlite3
+
+    path = _write(tmp_path, monte_carlo={"samples": 2, "seed": 1, "payload": {"low": 1.0, "high": 3.0,
+                                                                              "apply": "absolute"}})
+    out = tmp_path / "out"
+    assert run(capsys, "sweep", path, "--out", out, "--workers", "1")[0] == 0
+    con = sqlite3.connect(out / "runs.sqlite")
+    con.execute("DELETE FROM runs WHERE rowid > 3")
+    con.commit()
+    con.close()
+    code, stdout, err = run(capsys, "sweep-report", out, "--no-figures")
+    assert code == 0, err
+    assert stdout.splitlines()[0].startswith("partial: 3 of 4 runs")
+    assert "fail %  limits %" in stdout
+    assert sorted(p.name for p in out.iterdir()) == [".armtrack-output", ".lock", "report", "runs.sqlite"]

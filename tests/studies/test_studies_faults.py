@@ -205,8 +205,10 @@ def test_dask_scheduler_killed_stops_then_resumes(sweep, reference, tmp_path, ex
 def test_killed_pool_process_stops_in_one_line_then_resumes(sweep, reference, tmp_path):
     import multiprocessing as mp
 
+    before = {p.pid for p in mp.active_children()}
+
     def kill_one():
-        pool = [p for p in mp.active_children() if p.name.startswith("SpawnProcess")]
+        pool = [p for p in mp.active_children() if p.name.startswith("SpawnProcess") and p.pid not in before]
         os.kill(pool[0].pid, signal.SIGKILL)
 
     progress, state = _killer(2, kill_one)

@@ -65,7 +65,7 @@ def test_sigkill_then_resume(tmp_path):
         summary = run(sweep, out, ex)
         run(sweep, tmp_path / "whole", ex)
     assert summary["skipped"] == kept and summary["done"] == n
-    assert sorted(os.listdir(out)) == [".lock", "runs.sqlite"]  # checkpointed, journal_mode DELETE
+    assert not [f for f in os.listdir(out) if f.endswith(("-wal", "-shm"))]  # checkpointed, journal_mode DELETE
     con = sqlite3.connect(db)
     assert con.execute("SELECT COUNT(*), COUNT(DISTINCT run_id) FROM runs").fetchone() == (n, n)
     resumed = {r.run_id: (r.status, r.metrics) for r in load_results(out)}

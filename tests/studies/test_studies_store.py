@@ -216,13 +216,13 @@ def test_an_older_schema_is_refused_with_the_reason(tmp_path):
     with ThreadPoolExecutor(1) as ex:
         run(sweep, tmp_path, ex)
         con = sqlite3.connect(tmp_path / "runs.sqlite")
-        con.execute("UPDATE meta SET value = '2' WHERE key = 'schema_version'")
+        con.execute("UPDATE meta SET value = '3' WHERE key = 'schema_version'")
         con.commit()
         con.close()
         for call in (lambda: run(sweep, tmp_path, ex), lambda: load_results(tmp_path)):
             with pytest.raises(StoreError) as info:
                 call()
             assert str(info.value) == (
-                f"{tmp_path / 'runs.sqlite'}: run store schema version 2, this armtrack reads version 3 (since "
-                "version 3 a store records the sha256 of the robot files its runs read and keeps no run lost to a "
+                f"{tmp_path / 'runs.sqlite'}: run store schema version 3, this armtrack reads version 4 (since "
+                "version 4 a store records the sha256 of the robot files its runs read and keeps no run lost to a "
                 "worker, the pool or the scheduler as a failure); re-run the sweep into another --out folder")

@@ -92,7 +92,21 @@ def check_folder_target(path, command: str, *, force: bool = False, arg: str = "
         if not anc.is_dir():
             raise InputError(f"{arg}: {str(anc)!r} is not a folder")
         _writable_dir(anc, arg)
-        t.mkdir(parents=True)
+        t.parent.mkdir(parents=True, exist_ok=True)
+        # made with its marker under a temporary name, then renamed: a second command
+        # started at the same moment finds a complete folder of the same command
+        tmp = Path(tempfile.mkdtemp(dir=t.parent, prefix=f".{t.name}.partial-"))
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o777 & ~umask)
+        (tmp / MARKER).write_text(command + "\n", encoding="utf-8")
+        try:
+            os.rename(tmp, t)
+        except OSError:
+            shutil.rmtree(tmp, ignore_errors=True)
+            if not t.is_dir():
+                raise
+            return check_folder_target(path, command, force=force, arg=arg)
     if marker_command(t) is None and not any(t.iterdir()):
         (t / MARKER).write_text(command + "\n", encoding="utf-8")
     return t

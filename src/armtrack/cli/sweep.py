@@ -3,6 +3,7 @@ into a resumable run store, and their summary."""
 
 from __future__ import annotations
 
+import shlex
 import sys
 import time
 from pathlib import Path
@@ -19,6 +20,8 @@ def add_parsers(sub) -> None:
     s.add_argument("--workers", type=int, help="local worker processes (default: all cores)")
     s.add_argument("--dask-local", type=int, metavar="N", help="start a Dask LocalCluster of N workers")
     s.add_argument("--scheduler", metavar="URL", help="Dask scheduler of an existing cluster, tcp://HOST:PORT")
+    s.add_argument("--wait", action="store_true",
+                   help="if another sweep writes into --out, wait for it to end, then resume (default: exit 2)")
     add_force_option(s)
     s.set_defaults(func=run_sweep)
 
@@ -91,9 +94,13 @@ def run_sweep(args) -> int:
     client = None
     if args.scheduler is not None or args.dask_local is not None:
         client = dask_executor(scheduler=args.scheduler, local_workers=args.dask_local)
+    resume = ["armtrack", "sweep", args.sweep, "--out", args.out]
+    for flag, v in (("--workers", args.workers), ("--dask-local", args.dask_local), ("--scheduler", args.scheduler)):
+        resume += [flag, str(v)] if v is not None else []
     bar = SweepBar()
     try:
-        summary = run(sweep, args.out, client, workers=args.workers, progress=bar)
+        summary = run(sweep, args.out, client, workers=args.workers, progress=bar, wait=args.wait,
+                      resume=shlex.join(map(str, resume)))
     finally:
         bar.end()
         if client is not None:
@@ -103,7 +110,8 @@ def run_sweep(args) -> int:
                 cluster.close()
     print(f"{summary['done']} of {summary['total']} runs in {args.out}/runs.sqlite "
           f"({summary['skipped']} from before; this session: {summary['ok']} ok, {summary['limits_exceeded']} "
-          f"limits_exceeded, {summary['diverged']} diverged, {summary['failed']} failed; {summary['wall_s']:.1f} s)")
+          f"limits_exceeded, {summary['diverged']} diverged, {summary['failed']} failed, {summary['retried']} sent "
+          f"again after a lost worker; {summary['wall_s']:.1f} s)")
     return 0
 
 
@@ -123,12 +131,17 @@ def run_report(args) -> int:
     prim = res.primary
     stats = {(r["controller"], r["metric"]): r for r in controller_stats(res)}
     fails = {r["controller"]: r for r in failure_table(res)}
-    print(f"{len(res)} runs, primary metric {prim} (lower is better)")
-    print(f"  {'controller':<11}{'runs':>6}{'fail %':>8}{'median':>11}{'p95':>11}{'worst':>11}")
+    if res.partial:
+        print(f"partial: {len(res)} of {res.total} runs (the sweep is still running, or stopped: re-run it to "
+              "complete the store)")
+    print(f"{len(res)} runs, primary metric {prim} (lower is better); fail % = diverged or failed, "
+          "limits % = finished outside the limits")
+    print(f"  {'controller':<11}{'runs':>6}{'fail %':>8}{'limits %':>10}{'median':>11}{'p95':>11}{'worst':>11}")
     g = lambda v: "-" if v is None else f"{v:.3g}"  # noqa: E731
     for c in res.controllers:
         st, f = stats.get((c, prim), {}), fails[c]
-        print(f"  {c:<11}{f['runs']:>6}{100 * (f['failure_rate'] or 0):>8.1f}{g(st.get('median')):>11}"
+        print(f"  {c:<11}{f['runs']:>6}{100 * (f['failure_rate'] or 0):>8.1f}"
+              f"{100 * (f['limits_exceeded_rate'] or 0):>10.1f}{g(st.get('median')):>11}"
               f"{g(st.get('p95')):>11}{g(st.get('worst')):>11}")
     wr = [r for r in win_rates(res) if r["controller"] == res.controllers[0]]
     if wr:
