@@ -176,19 +176,20 @@ def _what(exc: BaseException) -> str:
     return type(exc).__name__ + (f": {text[0]}" if text else "")
 
 
-def _lost_machine(exc: BaseException, client, own: bool) -> str | None:
-    """What ``exc`` (from a task or a submission) says was lost for good, or None if the
-    task alone was lost (its worker died, it was cancelled) and may be sent again."""
+def _lost_machine(exc: BaseException | None, client, own: bool) -> str | None:
+    """What ``exc`` (from a task or a submission; None: nothing answers) says was lost for
+    good, or None if the task alone was lost (its worker died, it was cancelled) and may be
+    sent again."""
+    why = f" ({_what(exc)})" if exc is not None else ""
     if isinstance(exc, BrokenExecutor):
-        return (f"a process of the local pool died ({_what(exc)})" if own
-                else f"the executor broke ({_what(exc)})")
+        return f"a process of the local pool died{why}" if own else f"the executor broke{why}"
     if client is not None:
         status = getattr(client, "status", "running")
         if type(exc).__name__ == "ClosedClientError" or status != "running":
             address = getattr(getattr(client, "scheduler", None), "address", "?")
-            return f"lost the Dask scheduler at {address} (client {status}; {_what(exc)})"
+            return f"lost the Dask scheduler at {address} (the client is {status}){why}"
     if isinstance(exc, RuntimeError) and "after shutdown" in str(exc):
-        return f"the executor was shut down ({_what(exc)})"
+        return f"the executor was shut down{why}"
     return None
 
 
@@ -370,7 +371,7 @@ def _run(sweep, store, out, executor, workers, progress, batch_size, worker_time
             finished, _ = wait_futures(list(in_flight), timeout=1.0, return_when=FIRST_COMPLETED)
             if not finished and client is not None:  # nothing moves: is there still a cluster?
                 if getattr(client, "status", "running") != "running":
-                    stop(_lost_machine(RuntimeError("no answer"), client, own))
+                    stop(_lost_machine(None, client, own))
                 if _dask_workers(client) == 0:
                     no_worker_since = no_worker_since or time.monotonic()
                     if time.monotonic() - no_worker_since > worker_timeout_s:
