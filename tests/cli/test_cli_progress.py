@@ -31,3 +31,12 @@ def test_on_a_terminal_progress_redraws_one_line_with_stage_counts_and_eta():
     text = out.getvalue()
     assert text.startswith("\rreproduce    [###############...............]  50.0% load change 5/10, ETA ")
     assert text.endswith("100.0% load change 10/10\x1b[K\n")
+
+
+def test_stages_that_run_side_by_side_get_one_line_each_on_a_pipe():
+    out = io.StringIO()
+    bar = Progress("reproduce", delay_s=0.0, stream=out)
+    for k in range(300):
+        bar(k / 400, stage=("draws a", "draws b", "rectangle")[k % 3], done=k, total=400)
+    bar(1.0, stage="report", done=400, total=400)
+    assert len(out.getvalue().splitlines()) == 4

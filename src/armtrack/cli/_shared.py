@@ -123,7 +123,7 @@ class Progress:
     """A one-line progress bar on stderr, shown once a run has taken ``delay_s``.
 
     On a terminal the line is redrawn in place; when stderr is a file or a pipe, a line is
-    written only when ``label`` changes (a stage starts) and at the end, never frames.
+    written only when a stage first reports (it started) and at the end, never frames.
     """
 
     def __init__(self, label: str, *, delay_s: float = 1.0, stream=None):
@@ -132,6 +132,8 @@ class Progress:
         self.label, self.t0, self.delay, self.shown = label, time.perf_counter(), delay_s, False
         self.finished = False
         self._last_draw = 0.0
+        self._stage: str | None = None
+        self._seen: set[str] = set()
 
     def __call__(self, fraction: float, *, stage: str | None = None, done: int | None = None,
                  total: int | None = None) -> None:
@@ -139,8 +141,10 @@ class Progress:
         if self.finished or (not self.shown and now - self.t0 < self.delay):
             return
         fraction = min(max(fraction, 0.0), 1.0)
-        new_stage = stage is not None and stage != getattr(self, "_stage", None)
-        self._stage = stage if stage is not None else getattr(self, "_stage", None)
+        new_stage = stage is not None and stage not in self._seen  # stages run side by side: each starts once
+        if stage is not None:
+            self._seen.add(stage)
+            self._stage = stage
         counts = f" {done}/{total}" if done is not None and total is not None else ""
         elapsed = now - self.t0
         eta = f", ETA {_clock(elapsed * (1 - fraction) / fraction)}" if 0.02 < fraction < 1.0 else ""
