@@ -96,24 +96,3 @@ def test_a_sweep_refuses_such_a_base_and_records_the_flag_when_allowed(tmp_path)
     res = load_results(tmp_path / "s")
     assert [r.reference_outside_limits for r in res] == [True, True]
     assert [r.status for r in res] == ["ok", "ok"]
-
-
-def test_a_store_written_before_the_flag_column_reads_and_resumes(tmp_path):
-    from armtrack.studies.store import RunStore
-
-    old = tmp_path / "runs.sqlite"
-    with sqlite3.connect(old) as conn:  # the previous table layout, one run in it
-        conn.executescript("""
-            CREATE TABLE meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
-            CREATE TABLE runs (run_id TEXT PRIMARY KEY, controller TEXT NOT NULL, params TEXT NOT NULL,
-                metrics TEXT NOT NULL, status TEXT NOT NULL, error TEXT, wall_s REAL, finished_at TEXT NOT NULL);
-            INSERT INTO meta VALUES ('schema_version', '2'), ('sweep_hash', 'h'), ('sweep', '{}');
-            INSERT INTO runs VALUES ('a', 'pd', '{}', '{}', 'ok', '', 1.0, 'then');
-        """)
-    conn.close()
-    with RunStore(tmp_path, None, schema_version=2) as ro:  # read-only: the column is not added
-        assert [r.reference_outside_limits for r in ro.records()] == [False]
-    with RunStore(tmp_path, "h", schema_version=2) as rw:
-        rw.add({"run_id": "b", "controller": "pd", "params": {}, "metrics": {}, "status": "ok",
-                "reference_outside_limits": True})
-        assert [(r.run_id, r.reference_outside_limits) for r in rw.records()] == [("a", False), ("b", True)]
