@@ -2,7 +2,6 @@
 unless it says ``allow_limit_violation = true``; then the result and the run record say
 ``reference_outside_limits``. Every shipped scenario stays inside."""
 
-import sqlite3
 import tomllib
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
