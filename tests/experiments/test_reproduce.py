@@ -13,6 +13,7 @@ from armtrack import cli, robots
 from armtrack.experiments import published
 from armtrack.experiments import reproduce as R
 from armtrack.report.html import PNG_ONLY
+from armtrack.report.plotly_page import plotly_js_count
 from armtrack.scenario import load_scenario
 
 FIGURES = ("fig4_joint1", "fig5_cartesian_error", "spacing_study", "fig6_w_init", "fig7_c_init", "fig8_gamma",
@@ -43,9 +44,17 @@ def test_report_folder_holds_every_part(quick_report):
         assert f'data-claim="{c["id"]}"' in page
         for ev in c["evidence"]:
             assert f'data-evidence="{c["id"]}"' in page
-    # no raw key dumps or Python literals on the page, each evidence paragraph once
-    text = page.split("<body>")[1]
+    # plotly.js inlined once, for the interactive figures and the animations; a page well under 15 MB
+    assert plotly_js_count(page) == 1
+    assert (out / "index.html").stat().st_size < 12e6
+    for stem in ("fig6_w_init", "fig7_c_init", "fig8_gamma", "fig9_friction", "fig10_load", "rectangle_animation",
+                 "load_change_animation"):
+        assert page.count(f'data-plot="{stem}"') == 1 and page.count(f'id="plot-{stem}"') == 1, stem
+    # no raw key dumps or Python literals in the page's prose (the figures' data is in its scripts),
+    # each evidence paragraph once
     import re
+
+    text = re.sub(r"<script\b.*?</script>", "", page.split("<body>")[1], flags=re.S)
 
     for bad in ("False", "True", "None", "nan"):
         assert f">{bad}<" not in text and f" {bad} " not in text, bad
@@ -64,7 +73,25 @@ def test_report_folder_holds_every_part(quick_report):
     for exp in ("friction_step", "load_change"):
         for c, r in d[exp]["runs"].items():
             assert (out / r["csv"]).is_file(), r["csv"]
-    assert "http://" not in page.replace("http://www.w3.org", "") and "https://" not in page
+    # no address outside the folder, but in plotly.js' own code (its figures ask for none: the browser test)
+    from plotly.offline import get_plotlyjs
+
+    own = page.replace(get_plotlyjs(), "")
+    assert "http://" not in own.replace("http://www.w3.org", "") and "https://" not in own
+
+
+def test_the_rectangle_task_returns_its_plans_as_plain_data():
+    # the animation's plans cross from the rectangle's worker as data and come back whole
+    from armtrack.experiments import rectangle
+    from armtrack.planning import Trajectory
+
+    out = R._rectangle_task(10.0, 1.0, True)
+    assert set(out["plans"]) == set(published.PLANNERS)  # the paper's planners, never the Cartesian line
+    res = rectangle.run(robots.load("ur5"), spacing_cm=10.0, ik_grid_cm=1.0, cartesian_line=False)
+    t = np.linspace(0.0, 10.0, 101)
+    for m, d in out["plans"].items():
+        again = Trajectory.from_dict(json.loads(json.dumps(d)))
+        assert np.array_equal(again(t), res.methods[m].trajectory(t)), m
 
 
 def test_numbers_match_independent_computations(quick_report):

@@ -111,3 +111,30 @@ def test_the_reproductions_interactive_figures_come_from_its_runs():
     assert len(figs["load_change_animation"]["frames"]) == 667
     text = page(list(figs.values()), title="report")
     assert plotly_js_count(text) == 1
+
+
+def test_the_reproductions_rectangle_is_animated_from_its_plans():
+    from types import SimpleNamespace
+
+    from armtrack import robots
+    from armtrack.experiments.reproduce import Reproduction
+    from armtrack.planning import plan
+    from armtrack.report.reproduction import RECTANGLE_ARM, interactive_figures
+
+    robot = robots.load("ur5")
+    corners_cm = np.array([[40.0, -4.0, 40.1], [40.0, 25.0, 40.1], [10.0, 25.0, 40.1], [10.0, -4.0, 40.1]])
+    q0 = robot.ik(corners_cm[0] / 100)
+    waypoints = [q0] + [robot.ik(c / 100, q0=q0) for c in corners_cm[1:]] + [q0]
+    plans = {m: plan([0.0, 1.0, 2.0, 3.0, 4.0], waypoints, m) for m in ("cubic", "quintic", "bspline5")}
+    rep = Reproduction(data={"load_change": {"events": []}}, series={}, scenarios={},
+                       rectangle_curves={"plans": plans,
+                                         "figure_result": SimpleNamespace(robot="ur5", corners_cm=corners_cm)})
+    fig = interactive_figures(rep)["rectangle_animation"]
+    names = [d.get("name") for d in fig["data"]]
+    assert {f"{RECTANGLE_ARM} tool path (the arm's)", "ideal path", "cubic tool path", "quintic tool path"} <= set(names)
+    ideal = fig["data"][names.index("ideal path")]
+    assert np.array_equal(_decode(ideal["z"]), np.full(5, 0.401))  # the corners in metres, the path closed
+    # the arm is drawn from its plan: at the start, its tool is FK of that plan at t = 0
+    tool = fig["data"][names.index("tool point")]
+    assert np.allclose([_decode(tool[k])[0] for k in "xyz"], robot.tool_position(plans[RECTANGLE_ARM](0.0)),
+                       atol=1e-12)

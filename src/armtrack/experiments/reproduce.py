@@ -42,6 +42,7 @@ from armtrack import __version__
 from armtrack.errors import InputError
 from armtrack.experiments import claims as C
 from armtrack.experiments import published
+from armtrack.planning import Trajectory
 
 __all__ = [
     "Settings",
@@ -435,6 +436,8 @@ def _rectangle_task(spacing_cm: float, ik_grid_cm: float, full: bool, branch: st
         # without its trajectories (they stay in the worker), the paper's planners only
         out["figure_result"] = dataclasses.replace(res, methods={
             m: dataclasses.replace(r, trajectory=None) for m, r in res.methods.items() if m in published.PLANNERS})
+        # the animation's plans, as plain data (Trajectory.from_dict rebuilds them exactly)
+        out["plans"] = {m: res.methods[m].trajectory.to_dict() for m in published.PLANNERS}
         out["sample_times_s"] = res.sample_times.tolist()
         out["consistency"] = _table1_consistency(ur5, res)
         out["t_start_s"], out["edge_s"] = res.t_start_s, res.edge_s
@@ -480,7 +483,8 @@ class Reproduction:
     data : dict, JSON-ready; every number of the report (see :data:`RESULTS_SCHEMA_DOC`)
     series : dict ``{(study, controller or sensitivity key): SimResult}`` for the figures
     scenarios : dict ``{file stem: TOML text}`` of every run a table or figure shows
-    rectangle_curves : dict, the default-spacing rectangle's curves (Fig. 4, Fig. 5)
+    rectangle_curves : dict, the default-spacing rectangle's curves (Fig. 4, Fig. 5) and its
+        paper planners' trajectories (``"plans"``: ``{planner: Trajectory}``, the animation's)
     wall_s : dict, wall time per part [s] (goes to timings.json, never to results.json)
     """
 
@@ -737,6 +741,7 @@ def _assemble(settings, defs, sweeps, results, rect, studies_dir, wall, tuned) -
     curves = {m: d.pop("curves") for m, d in main["methods"].items()}
     curves["sample_times_s"] = main["sample_times_s"]
     curves["figure_result"] = main.pop("figure_result")
+    curves["plans"] = {m: Trajectory.from_dict(p, source=f"rectangle plan {m}") for m, p in main.pop("plans").items()}
     data["rectangle"] = {
         "robot": "ur5",
         "spacing_cm": main["spacing_cm"],

@@ -1,8 +1,11 @@
 """The ``armtrack reproduce`` report page: one self-contained ``index.html``.
 
 The page needs nothing outside its folder: styles are inline, figures are files in
-``figures/`` (PNG shown, SVG linked), every link is relative. It opens with the headline
-numbers (the paper's beside ours, with the range over draws) and three sentences of
+``figures/`` (PNG shown, SVG linked), every link is relative. Where the report gives a
+figure's interactive version (plotly; :func:`render`'s ``plots``), that is shown instead,
+and the PNG is kept for print and for a reader without scripts; plotly.js is then inlined
+once, in the head, and the rectangle and the load change are animated. It opens with the
+headline numbers (the paper's beside ours, with the range over draws) and three sentences of
 caveats, then the count of the paper's claims and the table of verdicts; then, for each
 experiment, what was run, the figures, our table beside the paper's, and each claim with
 its rule, its alternatives, its numbers and its evidence; then every run's status and
@@ -39,7 +42,12 @@ figure{margin:1em 0}figure img{max-width:100%;border:1px solid #ddd}figcaption{f
 .caveats{background:#f3f6fb;border:1px solid #c5d3ea;padding:.5em .8em}
 code{background:#f4f4f4;padding:0 .2em}
 .words{font-style:italic}
+.plot,.anim{margin:1em 0;border:1px solid #ddd}.plot figcaption,.anim figcaption{padding:.2em .5em}
+.static{display:none}
+@media print{.plot,.anim{display:none}.static{display:block}}
 """
+# without scripts, the static figures stand in for the interactive ones
+_NOSCRIPT = "<noscript><style>.plot,.anim{display:none}.static{display:block}</style></noscript>"
 
 
 def _e(x) -> str:
@@ -81,12 +89,34 @@ def _status(s: str, err: str = "") -> _Raw:
 PNG_ONLY = ("fig4_joint1", "fig5_cartesian_error")
 
 
-def _figure(stem: str, caption: str) -> str:
+def _static_figure(stem: str, caption: str) -> str:
     if stem in PNG_ONLY:
         return (f'<figure><img src="figures/{stem}.png" alt="{_e(caption)}">'
                 f'<figcaption>{_e(caption)}</figcaption></figure>')
     return (f'<figure><a href="figures/{stem}.svg"><img src="figures/{stem}.png" alt="{_e(caption)}"></a>'
             f'<figcaption>{_e(caption)} (<a href="figures/{stem}.svg">SVG</a>)</figcaption></figure>')
+
+
+def _figure(stem: str, caption: str, plots: dict | None = None) -> str:
+    """The figure ``stem``: its interactive version where ``plots`` has one (the static
+    image kept for print and for a reader without scripts), else the static image."""
+    plot = (plots or {}).get(stem)
+    if plot is None:
+        return _static_figure(stem, caption)
+    files = f'<a href="figures/{stem}.png">PNG</a>'
+    if stem not in PNG_ONLY:
+        files += f', <a href="figures/{stem}.svg">SVG</a>'
+    return (f'<figure class="plot" data-plot="{_e(stem)}">{plot}<figcaption>{_e(caption)} Interactive: drag to '
+            f"zoom, double-click to zoom out, click a legend entry to hide its curve; the static figure: {files}."
+            f'</figcaption></figure><div class="static">{_static_figure(stem, caption)}</div>')
+
+
+def _animation(key: str, caption: str, plots: dict | None) -> str:
+    """The animation ``key`` of ``plots`` with its caption ('' where there is none)."""
+    plot = (plots or {}).get(key)
+    if plot is None:
+        return ""
+    return f'<figure class="anim" data-plot="{_e(key)}">{plot}<figcaption>{_e(caption)}</figcaption></figure>'
 
 
 def _badge(v: str) -> _Raw:
@@ -274,7 +304,7 @@ def _summary(d: dict) -> str:
 
 
 # ----------------------------------------------------------------------------- sections
-def _rectangle(d: dict, figs: dict) -> str:
+def _rectangle(d: dict, figs: dict, plots: dict | None = None) -> str:
     r, st, cons = d["rectangle"], d["spacing_study"], d["table1_consistency"]
     paper = published.rectangle()
     out = ['<h2 id="rectangle">1. Trajectory planning: the rectangle (paper Sec. 3.1)</h2>']
@@ -292,6 +322,10 @@ def _rectangle(d: dict, figs: dict) -> str:
         + ". Figures and tables show the elbow-up branch; the claims are decided on both.</p>")
     out.append(_figure("fig4_joint1", figs["fig4_joint1"]))
     out.append(_figure("fig5_cartesian_error", figs["fig5_cartesian_error"]))
+    out.append(_animation("rectangle_animation", f"The rectangle animated on the {r['robot']}: the arm follows the "
+                          "plan named in the title; the ideal path (dotted) and the three planners' tool paths; "
+                          "beside it, that plan's joint positions q_i(t). ▶ plays (at 0.5×, 1×, 2×), the slider sets "
+                          "the time; drag the scene to turn it.", plots))
     rows = []
     for m in published.PLANNERS:
         x = r["methods"][m]
@@ -351,7 +385,7 @@ def _rectangle(d: dict, figs: dict) -> str:
     return "".join(out)
 
 
-def _sensitivity(d: dict, figs: dict) -> str:
+def _sensitivity(d: dict, figs: dict, plots: dict | None = None) -> str:
     s = d["sensitivity"]
     out = ['<h2 id="sensitivity">2. AFNNC parameters (paper Sec. 3.2, Table 2, Fig. 6–8)</h2>']
     base = ", ".join(f"{k} = {_e(fmt(v))}" for k, v in s["base"].items() if k not in ("name", "seed"))
@@ -384,7 +418,7 @@ def _sensitivity(d: dict, figs: dict) -> str:
     out.append("<p>Fig. 7's text does not name its joints; its 3–3.3 s numbers are set beside joint 1, its 5–5.3 s "
                "numbers beside joint 2. Tables and curves are max over joints unless a joint is named.</p>")
     for stem in ("fig6_w_init", "fig7_c_init", "fig8_gamma"):
-        out.append(_figure(stem, figs[stem]))
+        out.append(_figure(stem, figs[stem], plots))
     out.append(_claims(d, "sensitivity"))
     return "".join(out)
 
@@ -418,7 +452,7 @@ def _draw_status(d: dict, exp: str) -> str:
               "a run that diverged or failed is left out of them.</p>")
 
 
-def _friction(d: dict, figs: dict) -> str:
+def _friction(d: dict, figs: dict, plots: dict | None = None) -> str:
     f = d["friction_step"]
     paper = published.friction_bands()
     out = ['<h2 id="friction">3. Friction step (paper Sec. 3.3, Fig. 9)</h2>']
@@ -426,7 +460,7 @@ def _friction(d: dict, figs: dict) -> str:
                f"unannounced; {fmt(f['duration_s'])} s. The counted verdicts use the {d['draws']['n']} draws at "
                f"each controller's gains; the figure and the table below are the single runs at the {_gains_text(f)}. "
                f"Band = max |e| (or its 95th percentile) over [{C.FRICTION_BAND_FROM_S:g} s, end).</p>")
-    out.append(_figure("fig9_friction", figs["fig9_friction"]))
+    out.append(_figure("fig9_friction", figs["fig9_friction"], plots))
     rows = []
     for c, r in f["runs"].items():
         m = r.get("metrics", {})
@@ -443,7 +477,7 @@ def _friction(d: dict, figs: dict) -> str:
     return "".join(out)
 
 
-def _load(d: dict, figs: dict) -> str:
+def _load(d: dict, figs: dict, plots: dict | None = None) -> str:
     ld = d["load_change"]
     t3 = published.table3()
     ev = [e["time_s"] for e in ld["events"]]
@@ -453,8 +487,12 @@ def _load(d: dict, figs: dict) -> str:
                f"over [t_e, t_e + 0.5 s]; steady state = max |e| over [{d['settings']['load_steady_window_s'][0]:g}, "
                f"{d['settings']['load_steady_window_s'][1]:g}) s; each the max over joints. The table and the "
                f"figure are the single runs at the {_gains_text(ld)}.</p>")
-    out.append(_figure("fig10_load", figs["fig10_load"]))
+    out.append(_figure("fig10_load", figs["fig10_load"], plots))
     out.append(_figure("fig10_zoom", figs["fig10_zoom"]))
+    out.append(_animation("load_change_animation", "The load change animated (AFNNC's run at the shared gains): "
+                          "planar2 in its plane, the reference and the tool path; beside it, |e_i|(t) on a log axis "
+                          "with the payload changes marked and a cursor at the time shown. ▶ plays (at 0.5×, 1×, 2×), "
+                          "the slider sets the time.", plots))
     rows = []
     for c, r in ld["runs"].items():
         m = r.get("metrics", {})
@@ -530,8 +568,12 @@ def _files(d: dict, scenario_files: list[str]) -> str:
             f'<code>armtrack simulate scenarios/NAME.toml --out DIR</code>:</p><p>{links}</p>')
 
 
-def render(d: dict, figs: dict, scenario_files: list[str]) -> str:
-    """The page as a string (``figs``: stem -> caption of the figures in ``figures/``)."""
+def render(d: dict, figs: dict, scenario_files: list[str], plots: dict | None = None) -> str:
+    """The page as a string (``figs``: stem -> caption of the figures in ``figures/``).
+
+    ``plots`` (optional): stem -> HTML fragment of a figure's interactive version
+    (:func:`armtrack.report.plotly_page.fragment`, without plotly.js, which the page then
+    inlines once in its head), and ``"rectangle_animation"``, ``"load_change_animation"``."""
     mode = "quick (shortened) run" if d["quick"] else "full run"
     head = _table(["", "paper", "ours (median [range over draws])"],
                   [[_Raw(_e(a)), _Raw(_e(b)), _Raw(_e(c))] for a, b, c in _headline_rows(d)], tid="headline",
@@ -544,19 +586,26 @@ def render(d: dict, figs: dict, scenario_files: list[str]) -> str:
         '<h2 id="headline">The headline</h2>', head, _caveats(d),
         f'<p id="count"><b>{_e(_count_text(d))}.</b> Our extensions are listed apart and not counted.</p>',
         _rules_text(d), _summary(d),
-        _rectangle(d, figs), _sensitivity(d, figs), _friction(d, figs), _load(d, figs), _gains_section(d),
+        _rectangle(d, figs, plots), _sensitivity(d, figs, plots), _friction(d, figs, plots), _load(d, figs, plots),
+        _gains_section(d),
         _runs(d), _files(d, scenario_files),
     ]
+    if plots:
+        from armtrack.report.plotly_page import head_html
+
+        scripts = _NOSCRIPT + head_html()
+    else:
+        scripts = ""
     return ("<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
             "<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">"
-            f"<title>armtrack reproduce: Liu (JVE 2023)</title><style>{_CSS}</style></head><body>"
+            f"<title>armtrack reproduce: Liu (JVE 2023)</title><style>{_CSS}</style>{scripts}</head><body>"
             + "\n".join(body) + "</body></html>\n")
 
 
-def write(folder, d: dict, figs: dict, scenario_files: list[str]) -> Path:
-    """Write ``folder/index.html``."""
+def write(folder, d: dict, figs: dict, scenario_files: list[str], plots: dict | None = None) -> Path:
+    """Write ``folder/index.html`` (:func:`render`'s parameters)."""
     path = Path(folder) / "index.html"
-    path.write_text(render(d, figs, scenario_files), encoding="utf-8")
+    path.write_text(render(d, figs, scenario_files, plots), encoding="utf-8")
     return path
 
 

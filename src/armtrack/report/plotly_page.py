@@ -7,7 +7,7 @@ written with ``plotly.io.to_html(..., validate=False)``.
 
 A page carries plotly.js once: :func:`page` inlines it before the first figure only, and
 :func:`fragment` gives a figure's ``<div>`` and script without it, for a page that already
-has it (:data:`PLOTLY_JS_MARK` counts it in a page's text).
+has it (in its head: :func:`head_html`; :data:`PLOTLY_JS_MARK` counts it in a page's text).
 
 plotly is imported by the functions that write, not by this module, so that a command
 which writes no HTML never imports it.
@@ -22,8 +22,8 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["PLOTLY_JS_MARK", "CONFIG", "typed", "log_range", "event_lines", "fragment", "page", "write_page",
-           "plotly_js_count"]
+__all__ = ["PLOTLY_JS_MARK", "CONFIG", "typed", "log_range", "event_lines", "fragment", "head_html", "page",
+           "write_page", "plotly_js_count"]
 
 #: A string plotly.js's bundle holds once (its licence banner): counts the copies in a page.
 PLOTLY_JS_MARK = "plotly.js v"
@@ -83,6 +83,16 @@ def fragment(fig: dict, *, include_plotlyjs: bool = False, div_id: str | None = 
 # slider) with no reason, and nothing awaits it: without this, every pause is a console error.
 _QUIET_INTERRUPTS = ("<script>window.addEventListener('unhandledrejection',"
                      "e=>{if(e.reason===undefined)e.preventDefault();});</script>")
+
+
+def head_html() -> str:
+    """What the ``<head>`` of a page of :func:`fragment` figures (none with plotly.js)
+    needs: plotly.js inlined, once, and the handler that keeps a paused animation quiet.
+    For a page whose figures are spread over other content (the reproduction report)."""
+    from plotly.offline import get_plotlyjs
+
+    return (_QUIET_INTERRUPTS + "<script>window.PlotlyConfig = {MathJaxConfig: 'local'};</script>"
+            f'<script charset="utf-8">{get_plotlyjs()}</script>')
 
 
 def page(figures, *, title: str, intro: str = "", heights=None, heading: bool = True) -> str:

@@ -19,16 +19,20 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import numpy as np
+
 from armtrack.experiments import published
 from armtrack.experiments.claims import FRICTION_STEP_S
 from armtrack.experiments.reproduce import CONTROLLERS, SENSITIVITY_ROWS, Reproduction
 from armtrack.report import figures, html, paper
 
-__all__ = ["write_report", "results_json", "interactive_figures", "CSV_MAX_SAMPLES"]
+__all__ = ["write_report", "results_json", "interactive_figures", "CSV_MAX_SAMPLES", "RECTANGLE_ARM"]
 
 #: A shown run's CSV holds at most about this many samples (every k-th): the full series
 #: re-runs from its scenario file.
 CSV_MAX_SAMPLES = 2000
+#: The plan the arm follows in the rectangle's animation (the paper's recommended planner).
+RECTANGLE_ARM = "bspline5"
 
 
 def results_json(data: dict) -> str:
@@ -95,18 +99,29 @@ def write_report(folder, rep: Reproduction, executor=None) -> Path:
         (scen_dir / f"{stem}.toml").write_text(rep.scenarios[stem], encoding="utf-8")
         names.append(f"{stem}.toml")
     (folder / "results.json").write_text(results_json(rep.data), encoding="utf-8")
-    return html.write(folder, rep.data, paper.FIGURES, names)
+    return html.write(folder, rep.data, paper.FIGURES, names, plots=_plots(rep))
+
+
+def _plots(rep: Reproduction) -> dict:
+    """:func:`interactive_figures` as the page's HTML fragments (plotly.js left to the
+    page's head), each at its layout's height, with ids that keep the page's bytes stable."""
+    from armtrack.report.plotly_page import fragment
+
+    return {stem: fragment(fig, div_id=f"plot-{stem}", height=f"{fig['layout'].get('height', 600)}px")
+            for stem, fig in interactive_figures(rep).items()}
 
 
 def interactive_figures(rep: Reproduction) -> dict:
     """The report's interactive figures, ``{stem: plotly figure dict}``: Fig. 6–8 (the
-    sensitivity rows), Fig. 9, Fig. 10 (with the zoom after each jump) and the load change
-    animated on planar2 (``load_change_animation``, from AFNNC's run). Embed them with
+    sensitivity rows), Fig. 9, Fig. 10 (with the zoom after each jump), the load change
+    animated on planar2 (``load_change_animation``, from AFNNC's run) and the rectangle
+    animated on the UR5 (``rectangle_animation``: the arm follows :data:`RECTANGLE_ARM`'s
+    plan, beside the other planners' tool paths and the ideal path). Embed them with
     :func:`armtrack.report.plotly_page.fragment`, ``include_plotlyjs=True`` for the first
     of the page only. Figures whose runs are missing are left out."""
     from armtrack import robots
     from armtrack.report import interactive
-    from armtrack.report.animation import animation_figure
+    from armtrack.report.animation import animation_figure, rectangle_figure
     from armtrack.report.series import event_marks
 
     d = rep.data
@@ -128,4 +143,11 @@ def interactive_figures(rep: Reproduction) -> dict:
         out["load_change_animation"] = animation_figure(
             robots.load("planar2"), run.t, run.q, q_ref=run.q_ref, events=events, labels=marks,
             title="Load change on planar2 (AFNNC): the arm, its tool path and |e|(t)")
+    plans = rep.rectangle_curves.get("plans")
+    if plans:
+        res = rep.rectangle_curves["figure_result"]
+        out["rectangle_animation"] = rectangle_figure(
+            robots.load(res.robot), plans, np.asarray(res.corners_cm) / 100.0, arm=RECTANGLE_ARM,
+            title=f"The rectangle on the {res.robot}: the arm follows the {RECTANGLE_ARM} plan; "
+                  "every planner's tool path and the ideal path")
     return {k: v for k, v in out.items() if v["data"]}
