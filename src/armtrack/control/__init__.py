@@ -25,7 +25,7 @@ from armtrack.errors import InputError, InputTypeError
 
 __all__ = ["AFNNC", "CTC", "NTSM", "PD", "RBF", "SMC", "Array", "Controller", "ControllerBase", "DEFAULT_CONTROLLER",
            "ControllerEntry", "ParamLayout", "Scalar", "check_controller", "controller_class", "entries",
-           "entry", "fnn_basis", "fnn_basis_jacobians", "lumped_reference", "make", "names",
+           "entry", "fnn_basis", "fnn_basis_jacobians", "gains_used", "lumped_reference", "make", "names",
            "param_fields", "register"]
 
 # The controllers' modules import numba: each is imported when one of its names is first
@@ -59,6 +59,14 @@ def controller_class(name: str) -> type:
 def param_fields(name: str) -> tuple[str, ...]:
     """Parameter names accepted by :func:`make` for ``name`` (besides ``n_dof``)."""
     return controller_class(name).param_names()
+
+
+def gains_used(name: str) -> tuple[str, ...]:
+    """The shared gains (of ``lam``, ``kd``, ``ks``, ``phi``) that controller ``name``'s law
+    reads; the others have no effect on it (``pd`` and ``ctc``: Λ and K_D only). A tuner
+    searches only over these."""
+    used = tuple(getattr(controller_class(name), "gains_used", ("lam", "kd", "ks", "phi")))
+    return used
 
 
 def make(name: str, n_dof: int, **params: Any):

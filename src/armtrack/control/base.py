@@ -206,6 +206,9 @@ class ControllerBase:
     """
 
     name: ClassVar[str] = ""
+    #: The shared gains this controller's law reads (the others have no effect on it):
+    #: what a tuner searches over (:func:`armtrack.control.gains_used`).
+    gains_used: ClassVar[tuple[str, ...]] = ("lam", "kd", "ks", "phi")
     n_dof: int
     lam: Any = 50.0
     kd: Any = 200.0

@@ -32,6 +32,7 @@ class PD(ControllerBase):
     """
 
     name: ClassVar[str] = "pd"
+    gains_used: ClassVar[tuple[str, ...]] = ("lam", "kd")  # K_P = Λ·K_D by default; no K_s, φ
     kp: Any = None
 
     def __post_init__(self) -> None:
@@ -61,6 +62,7 @@ class CTC(ControllerBase):
     """
 
     name: ClassVar[str] = "ctc"
+    gains_used: ClassVar[tuple[str, ...]] = ("lam", "kd")
 
     def step(self, t, dt, q, dq, qd, dqd, ddqd, Mh, Ch, Gh, state, tau_out, fhat_out):
         dq_r, ddq_r, s = lumped_reference(self.lam, q, dq, qd, dqd, ddqd)

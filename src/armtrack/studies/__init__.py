@@ -78,8 +78,10 @@ from armtrack.studies.execute import SweepSummary, dask_executor, run, warm_work
 from armtrack.studies.results import Results, load_results
 from armtrack.studies.store import RunRecord, RunStore, StoreBusyError, StoreError
 from armtrack.studies.sweep import RunSpec, Sweep, SweepError
+from armtrack.studies.tunefile import TuneError, TuneSpec
+from armtrack.studies.tuning import tune
 
 __all__ = [
     "Results", "RunRecord", "RunSpec", "RunStore", "StoreBusyError", "StoreError", "Sweep", "SweepError", "SweepSummary",
-    "dask_executor", "load_results", "run", "warm_worker",
+    "TuneError", "TuneSpec", "dask_executor", "load_results", "run", "tune", "warm_worker",
 ]

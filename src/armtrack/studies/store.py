@@ -289,6 +289,14 @@ class RunStore:
     def has(self, run_id: str) -> bool:
         return self.conn.execute("SELECT 1 FROM runs WHERE run_id = ?", (run_id,)).fetchone() is not None
 
+    def get(self, run_id: str) -> RunRecord | None:
+        """The stored run ``run_id``, or None."""
+        row = self.conn.execute("SELECT run_id, controller, params, metrics, status, error, wall_s, finished_at "
+                                "FROM runs WHERE run_id = ?", (run_id,)).fetchone()
+        if row is None:
+            return None
+        return RunRecord(row[0], row[1], json.loads(row[2]), json.loads(row[3]), row[4], row[5] or "", row[6], row[7])
+
     def count(self) -> tuple[int, int]:
         """(runs stored, of which diverged or failed)."""
         n, bad = self.conn.execute(

@@ -658,6 +658,17 @@ class Sweep:
             raise InputError(f"index: ({grid_index}, {draw_index}) outside the sweep ({len(points)} grid points, {self.n_draws} draws)")
         return self._spec(controller, grid_index, points[grid_index], draw_index, self.draw(draw_index))
 
+    def spec_at(self, controller: str, point: dict, draw_index: int, grid_index: int = 0) -> RunSpec:
+        """The run of ``controller`` with dot-path values ``point`` set on its base (as a
+        grid point is) at draw ``draw_index``: how a tuner names a trial's runs. Its
+        ``run_id`` depends on the values, not on ``grid_index``'s meaning, so the same
+        values at the same draw are the same run."""
+        if controller not in self.controllers:
+            raise InputError(f"controller: {controller!r} is not in this sweep's controllers {list(self.controllers)}")
+        if not 0 <= draw_index < self.n_draws:
+            raise InputError(f"draw_index: {draw_index} outside the sweep's {self.n_draws} draws")
+        return self._spec(controller, grid_index, dict(point), draw_index, self.draw(draw_index))
+
     def _spec(self, controller, gi, point, di, drawn) -> RunSpec:
         text, base_hash = self._per_controller[controller]
         d = json.loads(text)

@@ -1,0 +1,574 @@
+"""Robust gain tuning on the study engine: each controller at its own best.
+
+The coordinating process owns one Optuna study per controller (ask/tell), stored in
+``DIR/tune.sqlite`` (Optuna's RDB storage); the workers only run scenarios, exactly as a
+sweep's do, and every run is committed to ``DIR/runs.sqlite`` (a run store of kind
+``tune``, each run with the trial that made it), so ``armtrack sweep-report DIR`` works.
+
+Python API::
+
+    from armtrack.studies import TuneSpec, tune
+    summary = tune(TuneSpec.from_toml("examples/tune_friction_step.toml"), "tune-out", workers=2)
+
+Tune file (TOML)
+----------------
+``base = "scenario.toml"`` or ``sweep = "sweep.toml"``
+    The base scenario, or a sweep file whose base, ``[monte_carlo]`` block, controllers
+    and ``[metrics]`` are taken (the tune file's own keys win). Paths are relative to the
+    tune file.
+``controllers = [...]``, ``[overrides]``, ``[metrics]``
+    As in a sweep file (:mod:`armtrack.studies`).
+``[monte_carlo]``
+    The plant draws, as in a sweep file but without ``samples``: ``draws`` (default 16)
+    plants per trial (draws 0…draws−1 of the block's seed), ``validation_draws`` (default
+    64) held-out plants of ``validation_seed`` (default the block's seed + 1, never the
+    same). Without the block every trial runs the nominal plant once.
+``[objective]``
+    ``metric`` (a name of the one metric vocabulary, e.g. ``band_rad``, or a named
+    metric of ``[metrics]``; lower is better) and ``aggregate`` over a trial's draws:
+    ``mean``, ``p95`` (numpy's linear 95th percentile) or ``worst``.
+``[constraints]``
+    ``status_ok = true`` (default: every draw ends ``ok``, no limit exceeded) and caps,
+    one per metric name: ``chattering_nm_per_s = 5e4`` (every draw at most that). A draw
+    without a value of the objective breaks the constraints too.
+``[budget]``
+    ``trials`` per controller (default 40; ``--trials`` overrides; the same for every
+    controller) counted as complete + pruned trials; ``batch_size`` k trials asked
+    together (default 2 × workers). Give k to get the same study for any worker count.
+``[sampler]``
+    ``name = "tpe"`` (default; an infeasible trial is pruned, which TPE ranks below every
+    complete one) or ``"cmaes"`` (CMA-ES has no constraints: an infeasible trial is told
+    to it as complete with the value ``penalty``, which the file must give).
+``seed``
+    The samplers' seed (default 0).
+``[search.<controller>]``
+    One table per controller: dot-path scenario keys with ``{ low, high, log = false }``:
+    ``"gains.kd"``, ``"controller.gamma_w"``, rbf's ``"controller.width"``. A controller
+    is tuned only over the shared gains its law reads (:func:`armtrack.control.gains_used`).
+
+Determinism, pruning, resuming
+------------------------------
+Each study asks k trials at once (with a sampler seeded by the seed, the controller and
+the number of finished trials), runs their draws and tells them in trial order, so a
+study is the same for any worker count and across resumes. A trial is pruned only on an
+exact bound, decided on its draws in index order: for ``mean`` (the metrics are
+non-negative) the sum of the first draws over all draws already exceeds the best value
+known when its batch was asked; for ``worst`` the largest draw does; never for ``p95``;
+or a draw breaks a constraint. Re-running the command resumes: trials left running by a
+killed coordinator are marked failed and their parameters re-queued, the budget counts
+complete + pruned trials, and a draw already in ``runs.sqlite`` is reused by its run id.
+A lost worker never becomes a result: the coordinator stops
+(:class:`~armtrack.errors.InfrastructureError`), and a re-run resumes.
+
+Outputs
+-------
+``DIR/tune.sqlite``, ``DIR/runs.sqlite``, ``DIR/tune_summary.json``;
+``DIR/best_<c>.toml`` (a scenario: ``armtrack simulate`` re-runs the best gains on the
+nominal plant, giving ``nominal`` of the summary); ``DIR/best_<c>_validation.toml`` (a
+sweep of the held-out plants; its aggregate is ``held_out``); the evaluation sweeps in
+``DIR/validation/``. Figures: :func:`armtrack.report.tuning.write_figures`.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+import socket
+import time
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+
+from armtrack.errors import InfrastructureError, InputError
+from armtrack.studies.store import RunStore, StoreError
+from armtrack.studies.sweep import SCHEMA_VERSION, Sweep, _plain
+from armtrack.studies.tunefile import TuneSpec
+
+__all__ = ["tune", "run_points", "aggregate", "TuneBusyError", "STUDY_DB"]
+
+STUDY_DB = "tune.sqlite"
+_LOCK = ".tune.lock"
+
+
+class TuneBusyError(StoreError):
+    """Another tune coordinator is writing to this folder."""
+
+
+def aggregate(values, how: str) -> float:
+    """``mean``, ``p95`` (numpy's linear percentile) or ``worst`` of ``values`` (None: +inf)."""
+    v = np.array([math.inf if x is None else float(x) for x in values], dtype=float)
+    if how == "mean":
+        return float(v.mean())
+    if how == "worst":
+        return float(v.max())
+    with np.errstate(invalid="ignore"):
+        p = float(np.percentile(v, 95))
+    return math.inf if math.isnan(p) else p
+
+
+# ------------------------------------------------------------------------------ worker
+_SWEEPS: dict = {}
+
+
+def run_points(sweep_json: str, items: list, metric_entries: dict, base_dir: str | None) -> list[dict]:
+    """Run ``items`` = ``[(controller, point, draw index, run id)]`` of the plants sweep
+    ``sweep_json`` (its normalized JSON; rebuilt once per worker process)."""
+    from armtrack.studies.execute import run_one
+
+    key = (sweep_json, base_dir)
+    sweep = _SWEEPS.get(key)
+    if sweep is None:
+        sweep = Sweep.from_normalized(json.loads(sweep_json), Path(base_dir) if base_dir else None)
+        _SWEEPS.clear()  # one tune per worker at a time: keep one
+        _SWEEPS[key] = sweep
+    out = []
+    for c, point, di, run_id in items:
+        spec = sweep.spec_at(c, point, di)
+        if spec.run_id != run_id:
+            out.append({"run_id": run_id, "controller": c, "params": {"draw": di, **point}, "metrics": {},
+                        "status": "failed", "wall_s": 0.0,
+                        "error": f"the worker rebuilt run {spec.run_id}, not {run_id}: the tune did not survive its "
+                                 "round trip"})
+            continue
+        out.append(run_one(spec, metric_entries, base_dir, None))
+    return out
+
+
+# ------------------------------------------------------------------------------ coordinator
+@dataclass(eq=False)
+class _Trial:
+    trial: object
+    params: dict
+    run_ids: list
+    values: list
+    statuses: list
+    errors: list
+    prefix: int = 0
+    decided: str | None = None  # "complete" | "pruned" | "infeasible"
+    step: int = -1
+    reason: str = ""
+    value: float | None = None
+    runs_done: int = 0
+    threshold: float = math.inf
+
+
+@dataclass(eq=False)
+class _Ctl:
+    name: str
+    study: object
+    dists: dict
+    k: int = 1
+    batch: list = field(default_factory=list)
+    told: int = 0
+    finished: int = 0
+    done: bool = False
+    queue: list = field(default_factory=list)
+
+
+def _seed(seed: int, controller: str, finished: int) -> int:
+    return int(hashlib.sha256(f"{seed}/{controller}/{finished}".encode()).hexdigest()[:8], 16)
+
+
+def _lock(out: Path):
+    import fcntl
+
+    f = open(out / _LOCK, "a+")
+    try:
+        fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        f.seek(0)
+        holder = f.read().strip() or "another process"
+        f.close()
+        raise TuneBusyError(f"{out}: another tune ({holder}) is writing here; wait for it to end, or use another "
+                            "--out folder") from None
+    f.seek(0)
+    f.truncate()
+    f.write(f"PID {os.getpid()} on {socket.gethostname()}")
+    f.flush()
+    return f
+
+
+def _sampler(spec: TuneSpec, c: str, finished: int):
+    import optuna
+
+    s = _seed(spec.seed, c, finished)
+    if spec.sampler == "cmaes":
+        return optuna.samplers.CmaEsSampler(seed=s, consider_pruned_trials=False, warn_independent_sampling=False)
+    return optuna.samplers.TPESampler(seed=s)
+
+
+def _storage(out: Path):
+    import optuna
+
+    return optuna.storages.RDBStorage(f"sqlite:///{(out / STUDY_DB).resolve()}")
+
+
+def _finished(study) -> list:
+    from optuna.trial import TrialState
+
+    return [t for t in study.get_trials(deepcopy=False) if t.state in (TrialState.COMPLETE, TrialState.PRUNED)]
+
+
+def _best(study):
+    """The best feasible complete trial, or None."""
+    from optuna.trial import TrialState
+
+    best = None
+    for t in study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,)):
+        if t.user_attrs.get("feasible", True) and t.value is not None and (best is None or t.value < best.value):
+            best = t
+    return best
+
+
+def tune(spec: TuneSpec, out, executor=None, *, workers: int | None = None, trials: int | None = None,
+         progress: Callable[[int, int], None] | None = None, validate: bool = True) -> dict:
+    """Tune every controller of ``spec`` into folder ``out``; resumable.
+
+    Parameters
+    ----------
+    spec : TuneSpec
+    out : path of the output folder (see the module docstring)
+    executor : concurrent.futures.Executor or dask Client, optional
+        Default: a local process pool of ``workers`` processes (default all cores).
+    workers : int, optional
+    trials : int, optional
+        Finished trials per controller (default the tune file's budget).
+    progress : callable ``(finished trials, total trials)``, optional
+    validate : bool
+        Also evaluate each best (and the base scenario's gains) on the nominal, the
+        tuning and the held-out plants, and write ``best_<c>*.toml``.
+
+    Returns
+    -------
+    dict
+        The summary also written to ``DIR/tune_summary.json``.
+
+    Raises
+    ------
+    TuneBusyError
+        If another coordinator holds the folder.
+    StoreError
+        If the folder holds another tune's store.
+    InfrastructureError
+        If a worker, the pool or the scheduler was lost (nothing of it is recorded).
+    """
+    import optuna
+    from optuna.trial import TrialState
+
+    from armtrack.studies.execute import _as_executor, _n_workers, warm_worker
+
+    if workers is not None and (not isinstance(workers, int) or workers < 1):
+        raise InputError(f"workers: must be an integer >= 1, got {workers!r}")
+    if trials is not None and (not isinstance(trials, int) or trials < 1):
+        raise InputError(f"trials: must be an integer >= 1, got {trials!r}")
+    budget = trials or spec.trials
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise StoreError(f"--out {out}: exists and is not a folder")
+    out.mkdir(parents=True, exist_ok=True)
+    lock = _lock(out)
+    t_start = time.perf_counter()
+    store = RunStore(out, spec.hash, sweep=spec.sweep.normalized(), schema_version=SCHEMA_VERSION,
+                     base_dir=spec.sweep.base_dir)
+    own = executor is None
+    pool = None
+    try:
+        if "kind" not in store.meta:
+            store.conn.execute("INSERT OR IGNORE INTO meta VALUES ('kind', 'tune'), ('tune', ?)",
+                               (json.dumps(spec.data, sort_keys=True),))
+        if own:
+            import multiprocessing as mp
+
+            n = workers or os.cpu_count() or 1
+            pool = ProcessPoolExecutor(max_workers=n, mp_context=mp.get_context("spawn"), initializer=warm_worker)
+            ex, client = pool, None
+        else:
+            ex, client = _as_executor(executor)
+        n_workers = _n_workers(ex, workers)
+        storage = _storage(out)
+        k = spec.batch_size or 2 * n_workers
+        ctls = []
+        for c in spec.controllers:
+            study = optuna.create_study(study_name=c, storage=storage, load_if_exists=True, direction="minimize")
+            attrs = study.user_attrs
+            if "tune_hash" not in attrs:
+                study.set_user_attr("tune_hash", spec.hash)
+                study.set_user_attr("batch_size", k)
+            elif attrs["tune_hash"] != spec.hash:
+                raise StoreError(f"{out / STUDY_DB}: holds another tune's study {c!r}; use another --out folder")
+            k_c = int(study.user_attrs["batch_size"])
+            # Optuna's heartbeat does not cover ask/tell: a trial left running was cut short
+            # (its pruning threshold, the best known when its batch was asked, goes with it)
+            for t in study.get_trials(deepcopy=False, states=(TrialState.RUNNING,)):
+                storage.set_trial_state_values(t._trial_id, TrialState.FAIL)
+                study.enqueue_trial(t.params, user_attrs={"threshold": t.user_attrs.get("threshold")})
+            dists = {key: optuna.distributions.FloatDistribution(r.low, r.high, log=r.log)
+                     for key, r in spec.search[c].items()}
+            ctls.append(_Ctl(c, study, dists, k=k_c))
+        stats = {"runs": 0, "reused": 0, "busy_s": 0.0, "runs_saved_by_pruning": 0}
+        t_tune = time.perf_counter()
+        _tune_loop(spec, ctls, store, ex, n_workers, budget, stats, progress)
+        stats["wall_s"] = time.perf_counter() - t_tune
+        stats["workers"] = n_workers
+        summary = _summarize(spec, ctls, budget, stats)
+        if validate:
+            from armtrack.studies.tune_eval import evaluate
+
+            evaluate(spec, out, summary, ex, n_workers)
+        summary["wall_s"] = time.perf_counter() - t_start
+        (out / "tune_summary.json").write_text(json.dumps(_plain(summary), indent=1, sort_keys=True) + "\n")
+        return summary
+    finally:
+        if pool is not None:
+            pool.shutdown(wait=True, cancel_futures=True)
+        store.close()
+        lock.close()
+
+
+def _start_batch(spec, ctl: _Ctl, budget: int, store: RunStore, stats: dict) -> None:
+    import optuna
+    from optuna.trial import TrialState
+
+    finished = _finished(ctl.study)
+    n_fin = ctl.finished = len(finished)
+    waiting = len(ctl.study.get_trials(deepcopy=False, states=(TrialState.WAITING,)))
+    n = min(waiting or ctl.k, budget - n_fin)
+    ctl.batch, ctl.told, ctl.queue = [], 0, []
+    if n <= 0:
+        ctl.done = True
+        return
+    study = optuna.load_study(study_name=ctl.name, storage=ctl.study._storage, sampler=_sampler(spec, ctl.name, n_fin))
+    ctl.study = study
+    best = _best(study)
+    threshold = best.value if best is not None else None
+    D = spec.draws
+    for _ in range(n):
+        trial = study.ask(ctl.dists)
+        if "threshold" in trial.user_attrs:  # re-queued: the threshold of the batch it was first asked in
+            threshold_t = trial.user_attrs["threshold"]
+        else:
+            threshold_t = threshold
+            trial.set_user_attr("threshold", threshold_t)
+        params = {key: float(trial.params[key]) for key in ctl.dists}
+        runs = [spec.sweep.spec_at(ctl.name, params, d) for d in range(D)]
+        tr = _Trial(trial, params, [r.run_id for r in runs], [None] * D, [None] * D, [""] * D,
+                    threshold=math.inf if threshold_t is None else float(threshold_t))
+        for d, r in enumerate(runs):
+            rec = store.get(r.run_id)
+            if rec is not None:  # this draw of these values ran before: reuse it
+                _fill(spec, tr, d, rec.metrics, rec.status, rec.error)
+                stats["reused"] += 1
+        ctl.batch.append(tr)
+    for d in range(D):  # draw-major: every trial's prefix grows together, pruning comes early
+        for j, tr in enumerate(ctl.batch):
+            if tr.statuses[d] is None:
+                ctl.queue.append((j, d))
+    for j in range(len(ctl.batch)):
+        _advance(spec, ctl, ctl.batch[j])
+
+
+def _fill(spec, tr: _Trial, d: int, metrics: dict, status: str, error: str) -> None:
+    tr.values[d] = metrics.get(spec.metric)
+    tr.statuses[d] = status
+    tr.errors[d] = error or ""
+    for name, cap in spec.caps.items():
+        v = metrics.get(name)
+        if v is None or v > cap:
+            tr.errors[d] = f"{name} = {v} above its cap {cap:g}"
+            tr.statuses[d] = tr.statuses[d] if tr.statuses[d] != "ok" else "cap"
+    tr.runs_done += 1
+
+
+def _advance(spec, ctl: _Ctl, tr: _Trial) -> None:
+    """Decide ``tr`` on its contiguous prefix of draws, in index order (the same decision
+    whatever order the draws finished in)."""
+    D = spec.draws
+    while tr.decided is None and tr.prefix < D and tr.statuses[tr.prefix] is not None:
+        m = tr.prefix
+        st, v = tr.statuses[m], tr.values[m]
+        bad = st == "cap" or (spec.status_ok and st != "ok") or v is None or st in ("diverged", "failed")
+        tr.prefix += 1
+        if bad:
+            tr.decided, tr.step = "infeasible", m
+            tr.reason = f"draw {m}: {st}" + (f" ({tr.errors[m]})" if tr.errors[m] else "") + (
+                f"; no value of {spec.metric}" if v is None else "")
+            return
+        head = [x for x in tr.values[:m + 1]]
+        bound = None
+        if spec.aggregate == "mean":
+            bound = sum(head) / D
+        elif spec.aggregate == "worst":
+            bound = max(head)
+        if bound is not None and m < D - 1 and bound > tr.threshold:
+            tr.decided, tr.step, tr.value = "pruned", m, bound
+            tr.reason = f"after draw {m} the {spec.aggregate} is at least {bound:.6g} > best {tr.threshold:.6g}"
+            return
+    if tr.decided is None and tr.prefix == D:
+        tr.decided, tr.step = "complete", D - 1
+        tr.value = aggregate(tr.values, spec.aggregate)
+
+
+def _tell_ready(spec, ctl: _Ctl) -> int:
+    """Tell the decided trials at the head of the batch, in trial order; returns how many."""
+    from optuna.trial import TrialState
+
+    n = 0
+    while ctl.told < len(ctl.batch) and ctl.batch[ctl.told].decided is not None:
+        tr = ctl.batch[ctl.told]
+        t = tr.trial
+        for m in range(tr.step + 1):
+            t.report(math.inf if tr.values[m] is None else float(tr.values[m]), m)
+        t.set_user_attr("run_ids", tr.run_ids[:tr.step + 1])
+        t.set_user_attr("draw_values", tr.values[:tr.step + 1])
+        t.set_user_attr("feasible", tr.decided != "infeasible")
+        t.set_user_attr("outcome", tr.decided)
+        if tr.reason:
+            t.set_user_attr("reason", tr.reason)
+        if tr.decided == "complete":
+            ctl.study.tell(t, tr.value)
+        elif tr.decided == "infeasible" and spec.sampler == "cmaes":
+            ctl.study.tell(t, spec.penalty)  # CMA-ES has no constraints: the penalty stands for them
+        else:
+            ctl.study.tell(t, state=TrialState.PRUNED)
+        ctl.told += 1
+        ctl.finished += 1
+        n += 1
+    return n
+
+
+def _tune_loop(spec, ctls, store, ex, n_workers, budget, stats, progress) -> None:
+    sweep_json = json.dumps(spec.sweep.normalized())
+    entries = spec.sweep.metrics["named"]
+    base_dir = str(spec.sweep.base_dir) if spec.sweep.base_dir else None
+    total = budget * len(ctls)
+
+    def n_finished():
+        return sum(min(budget, c.finished) for c in ctls)
+
+    for ctl in ctls:
+        _start_batch(spec, ctl, budget, store, stats)
+    if progress:
+        progress(n_finished(), total)
+    in_flight: dict = {}
+    max_in_flight = 2 * n_workers
+    turn = 0
+    try:
+        while True:
+            progressed = True
+            while progressed:  # tell what is decided; start the next batch of a study that is through
+                progressed = False
+                for ctl in ctls:
+                    if ctl.done:
+                        continue
+                    if _tell_ready(spec, ctl) and progress:
+                        progress(n_finished(), total)
+                    if ctl.told == len(ctl.batch):
+                        _start_batch(spec, ctl, budget, store, stats)
+                        progressed = progressed or not ctl.done
+            # submit, round robin over the studies, skipping draws of decided trials
+            live = [c for c in ctls if not c.done]
+            idle = 0
+            while live and len(in_flight) < max_in_flight and idle < len(live):
+                ctl = live[turn % len(live)]
+                turn += 1
+                while ctl.queue and ctl.batch[ctl.queue[0][0]].decided is not None:
+                    ctl.queue.pop(0)
+                if not ctl.queue:
+                    idle += 1
+                    continue
+                idle = 0
+                j, d = ctl.queue.pop(0)
+                tr = ctl.batch[j]
+                fut = ex.submit(run_points, sweep_json, [(ctl.name, tr.params, d, tr.run_ids[d])], entries, base_dir)
+                in_flight[fut] = (ctl, tr, d)
+            if not in_flight:
+                if all(c.done for c in ctls):
+                    break
+                raise RuntimeError("tune: nothing to run and no study through (a bug in armtrack)")
+            finished, _ = wait(list(in_flight), return_when=FIRST_COMPLETED)
+            for fut in finished:
+                ctl, tr, d = in_flight.pop(fut)
+                try:
+                    recs = fut.result()
+                except Exception as exc:  # the infrastructure, not the controller: never stored
+                    left = sum(budget - min(budget, c.finished) for c in ctls)
+                    raise InfrastructureError(
+                        f"a worker was lost ({type(exc).__name__}: {exc}); {left} trials still to do; re-run the "
+                        "same command to resume") from None
+                for rec in recs:
+                    rec["params"] = {**rec["params"], "trial": tr.trial.number}
+                    store.add(rec)
+                    stats["runs"] += 1
+                    stats["busy_s"] += float(rec.get("wall_s") or 0.0)
+                    if tr.decided is None and tr.statuses[d] is None:
+                        _fill(spec, tr, d, rec["metrics"], rec["status"], rec.get("error", ""))
+                        _advance(spec, ctl, tr)
+                        if tr.decided in ("pruned", "infeasible"):
+                            stats["runs_saved_by_pruning"] += sum(1 for s in tr.statuses if s is None) - sum(
+                                1 for v in in_flight.values() if v[1] is tr)
+    finally:
+        for fut in in_flight:
+            fut.cancel()
+
+
+def _on_edge(params: dict, search: dict, tol: float = 0.01) -> list[str]:
+    """Keys whose best value lies within ``tol`` of its box's width (log width for log
+    ranges) of an end: a best there may lie outside the box."""
+    out = []
+    for key, r in search.items():
+        x = params[key]
+        lo, hi, v = (math.log(r.low), math.log(r.high), math.log(x)) if r.log else (r.low, r.high, x)
+        if v - lo <= tol * (hi - lo) or hi - v <= tol * (hi - lo):
+            out.append(key)
+    return out
+
+
+def _summarize(spec: TuneSpec, ctls, budget: int, stats: dict) -> dict:
+    from optuna.trial import TrialState
+
+    out = {"tune": spec.name, "hash": spec.hash, "objective": {"metric": spec.metric, "aggregate": spec.aggregate},
+           "budget": budget, "draws": spec.draws, "validation_draws": spec.validation_draws,
+           "sampler": spec.sampler, "seed": spec.seed, "controllers": {}, "stats": dict(stats)}
+    if stats.get("wall_s"):
+        out["stats"]["busy_share"] = stats["busy_s"] / (stats["wall_s"] * stats["workers"])
+    n_trials_total = 0
+    for ctl in ctls:
+        trials = [t for t in ctl.study.get_trials(deepcopy=False)]
+        fin = sorted((t for t in trials if t.state in (TrialState.COMPLETE, TrialState.PRUNED)), key=lambda t: t.number)
+        n_trials_total += len(fin)
+        conv, best_v = [], math.inf
+        for i, t in enumerate(fin, 1):
+            if t.state == TrialState.COMPLETE and t.user_attrs.get("feasible", True) and t.value is not None:
+                best_v = min(best_v, t.value)
+            conv.append([i, t.number, best_v if math.isfinite(best_v) else None])
+        best = _best(ctl.study)
+        counts = {s: sum(1 for t in trials if t.user_attrs.get("outcome") == s) for s in ("complete", "pruned", "infeasible")}
+        counts["failed"] = sum(1 for t in trials if t.state == TrialState.FAIL)
+        entry = {"trials": counts, "convergence": conv, "best": None}
+        if best is not None:
+            entry["best"] = {"trial": best.number, "params": dict(best.params), "in_sample": best.value,
+                             "on_edge": _on_edge(best.params, spec.search[ctl.name])}
+        entry["importances"] = _importances(ctl.study)
+        out["controllers"][ctl.name] = entry
+    if stats.get("wall_s"):
+        out["stats"]["trials_per_s"] = n_trials_total / stats["wall_s"] if stats["wall_s"] else None
+    return out
+
+
+def _importances(study) -> dict | None:
+    import warnings
+
+    import optuna
+
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            ev = optuna.importance.PedAnovaImportanceEvaluator()
+            return {k: float(v) for k, v in optuna.importance.get_param_importances(study, evaluator=ev).items()}
+    except (ValueError, RuntimeError, ZeroDivisionError):  # too few complete trials
+        return None
