@@ -24,7 +24,7 @@ import sys
 import traceback
 from pathlib import Path
 
-from armtrack.cli import animate, bench, compare, docs, plan, rectangle, reproduce, robots, simulate, sweep, warmup
+from armtrack.cli import animate, bench, compare, docs, plan, rectangle, reproduce, robots, simulate, sweep, tune, warmup
 from armtrack.cli._shared import EXIT_USAGE, Parser, user_paths
 from armtrack.errors import ArmtrackError, InfrastructureError
 
@@ -37,7 +37,7 @@ def build_parser() -> Parser:
     p = Parser(prog="armtrack", description="Plan, simulate and track manipulator trajectories.")
     p.add_argument("--version", action="version", version=f"armtrack {__version__}")
     sub = p.add_subparsers(dest="command", required=True, parser_class=Parser)
-    for module in (robots, plan, rectangle, simulate, compare, animate, reproduce, bench, warmup, docs):
+    for module in (robots, plan, rectangle, simulate, compare, animate, reproduce, bench, warmup, docs, tune):
         module.add_parser(sub)
     sweep.add_parsers(sub)
     return p

@@ -287,6 +287,8 @@ def tune(spec: TuneSpec, out, executor=None, *, workers: int | None = None, tria
             n = workers or os.cpu_count() or 1
             pool = ProcessPoolExecutor(max_workers=n, mp_context=mp.get_context("spawn"), initializer=warm_worker)
             ex, client = pool, None
+            # start and warm every worker before the clock of the busy share starts
+            wait([pool.submit(time.sleep, 0.2) for _ in range(n)])
         else:
             ex, client = _as_executor(executor)
         n_workers = _n_workers(ex, workers)
