@@ -1,0 +1,253 @@
+"""The tuner: tune-file validation, exact-bound pruning, determinism over worker counts,
+resume after kill -9, one coordinator per folder, a lost worker, the outputs' re-runs."""
+
+import copy
+import json
+import math
+import os
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+from concurrent.futures import Future, ProcessPoolExecutor
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+optuna = pytest.importorskip("optuna")
+
+from armtrack.errors import InfrastructureError  # noqa: E402
+from armtrack.studies import TuneError, TuneSpec, load_results, tune  # noqa: E402
+from armtrack.studies.tuning import TuneBusyError, _advance, _lock, _Trial, aggregate  # noqa: E402
+
+from conftest import short_base  # noqa: E402
+
+optuna.logging.set_verbosity(optuna.logging.WARNING)
+
+
+def tiny(**extra) -> dict:
+    base = short_base(0.4)
+    d = {
+        "name": "tiny", "base": base, "controllers": ["ctc"], "seed": 3, "draws": 3, "validation_draws": 3,
+        "monte_carlo": {"seed": 7, "payload": {"low": 1.0, "high": 3.5, "apply": "absolute"}},
+        "objective": {"metric": "band_rad", "aggregate": "mean"},
+        "budget": {"trials": 6, "batch_size": 2},
+        "search": {"ctc": {"gains.kd": {"low": 50.0, "high": 2000.0, "log": True},
+                           "gains.lam": {"low": 5.0, "high": 200.0, "log": True}}},
+    }
+    for k, v in extra.items():
+        d[k] = copy.deepcopy(v)
+    return d
+
+
+def history(out: Path, c: str) -> list:
+    study = optuna.load_study(study_name=c, storage=f"sqlite:///{out / 'tune.sqlite'}")
+    return [(t.state.name, t.params, t.value, t.user_attrs.get("outcome"))
+            for t in study.get_trials() if t.state.name in ("COMPLETE", "PRUNED")]
+
+
+# ------------------------------------------------------------------------------ validation
+@pytest.mark.parametrize("change, message", [
+    ({"objectiv": {}}, "objectiv: unknown key (did you mean 'objective'?)"),
+    ({"objective": {"metric": "band", "aggregate": "mean"}}, "objective.metric: 'band' is not a metric of this tune (did you mean 'band_rad'?)"),
+    ({"objective": {"metric": "band_rad", "aggregate": "median"}}, "objective.aggregate: must be 'mean', 'p95' or 'worst'"),
+    ({"search": {"ctc": {"gains.ks": {"low": 1.0, "high": 2.0}}}}, "ctc does not use gains.ks (its law reads lam, kd)"),
+    ({"search": {"ctc": {"gains.kd": {"low": 2.0, "high": 1.0}}}}, 'search.ctc."gains.kd": high must be > low'),
+    ({"search": {"ctc": {"gains.kd": {"low": 0.0, "high": 1.0, "log": True}}}}, "log = true needs low > 0"),
+    ({"search": {"ctc": {"gains.kd": {"low": 1.0, "hihg": 2.0}}}}, 'search.ctc."gains.kd".hihg: unknown key (did you mean \'high\'?)'),
+    ({"search": {"smc": {"gains.kd": {"low": 1.0, "high": 2.0}}}}, "search.smc: 'smc' is not one of the controllers"),
+    ({"controllers": ["ctc", "afnnc"]}, "search.afnnc: missing"),
+    ({"constraints": {"chatering_nm_per_s": 1.0}}, "(did you mean 'chattering_nm_per_s'?)"),
+    ({"sampler": {"name": "cmaes"}}, "sampler.penalty: CMA-ES has no constraints"),
+    ({"validation_seed": 7}, "validation_seed: must differ from monte_carlo.seed (7)"),
+    ({"budget": {"trials": 0}}, "budget.trials: must be >= 1"),
+])
+def test_bad_tune_files_are_refused_with_the_key(change, message):
+    with pytest.raises(TuneError) as e:
+        TuneSpec.from_dict(tiny(**change))
+    assert message in str(e.value)
+
+
+def test_an_own_parameter_is_checked_against_the_controller():
+    d = tiny(controllers=["afnnc"], search={"afnnc": {"controller.gama_w": {"low": 1.0, "high": 2.0}}})
+    with pytest.raises(TuneError, match="afnnc has no parameter 'gama_w' \\(did you mean 'gamma_w'\\?\\)"):
+        TuneSpec.from_dict(d)
+
+
+def test_the_hash_leaves_out_the_budget_only():
+    a, b = TuneSpec.from_dict(tiny()), TuneSpec.from_dict(tiny(budget={"trials": 60, "batch_size": 2}))
+    c = TuneSpec.from_dict(tiny(seed=4))
+    assert a.hash == b.hash != c.hash
+
+
+# ------------------------------------------------------------------------------ pruning
+def _trial(values, statuses=None, threshold=math.inf):
+    D = len(values)
+    return _Trial(None, {}, [""] * D, list(values), list(statuses or ["ok"] * D), [""] * D, threshold=threshold)
+
+
+class _S:  # the three attributes _advance reads
+    def __init__(self, aggregate, draws, status_ok=True):
+        self.aggregate, self.draws, self.status_ok, self.metric = aggregate, draws, status_ok, "m"
+
+
+@pytest.mark.parametrize("how", ["mean", "worst", "p95"])
+def test_a_pruned_trial_is_worse_than_its_threshold_whatever_its_other_draws(how):
+    rng = np.random.default_rng(0)
+    pruned = 0
+    for _ in range(400):
+        D = 6
+        values = list(rng.exponential(1.0, D))
+        threshold = float(rng.uniform(0.2, 2.0))
+        tr = _trial(values, threshold=threshold)
+        _advance(_S(how, D), None, tr)
+        assert tr.decided in ("complete", "pruned")
+        if tr.decided == "pruned":
+            pruned += 1
+            assert how != "p95"
+            assert aggregate(values, how) > threshold  # the bound is exact: no trial better than the best is cut
+            assert tr.step < D - 1
+        else:
+            assert tr.value == aggregate(values, how)
+    assert how == "p95" or pruned > 50
+
+
+def test_pruning_is_decided_on_the_draws_in_index_order():
+    # draw 2 is known first; nothing is decided before draws 0 and 1 are
+    tr = _trial([None, None, 9.0], statuses=[None, None, "ok"], threshold=1.0)
+    _advance(_S("worst", 3), None, tr)
+    assert tr.decided is None and tr.prefix == 0
+    tr.values[:2], tr.statuses[:2] = [0.1, 0.2], ["ok", "limits_exceeded"]
+    _advance(_S("worst", 3), None, tr)
+    assert tr.decided == "infeasible" and tr.step == 1 and "limits_exceeded" in tr.reason
+    tr = _trial([0.1, 0.2, 9.0], statuses=["ok", "limits_exceeded", "ok"])
+    _advance(_S("mean", 3, status_ok=False), None, tr)
+    assert tr.decided == "complete"
+
+
+# ------------------------------------------------------------------------------ runs
+@pytest.fixture(scope="module")
+def one_worker(tmp_path_factory):
+    out = tmp_path_factory.mktemp("tune1")
+    summary = tune(TuneSpec.from_dict(tiny()), out, workers=1)
+    return out, summary
+
+
+def test_the_study_is_the_same_for_any_worker_count(one_worker, tmp_path):
+    out1, s1 = one_worker
+    s2 = tune(TuneSpec.from_dict(tiny()), tmp_path / "two", workers=2, validate=False)
+    assert history(out1, "ctc") == history(tmp_path / "two", "ctc")
+    assert len(history(out1, "ctc")) == 6
+    assert s1["controllers"]["ctc"]["best"]["params"] == s2["controllers"]["ctc"]["best"]["params"]
+
+
+def test_every_run_is_stored_with_its_trial_and_sweep_report_reads_it(one_worker, tmp_path):
+    out, summary = one_worker
+    res = load_results(out)
+    assert {r.controller for r in res} == {"ctc"} and all("trial" in r.params for r in res)
+    best = summary["controllers"]["ctc"]["best"]
+    study = optuna.load_study(study_name="ctc", storage=f"sqlite:///{out / 'tune.sqlite'}")
+    ids = study.trials[best["trial"]].user_attrs["run_ids"]
+    by_id = {r.run_id: r for r in res}
+    vals = [by_id[i].metrics["band_rad"] for i in ids]
+    assert len(vals) == 3 and math.isclose(np.mean(vals), best["in_sample"], rel_tol=1e-12)
+    from armtrack.cli import main
+
+    assert main(["sweep-report", str(out), "--out", str(tmp_path / "rep"), "--no-figures"]) == 0
+    assert (tmp_path / "rep" / "summary.csv").is_file()
+
+
+def test_best_files_re_run_to_the_recorded_numbers(one_worker, tmp_path):
+    out, summary = one_worker
+    from armtrack.cli import main
+
+    best = summary["controllers"]["ctc"]["best"]
+    assert main(["simulate", str(out / "best_ctc.toml"), "--out", str(tmp_path / "sim")]) == 0
+    m = json.loads((tmp_path / "sim" / "metrics.json").read_text())
+    assert max(m["band_rad"]) == best["nominal"]
+    assert main(["sweep", str(out / "best_ctc_validation.toml"), "--out", str(tmp_path / "val"), "--workers", "1"]) == 0
+    vals = [r.metrics["band_rad"] for r in load_results(tmp_path / "val")]
+    assert len(vals) == 3 and aggregate(vals, "mean") == best["held_out"]
+    # the held-out plants are not the tuning plants
+    tuning = {r.params["mc.payload_mass_kg"] for r in load_results(out)}
+    assert not tuning & {r.params["mc.payload_mass_kg"] for r in load_results(tmp_path / "val")}
+
+
+def test_a_second_coordinator_on_the_folder_is_refused(tmp_path):
+    (tmp_path / "o").mkdir()
+    held = _lock(tmp_path / "o")
+    try:
+        with pytest.raises(TuneBusyError, match=f"another tune \\(PID {os.getpid()} on"):
+            tune(TuneSpec.from_dict(tiny()), tmp_path / "o", workers=1, validate=False)
+    finally:
+        held.close()
+
+
+class _Dying:
+    """An executor whose workers die after ``n`` runs (its futures raise)."""
+
+    def __init__(self, n):
+        self.n, self.pool = n, ProcessPoolExecutor(1)
+
+    def submit(self, fn, *args):
+        self.n -= 1
+        if self.n < 0:
+            f = Future()
+            f.set_exception(RuntimeError("worker died"))
+            return f
+        return self.pool.submit(fn, *args)
+
+
+def test_a_lost_worker_is_never_a_result_and_the_rerun_completes(tmp_path):
+    spec = TuneSpec.from_dict(tiny())
+    ex = _Dying(5)
+    try:
+        with pytest.raises(InfrastructureError, match="a worker was lost .* trials still to do; re-run"):
+            tune(spec, tmp_path / "o", ex, workers=1, validate=False)
+    finally:
+        ex.pool.shutdown()
+    assert all(r.status != "failed" for r in load_results(tmp_path / "o"))
+    assert 1 <= len(load_results(tmp_path / "o")) <= 5  # what finished before the loss, nothing of it
+    tune(spec, tmp_path / "o", workers=1, validate=False)
+    h = history(tmp_path / "o", "ctc")
+    assert len(h) == 6
+
+
+def test_kill_9_of_the_coordinator_then_a_rerun_meets_the_budget_exactly(one_worker, tmp_path):
+    out1, _ = one_worker
+    f = tmp_path / "tiny.toml"
+    import tomli_w
+
+    from armtrack.scenario.core import toml_safe
+
+    f.write_text(tomli_w.dumps(toml_safe(tiny())))
+    out = tmp_path / "killed"
+    cmd = [sys.executable, "-m", "armtrack.cli", "tune", str(f), "--out", str(out), "--workers", "1", "--no-figures"]
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[2] / "src")}
+    p = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    try:
+        deadline = time.time() + 120
+        while time.time() < deadline:  # kill once 3 of 6 trials are told (mid-batch: batches are of 2)
+            time.sleep(0.05)
+            try:
+                with sqlite3.connect(f"file:{out / 'tune.sqlite'}?mode=ro", uri=True) as db:
+                    n = db.execute("SELECT COUNT(*) FROM trials WHERE state IN ('COMPLETE', 'PRUNED')").fetchone()[0]
+            except sqlite3.Error:
+                continue
+            if n >= 3:
+                break
+        os.kill(p.pid, signal.SIGKILL)
+        p.wait()
+    finally:
+        try:
+            os.killpg(p.pid, signal.SIGKILL)  # its pool workers
+        except ProcessLookupError:
+            pass
+    assert 3 <= n < 6
+    r = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    h1, h2 = history(out1, "ctc"), history(out, "ctc")
+    assert len(h2) == 6  # no trial lost or counted twice
+    assert [x[1] for x in h2] == [x[1] for x in h1] and [x[2] for x in h2] == [x[2] for x in h1]
