@@ -179,13 +179,24 @@ def test_max_velocity_with_times_is_refused(tmp_path, capsys):
 
 
 def test_sweep_files_load_in_an_ascii_locale(tmp_path):
-    files = [p for p in sorted((ROOT / "examples").glob("*.toml")) if "base" in tomllib.loads(p.read_text("utf-8"))]
+    files = [p for p in sorted((ROOT / "examples").glob("*.toml"))
+             if "base" in (d := tomllib.loads(p.read_text("utf-8"))) and "objective" not in d]
     assert len(files) >= 2
     code = "import sys\nfrom armtrack.studies import Sweep\nfor p in sys.argv[1:]: print(len(Sweep.from_toml(p)))"
     proc = subprocess.run([sys.executable, "-c", code, *map(str, files)], env=_ascii_env(),
                           capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr
     assert proc.stdout.split() == ["5000", "9"]
+
+
+def test_tune_files_load_in_an_ascii_locale():
+    files = [p for p in sorted((ROOT / "examples").glob("tune_*.toml"))]
+    assert [p.name for p in files] == ["tune_friction_step.toml", "tune_load_change_robust.toml", "tune_panda.toml"]
+    code = "import sys\nfrom armtrack.studies import TuneSpec\nfor p in sys.argv[1:]: print(len(TuneSpec.from_toml(p).controllers))"
+    proc = subprocess.run([sys.executable, "-c", code, *map(str, files)], env=_ascii_env(),
+                          capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.split() == ["6", "6", "2"]
 
 
 def test_plan_refuses_a_sampling_that_would_not_fit_in_memory(tmp_path, capsys, monkeypatch):
