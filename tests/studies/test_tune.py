@@ -251,3 +251,29 @@ def test_kill_9_of_the_coordinator_then_a_rerun_meets_the_budget_exactly(one_wor
     h1, h2 = history(out1, "ctc"), history(out, "ctc")
     assert len(h2) == 6  # no trial lost or counted twice
     assert [x[1] for x in h2] == [x[1] for x in h1] and [x[2] for x in h2] == [x[2] for x in h1]
+
+
+def test_cmaes_is_told_the_penalty_for_an_infeasible_trial(tmp_path):
+    d = tiny(sampler={"name": "cmaes", "penalty": 1.0}, constraints={"chattering_nm_per_s": 0.0},
+             budget={"trials": 4, "batch_size": 2})
+    s = tune(TuneSpec.from_dict(d), tmp_path / "o", workers=1, validate=False)
+    h = history(tmp_path / "o", "ctc")
+    assert [(x[0], x[2], x[3]) for x in h] == [("COMPLETE", 1.0, "infeasible")] * 4
+    assert s["controllers"]["ctc"]["best"] is None
+    assert s["controllers"]["ctc"]["trials"]["infeasible"] == 4
+
+
+def test_a_sweep_file_gives_the_plants(tmp_path):
+    import tomli_w
+
+    from armtrack.scenario.core import toml_safe
+
+    sweep = {"base": short_base(0.4), "controllers": ["ctc"],
+             "monte_carlo": {"samples": 99, "seed": 5, "payload": {"low": 1.0, "high": 3.5, "apply": "absolute"}}}
+    (tmp_path / "mc.toml").write_text(tomli_w.dumps(toml_safe(sweep)))
+    d = tiny()
+    del d["base"], d["monte_carlo"]
+    d["sweep"] = "mc.toml"
+    spec = TuneSpec.from_dict(d, base_dir=tmp_path)
+    assert spec.sweep.n_draws == 3 and spec.sweep.monte_carlo.seed == 5 and spec.validation_seed == 6
+    assert spec.validation_mc["samples"] == 3 and spec.validation_mc["payload"]["high"] == 3.5

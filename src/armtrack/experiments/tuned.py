@@ -5,6 +5,9 @@ overrides, with a ``[meta]`` table: the armtrack version and command that produc
 the tuner's seed, and per experiment the objective (``metric``, ``aggregate``,
 ``definition_sha256``: the hash of the objective metric's definition). ``meta.placeholder
 = true`` marks a file that holds the shipped gains, not tuned ones.
+
+:func:`build` makes the file's contents from finished tunes of the shipped tune files
+(:data:`TUNE_FILES`), :func:`write` writes it (``armtrack reproduce --retune``).
 """
 
 from __future__ import annotations
@@ -18,10 +21,15 @@ from pathlib import Path
 
 from armtrack.errors import InputError
 
-__all__ = ["TunedGains", "load", "definition_sha256", "EXPERIMENTS"]
+__all__ = ["TunedGains", "load", "definition_sha256", "EXPERIMENTS", "DATA_FILE", "TUNE_FILES", "build", "tune_file",
+           "write"]
 
 #: The experiments a tuned-gains file covers.
 EXPERIMENTS = ("friction_step", "load_change")
+#: Name of the shipped file inside ``armtrack.experiments``.
+DATA_FILE = "tuned_gains.toml"
+#: The tune file of each experiment (shipped in ``armtrack.scenario``'s examples).
+TUNE_FILES = {"friction_step": "tune_friction_step", "load_change": "tune_load_change_robust"}
 
 
 @dataclass(frozen=True)
@@ -88,3 +96,49 @@ def definition_sha256(metric: str, spec: dict, aggregate: str) -> str:
     joints...) and the aggregate over draws, as canonical JSON."""
     text = json.dumps({"metric": metric, "spec": spec, "aggregate": aggregate}, sort_keys=True, separators=(",", ":"))
     return hashlib.sha256(text.encode()).hexdigest()
+
+
+def tune_file(experiment: str) -> Path:
+    """The shipped tune file of ``experiment``."""
+    from armtrack.scenario import builtin_scenario_path
+
+    return builtin_scenario_path(TUNE_FILES[experiment])
+
+
+def build(out_dirs: dict, *, command: str) -> dict:
+    """The tuned-gains data of finished tunes: ``out_dirs`` = ``{experiment: tune folder}``,
+    each tuned with :func:`tune_file` of its experiment.
+
+    Raises
+    ------
+    InputError
+        If a folder was tuned with another tune file.
+    """
+    from armtrack import __version__
+    from armtrack.studies import TuneSpec
+
+    data: dict = {"meta": {"armtrack_version": __version__, "command": command, "objectives": {}}}
+    for exp, out in out_dirs.items():
+        spec = TuneSpec.from_toml(tune_file(exp))
+        summary = json.loads((Path(out) / "tune_summary.json").read_text(encoding="utf-8"))
+        if summary["hash"] != spec.hash:
+            raise InputError(f"{out}: tuned with another tune file than the shipped {TUNE_FILES[exp]}.toml")
+        data["meta"]["seed"] = spec.seed
+        data["meta"]["objectives"][exp] = {
+            "tune_file": f"examples/{TUNE_FILES[exp]}.toml", "metric": spec.metric, "aggregate": spec.aggregate,
+            "definition_sha256": definition_sha256(spec.metric, spec.objective_definition(), spec.aggregate),
+            "trials": summary["budget"], "draws": spec.draws, "validation_draws": spec.validation_draws,
+        }
+        data[exp] = {c: {k: float(v) for k, v in e["best"]["params"].items()}
+                     for c, e in summary["controllers"].items() if e.get("best") is not None}
+    return data
+
+
+def write(path, data: dict) -> Path:
+    """Write tuned-gains ``data`` (from :func:`build`) as TOML."""
+    import tomli_w
+
+    path = Path(path)
+    path.write_text("# Each controller's tuned best per experiment (armtrack.experiments.tuned); regenerate with\n"
+                    f"# {data['meta']['command']}\n" + tomli_w.dumps(data), encoding="utf-8")
+    return path

@@ -313,8 +313,9 @@ class TuneSpec:
         return hashlib.sha256(canonical_json(self.data).encode()).hexdigest()[:32]
 
     def objective_definition(self) -> dict:
-        """The objective metric's spec as resolved on the base scenario (its kind, window,
-        joints): what ``definition_sha256`` in tuned-gains data is taken of."""
+        """The objective metric's spec as resolved on the base scenario
+        (:meth:`MetricSpec.as_dict`: its kind, window, joints...): what
+        ``definition_sha256`` in tuned-gains data is the sha256 of (as sorted, compact JSON)."""
         from armtrack.scenario import parse_scenario, resolve
         from armtrack.scenario.metrics import default_metric_specs, resolve_specs
 
@@ -323,7 +324,7 @@ class TuneSpec:
         specs = resolve_specs(named, sc) if named else default_metric_specs(sc)
         head = self.metric.split(".j")[0]
         s = next(s for s in specs if s.name == head)
-        return {"name": self.metric, "aggregate": self.aggregate, **s.as_dict()}
+        return s.as_dict()
 
 
 def _param(c: str, key: str, v, sweep: Sweep) -> ParamRange:

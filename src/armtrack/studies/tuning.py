@@ -226,7 +226,7 @@ def _best(study):
 
 
 def tune(spec: TuneSpec, out, executor=None, *, workers: int | None = None, trials: int | None = None,
-         progress: Callable[[int, int], None] | None = None, validate: bool = True) -> dict:
+         progress: Callable[[int, int], None] | None = None, validate: bool = True, prune: bool = True) -> dict:
     """Tune every controller of ``spec`` into folder ``out``; resumable.
 
     Parameters
@@ -239,6 +239,9 @@ def tune(spec: TuneSpec, out, executor=None, *, workers: int | None = None, tria
     trials : int, optional
         Finished trials per controller (default the tune file's budget).
     progress : callable ``(finished trials, total trials)``, optional
+    prune : bool
+        Cut a trial as soon as its draws decide it (default); False runs every draw of
+        every trial (to measure what pruning saves).
     validate : bool
         Also evaluate each best (and the base scenario's gains) on the nominal, the
         tuning and the held-out plants, and write ``best_<c>*.toml``.
@@ -314,7 +317,7 @@ def tune(spec: TuneSpec, out, executor=None, *, workers: int | None = None, tria
             ctls.append(_Ctl(c, study, dists, k=k_c))
         stats = {"runs": 0, "reused": 0, "busy_s": 0.0, "runs_saved_by_pruning": 0}
         t_tune = time.perf_counter()
-        _tune_loop(spec, ctls, store, ex, n_workers, budget, stats, progress)
+        _tune_loop(spec, ctls, store, ex, n_workers, budget, stats, progress, prune)
         stats["wall_s"] = time.perf_counter() - t_tune
         stats["workers"] = n_workers
         summary = _summarize(spec, ctls, budget, stats)
@@ -332,7 +335,7 @@ def tune(spec: TuneSpec, out, executor=None, *, workers: int | None = None, tria
         lock.close()
 
 
-def _start_batch(spec, ctl: _Ctl, budget: int, store: RunStore, stats: dict) -> None:
+def _start_batch(spec, ctl: _Ctl, budget: int, store: RunStore, stats: dict, prune: bool = True) -> None:
     import optuna
     from optuna.trial import TrialState
 
@@ -371,7 +374,7 @@ def _start_batch(spec, ctl: _Ctl, budget: int, store: RunStore, stats: dict) -> 
             if tr.statuses[d] is None:
                 ctl.queue.append((j, d))
     for j in range(len(ctl.batch)):
-        _advance(spec, ctl, ctl.batch[j])
+        _advance(spec, ctl, ctl.batch[j], prune)
 
 
 def _fill(spec, tr: _Trial, d: int, metrics: dict, status: str, error: str) -> None:
@@ -386,10 +389,12 @@ def _fill(spec, tr: _Trial, d: int, metrics: dict, status: str, error: str) -> N
     tr.runs_done += 1
 
 
-def _advance(spec, ctl: _Ctl, tr: _Trial) -> None:
+def _advance(spec, ctl: _Ctl, tr: _Trial, prune: bool = True) -> None:
     """Decide ``tr`` on its contiguous prefix of draws, in index order (the same decision
-    whatever order the draws finished in)."""
+    whatever order the draws finished in); without ``prune``, only once all are in."""
     D = spec.draws
+    if not prune and any(s is None for s in tr.statuses):
+        return
     while tr.decided is None and tr.prefix < D and tr.statuses[tr.prefix] is not None:
         m = tr.prefix
         st, v = tr.statuses[m], tr.values[m]
@@ -443,7 +448,7 @@ def _tell_ready(spec, ctl: _Ctl) -> int:
     return n
 
 
-def _tune_loop(spec, ctls, store, ex, n_workers, budget, stats, progress) -> None:
+def _tune_loop(spec, ctls, store, ex, n_workers, budget, stats, progress, prune=True) -> None:
     sweep_json = json.dumps(spec.sweep.normalized())
     entries = spec.sweep.metrics["named"]
     base_dir = str(spec.sweep.base_dir) if spec.sweep.base_dir else None
@@ -453,7 +458,7 @@ def _tune_loop(spec, ctls, store, ex, n_workers, budget, stats, progress) -> Non
         return sum(min(budget, c.finished) for c in ctls)
 
     for ctl in ctls:
-        _start_batch(spec, ctl, budget, store, stats)
+        _start_batch(spec, ctl, budget, store, stats, prune)
     if progress:
         progress(n_finished(), total)
     in_flight: dict = {}
@@ -470,7 +475,7 @@ def _tune_loop(spec, ctls, store, ex, n_workers, budget, stats, progress) -> Non
                     if _tell_ready(spec, ctl) and progress:
                         progress(n_finished(), total)
                     if ctl.told == len(ctl.batch):
-                        _start_batch(spec, ctl, budget, store, stats)
+                        _start_batch(spec, ctl, budget, store, stats, prune)
                         progressed = progressed or not ctl.done
             # submit, round robin over the studies, skipping draws of decided trials
             live = [c for c in ctls if not c.done]
@@ -509,7 +514,7 @@ def _tune_loop(spec, ctls, store, ex, n_workers, budget, stats, progress) -> Non
                     stats["busy_s"] += float(rec.get("wall_s") or 0.0)
                     if tr.decided is None and tr.statuses[d] is None:
                         _fill(spec, tr, d, rec["metrics"], rec["status"], rec.get("error", ""))
-                        _advance(spec, ctl, tr)
+                        _advance(spec, ctl, tr, prune)
                         if tr.decided in ("pruned", "infeasible"):
                             stats["runs_saved_by_pruning"] += sum(1 for s in tr.statuses if s is None) - sum(
                                 1 for v in in_flight.values() if v[1] is tr)

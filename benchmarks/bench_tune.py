@@ -1,0 +1,165 @@
+"""The tuner (issue "Each controller at its own best"): throughput, pruning, and what the
+tuned gains give.
+
+* Throughput: one small tune of the planar2 load change (every paper controller, a few
+  trials of a few plants) on a local pool of 1 and of 2 workers, each in a fresh folder:
+  trials/s, the 2-vs-1 ratio, the share of the tuning's wall time the workers were busy
+  (the sum of the runs' wall times over wall time x workers; pool start-up excluded), and
+  whether both studies are identical (they must be: batches of fixed k).
+* Pruning: the same tune with pruning off. The bound is exact, so every trial ends the
+  same and the best is the same; printed: the runs each needed.
+* From finished tunes (``--friction DIR``, ``--load DIR``, ``--panda DIR``: folders of
+  ``armtrack tune examples/tune_*.toml``): tuned against the base scenario's gains per
+  controller, in-sample and held-out; whether the friction band reaches the paper's
+  ±2e-6 rad at a tuned best with every constraint met; AFNNC's share of held-out plants
+  with a payload >= 2.7 kg that end ``limits_exceeded`` at its robust-tuned and at its
+  shipped gains; on the Panda, rbf's largest |F̂| against the largest |F| at its tuned
+  best and at its shipped gains (does it learn?).
+
+    python benchmarks/bench_tune.py --trials 8 --draws 4
+    python benchmarks/bench_tune.py --skip-throughput --friction tune-friction --load tune-load
+
+The machine's load average is printed before and after: on a shared machine absolute
+figures and even the ratios move with it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import tempfile
+import time
+from pathlib import Path
+
+HEAVY_KG = 2.7
+
+
+def _load_tune(trials: int, draws: int) -> dict:
+    from armtrack.scenario import builtin_scenario_path
+
+    d = {"name": "bench", "base": str(builtin_scenario_path("planar2_load_change")),
+         "controllers": ["afnnc", "rbf", "ntsm", "smc"], "draws": draws, "validation_draws": 4,
+         "monte_carlo": {"seed": 1, "payload": {"low": 1.0, "high": 3.5, "apply": "absolute"},
+                         "coulomb_friction": {"low": -0.5, "high": 0.5}},
+         "objective": {"metric": "steady_state_error_rad", "aggregate": "mean"},
+         "budget": {"trials": trials, "batch_size": 4}, "search": {}}
+    box = {"gains.lam": {"low": 5.0, "high": 200.0, "log": True}, "gains.kd": {"low": 50.0, "high": 3000.0, "log": True}}
+    for c in d["controllers"]:
+        d["search"][c] = dict(box)
+    return d
+
+
+def _history(out: Path) -> dict:
+    import optuna
+
+    storage = f"sqlite:///{out / 'tune.sqlite'}"
+    return {s.study_name: [(t.state.name, t.params, t.value) for t in optuna.load_study(
+        study_name=s.study_name, storage=storage).get_trials() if t.state.name in ("COMPLETE", "PRUNED")]
+        for s in optuna.get_all_study_summaries(storage)}
+
+
+def throughput(trials: int, draws: int) -> None:
+    import optuna
+
+    from armtrack.studies import TuneSpec, tune
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    spec = TuneSpec.from_dict(_load_tune(trials, draws))
+    rows = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        for label, workers, prune in (("1 worker", 1, True), ("2 workers", 2, True), ("2 workers, no pruning", 2, False)):
+            out = Path(tmp) / label.replace(" ", "_").replace(",", "")
+            s = tune(spec, out, workers=workers, validate=False, prune=prune)
+            rows[label] = (s["stats"], _history(out))
+    print(f"tune of the load change, {len(spec.controllers)} controllers x {trials} trials x {draws} plants, batch 4:")
+    for label, (st, _) in rows.items():
+        print(f"  {label:<22} {st['trials_per_s']:.2f} trials/s, {st['runs']} runs, busy {100 * st['busy_share']:.0f} %, "
+              f"wall {st['wall_s']:.1f} s, saved by pruning {st['runs_saved_by_pruning']}")
+    one, two, nop = (rows[k] for k in rows)
+    print(f"  2-vs-1 workers: {two[0]['trials_per_s'] / one[0]['trials_per_s']:.2f}x;"
+          f" studies identical for 1 and 2 workers: {one[1] == two[1]}; with and without pruning: {two[1] == nop[1]}")
+    print(f"  pruning: {two[0]['runs']} runs instead of {nop[0]['runs']} for the same best "
+          f"({100 * (1 - two[0]['runs'] / nop[0]['runs']):.0f} % fewer)")
+
+
+def _summary(out) -> dict:
+    return json.loads((Path(out) / "tune_summary.json").read_text(encoding="utf-8"))
+
+
+def tuned_vs_shipped(name: str, out) -> dict:
+    s = _summary(out)
+    g = lambda v: "-" if v is None else f"{v:.3g}"  # noqa: E731
+    print(f"{name}: {s['objective']['aggregate']} of {s['objective']['metric']}, {s['budget']} trials x {s['draws']} plants, "
+          f"{s['validation_draws']} held out")
+    print(f"  {'controller':<10}{'tuned in':>10}{'held-out':>10}{'nominal':>10}{'shipped in':>11}{'held-out':>10}"
+          f"{'nominal':>10}  held-out statuses (tuned | shipped)  edge")
+    for c, e in s["controllers"].items():
+        b, sh = e.get("best") or {}, e.get("shipped") or {}
+        print(f"  {c:<10}{g(b.get('in_sample')):>10}{g(b.get('held_out')):>10}{g(b.get('nominal')):>10}"
+              f"{g((sh.get('in_sample') or {}).get('value')):>11}{g((sh.get('held_out') or {}).get('value')):>10}"
+              f"{g((sh.get('nominal') or {}).get('value')):>10}  {b.get('held_out_statuses')} | "
+              f"{(sh.get('held_out') or {}).get('statuses')}  {','.join(b.get('on_edge') or []) or '-'}")
+    return s
+
+
+def friction(out) -> None:
+    s = tuned_vs_shipped("friction step", out)
+    for c, e in s["controllers"].items():
+        b = e.get("best") or {}
+        if b.get("nominal") is not None:
+            ok = b.get("nominal_status") == "ok"
+            print(f"  {c}: nominal band at the tuned best {b['nominal']:.3g} rad ({'constraints met' if ok else b['nominal_status']})"
+                  f" -> paper's ±2e-6 {'reached' if b['nominal'] <= 2e-6 and ok else 'not reached'}")
+
+
+def load(out) -> None:
+    s = tuned_vs_shipped("load change (robust)", out)
+    e = s["controllers"].get("afnnc")
+    if not e:
+        return
+    for label, runs in (("robust-tuned", e.get("held_out_runs") or []), ("shipped", (e.get("shipped_runs") or {}).get("held_out") or [])):
+        heavy = [r for r in runs if (r.get("payload_kg") or 0) >= HEAVY_KG]
+        bad = sum(1 for r in heavy if r["status"] == "limits_exceeded")
+        print(f"  afnnc at {label} gains: {bad} of {len(heavy)} held-out plants with payload >= {HEAVY_KG} kg end limits_exceeded"
+              + (f" ({100 * bad / len(heavy):.0f} %)" if heavy else ""))
+
+
+def panda(out) -> None:
+    import numpy as np
+
+    from armtrack.scenario import load_scenario
+
+    tuned_vs_shipped("panda", out)
+    for label, path in (("tuned", Path(out) / "best_rbf.toml"), ("shipped", Path(out) / "validation" / "shipped_rbf.toml")):
+        if not path.is_file():
+            continue
+        res = load_scenario(path).run(raise_on_failure=False)
+        fhat, F = np.nanmax(np.abs(res.f_hat)), np.nanmax(np.abs(res.f_true))
+        print(f"  rbf at {label} gains: max |F̂| = {fhat:.3g} N·m, max |F| = {F:.3g} N·m")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--trials", type=int, default=8)
+    ap.add_argument("--draws", type=int, default=4)
+    ap.add_argument("--skip-throughput", action="store_true")
+    ap.add_argument("--friction", metavar="DIR")
+    ap.add_argument("--load", metavar="DIR")
+    ap.add_argument("--panda", metavar="DIR")
+    a = ap.parse_args()
+    print(f"load average before: {os.getloadavg()}")
+    t0 = time.perf_counter()
+    if not a.skip_throughput:
+        throughput(a.trials, a.draws)
+    if a.friction:
+        friction(a.friction)
+    if a.load:
+        load(a.load)
+    if a.panda:
+        panda(a.panda)
+    print(f"load average after: {os.getloadavg()} ({time.perf_counter() - t0:.0f} s)")
+
+
+if __name__ == "__main__":
+    main()
