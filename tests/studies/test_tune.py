@@ -277,3 +277,14 @@ def test_a_sweep_file_gives_the_plants(tmp_path):
     spec = TuneSpec.from_dict(d, base_dir=tmp_path)
     assert spec.sweep.n_draws == 3 and spec.sweep.monte_carlo.seed == 5 and spec.validation_seed == 6
     assert spec.validation_mc["samples"] == 3 and spec.validation_mc["payload"]["high"] == 3.5
+
+
+def test_the_first_trial_is_the_base_gains_and_no_best_is_worse(one_worker):
+    out, summary = one_worker
+    h = history(out, "ctc")
+    assert h[0][1] == {"gains.kd": 200.0, "gains.lam": 50.0}
+    base_value = h[0][2]
+    assert summary["controllers"]["ctc"]["best"]["in_sample"] <= base_value
+    assert math.isclose(summary["controllers"]["ctc"]["shipped"]["in_sample"]["value"], base_value, rel_tol=1e-12)
+    spec = TuneSpec.from_dict(tiny(search={"ctc": {"gains.kd": {"low": 300.0, "high": 2000.0}}}))
+    assert spec.base_point("ctc") is None  # outside the box: not a trial

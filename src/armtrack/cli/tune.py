@@ -31,14 +31,14 @@ class _Progress:
         self.stream = stream or sys.stderr
         self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
         self.t0 = time.perf_counter()
-        self.last = -1
+        self.last = None
 
-    def __call__(self, done: int, total: int) -> None:
-        decile = int(10 * done / total) if total else 10
+    def __call__(self, done: int, total: int, stage: str = "trials") -> None:
+        decile = (stage, int(10 * done / total) if total else 10)
         if not self.tty and decile == self.last and done < total:
             return
         self.last = decile
-        text = f"tune: {done}/{total} trials finished ({time.perf_counter() - self.t0:.0f} s)"
+        text = f"tune: {done}/{total} {stage} finished ({time.perf_counter() - self.t0:.0f} s)"
         self.stream.write(("\r" + text + "   ") if self.tty else text + "\n")
         if self.tty and done >= total:
             self.stream.write("\n")

@@ -53,7 +53,7 @@ def _stats(spec, folder: Path) -> dict:
     return {"value": agg if math.isfinite(agg) else None, "n": len(recs), "statuses": statuses, "runs": runs}
 
 
-def evaluate(spec, out: Path, summary: dict, executor, n_workers: int) -> None:
+def evaluate(spec, out: Path, summary: dict, executor, n_workers: int, progress=None) -> None:
     """Fill ``summary["controllers"][c]`` with ``nominal``, ``held_out`` and ``shipped``
     (nominal, in-sample and held-out of the base gains), writing the re-run files."""
     from armtrack.studies.execute import run as run_sweep
@@ -69,8 +69,14 @@ def evaluate(spec, out: Path, summary: dict, executor, n_workers: int) -> None:
             data["monte_carlo"] = mc
         return data
 
+    n_sweeps = len(summary["controllers"]) * (2 if not spec.validation_mc else 5)
+    done = [0]
+
     def run_file(path: Path, folder: Path) -> dict:
         run_sweep(Sweep.from_toml(path), folder, executor, workers=n_workers)
+        done[0] += 1
+        if progress:
+            progress(min(done[0], n_sweeps), n_sweeps, "evaluation sweeps")
         return _stats(spec, folder)
 
     tuning_mc = dict(spec.sweep.monte_carlo.model_dump(exclude_none=True)) if spec.sweep.monte_carlo else None

@@ -60,6 +60,7 @@ class Objective(_Strict):
 class Budget(_Strict):
     trials: int = Field(default=40, ge=1)
     batch_size: int | None = Field(default=None, ge=1)
+    start_at_base: bool = True
 
 
 class SamplerModel(_Strict):
@@ -107,6 +108,7 @@ class TuneSpec:
     caps : dict, metric name -> largest value a draw may have [the metric's unit]
     trials : int, finished (complete or pruned) trials per controller
     batch_size : int or None, trials asked together (None: 2 × workers)
+    start_at_base : bool, the first trial is the base scenario's values (where they lie in the box)
     sampler : "tpe" or "cmaes"; penalty : the value CMA-ES is told for an infeasible trial
     seed : int, the samplers' seed
     draws, validation_draws : plants per trial, held-out plants
@@ -125,6 +127,7 @@ class TuneSpec:
     caps: dict
     trials: int
     batch_size: int | None
+    start_at_base: bool
     sampler: str
     penalty: float | None
     seed: int
@@ -300,17 +303,33 @@ class TuneSpec:
         norm = {
             "name": name, "plants": sweep.normalized(), "objective": obj.model_dump(),
             "constraints": {"status_ok": status_ok, **caps},
-            "batch_size": budget.batch_size, "sampler": sampler.model_dump(), "seed": seed, "draws": draws,
+            "batch_size": budget.batch_size, "start_at_base": budget.start_at_base, "sampler": sampler.model_dump(), "seed": seed, "draws": draws,
             "validation_draws": vdraws, "validation_seed": vseed,
             "search": {c: {k: r.model_dump() for k, r in s.items()} for c, s in search.items()},
         }
         return cls(name, ctrls, search, obj.metric, obj.aggregate, status_ok, caps, budget.trials,
-                   budget.batch_size, sampler.name, sampler.penalty, seed, draws, vdraws, vseed, sweep, vmc, norm)
+                   budget.batch_size, budget.start_at_base, sampler.name, sampler.penalty, seed, draws, vdraws, vseed, sweep, vmc, norm)
 
     @property
     def hash(self) -> str:
         """Hash of everything but the budget: more trials extend a study, anything else is another."""
         return hashlib.sha256(canonical_json(self.data).encode()).hexdigest()[:32]
+
+    def base_point(self, controller: str) -> dict | None:
+        """The base scenario's values of ``controller``'s searched keys, or None if one is
+        not a single number inside its box."""
+        from armtrack.studies.sweep import _get
+
+        d = self.sweep.spec_at(controller, {}, 0).scenario_dict
+        point = {}
+        for key, r in self.search[controller].items():
+            v = _get(d, key)
+            if isinstance(v, list) and v and all(x == v[0] for x in v):
+                v = v[0]
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not r.low <= v <= r.high:
+                return None
+            point[key] = float(v)
+        return point
 
     def objective_definition(self) -> dict:
         """The objective metric's spec as resolved on the base scenario

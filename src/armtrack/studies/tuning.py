@@ -35,6 +35,8 @@ Tune file (TOML)
     ``trials`` per controller (default 40; ``--trials`` overrides; the same for every
     controller) counted as complete + pruned trials; ``batch_size`` k trials asked
     together (default 2 × workers). Give k to get the same study for any worker count.
+    ``start_at_base = true`` (default): the base scenario's values are a study's first
+    trial, where they lie in its box (so a best is never worse than them).
 ``[sampler]``
     ``name = "tpe"`` (default; an infeasible trial is pruned, which TPE ranks below every
     complete one) or ``"cmaes"`` (CMA-ES has no constraints: an infeasible trial is told
@@ -226,7 +228,7 @@ def _best(study):
 
 
 def tune(spec: TuneSpec, out, executor=None, *, workers: int | None = None, trials: int | None = None,
-         progress: Callable[[int, int], None] | None = None, validate: bool = True, prune: bool = True) -> dict:
+         progress: Callable[[int, int, str], None] | None = None, validate: bool = True, prune: bool = True) -> dict:
     """Tune every controller of ``spec`` into folder ``out``; resumable.
 
     Parameters
@@ -238,7 +240,9 @@ def tune(spec: TuneSpec, out, executor=None, *, workers: int | None = None, tria
     workers : int, optional
     trials : int, optional
         Finished trials per controller (default the tune file's budget).
-    progress : callable ``(finished trials, total trials)``, optional
+    progress : callable ``(done, total, stage)``, optional
+        Called as trials finish (stage ``"trials"``) and as the evaluation sweeps end
+        (stage ``"evaluation sweeps"``).
     prune : bool
         Cut a trial as soon as its draws decide it (default); False runs every draw of
         every trial (to measure what pruning saves).
@@ -302,6 +306,9 @@ def tune(spec: TuneSpec, out, executor=None, *, workers: int | None = None, tria
             study = optuna.create_study(study_name=c, storage=storage, load_if_exists=True, direction="minimize")
             attrs = study.user_attrs
             if "tune_hash" not in attrs:
+                start = spec.base_point(c) if spec.start_at_base else None
+                if start is not None:  # the base gains are trial 0: a best is never worse than them
+                    study.enqueue_trial(start, user_attrs={"threshold": None, "base": True})
                 study.set_user_attr("tune_hash", spec.hash)
                 study.set_user_attr("batch_size", k)
             elif attrs["tune_hash"] != spec.hash:
@@ -324,7 +331,7 @@ def tune(spec: TuneSpec, out, executor=None, *, workers: int | None = None, tria
         if validate:
             from armtrack.studies.tune_eval import evaluate
 
-            evaluate(spec, out, summary, ex, n_workers)
+            evaluate(spec, out, summary, ex, n_workers, progress)
         summary["wall_s"] = time.perf_counter() - t_start
         (out / "tune_summary.json").write_text(json.dumps(_plain(summary), indent=1, sort_keys=True) + "\n")
         return summary
@@ -384,7 +391,8 @@ def _fill(spec, tr: _Trial, d: int, metrics: dict, status: str, error: str) -> N
     for name, cap in spec.caps.items():
         v = metrics.get(name)
         if v is None or v > cap:
-            tr.errors[d] = f"{name} = {v} above its cap {cap:g}"
+            tr.errors[d] = "; ".join(x for x in (tr.errors[d], f"{name} = {v:.4g} above its cap {cap:g}"
+                                                 if v is not None else f"no value of {name}") if x)
             tr.statuses[d] = tr.statuses[d] if tr.statuses[d] != "ok" else "cap"
     tr.runs_done += 1
 
@@ -460,7 +468,7 @@ def _tune_loop(spec, ctls, store, ex, n_workers, budget, stats, progress, prune=
     for ctl in ctls:
         _start_batch(spec, ctl, budget, store, stats, prune)
     if progress:
-        progress(n_finished(), total)
+        progress(n_finished(), total, "trials")
     in_flight: dict = {}
     max_in_flight = 2 * n_workers
     turn = 0
@@ -473,7 +481,7 @@ def _tune_loop(spec, ctls, store, ex, n_workers, budget, stats, progress, prune=
                     if ctl.done:
                         continue
                     if _tell_ready(spec, ctl) and progress:
-                        progress(n_finished(), total)
+                        progress(n_finished(), total, "trials")
                     if ctl.told == len(ctl.batch):
                         _start_batch(spec, ctl, budget, store, stats, prune)
                         progressed = progressed or not ctl.done
