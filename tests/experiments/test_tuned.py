@@ -1,5 +1,10 @@
-"""The tuned-gains file: the shipped placeholder, refusals that name the key, the seed kept
-apart from the draws', and a changed objective definition flagged."""
+"""The tuned-gains file: the shipped one against its tune files, refusals that name the key,
+the seed kept apart from the draws', a changed objective definition flagged, and
+``reproduce --retune``'s re-derivation on tiny tunes."""
+
+import json
+import tomllib
+from types import SimpleNamespace
 
 import pytest
 
@@ -38,12 +43,31 @@ definition_sha256 = "{sha}"
 '''
 
 
-def test_the_shipped_file_is_a_placeholder_with_the_shipped_gains():
-    t = tuned.load(None, PAPER_CONTROLLERS)
-    assert t.placeholder and t.seed != R.DRAW_SEED
+def test_the_shipped_file_holds_tuned_gains_inside_their_tune_files_boxes():
+    optuna = pytest.importorskip("optuna")  # noqa: F841 (the tune files' spec needs the tune extra only to run)
+    from armtrack.studies import TuneSpec
+
+    t = tuned.load()
+    assert not t.placeholder and t.seed != R.DRAW_SEED
     assert set(t.overrides) == {"friction_step", "load_change"}
-    assert all(set(t.overrides[e]) == set(PAPER_CONTROLLERS) for e in t.overrides)
-    assert t.overrides["friction_step"]["afnnc"]["gains.kd"] == 200.0  # the shipped shared K_D
+    for exp in tuned.EXPERIMENTS:
+        spec = TuneSpec.from_toml(tuned.tune_file(exp))
+        obj = t.meta["objectives"][exp]
+        assert (obj["metric"], obj["aggregate"]) == (spec.metric, spec.aggregate)
+        assert obj["definition_sha256"] == tuned.definition_sha256(spec.metric, spec.objective_definition(), spec.aggregate)
+        assert obj["tune_file"] == f"examples/{tuned.TUNE_FILES[exp]}.toml"
+        assert set(t.overrides[exp]) == set(spec.controllers)
+        for c, params in t.overrides[exp].items():
+            assert set(params) == set(spec.search[c]), (exp, c)
+            for k, v in params.items():
+                r = spec.search[c][k]
+                assert r.low <= v <= r.high, (exp, c, k, v)
+
+
+def test_the_shipped_objectives_are_defined_as_the_reproduction_measures_them():
+    t = tuned.load(None, PAPER_CONTROLLERS)
+    chk = R.definition_check(R.study_definitions(R.Settings(quick=False, draws=2), t), t)
+    assert chk["friction_step"]["match"] is True and chk["load_change"]["match"] is True
 
 
 def test_a_tuned_file_is_read_and_refusals_name_the_key(tmp_path):
@@ -86,3 +110,36 @@ def test_an_objective_defined_otherwise_is_flagged(tmp_path):
     # another window is another definition
     other = R.study_definitions(R.Settings(quick=False, draws=2), t)
     assert R.definition_check(other, tuned.load(p, PAPER_CONTROLLERS))["friction_step"]["match"] is False
+
+
+def tiny() -> dict:
+    from armtrack.scenario import builtin_scenario_path
+
+    base = tomllib.loads(builtin_scenario_path("planar2_load_change").read_text())
+    base.update(duration_s=0.4, events=[], metrics={"band_window_s": [0.1, 0.4]})
+    return {"name": "tiny", "base": base, "controllers": ["ctc"], "seed": 3, "draws": 2, "validation_draws": 2,
+            "monte_carlo": {"seed": 7, "payload": {"low": 1.0, "high": 3.5, "apply": "absolute"}},
+            "objective": {"metric": "band_rad", "aggregate": "mean"}, "budget": {"trials": 2, "batch_size": 2},
+            "search": {"ctc": {"gains.kd": {"low": 50.0, "high": 2000.0, "log": True}}}}
+
+
+def test_retune_re_derives_the_data_from_the_tune_files(tmp_path, monkeypatch):
+    pytest.importorskip("optuna")
+    import tomli_w
+
+    from armtrack.cli.reproduce import _retune
+    from armtrack.scenario.core import toml_safe
+
+    f = tmp_path / "tiny.toml"
+    f.write_text(tomli_w.dumps(toml_safe(tiny())))
+    monkeypatch.setattr(tuned, "tune_file", lambda exp: f)
+    from concurrent.futures import ProcessPoolExecutor
+
+    with ProcessPoolExecutor(1) as pool:
+        path = _retune(tmp_path / "studies", pool, SimpleNamespace(workers=1), lambda *a, **k: None)
+    data = tomllib.loads(path.read_text())
+    assert data["meta"]["command"] == "armtrack reproduce --retune" and data["meta"]["seed"] == 3
+    for exp in tuned.TUNE_FILES:
+        s = json.loads((tmp_path / "studies" / f"tune_{exp}" / "tune_summary.json").read_text())
+        assert data[exp]["ctc"] == s["controllers"]["ctc"]["best"]["params"]
+        assert data["meta"]["objectives"][exp]["metric"] == "band_rad"

@@ -26,6 +26,8 @@ def add_parser(sub) -> None:
     s.add_argument("--tuned-gains", metavar="FILE", help="each controller's gains for the counted verdicts "
                    "(default: the package's experiments/tuned_gains.toml)")
     s.add_argument("--open", action="store_true", help="open the report in a browser when done")
+    s.add_argument("--retune", action="store_true", help="re-derive each controller's tuned gains with the shipped tune "
+                   "files into DIR/studies/ (tune_<experiment>/, tuned_gains.toml; long, resumable; needs armtrack[tune])")
     s.add_argument("--force", action="store_true", help="write into an existing folder that is not an armtrack "
                    "report, or replace a full report by a --quick one")
     s.set_defaults(func=run)
@@ -98,6 +100,8 @@ def _run_pipeline(R, stage: Path, args, bar):
     settings = R.Settings(quick=args.quick, tuned_gains=getattr(args, "tuned_gains", None))
     pool = R.make_executor(args.workers)
     try:
+        if getattr(args, "retune", False):
+            _retune(stage / "studies", pool, args, bar)
         rep = R.run(stage / "studies", settings, executor=pool, workers=args.workers,
                     progress=lambda done, total, where: bar(done / max(total, 1), stage=where, done=done, total=total))
         bar(1.0, stage="report")
@@ -107,3 +111,26 @@ def _run_pipeline(R, stage: Path, args, bar):
         return rep, time.perf_counter() - t_report
     finally:
         pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _retune(studies: Path, pool, args, bar) -> Path:
+    """Tune every experiment's controllers with its shipped tune file into
+    ``studies/tune_<experiment>/`` and write ``studies/tuned_gains.toml`` (the format of
+    :mod:`armtrack.experiments.tuned`)."""
+    try:
+        import optuna
+    except ImportError:
+        raise InputError("--retune needs Optuna: pip install 'armtrack[tune]'") from None
+    from armtrack.experiments import tuned
+    from armtrack.studies import TuneSpec, tune
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    studies.mkdir(parents=True, exist_ok=True)
+    dirs = {}
+    for exp in tuned.TUNE_FILES:
+        dirs[exp] = studies / f"tune_{exp}"
+        tune(TuneSpec.from_toml(tuned.tune_file(exp)), dirs[exp], pool, workers=args.workers,
+             progress=lambda done, total, where, exp=exp: bar(done / max(total, 1), stage=f"retune {exp}: {where}",
+                                                              done=done, total=total))
+    data = tuned.build(dirs, command="armtrack reproduce --retune")
+    return tuned.write(studies / tuned.DATA_FILE, data)
