@@ -100,7 +100,7 @@ def _env() -> dict:
 #: (the README's own install command), so the block must not need any of them.
 _TEST_EXTRA_MODULES = {
     "pytest": ("pytest",), "hypothesis": ("hypothesis",), "pyyaml": ("yaml",), "dask": ("dask", "distributed"),
-    "pandas": ("pandas",), "playwright": ("playwright",),
+    "pandas": ("pandas",), "playwright": ("playwright",), "optuna": ("optuna",), "cmaes": ("cmaes",),
 }
 
 

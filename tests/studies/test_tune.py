@@ -288,3 +288,24 @@ def test_the_first_trial_is_the_base_gains_and_no_best_is_worse(one_worker):
     assert math.isclose(summary["controllers"]["ctc"]["shipped"]["in_sample"]["value"], base_value, rel_tol=1e-12)
     spec = TuneSpec.from_dict(tiny(search={"ctc": {"gains.kd": {"low": 300.0, "high": 2000.0}}}))
     assert spec.base_point("ctc") is None  # outside the box: not a trial
+
+
+class _Broken(_Dying):
+    """A pool that breaks: ``submit`` itself raises after ``n`` runs."""
+
+    def submit(self, fn, *args):
+        self.n -= 1
+        if self.n < 0:
+            from concurrent.futures.process import BrokenProcessPool
+
+            raise BrokenProcessPool("A child process terminated abruptly")
+        return self.pool.submit(fn, *args)
+
+
+def test_a_broken_pool_ends_in_one_infrastructure_error(tmp_path):
+    ex = _Broken(2)
+    try:
+        with pytest.raises(InfrastructureError, match="BrokenProcessPool: A child process terminated abruptly; 6 trials"):
+            tune(TuneSpec.from_dict(tiny()), tmp_path / "o", ex, workers=1, validate=False)
+    finally:
+        ex.pool.shutdown()

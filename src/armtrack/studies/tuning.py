@@ -499,7 +499,10 @@ def _tune_loop(spec, ctls, store, ex, n_workers, budget, stats, progress, prune=
                 idle = 0
                 j, d = ctl.queue.pop(0)
                 tr = ctl.batch[j]
-                fut = ex.submit(run_points, sweep_json, [(ctl.name, tr.params, d, tr.run_ids[d])], entries, base_dir)
+                try:
+                    fut = ex.submit(run_points, sweep_json, [(ctl.name, tr.params, d, tr.run_ids[d])], entries, base_dir)
+                except Exception as exc:  # a broken pool, a closed client: the infrastructure
+                    raise _lost(exc, ctls, budget) from None
                 in_flight[fut] = (ctl, tr, d)
             if not in_flight:
                 if all(c.done for c in ctls):
@@ -511,10 +514,7 @@ def _tune_loop(spec, ctls, store, ex, n_workers, budget, stats, progress, prune=
                 try:
                     recs = fut.result()
                 except Exception as exc:  # the infrastructure, not the controller: never stored
-                    left = sum(budget - min(budget, c.finished) for c in ctls)
-                    raise InfrastructureError(
-                        f"a worker was lost ({type(exc).__name__}: {exc}); {left} trials still to do; re-run the "
-                        "same command to resume") from None
+                    raise _lost(exc, ctls, budget) from None
                 for rec in recs:
                     rec["params"] = {**rec["params"], "trial": tr.trial.number}
                     store.add(rec)
@@ -529,6 +529,12 @@ def _tune_loop(spec, ctls, store, ex, n_workers, budget, stats, progress, prune=
     finally:
         for fut in in_flight:
             fut.cancel()
+
+
+def _lost(exc, ctls, budget) -> InfrastructureError:
+    left = sum(budget - min(budget, c.finished) for c in ctls)
+    return InfrastructureError(f"a worker was lost ({type(exc).__name__}: {exc}); {left} trials still to do; re-run "
+                               "the same command to resume")
 
 
 def _on_edge(params: dict, search: dict, tol: float = 0.01) -> list[str]:
