@@ -305,7 +305,7 @@ class _Broken(_Dying):
 def test_a_broken_pool_ends_in_one_infrastructure_error(tmp_path):
     ex = _Broken(2)
     try:
-        with pytest.raises(InfrastructureError, match="BrokenProcessPool: A child process terminated abruptly; 6 trials"):
+        with pytest.raises(InfrastructureError, match=r"a worker was lost \(BrokenProcessPool: A child process terminated abruptly\); 6 trials still to do"):
             tune(TuneSpec.from_dict(tiny()), tmp_path / "o", ex, workers=1, validate=False)
     finally:
         ex.pool.shutdown()
