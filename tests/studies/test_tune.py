@@ -309,3 +309,22 @@ def test_a_broken_pool_ends_in_one_infrastructure_error(tmp_path):
             tune(TuneSpec.from_dict(tiny()), tmp_path / "o", ex, workers=1, validate=False)
     finally:
         ex.pool.shutdown()
+
+
+def test_a_batch_cut_while_being_sampled_is_sampled_again_whole(one_worker, tmp_path, monkeypatch):
+    out1, _ = one_worker
+    real_ask = optuna.Study.ask
+    calls = {"n": 0}
+
+    def ask(self, *a, **k):
+        calls["n"] += 1
+        if calls["n"] == 5:  # the base trial, a batch of 2, then the 2nd ask of the next batch
+            raise KeyboardInterrupt
+        return real_ask(self, *a, **k)
+
+    monkeypatch.setattr(optuna.Study, "ask", ask)
+    with pytest.raises(KeyboardInterrupt):
+        tune(TuneSpec.from_dict(tiny()), tmp_path / "o", workers=1, validate=False)
+    monkeypatch.setattr(optuna.Study, "ask", real_ask)
+    tune(TuneSpec.from_dict(tiny()), tmp_path / "o", workers=1, validate=False)
+    assert history(tmp_path / "o", "ctc") == history(out1, "ctc")

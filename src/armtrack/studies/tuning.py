@@ -314,11 +314,18 @@ def tune(spec: TuneSpec, out, executor=None, *, workers: int | None = None, tria
             elif attrs["tune_hash"] != spec.hash:
                 raise StoreError(f"{out / STUDY_DB}: holds another tune's study {c!r}; use another --out folder")
             k_c = int(study.user_attrs["batch_size"])
-            # Optuna's heartbeat does not cover ask/tell: a trial left running was cut short
-            # (its pruning threshold, the best known when its batch was asked, goes with it)
+            # Optuna's heartbeat does not cover ask/tell: a trial left running was cut short.
+            # It is run again with its parameters (and its pruning threshold, the best known
+            # when its batch was asked), unless its batch was cut while being sampled: that
+            # batch is sampled again whole, from the same history and seed, as it was.
+            asking = study.user_attrs.get("asking")
             for t in study.get_trials(deepcopy=False, states=(TrialState.RUNNING,)):
                 storage.set_trial_state_values(t._trial_id, TrialState.FAIL)
+                if asking and asking["sampled"] and t.user_attrs.get("round") == asking["round"]:
+                    continue
                 study.enqueue_trial(t.params, user_attrs={"threshold": t.user_attrs.get("threshold")})
+            if asking:
+                study.set_user_attr("asking", None)
             dists = {key: optuna.distributions.FloatDistribution(r.low, r.high, log=r.log)
                      for key, r in spec.search[c].items()}
             ctls.append(_Ctl(c, study, dists, k=k_c))
@@ -359,8 +366,12 @@ def _start_batch(spec, ctl: _Ctl, budget: int, store: RunStore, stats: dict, pru
     best = _best(study)
     threshold = best.value if best is not None else None
     D = spec.draws
+    rnd = int(study.user_attrs.get("rounds", 0)) + 1
+    study.set_user_attr("rounds", rnd)
+    study.set_user_attr("asking", {"round": rnd, "sampled": waiting == 0})
     for _ in range(n):
         trial = study.ask(ctl.dists)
+        trial.set_user_attr("round", rnd)
         if "threshold" in trial.user_attrs:  # re-queued: the threshold of the batch it was first asked in
             threshold_t = trial.user_attrs["threshold"]
         else:
@@ -376,6 +387,7 @@ def _start_batch(spec, ctl: _Ctl, budget: int, store: RunStore, stats: dict, pru
                 _fill(spec, tr, d, rec.metrics, rec.status, rec.error)
                 stats["reused"] += 1
         ctl.batch.append(tr)
+    study.set_user_attr("asking", None)
     for d in range(D):  # draw-major: every trial's prefix grows together, pruning comes early
         for j, tr in enumerate(ctl.batch):
             if tr.statuses[d] is None:
