@@ -14,7 +14,7 @@ tuned gains give.
   ±2e-6 rad at a tuned best with every constraint met; AFNNC's share of held-out plants
   with a payload >= 2.7 kg that end ``limits_exceeded`` at its robust-tuned and at its
   shipped gains; on the Panda, rbf's largest |F̂| against the largest |F| at its tuned
-  best and at its shipped gains (does it learn?).
+  best and at its shipped gains, and RMS(F − F̂) / RMS(F) after 1 s (does it learn?).
 
     python benchmarks/bench_tune.py --trials 8 --draws 4
     python benchmarks/bench_tune.py --skip-throughput --friction tune-friction --load tune-load
@@ -135,8 +135,12 @@ def panda(out) -> None:
         if not path.is_file():
             continue
         res = load_scenario(path).run(raise_on_failure=False)
-        fhat, F = np.nanmax(np.abs(res.f_hat)), np.nanmax(np.abs(res.f_true))
-        print(f"  rbf at {label} gains: max |F̂| = {fhat:.3g} N·m, max |F| = {F:.3g} N·m")
+        keep = res.t >= 1.0  # after the start-up transient
+        F, Fh = res.f_true[keep], res.f_hat[keep]
+        rms = lambda x: float(np.sqrt(np.nanmean(x * x)))  # noqa: E731
+        print(f"  rbf at {label} gains ({res.status.value}): RMS |F - F̂| / RMS |F| = {rms(F - Fh) / rms(F):.3f} "
+              f"(1 = F̂ explains nothing of F), max |F̂| = {np.nanmax(np.abs(Fh)):.3g} N·m, max |F| = "
+              f"{np.nanmax(np.abs(F)):.3g} N·m")
 
 
 def main() -> None:

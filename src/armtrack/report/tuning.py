@@ -37,7 +37,7 @@ def plot_convergence(summary: dict, path) -> Path:
     ax.set_ylabel(f"best {obj['aggregate']} of {obj['metric']}")
     if any(ln.get_ydata().size for ln in ax.get_lines()):
         ax.set_yscale("log")
-        ax.legend()
+        ax.legend(loc="upper right", fontsize=8)
     ax.grid(True, which="both", alpha=0.3)
     ax.set_title(f"{summary['tune'] or 'tune'}: convergence")
     fig.tight_layout()
