@@ -328,3 +328,13 @@ def test_a_batch_cut_while_being_sampled_is_sampled_again_whole(one_worker, tmp_
     monkeypatch.setattr(optuna.Study, "ask", real_ask)
     tune(TuneSpec.from_dict(tiny()), tmp_path / "o", workers=1, validate=False)
     assert history(tmp_path / "o", "ctc") == history(out1, "ctc")
+
+
+def test_the_report_draws_convergence_importances_and_slices(one_worker, tmp_path):
+    from armtrack.report.tuning import write_figures
+
+    out, summary = one_worker
+    written = write_figures(out, tmp_path / "rep")
+    assert sorted(p.name for p in written) == ["convergence.png", "importances.png", "slice_ctc.png"]
+    assert all(p.stat().st_size > 5000 for p in written)
+    assert set(summary["controllers"]["ctc"]["importances"]) == {"gains.kd", "gains.lam"}
