@@ -205,9 +205,39 @@ def _sampler(spec: TuneSpec, c: str, finished: int):
 
 
 def _storage(out: Path):
-    import optuna
+    """Optuna's RDB storage on ``out/tune.sqlite`` in WAL mode with ``synchronous =
+    NORMAL``: a commit does not wait for the disk (several times fewer milliseconds per
+    trial); a killed process loses nothing, a power cut at most the last commits."""
+    import sqlite3
 
-    return optuna.storages.RDBStorage(f"sqlite:///{(out / STUDY_DB).resolve()}")
+    import optuna
+    from sqlalchemy import event
+
+    path = (out / STUDY_DB).resolve()
+    with sqlite3.connect(path) as db:
+        db.execute("PRAGMA journal_mode = WAL")
+    db.close()
+    storage = optuna.storages.RDBStorage(f"sqlite:///{path}", engine_kwargs={"connect_args": {"timeout": 30}})
+
+    def _normal(dbapi_con, _record):
+        dbapi_con.execute("PRAGMA synchronous = NORMAL")
+
+    event.listen(storage.engine, "connect", _normal)
+    storage.engine.dispose()  # connections made before the listener
+    return storage
+
+
+def _close_storage(storage, out: Path) -> None:
+    """Checkpoint and leave ``tune.sqlite`` in rollback-journal mode (no -wal/-shm files)."""
+    import sqlite3
+
+    storage.engine.dispose()
+    try:
+        with sqlite3.connect(out / STUDY_DB) as db:
+            db.execute("PRAGMA journal_mode = DELETE")
+        db.close()
+    except sqlite3.OperationalError:  # a reader still has it open: it stays in WAL mode
+        pass
 
 
 def _finished(study) -> list:
@@ -283,7 +313,7 @@ def tune(spec: TuneSpec, out, executor=None, *, workers: int | None = None, tria
     store = RunStore(out, spec.hash, sweep=spec.sweep.normalized(), schema_version=SCHEMA_VERSION,
                      base_dir=spec.sweep.base_dir)
     own = executor is None
-    pool = None
+    pool = storage = None
     try:
         if "kind" not in store.meta:
             store.conn.execute("INSERT OR IGNORE INTO meta VALUES ('kind', 'tune'), ('tune', ?)",
@@ -345,6 +375,8 @@ def tune(spec: TuneSpec, out, executor=None, *, workers: int | None = None, tria
     finally:
         if pool is not None:
             pool.shutdown(wait=True, cancel_futures=True)
+        if storage is not None:
+            _close_storage(storage, out)
         store.close()
         lock.close()
 
