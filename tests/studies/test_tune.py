@@ -338,3 +338,23 @@ def test_the_report_draws_convergence_importances_and_slices(one_worker, tmp_pat
     assert sorted(p.name for p in written) == ["convergence.png", "importances.png", "slice_ctc.png"]
     assert all(p.stat().st_size > 5000 for p in written)
     assert set(summary["controllers"]["ctc"]["importances"]) == {"gains.kd", "gains.lam"}
+
+
+def test_a_closed_dask_client_ends_in_one_infrastructure_error_and_the_rerun_completes(one_worker, tmp_path):
+    distributed = pytest.importorskip("distributed")
+    spec = TuneSpec.from_dict(tiny())
+    cluster = distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=":0")
+    client = distributed.Client(cluster)
+    try:
+        def close_after_two(done, total, stage):  # the scheduler goes away mid-tune
+            if done >= 2:
+                client.close()
+
+        with pytest.raises(InfrastructureError, match="a worker was lost .* trials still to do; re-run"):
+            tune(spec, tmp_path / "o", client, workers=1, validate=False, progress=close_after_two)
+    finally:
+        client.close()
+        cluster.close()
+    assert all(r.status != "failed" for r in load_results(tmp_path / "o"))
+    tune(spec, tmp_path / "o", workers=1, validate=False)
+    assert history(tmp_path / "o", "ctc") == history(one_worker[0], "ctc")
