@@ -358,3 +358,24 @@ def test_a_closed_dask_client_ends_in_one_infrastructure_error_and_the_rerun_com
     assert all(r.status != "failed" for r in load_results(tmp_path / "o"))
     tune(spec, tmp_path / "o", workers=1, validate=False)
     assert history(tmp_path / "o", "ctc") == history(one_worker[0], "ctc")
+
+
+def test_a_batch_cut_just_after_an_ask_is_sampled_again_whole(one_worker, tmp_path, monkeypatch):
+    # the cut comes after the 2nd ask of a batch returned, before its trial is tagged
+    out1, _ = one_worker
+    real_ask = optuna.Study.ask
+    calls = {"n": 0}
+
+    def ask(self, *a, **k):
+        t = real_ask(self, *a, **k)
+        calls["n"] += 1
+        if calls["n"] == 5:
+            raise KeyboardInterrupt
+        return t
+
+    monkeypatch.setattr(optuna.Study, "ask", ask)
+    with pytest.raises(KeyboardInterrupt):
+        tune(TuneSpec.from_dict(tiny()), tmp_path / "o", workers=1, validate=False)
+    monkeypatch.setattr(optuna.Study, "ask", real_ask)
+    tune(TuneSpec.from_dict(tiny()), tmp_path / "o", workers=1, validate=False)
+    assert history(tmp_path / "o", "ctc") == history(out1, "ctc")

@@ -351,7 +351,7 @@ def tune(spec: TuneSpec, out, executor=None, *, workers: int | None = None, tria
             asking = study.user_attrs.get("asking")
             for t in study.get_trials(deepcopy=False, states=(TrialState.RUNNING,)):
                 storage.set_trial_state_values(t._trial_id, TrialState.FAIL)
-                if asking and asking["sampled"] and t.user_attrs.get("round") == asking["round"]:
+                if asking and asking["sampled"] and t.number >= asking["first"]:
                     continue
                 study.enqueue_trial(t.params, user_attrs={"threshold": t.user_attrs.get("threshold")})
             if asking:
@@ -400,7 +400,9 @@ def _start_batch(spec, ctl: _Ctl, budget: int, store: RunStore, stats: dict, pru
     D = spec.draws
     rnd = int(study.user_attrs.get("rounds", 0)) + 1
     study.set_user_attr("rounds", rnd)
-    study.set_user_attr("asking", {"round": rnd, "sampled": waiting == 0})
+    # (a trial is numbered when asked, before it can be tagged: the first number marks the batch)
+    study.set_user_attr("asking", {"round": rnd, "sampled": waiting == 0,
+                                   "first": len(study.get_trials(deepcopy=False))})
     for _ in range(n):
         trial = study.ask(ctl.dists)
         trial.set_user_attr("round", rnd)
