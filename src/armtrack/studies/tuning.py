@@ -310,8 +310,11 @@ def tune(spec: TuneSpec, out, executor=None, *, workers: int | None = None, tria
     out.mkdir(parents=True, exist_ok=True)
     lock = _lock(out)
     t_start = time.perf_counter()
+    from armtrack.studies.sweep import file_digests
+
+    # the store is tied to the robot files its runs read, and has one writer (DIR/.lock)
     store = RunStore(out, spec.hash, sweep=spec.sweep.normalized(), schema_version=SCHEMA_VERSION,
-                     base_dir=spec.sweep.base_dir)
+                     base_dir=spec.sweep.base_dir, files=file_digests(spec.sweep.files))
     own = executor is None
     pool = storage = None
     try:
