@@ -157,6 +157,14 @@ def test_every_run_is_stored_with_its_trial_and_sweep_report_reads_it(one_worker
 
     assert main(["sweep-report", str(out), "--out", str(tmp_path / "rep"), "--no-figures"]) == 0
     assert (tmp_path / "rep" / "summary.csv").is_file()
+    # the worst run re-runs with its trial's gains (not the base's)
+    text = (tmp_path / "rep" / "worst_ctc.toml").read_text()
+    assert "# Note: rebuilt" not in text
+    import tomllib
+
+    worst = next(r for r in res if r.run_id in text)
+    g = tomllib.loads(text)["gains"]
+    assert (g["kd"], g["lam"]) == (worst.params["gains.kd"], worst.params["gains.lam"])
 
 
 def test_best_files_re_run_to_the_recorded_numbers(one_worker, tmp_path):

@@ -186,7 +186,11 @@ def write_report(res: Results, out_dir) -> list[Path]:
     sweep = res.sweep()
     worst_rows = []
     for c, rec in worst_runs(res).items():
-        spec = sweep.spec(c, int(rec.params.get("grid", 0)), int(rec.params.get("draw", 0)))
+        if "trial" in rec.params:  # a tune's run: its trial's values on the base, at its draw
+            point = {k: v for k, v in rec.params.items() if k not in ("grid", "draw", "trial") and not k.startswith("mc.")}
+            spec = sweep.spec_at(c, point, int(rec.params.get("draw", 0)))
+        else:
+            spec = sweep.spec(c, int(rec.params.get("grid", 0)), int(rec.params.get("draw", 0)))
         note = ""
         if spec.run_id != rec.run_id:
             # The same grid point and draw, resolved by this armtrack version, which fills
