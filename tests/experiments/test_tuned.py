@@ -64,6 +64,21 @@ def test_the_shipped_file_holds_tuned_gains_inside_their_tune_files_boxes():
                 assert r.low <= v <= r.high, (exp, c, k, v)
 
 
+def test_every_controller_of_the_reproduction_runs_its_own_tuned_parameters():
+    from armtrack.studies import Sweep
+
+    t = tuned.load(None, PAPER_CONTROLLERS)
+    defs = R.study_definitions(R.Settings(quick=True, draws=2), t)
+    for exp in tuned.EXPERIMENTS:
+        for c in PAPER_CONTROLLERS:
+            d = Sweep.from_dict(defs[f"draws_{exp}_{c}"]).spec(c, 0, 0).scenario_dict
+            for key, v in t.overrides[exp][c].items():
+                head, name = key.split(".", 1)
+                got = d["gains" if head == "gains" else "controller"][name]
+                got = set(got) if isinstance(got, list) else {got}  # rbf's width: one per node
+                assert got == {v}, (exp, c, key)  # e.g. rbf's width and gamma_w on a base of afnnc
+
+
 def test_the_shipped_objectives_are_defined_as_the_reproduction_measures_them():
     t = tuned.load(None, PAPER_CONTROLLERS)
     chk = R.definition_check(R.study_definitions(R.Settings(quick=False, draws=2), t), t)

@@ -358,7 +358,7 @@ def study_definitions(s: Settings, tuned=None) -> dict[str, dict]:
         for c in COMPARED:
             draws[f"draws_{exp}_{c}"] = {
                 "name": f"draws_{exp}_{c}", "base": copy.deepcopy(base), "controllers": [c],
-                "overrides": dict(tuned.overrides[exp][c]), "metrics": copy.deepcopy(metrics),
+                "overrides": _own_overrides(tuned.overrides[exp][c], c, base), "metrics": copy.deepcopy(metrics),
                 "monte_carlo": {"samples": s.draws, "seed": DRAW_SEED, **copy.deepcopy(DRAW_MODEL)},
             }
     return {
@@ -872,6 +872,16 @@ def _assemble(settings, defs, sweeps, results, rect, studies_dir, wall, tuned) -
     data["count"] = C.count(results_)
     data = _clean(data)
     return Reproduction(data=data, series=series, scenarios=scenarios, rectangle_curves=curves, wall_s=wall)
+
+
+def _own_overrides(overrides: dict, controller: str, base: dict) -> dict:
+    """A controller's tuned overrides on a base whose ``[controller]`` is another one: its
+    own parameters go to ``controller_params.<controller>`` (a ``controller.`` key would
+    set the base controller's and be lost when the sweep switches controllers)."""
+    if base.get("controller", {}).get("name") == controller:
+        return dict(overrides)
+    return {(f"controller_params.{controller}.{k.split('.', 1)[1]}" if k.startswith("controller.") else k): v
+            for k, v in overrides.items()}
 
 
 def definition_check(defs: dict, tuned) -> dict:
