@@ -111,7 +111,10 @@ def test_numbers_match_independent_computations(quick_report):
         errs = [st["max_cartesian_error_cm"][m][i] for m in rank]
         assert errs == sorted(errs)
     # the draws ran at the tuned-gains file's overrides, each of the paper's four over every draw
-    assert d["tuned"]["placeholder"] is True
+    assert d["tuned"]["placeholder"] is False  # the shipped tuned_gains.toml holds the tuner's bests
+    from armtrack.experiments import tuned
+
+    assert d["tuned"]["gains"] == tuned.load(None, published.PAPER_CONTROLLERS).overrides
     for exp in ("friction_step", "load_change"):
         for c in published.PAPER_CONTROLLERS:
             assert len(d["draws"][exp]["runs"][c]) == d["draws"]["n"]
