@@ -18,8 +18,10 @@ def test_on_a_pipe_progress_writes_a_line_per_stage_and_the_end_never_frames():
     bar(1.0, stage="report", done=400, total=400)
     lines = out.getvalue().splitlines()
     assert "\r" not in out.getvalue()
-    assert [ln.split("%")[1].split()[0] for ln in lines] == ["rectangle", "friction", "report"]
-    assert lines[1].startswith("reproduce: 25% friction step 100/400, ETA ")
+    assert [ln.split("%")[1].split()[0] for ln in lines] == ["rectangle", "rectangle", "rectangle", "friction",
+                                                             "friction", "friction", "report"]
+    assert [ln.split("%")[0].split()[-1] for ln in lines] == ["0", "10", "20", "25", "30", "40", "100"]
+    assert lines[3].startswith("reproduce: 25% friction step 100/400, ETA ")
     assert lines[-1] == "reproduce: 100% report 400/400"
 
 
@@ -39,4 +41,4 @@ def test_stages_that_run_side_by_side_get_one_line_each_on_a_pipe():
     for k in range(300):
         bar(k / 400, stage=("draws a", "draws b", "rectangle")[k % 3], done=k, total=400)
     bar(1.0, stage="report", done=400, total=400)
-    assert len(out.getvalue().splitlines()) == 4
+    assert len(out.getvalue().splitlines()) == 4 + 7  # three starts, 10 % ... 70 %, the end

@@ -123,7 +123,8 @@ class Progress:
     """A one-line progress bar on stderr, shown once a run has taken ``delay_s``.
 
     On a terminal the line is redrawn in place; when stderr is a file or a pipe, a line is
-    written only when a stage first reports (it started) and at the end, never frames.
+    written when a stage first reports (it started), at every tenth of the work and at the
+    end, never frames.
     """
 
     def __init__(self, label: str, *, delay_s: float = 1.0, stream=None):
@@ -134,6 +135,7 @@ class Progress:
         self._last_draw = 0.0
         self._stage: str | None = None
         self._seen: set[str] = set()
+        self._decile = 0
 
     def __call__(self, fraction: float, *, stage: str | None = None, done: int | None = None,
                  total: int | None = None) -> None:
@@ -161,7 +163,8 @@ class Progress:
             if fraction >= 1.0:
                 self.stream.write("\n")
                 self.shown, self.finished = False, True
-        elif new_stage or fraction >= 1.0 or not self.shown:
+        elif new_stage or fraction >= 1.0 or not self.shown or int(10 * fraction) > self._decile:
+            self._decile = int(10 * fraction)
             self.stream.write(f"{self.label}: {100 * fraction:.0f}%{where}{counts}{eta}\n")
             self.shown = True
             if fraction >= 1.0:
