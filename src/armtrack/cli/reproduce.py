@@ -81,7 +81,7 @@ def run(args) -> int:
           f"{len(d['limits_exceeded'])} runs exceeded a limit, {len(d['failures'])} diverged or failed")
     print(f"wrote {out / 'index.html'} (results.json, figures/, scenarios/, studies/) in {time.perf_counter() - t0:.1f} s")
     for exp, chk in d["tuned"]["definition_check"].items():
-        if chk["match"] is False:
+        if chk["match"] is False and not args.quick:  # --quick shortens the windows on purpose
             print(f"warning: tuned gains: the {exp} objective ({chk['metric']}, {chk['aggregate']}) was tuned for "
                   "another definition than this report measures (definition_sha256 differs); re-tune",
                   file=sys.stderr)

@@ -531,7 +531,9 @@ def _gains_section(d: dict) -> str:
                    f"<code>{_e(t['meta'].get('command', ''))}</code>, seed {fmt(t['seed'])}).</p>")
     rows = []
     for exp, chk in t["definition_check"].items():
-        state = {True: "matches", False: "MISMATCH: the file was tuned for another definition", None: "not recorded"}
+        state = {True: "matches", None: "not recorded",
+                 False: ("differs: a --quick run shortens the windows the full run was tuned on" if d["quick"]
+                         else "MISMATCH: the file was tuned for another definition")}
         rows.append([_Raw(_e(exp.replace("_", " "))), _Raw(_e(chk["metric"])), _Raw(_e(chk["aggregate"])),
                      _Raw(_e(state[chk["match"]]))])
     out.append(_table(["experiment", "tuner's objective", "aggregate", "definition hash"], rows, tid="objectives",
