@@ -14,7 +14,7 @@ One calling convention: the value first, then its name, then the rule as keyword
 (``check_scalar(gamma_w, "gamma_w", gt=0.0)``, ``joint_vector(q0, "q0", n)``). ``as_*``
 convert array-likes, ``check_*`` check parameters of frozen dataclasses. File schemas
 (scenario, sweep and tune files) are pydantic models on one strict base,
-:class:`StrictModel`: extra keys forbidden, no type coercion, frozen.
+:class:`armtrack._schema.StrictModel`: extra keys forbidden, no type coercion, frozen.
 """
 
 from __future__ import annotations

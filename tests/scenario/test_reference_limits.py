@@ -74,6 +74,11 @@ def test_a_scenario_inside_says_false_and_keeps_its_resolved_form():
     (ROOT / "src/armtrack/scenario/examples").glob("*.toml")), ids=lambda p: f"{p.parent.name}/{p.name}")
 def test_every_shipped_scenario_reference_stays_inside(path):
     d = tomllib.loads(path.read_text())
+    if path.name.startswith("tune_"):  # a tune file: its base (or sweep) is resolved when it loads
+        from armtrack.studies.tunefile import TuneSpec
+
+        TuneSpec.from_toml(path)
+        return
     if "base" in d:  # a sweep: its base and grid are resolved (and so checked) when it loads
         from armtrack.studies import Sweep
 

@@ -16,6 +16,7 @@ from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag, Validatio
 
 from armtrack import control
 from armtrack._files import read_toml
+from armtrack._schema import StrictModel
 from armtrack._validate import did_you_mean, unknown_name
 from armtrack.errors import InputError
 from armtrack.planning.methods import DEFAULT_METHOD, METHODS
@@ -47,12 +48,9 @@ class ScenarioError(InputError):
     """A scenario file is invalid; the message names the key path and the value."""
 
 
-class _Strict(BaseModel):
-    # strict: TOML has real booleans and numbers, so "no" is not a bool and true not a number
-    model_config = ConfigDict(extra="forbid", frozen=True, strict=True)
 
 
-class ReferenceModel(_Strict):
+class ReferenceModel(StrictModel):
     method: Literal[METHODS] = DEFAULT_METHOD
     waypoints: list[list[float]]
     times_s: list[float] | None = None
@@ -63,13 +61,13 @@ class ReferenceModel(_Strict):
     af: list[float] | None = None
 
 
-class InitialModel(_Strict):
+class InitialModel(StrictModel):
     q: list[float] | None = None
     q_offset: list[float] | None = None
     dq: list[float] | None = None
 
 
-class GainsModel(_Strict):
+class GainsModel(StrictModel):
     lam: Vector = _default(control.ControllerBase, "lam")
     kd: Vector = _default(control.ControllerBase, "kd")
     ks: Vector = _default(control.ControllerBase, "ks")
@@ -84,14 +82,14 @@ class ControllerModel(BaseModel):
 
 
 # -- [plant.model_error] (studies: a Monte Carlo draw is a scenario that re-runs) -------
-class ModelErrorModel(_Strict):
+class ModelErrorModel(StrictModel):
     """The true links differ from the controller's nominal model (docs/method.md §3)."""
 
     link_mass_scale: Vector | None = None      # per link (or one for all), > 0; inertia scaled too
     com_offset_m: list[list[float]] | None = None  # per link [x, y, z] in its joint frame [m]
 
 
-class PlantModel(_Strict):
+class PlantModel(StrictModel):
     coulomb_nm: Vector | None = None
     viscous_nms: Vector | None = None
     stribeck_velocity: float = Field(default=_default(PlantSpec, "stribeck_velocity"), gt=0)
@@ -108,13 +106,13 @@ class PlantModel(_Strict):
     model_error: ModelErrorModel = ModelErrorModel()
 
 
-class EventModel(_Strict):
+class EventModel(StrictModel):
     time_s: float = Field(ge=0)
     kind: Literal[EVENT_KINDS]  # from armtrack.sim.plant, the one place they are defined
     value: Vector  # one number; per joint for disturbance_step_nm
 
 
-class MetricsModel(_Strict):
+class MetricsModel(StrictModel):
     jump_span_s: float = Field(default=_arg_default(_metrics.jump_error, "span_s"), gt=0)
     steady_state_window_s: list[float] | None = None
     band_window_s: list[float] | None = None
@@ -130,7 +128,7 @@ class MetricsModel(_Strict):
         return v
 
 
-class RobotModel(_Strict):
+class RobotModel(StrictModel):
     """``robot = {urdf = "...", tool_frame = "...", joints = [...], locked = {...}, limits = {...}}``."""
 
     urdf: str
@@ -147,7 +145,7 @@ RobotSpec = Annotated[
 ]
 
 
-class ScenarioModel(_Strict):
+class ScenarioModel(StrictModel):
     name: str = ""
     robot: RobotSpec
     armature_kgm2: Vector | None = None

@@ -14,10 +14,11 @@ from pathlib import Path
 from typing import Any, Iterator, Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import BaseModel, Field, ValidationError, model_validator
 from scipy import stats
 
 from armtrack import control
+from armtrack._schema import StrictModel
 from armtrack._validate import did_you_mean, unknown_name
 from armtrack.errors import ArmtrackError, InputError
 from armtrack.scenario import SHARED_GAINS, parse_scenario, resolve
@@ -59,11 +60,9 @@ class SweepError(InputError):
 
 
 # ------------------------------------------------------------------------------ schema
-class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True, strict=True)
 
 
-class Distribution(_Strict):
+class Distribution(StrictModel):
     """One uncertain parameter: ``dist`` with its numbers, applied ``relative`` (value =
     nominal·(1 + x)), as a ``factor`` (nominal·x) or ``absolute`` (x itself; for the
     centre of mass and the initial error an offset from nominal)."""
@@ -99,7 +98,7 @@ class Distribution(_Strict):
         return self
 
 
-class MonteCarloModel(_Strict):
+class MonteCarloModel(StrictModel):
     samples: int = Field(ge=1)
     seed: int = Field(default=0, ge=0)
     link_mass: Distribution | None = None
@@ -116,7 +115,7 @@ class MonteCarloModel(_Strict):
     reference_waypoints: Distribution | None = None
 
 
-class MetricEntry(_Strict):
+class MetricEntry(StrictModel):
     kind: Literal[METRIC_KINDS]  # type: ignore[valid-type]
     window_s: list[float] | None = None
     joints: list[int] | None = None

@@ -11,9 +11,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import Field, ValidationError, model_validator
 
 from armtrack import control
+from armtrack._schema import StrictModel
 from armtrack.errors import InputError
 from armtrack.scenario import SHARED_GAINS
 from armtrack.studies.sweep import Sweep, SweepError, canonical_json
@@ -30,11 +31,9 @@ class TuneError(InputError):
     """A tune file is invalid; the message names the key path and the value."""
 
 
-class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True, strict=True)
 
 
-class ParamRange(_Strict):
+class ParamRange(StrictModel):
     """One searched parameter: ``low`` ≤ x ≤ ``high``, sampled on a log scale if ``log``."""
 
     low: float
@@ -52,18 +51,18 @@ class ParamRange(_Strict):
         return self
 
 
-class Objective(_Strict):
+class Objective(StrictModel):
     metric: str
     aggregate: Literal["mean", "p95", "worst"] = "mean"
 
 
-class Budget(_Strict):
+class Budget(StrictModel):
     trials: int = Field(default=40, ge=1)
     batch_size: int | None = Field(default=None, ge=1)
     start_at_base: bool = True
 
 
-class SamplerModel(_Strict):
+class SamplerModel(StrictModel):
     name: Literal["tpe", "cmaes"] = "tpe"
     penalty: float | None = Field(default=None, gt=0)
 
