@@ -8,21 +8,11 @@ import json
 import warnings
 from pathlib import Path
 
-import matplotlib
+import matplotlib.pyplot as plt
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
+from armtrack.report.studies import _save  # one way to save a study's figure (Agg, no timestamp)
 
 __all__ = ["plot_convergence", "plot_importances", "write_figures"]
-
-_SAVE = dict(dpi=110, metadata={"Software": None})
-
-
-def _save(fig, path) -> Path:
-    path = Path(path)
-    fig.savefig(path, **_SAVE)
-    plt.close(fig)
-    return path
 
 
 def plot_convergence(summary: dict, path) -> Path:
