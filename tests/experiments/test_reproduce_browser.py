@@ -8,33 +8,17 @@ where Chromium is absent outside CI (CI=1 installs it and must run this).
 import io
 import json
 import os
-import shutil
-from pathlib import Path
 
 import numpy as np
-import pytest
 
 from armtrack.report.plotly_page import plotly_js_count
 
-CHROMIUM = os.environ.get("ARMTRACK_CHROMIUM", "/usr/bin/chromium")
-ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--no-first-run", "--disable-background-networking",
-        "--disable-component-update", "--disable-sync", "--enable-unsafe-swiftshader", "--use-angle=swiftshader"]
-# Software GL's performance notes are console warnings, at most errors in some builds
-GPU_NOISE = ("GL Driver Message", "WebGL", "GPU stall", "swiftshader", "SwiftShader")
 #: The report's interactive figures: (stem, drawn on a 3-D scene)
 PLOTS = (("rectangle_animation", True), ("fig6_w_init", False), ("fig7_c_init", False), ("fig8_gamma", False),
          ("fig9_friction", False), ("fig10_load", False), ("load_change_animation", False))
 
 
-def _need_chromium():
-    if not Path(CHROMIUM).is_file():
-        if os.environ.get("CI"):
-            pytest.fail(f"CI: Chromium is required at {CHROMIUM} (.ci/run installs Debian's chromium)")
-        pytest.skip(f"Chromium not installed at {CHROMIUM} (apt-get install chromium); runs in CI")
-
-
-def test_report_in_chromium(quick_report, tmp_path):
-    _need_chromium()
+def test_report_in_chromium(quick_report, tmp_path, chromium):
     from playwright.sync_api import sync_playwright
 
     d = json.loads((quick_report / "results.json").read_text(encoding="utf-8"))
@@ -52,13 +36,12 @@ def test_report_in_chromium(quick_report, tmp_path):
             r.abort()
 
     with sync_playwright() as pw:
-        ctx = pw.chromium.launch_persistent_context(str(tmp_path / "profile"), executable_path=CHROMIUM,
-                                                    headless=True, args=ARGS, viewport={"width": 1400, "height": 900})
+        ctx = pw.chromium.launch_persistent_context(str(tmp_path / "profile"), executable_path=chromium.path,
+                                                    headless=True, args=list(chromium.args), viewport={"width": 1400, "height": 900})
         try:
             page = ctx.new_page()
             page.route("**/*", route)
-            page.on("console", lambda m: errors.append(m.text) if m.type == "error" and not any(
-                s in m.text for s in GPU_NOISE) else None)
+            page.on("console", lambda m: errors.append(m.text) if m.type == "error" and not chromium.is_noise(m.text) else None)
             page.on("pageerror", lambda e: errors.append(str(e)))
             page.on("requestfailed", lambda r: failed.append(r.url) if r.url not in blocked else None)
             page.goto((quick_report / "index.html").absolute().as_uri(), wait_until="load")
@@ -97,8 +80,8 @@ def test_report_in_chromium(quick_report, tmp_path):
         finally:
             ctx.close()
         # without scripts, the static images stand in for the interactive figures
-        ctx = pw.chromium.launch_persistent_context(str(tmp_path / "profile-nojs"), executable_path=CHROMIUM,
-                                                    headless=True, args=ARGS, java_script_enabled=False,
+        ctx = pw.chromium.launch_persistent_context(str(tmp_path / "profile-nojs"), executable_path=chromium.path,
+                                                    headless=True, args=list(chromium.args), java_script_enabled=False,
                                                     viewport={"width": 1400, "height": 900})
         try:
             page = ctx.new_page()

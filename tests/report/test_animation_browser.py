@@ -6,7 +6,6 @@ Chromium is absent outside CI (CI=1 installs it and must run this).
 """
 
 import io
-import os
 from pathlib import Path
 
 import numpy as np
@@ -16,21 +15,9 @@ from armtrack import robots
 from armtrack.report import animation
 from armtrack.report.plotly_page import plotly_js_count
 
-CHROMIUM = os.environ.get("ARMTRACK_CHROMIUM", "/usr/bin/chromium")
-# The report test's flags, with software WebGL (headless Chromium has no GPU)
-ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--no-first-run", "--disable-background-networking",
-        "--disable-component-update", "--disable-sync", "--enable-unsafe-swiftshader", "--use-angle=swiftshader"]
-# Software GL's performance notes are console warnings, at most errors in some builds
-GPU_NOISE = ("GL Driver Message", "WebGL", "GPU stall", "swiftshader", "SwiftShader")
 ARM_RGB = np.array([0xE0, 0x7B, 0x00])
 FK_TOL_M = 1e-9
 
-
-def _need_chromium():
-    if not Path(CHROMIUM).is_file():
-        if os.environ.get("CI"):
-            pytest.fail(f"CI: Chromium is required at {CHROMIUM} (.ci/run installs Debian's chromium)")
-        pytest.skip(f"Chromium not installed at {CHROMIUM} (apt-get install chromium); runs in CI")
 
 
 def _motion(robot, duration_s=22.0, dt=0.001, seed=0):
@@ -47,20 +34,22 @@ def _motion(robot, duration_s=22.0, dt=0.001, seed=0):
 
 
 @pytest.fixture(scope="module")
-def browser(tmp_path_factory):
-    _need_chromium()
+def browser(tmp_path_factory, chromium):
+    """The launched browser (``.ctx``) and how it was launched (``.chromium``)."""
+    from types import SimpleNamespace
+
     from playwright.sync_api import sync_playwright
 
     with sync_playwright() as pw:
-        ctx = pw.chromium.launch_persistent_context(str(tmp_path_factory.mktemp("profile")), executable_path=CHROMIUM,
-                                                    headless=True, args=ARGS, viewport={"width": 1300, "height": 760})
+        ctx = pw.chromium.launch_persistent_context(str(tmp_path_factory.mktemp("profile")), executable_path=chromium.path,
+                                                    headless=True, args=list(chromium.args), viewport={"width": 1300, "height": 760})
         try:
-            yield ctx
+            yield SimpleNamespace(ctx=ctx, chromium=chromium)
         finally:
             ctx.close()
 
 
-def _open(ctx, path: Path):
+def _open(browser, path: Path):
     """The page at ``path``, with every other request blocked; (page, errors, blocked)."""
     url = path.absolute().as_uri()
     errors, blocked = [], []
@@ -72,10 +61,10 @@ def _open(ctx, path: Path):
             blocked.append(r.request.url)
             r.abort()
 
-    page = ctx.new_page()
+    page = browser.ctx.new_page()
     page.route("**/*", route)
-    page.on("console", lambda m: errors.append(m.text) if m.type == "error" and not any(
-        s in m.text for s in GPU_NOISE) else None)
+    page.on("console", lambda m: errors.append(m.text) if m.type == "error" and not browser.chromium.is_noise(m.text)
+            else None)
     page.on("pageerror", lambda e: errors.append(str(e)))
     page.goto(url, wait_until="load")
     page.wait_for_function("document.querySelector('.plotly-graph-div') && "
