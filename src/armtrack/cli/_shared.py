@@ -8,6 +8,7 @@ parser and refusing a mistyped option stay fast; a command imports what it runs.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import sys
 import time
 from pathlib import Path
@@ -59,6 +60,43 @@ class Parser(argparse.ArgumentParser):
 def add_force_option(s) -> None:
     s.add_argument("--force", action="store_true",
                    help="write into an existing --out folder that does not hold armtrack output")
+
+
+def add_executor_options(s) -> None:
+    """``--workers`` / ``--dask-local`` / ``--scheduler``: where a study's runs go."""
+    s.add_argument("--workers", type=int, help="local worker processes (default: all cores)")
+    s.add_argument("--dask-local", type=int, metavar="N", help="start a Dask LocalCluster of N workers")
+    s.add_argument("--scheduler", metavar="URL", help="Dask scheduler of an existing cluster, tcp://HOST:PORT")
+
+
+def check_executor_options(args) -> None:
+    """At most one of the executor options, and counts >= 1."""
+    chosen = [name for name, v in (("--workers", args.workers), ("--dask-local", args.dask_local),
+                                   ("--scheduler", args.scheduler)) if v is not None]
+    if len(chosen) > 1:
+        raise InputError(f"{' and '.join(chosen)}: give one of --workers, --dask-local, --scheduler")
+    for name, v in (("--workers", args.workers), ("--dask-local", args.dask_local)):
+        if v is not None and v < 1:
+            raise InputError(f"{name}: must be >= 1, got {v}")
+
+
+@contextlib.contextmanager
+def dask_client_of(args):
+    """The Dask client ``--dask-local``/``--scheduler`` ask for (None for the local pool),
+    closed, with its local cluster, when the block ends."""
+    if args.scheduler is None and args.dask_local is None:
+        yield None
+        return
+    from armtrack.studies import dask_executor
+
+    client = dask_executor(scheduler=args.scheduler, local_workers=args.dask_local)
+    try:
+        yield client
+    finally:
+        cluster = getattr(client, "cluster", None)
+        client.close()
+        if cluster is not None:
+            cluster.close()
 
 
 def add_urdf_options(s) -> None:

@@ -9,7 +9,7 @@ import time
 from pathlib import Path
 
 from armtrack.cli._output import check_folder_target
-from armtrack.cli._shared import add_force_option
+from armtrack.cli._shared import add_executor_options, add_force_option, check_executor_options, dask_client_of
 from armtrack.errors import InputError
 
 
@@ -17,9 +17,7 @@ def add_parsers(sub) -> None:
     s = sub.add_parser("sweep", help="run a sweep file (grid / Monte Carlo) into DIR/runs.sqlite; resumable")
     s.add_argument("sweep", help="sweep TOML file (see examples/sweep_gains.toml)")
     s.add_argument("--out", required=True, help="output folder (runs.sqlite; re-running resumes)")
-    s.add_argument("--workers", type=int, help="local worker processes (default: all cores)")
-    s.add_argument("--dask-local", type=int, metavar="N", help="start a Dask LocalCluster of N workers")
-    s.add_argument("--scheduler", metavar="URL", help="Dask scheduler of an existing cluster, tcp://HOST:PORT")
+    add_executor_options(s)
     s.add_argument("--wait", action="store_true",
                    help="if another sweep writes into --out, wait for it to end, then resume (default: exit 2)")
     add_force_option(s)
@@ -80,34 +78,21 @@ class SweepBar:
 
 
 def run_sweep(args) -> int:
-    chosen = [name for name, v in (("--workers", args.workers), ("--dask-local", args.dask_local),
-                                   ("--scheduler", args.scheduler)) if v is not None]
-    if len(chosen) > 1:
-        raise InputError(f"{' and '.join(chosen)}: give one of --workers, --dask-local, --scheduler")
-    for name, v in (("--workers", args.workers), ("--dask-local", args.dask_local)):
-        if v is not None and v < 1:
-            raise InputError(f"{name}: must be >= 1, got {v}")
-    from armtrack.studies import Sweep, dask_executor, run
+    check_executor_options(args)
+    from armtrack.studies import Sweep, run
 
     sweep = Sweep.from_toml(args.sweep)
     check_folder_target(args.out, "sweep", force=args.force)
-    client = None
-    if args.scheduler is not None or args.dask_local is not None:
-        client = dask_executor(scheduler=args.scheduler, local_workers=args.dask_local)
     resume = ["armtrack", "sweep", args.sweep, "--out", args.out]
     for flag, v in (("--workers", args.workers), ("--dask-local", args.dask_local), ("--scheduler", args.scheduler)):
         resume += [flag, str(v)] if v is not None else []
     bar = SweepBar()
-    try:
-        summary = run(sweep, args.out, client, workers=args.workers, progress=bar, wait=args.wait,
-                      resume=shlex.join(map(str, resume)))
-    finally:
-        bar.end()
-        if client is not None:
-            cluster = getattr(client, "cluster", None)
-            client.close()
-            if cluster is not None:
-                cluster.close()
+    with dask_client_of(args) as client:
+        try:
+            summary = run(sweep, args.out, client, workers=args.workers, progress=bar, wait=args.wait,
+                          resume=shlex.join(map(str, resume)))
+        finally:
+            bar.end()
     print(f"{summary['done']} of {summary['total']} runs in {args.out}/runs.sqlite "
           f"({summary['skipped']} from before; this session: {summary['ok']} ok, {summary['limits_exceeded']} "
           f"limits_exceeded, {summary['diverged']} diverged, {summary['failed']} failed, {summary['retried']} sent "

@@ -7,7 +7,7 @@ import sys
 import time
 
 from armtrack.cli._output import check_folder_target
-from armtrack.cli._shared import add_force_option
+from armtrack.cli._shared import add_executor_options, add_force_option, check_executor_options, dask_client_of
 from armtrack.errors import InputError
 
 
@@ -15,9 +15,7 @@ def add_parser(sub) -> None:
     s = sub.add_parser("tune", help="tune each controller's gains (Optuna) on the study engine; resumable")
     s.add_argument("tune", help="tune TOML file (see examples/tune_friction_step.toml)")
     s.add_argument("--out", required=True, help="output folder (tune.sqlite, runs.sqlite; re-running resumes)")
-    s.add_argument("--workers", type=int, help="local worker processes (default: all cores)")
-    s.add_argument("--dask-local", type=int, metavar="N", help="start a Dask LocalCluster of N workers")
-    s.add_argument("--scheduler", metavar="URL", help="Dask scheduler of an existing cluster, tcp://HOST:PORT")
+    add_executor_options(s)
     s.add_argument("--trials", type=int, metavar="N", help="finished trials per controller (default: the file's budget)")
     s.add_argument("--no-figures", action="store_true", help="no convergence, importance and slice figures")
     add_force_option(s)
@@ -46,33 +44,20 @@ class _Progress:
 
 
 def run_tune(args) -> int:
-    chosen = [name for name, v in (("--workers", args.workers), ("--dask-local", args.dask_local),
-                                   ("--scheduler", args.scheduler)) if v is not None]
-    if len(chosen) > 1:
-        raise InputError(f"{' and '.join(chosen)}: give one of --workers, --dask-local, --scheduler")
-    for name, v in (("--workers", args.workers), ("--dask-local", args.dask_local), ("--trials", args.trials)):
-        if v is not None and v < 1:
-            raise InputError(f"{name}: must be >= 1, got {v}")
+    check_executor_options(args)
+    if args.trials is not None and args.trials < 1:
+        raise InputError(f"--trials: must be >= 1, got {args.trials}")
     try:
         import optuna
     except ImportError:
         raise InputError("tune needs Optuna: pip install 'armtrack[tune]'") from None
-    from armtrack.studies import TuneSpec, dask_executor, tune
+    from armtrack.studies import TuneSpec, tune
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     spec = TuneSpec.from_toml(args.tune)
     check_folder_target(args.out, "tune", force=args.force)
-    client = None
-    if args.scheduler is not None or args.dask_local is not None:
-        client = dask_executor(scheduler=args.scheduler, local_workers=args.dask_local)
-    try:
+    with dask_client_of(args) as client:
         summary = tune(spec, args.out, client, workers=args.workers, trials=args.trials, progress=_Progress())
-    finally:
-        if client is not None:
-            cluster = getattr(client, "cluster", None)
-            client.close()
-            if cluster is not None:
-                cluster.close()
     if not args.no_figures:
         from armtrack.report.tuning import write_figures
 
