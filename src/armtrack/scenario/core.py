@@ -82,20 +82,14 @@ def _vec(value, where: str, n: int) -> np.ndarray | None:
 _PACKAGE_PREFIX = robots.PACKAGE_PREFIX
 
 
-def _urdf_path(name: str, base_dir: Path | None) -> Path:
-    """A scenario's URDF path (:func:`armtrack.robots.urdf_path`): relative paths are
-    relative to the scenario file's folder."""
-    return robots.urdf_path(name, base_dir)
-
-
 def _load_robot(name, base_dir: Path | None):
     if isinstance(name, RobotModel):
         return robots.from_urdf(
-            _urdf_path(name.urdf, base_dir), tool_frame=name.tool_frame, joints=name.joints,
+            robots.urdf_path(name.urdf, base_dir), tool_frame=name.tool_frame, joints=name.joints,
             locked=dict(name.locked), limits={k: dict(v) for k, v in name.limits.items()} or None,
         )
     if name.endswith(".urdf"):
-        return robots.from_urdf(_urdf_path(name, base_dir))
+        return robots.from_urdf(robots.urdf_path(name, base_dir))
     if name.lower() not in robots.names():
         raise ScenarioError(
             unknown_name("robot", "robot", name, robots.names()) + ", a .urdf path or a table {urdf = \"...\"}"
@@ -158,7 +152,7 @@ class Scenario:
         meshes are never read): a study records their contents' hashes."""
         r = self.model.robot
         urdf = r.urdf if isinstance(r, RobotModel) else (r if r.endswith(".urdf") else None)
-        return () if urdf is None else (_urdf_path(urdf, self.base_dir),)
+        return () if urdf is None else (robots.urdf_path(urdf, self.base_dir),)
 
     def run(self, *, progress=None, engine: str | None = None, raise_on_failure: bool = True):
         """Simulate the scenario (see :func:`armtrack.sim.simulate`; with
@@ -275,10 +269,10 @@ class Scenario:
         if isinstance(r, RobotModel):
             out = {k: v for k, v in r.model_dump().items() if v not in (None, {}, [])}
             if not r.urdf.startswith(_PACKAGE_PREFIX):  # package:// already re-runs anywhere
-                out["urdf"] = str(_urdf_path(r.urdf, self.base_dir))
+                out["urdf"] = str(robots.urdf_path(r.urdf, self.base_dir))
             return out
         if r.endswith(".urdf") and not r.startswith(_PACKAGE_PREFIX):
-            return str(_urdf_path(r, self.base_dir))
+            return str(robots.urdf_path(r, self.base_dir))
         return r
 
     def to_toml(self) -> str:
