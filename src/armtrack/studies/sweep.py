@@ -385,7 +385,9 @@ class Sweep:
             if not bp.is_absolute() and base_dir is not None:
                 bp = base_dir / bp
             if not bp.is_file():
-                raise SweepError(f"base: scenario file {raw_base!r} does not exist" + (f" (looked in {base_dir})" if base_dir else ""))
+                from armtrack._files import missing_file
+
+                raise SweepError(f"base: scenario {missing_file(bp)}")
             from armtrack._files import read_toml
 
             base_data = read_toml(bp, "base", SweepError)

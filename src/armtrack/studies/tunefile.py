@@ -179,7 +179,9 @@ class TuneSpec:
                 raise TuneError(f"sweep: must be a sweep file path, got {sp!r}")
             path = Path(sp) if Path(sp).is_absolute() or base_dir is None else base_dir / sp
             if not path.is_file():
-                raise TuneError(f"sweep: sweep file {sp!r} does not exist" + (f" (looked in {base_dir})" if base_dir else ""))
+                from armtrack._files import missing_file
+
+                raise TuneError(f"sweep: sweep {missing_file(path)}")
             sw = read_toml(path, "sweep", TuneError)
             if isinstance(sw.get("base"), str) and not Path(sw["base"]).is_absolute():
                 sw["base"] = str((path.parent / sw["base"]).resolve())
