@@ -95,10 +95,9 @@ def check_folder_target(path, command: str, *, force: bool = False, arg: str = "
         t.parent.mkdir(parents=True, exist_ok=True)
         # made with its marker under a temporary name, then renamed: a second command
         # started at the same moment finds a complete folder of the same command
-        tmp = Path(tempfile.mkdtemp(dir=t.parent, prefix=f".{t.name}.partial-"))
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o777 & ~umask)
+        _stale_siblings(t.parent, t.name)
+        tmp = Path(tempfile.mkdtemp(dir=t.parent, prefix=f".{t.name}.partial-{os.getpid()}-"))
+        _usual_mode(tmp, 0o777)
         (tmp / MARKER).write_text(command + "\n", encoding="utf-8")
         try:
             os.rename(tmp, t)
@@ -121,9 +120,7 @@ def write_atomic(path, writer, arg: str = "--out") -> Path:
     os.close(fd)
     try:
         writer(Path(tmp))
-        umask = os.umask(0)  # mkstemp makes 0600 files; give the usual mode instead
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
+        _usual_mode(tmp, 0o666)
         os.replace(tmp, path)
     finally:
         if os.path.exists(tmp):
@@ -144,6 +141,14 @@ def check_disk(size_bytes: float, what: str, path, arg: str = "--out") -> None:
                          f"more than the {format_bytes(free)} free there")
     if size_bytes > 1e9:
         print(f"armtrack: warning: {what} will take about {format_bytes(size_bytes)} on disk", file=sys.stderr)
+
+
+def _usual_mode(path, mode: int) -> None:
+    """Give a file or folder made by ``tempfile`` (0600 / 0700) the mode the umask gives
+    anything else, ``mode & ~umask``."""
+    umask = os.umask(0)
+    os.umask(umask)
+    os.chmod(path, mode & ~umask)
 
 
 def _stale_siblings(parent: Path, name: str) -> None:
@@ -223,9 +228,7 @@ class OutputDir:
         except OSError as exc:
             self._remove_created()
             raise InputError(f"{arg}: cannot write in {str(parent)!r}: {exc.strerror}") from None
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(self.path, 0o777 & ~umask)  # mkdtemp makes 0700 folders
+        _usual_mode(self.path, 0o777)
         self.committed = False
 
     def __enter__(self) -> "OutputDir":
