@@ -1,5 +1,15 @@
+"""Shared pieces of the study tests: short scenarios, sweeps, and machines that fail
+(external Dask processes, executors that lose tasks, a deadline for a hang)."""
+
 import copy
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
 import tomllib
+from concurrent.futures import Future, ThreadPoolExecutor
 
 import pytest
 
@@ -46,3 +56,134 @@ def grid_sweep(**extra) -> dict:
     }
     d.update(copy.deepcopy(extra))
     return d
+
+
+# ------------------------------------------------------------------------------ machines that fail
+@pytest.fixture
+def deadline():
+    """A study that hangs on a lost machine ends the test run (exit 1) instead of blocking
+    it; ARMTRACK_TEST_DUMP=FILE writes every thread's traceback there."""
+    import faulthandler
+
+    faulthandler.dump_traceback_later(300, exit=True, file=open(os.environ.get("ARMTRACK_TEST_DUMP", os.devnull), "w"))
+    yield
+    faulthandler.cancel_dump_traceback_later()
+
+
+def killer(after: int, kill):
+    """A sweep's progress callback ``(done, failed, total)`` that calls ``kill()`` once,
+    when this session has committed ``after`` runs (a tune's ``(done, total, stage)``:
+    trials)."""
+    state = {"start": None, "killed": False}
+
+    def progress(done, *_):
+        if state["start"] is None:
+            state["start"] = done
+        if not state["killed"] and done - state["start"] >= after:
+            state["killed"] = True
+            kill()
+
+    return progress, state
+
+
+ENV = dict(os.environ, PYTHONPATH=os.pathsep.join(sys.path))
+
+
+class ExternalCluster:
+    """A ``dask scheduler`` and one ``dask worker`` (1 thread), each its own process."""
+
+    def __init__(self, folder, *, nanny: bool):
+        self.file = folder / f"scheduler-{time.monotonic_ns()}.json"
+        self.procs = []
+        self.scheduler = self._start("distributed.cli.dask_scheduler", "--scheduler-file", str(self.file),
+                                     "--port", "0", "--no-dashboard")
+        deadline = time.monotonic() + 60
+        while not self.file.exists() and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert self.file.exists(), "the Dask scheduler did not start"
+        self.nanny = nanny
+        self.worker = self.add_worker()
+
+    def _start(self, module, *args):
+        p = subprocess.Popen([sys.executable, "-m", module, *args], env=ENV, stdout=subprocess.DEVNULL,
+                             stderr=subprocess.DEVNULL, start_new_session=True)
+        self.procs.append(p)
+        return p
+
+    def add_worker(self):
+        return self._start("distributed.cli.dask_worker", "--scheduler-file", str(self.file), "--nworkers", "1",
+                           "--nthreads", "1", "--no-dashboard", *([] if self.nanny else ["--no-nanny"]))
+
+    def client(self, timeout="30s"):
+        import distributed
+
+        c = distributed.Client(scheduler_file=str(self.file), timeout=timeout)
+        c.wait_for_workers(1, timeout=120)
+        return c
+
+    def close(self):
+        for p in self.procs:
+            if p.poll() is None:
+                os.killpg(p.pid, signal.SIGKILL)
+            p.wait(timeout=30)
+
+
+@pytest.fixture
+def external(tmp_path):
+    made = []
+
+    def make(**kw):
+        made.append(ExternalCluster(tmp_path, **kw))
+        return made[-1]
+
+    yield make
+    for c in made:
+        c.close()
+
+
+class KilledWorker(Exception):
+    """Stands for distributed.KilledWorker: the task's worker died."""
+
+
+class Flaky(ThreadPoolExecutor):
+    """A thread pool whose tasks holding one of ``doomed`` are lost, ``times`` times per
+    run at most (None: every time): each such task "dies" after ``delay_s``, or with
+    ``after_another``, once another task has finished (as a worker that dies mid-run while
+    the others go on)."""
+
+    def __init__(self, doomed, *, times=None, delay_s=0.05, after_another=False, everything=False):
+        super().__init__(2)
+        self.doomed, self.times, self.delay_s, self.everything = set(doomed), times, delay_s, everything
+        self.after_another = after_another
+        self.lost = {}
+        self.finished = 0
+        self.cond = threading.Condition()
+
+    def _counted(self, fn, *args):
+        try:
+            return fn(*args)
+        finally:
+            with self.cond:
+                self.finished += 1
+                self.cond.notify_all()
+
+    def submit(self, fn, *args):
+        ids = {item[3] for item in args[1]}
+        hit = ids if self.everything else ids & self.doomed
+        if hit and (self.times is None or all(self.lost.get(i, 0) < self.times for i in hit)):
+            for i in hit:
+                self.lost[i] = self.lost.get(i, 0) + 1
+            fut = Future()
+            seen = self.finished
+
+            def die():
+                if self.after_another:
+                    with self.cond:
+                        self.cond.wait_for(lambda: self.finished > seen, timeout=30)
+                else:
+                    time.sleep(self.delay_s)
+                fut.set_exception(KilledWorker(f"worker died running {sorted(hit)}"))
+
+            super().submit(die)
+            return fut
+        return super().submit(self._counted, fn, *args)

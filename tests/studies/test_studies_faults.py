@@ -5,18 +5,17 @@ the same command then completes it, every run identical to an undisturbed one.""
 
 import os
 import signal
-import subprocess
-import sys
-import threading
 import time
-from concurrent.futures import Future, ThreadPoolExecutor
+from concurrent.futures import ThreadPoolExecutor
 
 import pytest
-from conftest import short_base
+from conftest import Flaky, killer, short_base
 
 from armtrack import errors
 from armtrack.studies import Sweep, load_results, run
 from armtrack.studies.execute import run_one
+
+pytestmark = pytest.mark.usefixtures("deadline")
 
 
 def _sweep(samples=5) -> Sweep:
@@ -24,17 +23,6 @@ def _sweep(samples=5) -> Sweep:
     return Sweep.from_dict({"base": short_base(0.5), "controllers": ["afnnc", "smc"],
                             "monte_carlo": {"samples": samples, "seed": 5,
                                             "payload": {"low": 1.0, "high": 3.0, "apply": "absolute"}}})
-
-
-@pytest.fixture(autouse=True)
-def deadline():
-    """A sweep that hangs on a lost machine ends the test run (exit 1) instead of blocking
-    it; ARMTRACK_TEST_DUMP=FILE writes every thread's traceback there."""
-    import faulthandler
-
-    faulthandler.dump_traceback_later(300, exit=True, file=open(os.environ.get("ARMTRACK_TEST_DUMP", os.devnull), "w"))
-    yield
-    faulthandler.cancel_dump_traceback_later()
 
 
 @pytest.fixture(scope="module")
@@ -53,77 +41,6 @@ def _stored(out):
     return {r.run_id: (r.status, r.metrics) for r in load_results(out)}
 
 
-def _killer(after: int, kill):
-    """A progress callback that calls ``kill()`` once, when this session has committed
-    ``after`` runs."""
-    state = {"start": None, "killed": False}
-
-    def progress(done, failed, total):
-        if state["start"] is None:
-            state["start"] = done
-        if not state["killed"] and done - state["start"] >= after:
-            state["killed"] = True
-            kill()
-
-    return progress, state
-
-
-# ------------------------------------------------------------------------------ Dask, external processes
-ENV = dict(os.environ, PYTHONPATH=os.pathsep.join(sys.path))
-
-
-class ExternalCluster:
-    """A ``dask scheduler`` and one ``dask worker`` (1 thread), each its own process."""
-
-    def __init__(self, folder, *, nanny: bool):
-        self.file = folder / f"scheduler-{time.monotonic_ns()}.json"
-        self.procs = []
-        self.scheduler = self._start("distributed.cli.dask_scheduler", "--scheduler-file", str(self.file),
-                                     "--port", "0", "--no-dashboard")
-        deadline = time.monotonic() + 60
-        while not self.file.exists() and time.monotonic() < deadline:
-            time.sleep(0.05)
-        assert self.file.exists(), "the Dask scheduler did not start"
-        self.nanny = nanny
-        self.worker = self.add_worker()
-
-    def _start(self, module, *args):
-        p = subprocess.Popen([sys.executable, "-m", module, *args], env=ENV, stdout=subprocess.DEVNULL,
-                             stderr=subprocess.DEVNULL, start_new_session=True)
-        self.procs.append(p)
-        return p
-
-    def add_worker(self):
-        return self._start("distributed.cli.dask_worker", "--scheduler-file", str(self.file), "--nworkers", "1",
-                           "--nthreads", "1", "--no-dashboard", *([] if self.nanny else ["--no-nanny"]))
-
-    def client(self, timeout="30s"):
-        import distributed
-
-        c = distributed.Client(scheduler_file=str(self.file), timeout=timeout)
-        c.wait_for_workers(1, timeout=120)
-        return c
-
-    def close(self):
-        for p in self.procs:
-            if p.poll() is None:
-                os.killpg(p.pid, signal.SIGKILL)
-            p.wait(timeout=30)
-
-
-@pytest.fixture
-def external(tmp_path):
-    made = []
-
-    def make(**kw):
-        made.append(ExternalCluster(tmp_path, **kw))
-        return made[-1]
-
-    yield make
-    for c in made:
-        c.close()
-
-
 def test_all_dask_workers_killed_come_back_and_the_sweep_completes(sweep, reference, tmp_path):
     """F1: every worker of a --dask-local cluster killed at once; the nannies restart them
     and every run is stored once, as an undisturbed sweep stores it."""
@@ -132,7 +49,7 @@ def test_all_dask_workers_killed_come_back_and_the_sweep_completes(sweep, refere
     client = dask_executor(local_workers=2)
     try:
         pids = list(client.run(os.getpid).values())
-        progress, state = _killer(2, lambda: [os.kill(p, signal.SIGKILL) for p in pids])
+        progress, state = killer(2, lambda: [os.kill(p, signal.SIGKILL) for p in pids])
         summary = run(sweep, tmp_path, client, progress=progress, batch_size=1)
     finally:
         client.close()
@@ -149,7 +66,7 @@ def test_no_dask_worker_comes_back_stops_then_resumes(sweep, reference, tmp_path
     client = cl.client()
     out = tmp_path / "out"
     try:
-        progress, state = _killer(2, lambda: os.kill(cl.worker.pid, signal.SIGKILL))
+        progress, state = killer(2, lambda: os.kill(cl.worker.pid, signal.SIGKILL))
         t0 = time.monotonic()
         with pytest.raises(errors.InfrastructureError) as info:
             run(sweep, out, client, progress=progress, batch_size=1, worker_timeout_s=3.0,
@@ -179,7 +96,7 @@ def test_dask_scheduler_killed_stops_then_resumes(sweep, reference, tmp_path, ex
     client = cl.client(timeout="3s")
     out = tmp_path / "out"
     try:
-        progress, state = _killer(2, lambda: os.kill(cl.scheduler.pid, signal.SIGKILL))
+        progress, state = killer(2, lambda: os.kill(cl.scheduler.pid, signal.SIGKILL))
         with pytest.raises(errors.InfrastructureError) as info:
             run(sweep, out, client, progress=progress, batch_size=1)
     finally:
@@ -210,7 +127,7 @@ def test_killed_pool_process_stops_in_one_line_then_resumes(sweep, reference, tm
         pool = [p for p in mp.active_children() if p.name.startswith("SpawnProcess") and p.pid not in before]
         os.kill(pool[0].pid, signal.SIGKILL)
 
-    progress, state = _killer(2, kill_one)
+    progress, state = killer(2, kill_one)
     with pytest.raises(errors.InfrastructureError) as info:
         run(sweep, tmp_path, workers=2, progress=progress, batch_size=1)
     msg = str(info.value)
@@ -225,54 +142,6 @@ def test_killed_pool_process_stops_in_one_line_then_resumes(sweep, reference, tm
 
 
 # ------------------------------------------------------------------------------ the retry rule
-class KilledWorker(Exception):
-    """Stands for distributed.KilledWorker: the task's worker died."""
-
-
-class Flaky(ThreadPoolExecutor):
-    """A thread pool whose tasks holding one of ``doomed`` are lost, ``times`` times per
-    run at most (None: every time): each such task "dies" after ``delay_s``, or with
-    ``after_another``, once another task has finished (as a worker that dies mid-run while
-    the others go on)."""
-
-    def __init__(self, doomed, *, times=None, delay_s=0.05, after_another=False, everything=False):
-        super().__init__(2)
-        self.doomed, self.times, self.delay_s, self.everything = set(doomed), times, delay_s, everything
-        self.after_another = after_another
-        self.lost = {}
-        self.finished = 0
-        self.cond = threading.Condition()
-
-    def _counted(self, fn, *args):
-        try:
-            return fn(*args)
-        finally:
-            with self.cond:
-                self.finished += 1
-                self.cond.notify_all()
-
-    def submit(self, fn, *args):
-        ids = {item[3] for item in args[1]}
-        hit = ids if self.everything else ids & self.doomed
-        if hit and (self.times is None or all(self.lost.get(i, 0) < self.times for i in hit)):
-            for i in hit:
-                self.lost[i] = self.lost.get(i, 0) + 1
-            fut = Future()
-            seen = self.finished
-
-            def die():
-                if self.after_another:
-                    with self.cond:
-                        self.cond.wait_for(lambda: self.finished > seen, timeout=30)
-                else:
-                    time.sleep(self.delay_s)
-                fut.set_exception(KilledWorker(f"worker died running {sorted(hit)}"))
-
-            super().submit(die)
-            return fut
-        return super().submit(self._counted, fn, *args)
-
-
 def test_a_run_that_kills_its_worker_three_times_is_stored_failed(sweep, reference, tmp_path):
     killer = next(iter(sweep.runs())).run_id
     with Flaky({killer}, after_another=True) as ex:

@@ -212,7 +212,9 @@ def test_a_lost_worker_is_never_a_result_and_the_rerun_completes(tmp_path):
     spec = TuneSpec.from_dict(tiny())
     ex = _Dying(5)
     try:
-        with pytest.raises(InfrastructureError, match="a worker was lost .* trials still to do; re-run"):
+        with pytest.raises(InfrastructureError, match=r"was lost with its worker 3 times and no run finished in between "
+                           r"\(last: RuntimeError: worker died\); \d of 6 trials still to do .*; to resume: run the "
+                           "same tune into"):
             tune(spec, tmp_path / "o", ex, workers=1, validate=False)
     finally:
         ex.pool.shutdown()
@@ -313,7 +315,8 @@ class _Broken(_Dying):
 def test_a_broken_pool_ends_in_one_infrastructure_error(tmp_path):
     ex = _Broken(2)
     try:
-        with pytest.raises(InfrastructureError, match=r"a worker was lost \(BrokenProcessPool: A child process terminated abruptly\); 6 trials still to do"):
+        with pytest.raises(InfrastructureError, match=r"^the executor broke \(BrokenProcessPool: A child process terminated "
+                           r"abruptly\); 6 of 6 trials still to do"):
             tune(TuneSpec.from_dict(tiny()), tmp_path / "o", ex, workers=1, validate=False)
     finally:
         ex.pool.shutdown()
@@ -358,7 +361,7 @@ def test_a_closed_dask_client_ends_in_one_infrastructure_error_and_the_rerun_com
             if done >= 2:
                 client.close()
 
-        with pytest.raises(InfrastructureError, match="a worker was lost .* trials still to do; re-run"):
+        with pytest.raises(InfrastructureError, match=r"^lost the Dask scheduler at .* trials still to do"):
             tune(spec, tmp_path / "o", client, workers=1, validate=False, progress=close_after_two)
     finally:
         client.close()
@@ -387,3 +390,29 @@ def test_a_batch_cut_just_after_an_ask_is_sampled_again_whole(one_worker, tmp_pa
     monkeypatch.setattr(optuna.Study, "ask", real_ask)
     tune(TuneSpec.from_dict(tiny()), tmp_path / "o", workers=1, validate=False)
     assert history(tmp_path / "o", "ctc") == history(out1, "ctc")
+
+
+def test_a_second_tune_command_on_a_folder_being_tuned_exits_2_in_one_line(tmp_path):
+    import tomli_w
+
+    from armtrack.scenario.core import toml_safe
+
+    f = tmp_path / "tiny.toml"  # 12 trials: the first runs long after the second has started
+    f.write_text(tomli_w.dumps(toml_safe(tiny(budget={"trials": 12, "batch_size": 2}))))
+    out = tmp_path / "o"
+    cmd = [sys.executable, "-m", "armtrack.cli", "tune", str(f), "--out", str(out), "--workers", "1", "--no-figures"]
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[2] / "src")}
+    first = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.time() + 120
+        while time.time() < deadline and f"PID {first.pid}" not in ((out / ".tune.lock").read_text()
+                                                                    if (out / ".tune.lock").exists() else ""):
+            time.sleep(0.02)
+        second = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=120)
+        assert first.wait(timeout=300) == 0
+    finally:
+        if first.poll() is None:
+            first.kill()
+    assert second.returncode == 2
+    assert second.stderr.count("\n") == 1 and f"another tune (PID {first.pid} on " in second.stderr
+    assert len(history(out, "ctc")) == 12  # the first met its budget, alone

@@ -69,6 +69,17 @@ def add_executor_options(s) -> None:
     s.add_argument("--scheduler", metavar="URL", help="Dask scheduler of an existing cluster, tcp://HOST:PORT")
 
 
+def resume_command(args, command: str, file: str, *extra) -> str:
+    """The command line that resumes a study of ``command`` on ``file`` with the same
+    executor options (quoted when the machines were lost)."""
+    import shlex
+
+    words = ["armtrack", command, file, "--out", args.out, *extra]
+    for flag, v in (("--workers", args.workers), ("--dask-local", args.dask_local), ("--scheduler", args.scheduler)):
+        words += [flag, str(v)] if v is not None else []
+    return shlex.join(map(str, words))
+
+
 def check_executor_options(args) -> None:
     """At most one of the executor options, and counts >= 1."""
     chosen = [name for name, v in (("--workers", args.workers), ("--dask-local", args.dask_local),

@@ -3,13 +3,13 @@ into a resumable run store, and their summary."""
 
 from __future__ import annotations
 
-import shlex
 import sys
 import time
 from pathlib import Path
 
 from armtrack.cli._output import check_folder_target
-from armtrack.cli._shared import add_executor_options, add_force_option, check_executor_options, dask_client_of
+from armtrack.cli._shared import (add_executor_options, add_force_option, check_executor_options, dask_client_of,
+                                  resume_command)
 from armtrack.errors import InputError
 
 
@@ -83,14 +83,11 @@ def run_sweep(args) -> int:
 
     sweep = Sweep.from_toml(args.sweep)
     check_folder_target(args.out, "sweep", force=args.force)
-    resume = ["armtrack", "sweep", args.sweep, "--out", args.out]
-    for flag, v in (("--workers", args.workers), ("--dask-local", args.dask_local), ("--scheduler", args.scheduler)):
-        resume += [flag, str(v)] if v is not None else []
     bar = SweepBar()
     with dask_client_of(args) as client:
         try:
             summary = run(sweep, args.out, client, workers=args.workers, progress=bar, wait=args.wait,
-                          resume=shlex.join(map(str, resume)))
+                          resume=resume_command(args, "sweep", args.sweep))
         finally:
             bar.end()
     print(f"{summary['done']} of {summary['total']} runs in {args.out}/runs.sqlite "

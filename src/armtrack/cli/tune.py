@@ -7,7 +7,8 @@ import sys
 import time
 
 from armtrack.cli._output import check_folder_target
-from armtrack.cli._shared import add_executor_options, add_force_option, check_executor_options, dask_client_of
+from armtrack.cli._shared import (add_executor_options, add_force_option, check_executor_options, dask_client_of,
+                                  resume_command)
 from armtrack.errors import InputError
 
 
@@ -57,7 +58,9 @@ def run_tune(args) -> int:
     spec = TuneSpec.from_toml(args.tune)
     check_folder_target(args.out, "tune", force=args.force)
     with dask_client_of(args) as client:
-        summary = tune(spec, args.out, client, workers=args.workers, trials=args.trials, progress=_Progress())
+        summary = tune(spec, args.out, client, workers=args.workers, trials=args.trials, progress=_Progress(),
+                       resume=resume_command(args, "tune", args.tune,
+                                             *(["--trials", args.trials] if args.trials else [])))
     if not args.no_figures:
         from armtrack.report.tuning import write_figures
 

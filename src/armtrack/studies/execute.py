@@ -43,7 +43,8 @@ from armtrack.sim.result import RunStatus
 from armtrack.studies.store import RunStore, StoreError
 from armtrack.studies.sweep import SCHEMA_VERSION, RunSpec, Sweep, file_digests
 
-__all__ = ["run", "run_one", "warm_worker", "SweepSummary", "dask_executor", "MAX_LOSSES"]
+__all__ = ["run", "run_one", "warm_worker", "SweepSummary", "dask_executor", "MAX_LOSSES", "LossRule", "ClusterWatch",
+           "lost_record"]
 
 #: Times a run may be lost with its worker before it is stored ``failed`` (other runs
 #: finished meanwhile) or the sweep stops (none did).
@@ -200,6 +201,73 @@ def _dask_workers(client) -> int | None:
         return None
 
 
+class LossRule:
+    """The retry rule for runs lost with their worker, shared by sweeps and the tuner.
+
+    A lost run is sent again, alone, until it was lost :data:`MAX_LOSSES` times; then, if
+    other runs finished since its first loss, it is the run that kills its workers
+    (``"failed"``: store it so); if none did, the machines are at fault (``"stop"``).
+    """
+
+    def __init__(self):
+        self.commits = 0  # runs finished in this session
+        self._losses: dict[str, tuple[int, int]] = {}  # run id -> (commits at its first loss, times lost)
+
+    def finished(self, run_id: str) -> None:
+        """A run came back with its record."""
+        self._losses.pop(run_id, None)
+        self.commits += 1
+
+    def lost(self, run_id: str) -> str:
+        """``"retry"``, ``"failed"`` or ``"stop"`` for a run whose task was lost."""
+        first, n = self._losses.pop(run_id, (self.commits, 0))
+        n += 1
+        if n < MAX_LOSSES:
+            self._losses[run_id] = (first, n)
+            return "retry"
+        return "failed" if self.commits > first else "stop"
+
+    @staticmethod
+    def stop_cause(run_id: str, exc: BaseException) -> str:
+        return (f"run {run_id} was lost with its worker {MAX_LOSSES} times and no run finished in between "
+                f"(last: {_what(exc)})")
+
+
+def lost_record(run_id: str, controller: str, params: dict, exc: BaseException) -> dict:
+    """The ``failed`` record of a run that killed its worker :data:`MAX_LOSSES` times."""
+    return {"run_id": run_id, "controller": controller, "params": params, "metrics": {},
+            "status": RunStatus.FAILED.value, "wall_s": 0.0,
+            "error": f"worker died running it ×{MAX_LOSSES} (last: {_what(exc)})"}
+
+
+class ClusterWatch:
+    """Whether the machines of a study are gone for good: the local pool broke, the Dask
+    scheduler was lost, or no Dask worker has been there for ``worker_timeout_s``."""
+
+    def __init__(self, client, own: bool, worker_timeout_s: float):
+        self.client, self.own, self.timeout_s = client, own, worker_timeout_s
+        self._no_worker_since = None
+
+    def cause(self, exc: BaseException | None) -> str | None:
+        """What the loss of a task (its exception) says was lost for good, or None."""
+        return _lost_machine(exc, self.client, self.own)
+
+    def idle(self) -> str | None:
+        """Called when no task finished for a while: why the study must stop, or None."""
+        client = self.client
+        if client is None:
+            return None
+        if getattr(client, "status", "running") != "running":
+            return _lost_machine(None, client, self.own)
+        if _dask_workers(client) == 0:
+            self._no_worker_since = self._no_worker_since or time.monotonic()
+            if time.monotonic() - self._no_worker_since > self.timeout_s:
+                return f"every Dask worker was lost and none came back within {self.timeout_s:g} s"
+        else:
+            self._no_worker_since = None
+        return None
+
+
 def run(sweep: Sweep, out, executor: Executor | None = None, *, workers: int | None = None,
         progress: Callable[[int, int, int], None] | None = None, batch_size: int | None = None,
         wait: bool = False, worker_timeout_s: float = 60.0, resume: str | None = None) -> SweepSummary:
@@ -323,37 +391,31 @@ def _run(sweep, store, out, executor, workers, progress, batch_size, worker_time
         if progress:
             progress(summary["done"], failed, total)
 
-    commits = 0  # runs committed in this session: did any finish between two losses of a run?
-    losses: dict[str, tuple[int, int]] = {}  # run_id -> (commits at its first loss, times lost)
+    losses = LossRule()
+    watch = ClusterWatch(client, own, worker_timeout_s)
     retry: list = []  # lost runs, sent again one per task
 
     def lost(specs, exc):
         for s in specs:
-            first, n = losses.pop(s.run_id, (commits, 0))
-            n += 1
-            if n < MAX_LOSSES:
-                losses[s.run_id] = (first, n)
+            verdict = losses.lost(s.run_id)
+            if verdict == "retry":
                 retry.append(s)
                 summary["retried"] += 1
-            elif commits > first:
-                commit({"run_id": s.run_id, "controller": s.controller, "params": s.params, "metrics": {},
-                        "status": RunStatus.FAILED.value, "wall_s": 0.0,
-                        "error": f"worker died running it ×{MAX_LOSSES} (last: {_what(exc)})"})
+            elif verdict == "failed":
+                commit(lost_record(s.run_id, s.controller, s.params, exc))
             else:
-                stop(f"run {s.run_id} was lost with its worker {MAX_LOSSES} times and no run finished in between "
-                     f"(last: {_what(exc)})", exc)
+                stop(losses.stop_cause(s.run_id, exc), exc)
 
     def submit(specs):
         items = [(sp.controller, sp.grid_index, sp.draw_index, sp.run_id) for sp in specs]
         try:
             fut = executor.submit(run_batch, sweep_json, items, entries, base_dir, series_dir, files)
         except Exception as exc:  # noqa: BLE001 - the executor itself is gone
-            stop(_lost_machine(exc, client, own) or f"the executor refused a task ({_what(exc)})", exc)
+            stop(watch.cause(exc) or f"the executor refused a task ({_what(exc)})", exc)
         in_flight[fut] = specs
 
     it = batches()
     in_flight: dict = {}
-    no_worker_since = None
     try:
         exhausted = False
         while True:
@@ -369,15 +431,10 @@ def _run(sweep, store, out, executor, workers, progress, batch_size, worker_time
             if not in_flight:
                 break
             finished, _ = wait_futures(list(in_flight), timeout=1.0, return_when=FIRST_COMPLETED)
-            if not finished and client is not None:  # nothing moves: is there still a cluster?
-                if getattr(client, "status", "running") != "running":
-                    stop(_lost_machine(None, client, own))
-                if _dask_workers(client) == 0:
-                    no_worker_since = no_worker_since or time.monotonic()
-                    if time.monotonic() - no_worker_since > worker_timeout_s:
-                        stop(f"every Dask worker was lost and none came back within {worker_timeout_s:g} s")
-                else:
-                    no_worker_since = None
+            if not finished:
+                cause = watch.idle()
+                if cause:
+                    stop(cause)
             for fut in finished:
                 specs = in_flight.pop(fut)
                 try:
@@ -385,15 +442,14 @@ def _run(sweep, store, out, executor, workers, progress, batch_size, worker_time
                 except ArmtrackError:
                     raise  # the user's (a robot file changed): stop with it
                 except Exception as exc:  # noqa: BLE001 - the task was lost, not its runs
-                    cause = _lost_machine(exc, client, own)
+                    cause = watch.cause(exc)
                     if cause:
                         stop(cause, exc)
                     lost(specs, exc)
                     continue
                 for rec in records:
-                    losses.pop(rec["run_id"], None)
+                    losses.finished(rec["run_id"])
                     commit(rec)
-                    commits += 1
     finally:
         for fut in in_flight:
             fut.cancel()

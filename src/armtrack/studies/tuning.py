@@ -59,8 +59,12 @@ known when its batch was asked; for ``worst`` the largest draw does; never for `
 or a draw breaks a constraint. Re-running the command resumes: trials left running by a
 killed coordinator are marked failed and their parameters re-queued, the budget counts
 complete + pruned trials, and a draw already in ``runs.sqlite`` is reused by its run id.
-A lost worker never becomes a result: the coordinator stops
-(:class:`~armtrack.errors.InfrastructureError`), and a re-run resumes.
+A lost worker never becomes a result: its run is sent again under the sweep engine's rule
+(:class:`armtrack.studies.execute.LossRule`: a run that kills its worker three times while
+others finish is stored ``failed``, which makes its trial infeasible), and when the
+machines are gone (the pool broke, the Dask scheduler was lost, no Dask worker for
+``worker_timeout_s``) the coordinator stops with
+:class:`~armtrack.errors.InfrastructureError`; the same command resumes.
 
 Outputs
 -------
@@ -258,7 +262,8 @@ def _best(study):
 
 
 def tune(spec: TuneSpec, out, executor=None, *, workers: int | None = None, trials: int | None = None,
-         progress: Callable[[int, int, str], None] | None = None, validate: bool = True, prune: bool = True) -> dict:
+         progress: Callable[[int, int, str], None] | None = None, validate: bool = True, prune: bool = True,
+         worker_timeout_s: float = 60.0, resume: str | None = None) -> dict:
     """Tune every controller of ``spec`` into folder ``out``; resumable.
 
     Parameters
@@ -279,6 +284,11 @@ def tune(spec: TuneSpec, out, executor=None, *, workers: int | None = None, tria
     validate : bool
         Also evaluate each best (and the base scenario's gains) on the nominal, the
         tuning and the held-out plants, and write ``best_<c>*.toml``.
+    worker_timeout_s : float
+        With Dask: how long to wait for a worker when the cluster has none, before
+        stopping with :class:`~armtrack.errors.InfrastructureError` [s].
+    resume : str, optional
+        The command that resumes this tune, quoted in an ``InfrastructureError``.
 
     Returns
     -------
@@ -292,17 +302,19 @@ def tune(spec: TuneSpec, out, executor=None, *, workers: int | None = None, tria
     StoreError
         If the folder holds another tune's store.
     InfrastructureError
-        If a worker, the pool or the scheduler was lost (nothing of it is recorded).
+        If the machines were lost (see the module docstring); every stored run is complete.
     """
     import optuna
     from optuna.trial import TrialState
 
-    from armtrack.studies.execute import _as_executor, _n_workers, warm_worker
+    from armtrack.studies.execute import ClusterWatch, _as_executor, _n_workers, warm_worker
 
     if workers is not None and (not isinstance(workers, int) or workers < 1):
         raise InputError(f"workers: must be an integer >= 1, got {workers!r}")
     if trials is not None and (not isinstance(trials, int) or trials < 1):
         raise InputError(f"trials: must be an integer >= 1, got {trials!r}")
+    if not isinstance(worker_timeout_s, (int, float)) or not worker_timeout_s > 0:
+        raise InputError(f"worker_timeout_s: must be a number > 0 [s], got {worker_timeout_s!r}")
     budget = trials or spec.trials
     out = Path(out)
     if out.exists() and not out.is_dir():
@@ -362,9 +374,11 @@ def tune(spec: TuneSpec, out, executor=None, *, workers: int | None = None, tria
             dists = {key: optuna.distributions.FloatDistribution(r.low, r.high, log=r.log)
                      for key, r in spec.search[c].items()}
             ctls.append(_Ctl(c, study, dists, k=k_c))
-        stats = {"runs": 0, "reused": 0, "busy_s": 0.0, "runs_saved_by_pruning": 0}
+        stats = {"runs": 0, "reused": 0, "retried": 0, "busy_s": 0.0, "runs_saved_by_pruning": 0}
         t_tune = time.perf_counter()
-        _tune_loop(spec, ctls, store, ex, n_workers, budget, stats, progress, prune)
+        watch = ClusterWatch(client, own, worker_timeout_s)
+        _tune_loop(spec, ctls, store, ex, n_workers, budget, stats, progress, prune, watch,
+                   resume or f"run the same tune into {out} again")
         stats["wall_s"] = time.perf_counter() - t_tune
         stats["workers"] = n_workers
         summary = _summarize(spec, ctls, budget, stats)
@@ -505,7 +519,10 @@ def _tell_ready(spec, ctl: _Ctl) -> int:
     return n
 
 
-def _tune_loop(spec, ctls, store, ex, n_workers, budget, stats, progress, prune=True) -> None:
+def _tune_loop(spec, ctls, store, ex, n_workers, budget, stats, progress, prune, watch, resume: str) -> None:
+    from armtrack.errors import ArmtrackError
+    from armtrack.studies.execute import LossRule, lost_record
+
     sweep_json = json.dumps(spec.sweep.normalized())
     entries = spec.sweep.metrics["named"]
     base_dir = str(spec.sweep.base_dir) if spec.sweep.base_dir else None
@@ -514,11 +531,29 @@ def _tune_loop(spec, ctls, store, ex, n_workers, budget, stats, progress, prune=
     def n_finished():
         return sum(min(budget, c.finished) for c in ctls)
 
+    def stop(cause: str, exc: BaseException | None = None):
+        left = total - n_finished()
+        raise InfrastructureError(f"{cause}; {left} of {total} trials still to do (every stored run is complete); "
+                                  f"to resume: {resume}", cause=cause, remaining=left) from exc
+
+    def commit(ctl, tr, d, rec):
+        rec["params"] = {**rec["params"], "trial": tr.trial.number}
+        store.add(rec)
+        stats["runs"] += 1
+        stats["busy_s"] += float(rec.get("wall_s") or 0.0)
+        if tr.decided is None and tr.statuses[d] is None:
+            _fill(spec, tr, d, rec["metrics"], rec["status"], rec.get("error", ""))
+            _advance(spec, ctl, tr, prune)
+            if tr.decided in ("pruned", "infeasible"):
+                stats["runs_saved_by_pruning"] += sum(1 for s in tr.statuses if s is None) - sum(
+                    1 for v in in_flight.values() if v[1] is tr)
+
     for ctl in ctls:
         _start_batch(spec, ctl, budget, store, stats, prune)
     if progress:
         progress(n_finished(), total, "trials")
     in_flight: dict = {}
+    losses = LossRule()
     max_in_flight = 2 * n_workers
     turn = 0
     try:
@@ -550,40 +585,44 @@ def _tune_loop(spec, ctls, store, ex, n_workers, budget, stats, progress, prune=
                 tr = ctl.batch[j]
                 try:
                     fut = ex.submit(run_points, sweep_json, [(ctl.name, tr.params, d, tr.run_ids[d])], entries, base_dir)
-                except Exception as exc:  # a broken pool, a closed client: the infrastructure
-                    raise _lost(exc, ctls, budget) from None
-                in_flight[fut] = (ctl, tr, d)
+                except Exception as exc:  # noqa: BLE001 - a broken pool, a closed client: the machines
+                    stop(watch.cause(exc) or f"the executor refused a task ({type(exc).__name__}: {exc})", exc)
+                in_flight[fut] = (ctl, tr, d, j)
             if not in_flight:
                 if all(c.done for c in ctls):
                     break
                 raise RuntimeError("tune: nothing to run and no study through (a bug in armtrack)")
-            finished, _ = wait(list(in_flight), return_when=FIRST_COMPLETED)
+            finished, _ = wait(list(in_flight), timeout=1.0, return_when=FIRST_COMPLETED)
+            if not finished:
+                cause = watch.idle()
+                if cause:
+                    stop(cause)
             for fut in finished:
-                ctl, tr, d = in_flight.pop(fut)
+                ctl, tr, d, j = in_flight.pop(fut)
                 try:
                     recs = fut.result()
-                except Exception as exc:  # the infrastructure, not the controller: never stored
-                    raise _lost(exc, ctls, budget) from None
+                except ArmtrackError:
+                    raise
+                except Exception as exc:  # noqa: BLE001 - the task was lost, not its run: never stored as it
+                    cause = watch.cause(exc)
+                    if cause:
+                        stop(cause, exc)
+                    verdict = losses.lost(tr.run_ids[d])
+                    if verdict == "retry":
+                        ctl.queue.insert(0, (j, d))
+                        stats["retried"] += 1
+                    elif verdict == "failed":  # it kills its workers: a failed draw, so an infeasible trial
+                        params = spec.sweep.spec_at(ctl.name, tr.params, d).params
+                        commit(ctl, tr, d, lost_record(tr.run_ids[d], ctl.name, params, exc))
+                    else:
+                        stop(losses.stop_cause(tr.run_ids[d], exc), exc)
+                    continue
                 for rec in recs:
-                    rec["params"] = {**rec["params"], "trial": tr.trial.number}
-                    store.add(rec)
-                    stats["runs"] += 1
-                    stats["busy_s"] += float(rec.get("wall_s") or 0.0)
-                    if tr.decided is None and tr.statuses[d] is None:
-                        _fill(spec, tr, d, rec["metrics"], rec["status"], rec.get("error", ""))
-                        _advance(spec, ctl, tr, prune)
-                        if tr.decided in ("pruned", "infeasible"):
-                            stats["runs_saved_by_pruning"] += sum(1 for s in tr.statuses if s is None) - sum(
-                                1 for v in in_flight.values() if v[1] is tr)
+                    losses.finished(rec["run_id"])
+                    commit(ctl, tr, d, rec)
     finally:
         for fut in in_flight:
             fut.cancel()
-
-
-def _lost(exc, ctls, budget) -> InfrastructureError:
-    left = sum(budget - min(budget, c.finished) for c in ctls)
-    return InfrastructureError(f"a worker was lost ({type(exc).__name__}: {exc}); {left} trials still to do; re-run "
-                               "the same command to resume")
 
 
 def _on_edge(params: dict, search: dict, tol: float = 0.01) -> list[str]:

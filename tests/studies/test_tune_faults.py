@@ -1,0 +1,185 @@
+"""The tuner on machines that fail, as sweeps are (test_studies_faults.py): Dask workers
+and schedulers killed with SIGKILL, runs lost again and again. A lost run is never a
+trial's result: the tune either completes with the study an undisturbed one makes, or
+stops in one line (InfrastructureError) and the same call completes it."""
+
+import os
+import signal
+import threading
+import time
+
+import pytest
+from conftest import Flaky, killer, short_base
+
+optuna = pytest.importorskip("optuna")
+
+from armtrack.errors import InfrastructureError  # noqa: E402
+from armtrack.studies import TuneSpec, load_results, tune  # noqa: E402
+
+pytestmark = pytest.mark.usefixtures("deadline")
+optuna.logging.set_verbosity(optuna.logging.WARNING)
+
+
+def spec() -> TuneSpec:
+    # 6 trials of ctc (the base gains, then batches of 2), 3 plants each, runs of 1.5 s
+    return TuneSpec.from_dict({
+        "name": "faults", "base": short_base(1.5), "controllers": ["ctc"], "seed": 3, "draws": 3,
+        "validation_draws": 3, "monte_carlo": {"seed": 7, "payload": {"low": 1.0, "high": 3.5, "apply": "absolute"}},
+        "objective": {"metric": "band_rad", "aggregate": "mean"}, "budget": {"trials": 6, "batch_size": 2},
+        "search": {"ctc": {"gains.kd": {"low": 50.0, "high": 2000.0, "log": True},
+                           "gains.lam": {"low": 5.0, "high": 200.0, "log": True}}}})
+
+
+def history(out) -> list:
+    study = optuna.load_study(study_name="ctc", storage=f"sqlite:///{out / 'tune.sqlite'}")
+    return [(t.number, t.state.name, t.params, t.value, t.user_attrs.get("outcome"))
+            for t in study.get_trials() if t.state.name in ("COMPLETE", "PRUNED")]
+
+
+def finished(h) -> list:
+    """The finished trials without their numbers (a trial cut short and run again takes a
+    new number)."""
+    return [x[1:] for x in h]
+
+
+def runs(out) -> dict:
+    return {r.run_id: (r.status, r.metrics) for r in load_results(out)}
+
+
+def as_undisturbed(out, reference: dict) -> bool:
+    """Every run a finished trial used is stored as the undisturbed tune made it, every
+    other stored run too, and nothing failed. (Which draws of a trial that a draw prunes
+    also ran depends on the timing; they are stored, not used.)"""
+    stored = runs(out)
+    study = optuna.load_study(study_name="ctc", storage=f"sqlite:///{out / 'tune.sqlite'}")
+    used = {i for t in study.get_trials() if t.state.name in ("COMPLETE", "PRUNED") for i in t.user_attrs["run_ids"]}
+    return used <= stored.keys() & reference.keys() and all(stored[k] == reference.get(k, stored[k]) for k in stored) \
+        and all(v[0] != "failed" for v in stored.values())
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    """The undisturbed tune, on one local process."""
+    out = tmp_path_factory.mktemp("undisturbed")
+    tune(spec(), out, workers=1, validate=False)
+    return history(out), runs(out)
+
+
+def test_all_dask_workers_killed_come_back_and_the_tune_completes(reference, tmp_path):
+    from armtrack.studies import dask_executor
+
+    client = dask_executor(local_workers=2)
+    try:
+        pids = list(client.run(os.getpid).values())
+
+        def kill_when_both_run():  # (a run that ended but was not yet fetched is recomputed, not lost)
+            deadline = time.monotonic() + 60
+            while not all(client.processing().values()) and time.monotonic() < deadline:
+                time.sleep(0.01)
+            for p in pids:
+                os.kill(p, signal.SIGKILL)
+
+        progress, state = killer(2, threading.Thread(target=kill_when_both_run).start)
+        summary = tune(spec(), tmp_path, client, validate=False, progress=progress)
+    finally:
+        client.close()
+        client.cluster.close(timeout=30)
+    assert state["killed"] and len(pids) == 2
+    assert summary["stats"]["retried"] >= 1
+    assert history(tmp_path) == reference[0]
+    assert as_undisturbed(tmp_path, reference[1])
+
+
+def test_no_dask_worker_comes_back_stops_then_resumes(reference, tmp_path, external):
+    cl = external(nanny=False)
+    client = cl.client()
+    try:
+        progress, state = killer(2, lambda: os.kill(cl.worker.pid, signal.SIGKILL))
+        t0 = time.monotonic()
+        with pytest.raises(InfrastructureError) as info:
+            tune(spec(), tmp_path, client, validate=False, progress=progress, worker_timeout_s=3.0,
+                 resume=f"armtrack tune FILE --out {tmp_path}")
+        waited = time.monotonic() - t0
+        msg = str(info.value)
+        assert "every Dask worker was lost and none came back within 3 s" in msg and "\n" not in msg
+        assert f"{info.value.remaining} of 6 trials still to do" in msg and 0 < info.value.remaining <= 4
+        assert msg.endswith(f"to resume: armtrack tune FILE --out {tmp_path}")
+        stored = runs(tmp_path)
+        assert stored and all(stored[k] == reference[1].get(k, stored[k]) and stored[k][0] != "failed" for k in stored)
+        assert waited < 120
+        cl.add_worker()
+        client.wait_for_workers(1, timeout=120)
+        summary = tune(spec(), tmp_path, client, validate=False)
+    finally:
+        client.close()
+    assert summary["stats"]["reused"] >= 1
+    assert finished(history(tmp_path)) == finished(reference[0])
+    assert as_undisturbed(tmp_path, reference[1])
+
+
+def test_dask_scheduler_killed_stops_then_resumes(reference, tmp_path, external):
+    cl = external(nanny=True)
+    client = cl.client(timeout="3s")
+    try:
+        progress, state = killer(2, lambda: os.kill(cl.scheduler.pid, signal.SIGKILL))
+        with pytest.raises(InfrastructureError) as info:
+            tune(spec(), tmp_path, client, validate=False, progress=progress)
+    finally:
+        client.close()
+        cl.close()
+    msg = str(info.value)
+    assert msg.startswith("lost the Dask scheduler at tcp://") and "\n" not in msg
+    assert f"{info.value.remaining} of 6 trials still to do" in msg and 0 < info.value.remaining <= 4
+    stored = runs(tmp_path)
+    assert stored and all(stored[k] == reference[1].get(k, stored[k]) and stored[k][0] != "failed" for k in stored)
+    cl2 = external(nanny=False)
+    client = cl2.client()
+    try:
+        tune(spec(), tmp_path, client, validate=False)
+    finally:
+        client.close()
+    assert finished(history(tmp_path)) == finished(reference[0])
+    assert as_undisturbed(tmp_path, reference[1])
+
+
+# ------------------------------------------------------------------------------ the sweep engine's retry rule
+def _run_id(trial: int, draw: int, reference) -> str:
+    h = {x[0]: x for x in reference[0]}
+    return spec().sweep.spec_at("ctc", h[trial][2], draw).run_id
+
+
+def test_a_run_lost_twice_then_run_gives_the_undisturbed_study(reference, tmp_path):
+    doomed = [_run_id(0, 0, reference), _run_id(1, 1, reference), _run_id(2, 0, reference)]
+    with Flaky(doomed, times=2, delay_s=0.05) as ex:
+        summary = tune(spec(), tmp_path, ex, workers=1, validate=False)
+    assert all(ex.lost[i] == 2 for i in doomed)
+    assert summary["stats"]["retried"] == 6
+    assert history(tmp_path) == reference[0]
+    assert as_undisturbed(tmp_path, reference[1])
+
+
+def test_a_run_that_kills_its_worker_three_times_is_a_failed_draw_of_an_infeasible_trial(reference, tmp_path):
+    killer_id = _run_id(1, 0, reference)  # the first draw of the first sampled trial
+    with Flaky({killer_id}, after_another=True) as ex:
+        summary = tune(spec(), tmp_path, ex, workers=1, validate=False)
+    assert ex.lost[killer_id] == 3 and summary["stats"]["retried"] == 2
+    rec = next(r for r in load_results(tmp_path) if r.run_id == killer_id)
+    assert rec.status == "failed" and rec.error.startswith("worker died running it ×3 (last: KilledWorker")
+    assert rec.params["trial"] == 1
+    h = history(tmp_path)
+    assert len(h) == 6 and h[:1] == reference[0][:1]  # the budget is met; the base trial as undisturbed
+    assert h[1][2] == reference[0][1][2] and h[1][1:] != reference[0][1][1:]
+    study = optuna.load_study(study_name="ctc", storage=f"sqlite:///{tmp_path / 'tune.sqlite'}")
+    t1 = study.trials[1]
+    assert t1.user_attrs["outcome"] == "infeasible" and t1.user_attrs["reason"].startswith(
+        "draw 0: failed (worker died running it ×3")
+
+
+def test_every_task_lost_with_no_run_finishing_is_the_infrastructure(tmp_path):
+    with Flaky((), everything=True, delay_s=0.01) as ex:
+        with pytest.raises(InfrastructureError) as info:
+            tune(spec(), tmp_path, ex, workers=1, validate=False)
+    msg = str(info.value)
+    assert "was lost with its worker 3 times and no run finished in between (last: KilledWorker" in msg
+    assert "6 of 6 trials still to do" in msg and "\n" not in msg
+    assert runs(tmp_path) == {}  # nothing lost was stored as a failure
