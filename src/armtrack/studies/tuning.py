@@ -68,7 +68,12 @@ machines are gone (the pool broke, the Dask scheduler was lost, no Dask worker f
 
 Outputs
 -------
-``DIR/tune.sqlite``, ``DIR/runs.sqlite``, ``DIR/tune_summary.json``;
+``DIR/tune.sqlite``: one Optuna study per controller; a finished trial holds its draws'
+values as intermediate values (step = draw index; inf: the draw gave no value) up to
+the draw that decided it, and the user attributes ``run_ids`` (those draws' runs),
+``outcome`` (``complete``, ``pruned`` or ``infeasible``), ``reason`` (why it was cut)
+and ``threshold`` (the best value known when it was asked).
+``DIR/runs.sqlite``, ``DIR/tune_summary.json``;
 ``DIR/best_<c>.toml`` (a scenario: ``armtrack simulate`` re-runs the best gains on the
 nominal plant, giving ``nominal`` of the summary); ``DIR/best_<c>_validation.toml`` (a
 sweep of the held-out plants; its aggregate is ``held_out``); the evaluation sweeps in
@@ -250,13 +255,17 @@ def _finished(study) -> list:
     return [t for t in study.get_trials(deepcopy=False) if t.state in (TrialState.COMPLETE, TrialState.PRUNED)]
 
 
+def _feasible(t) -> bool:
+    return t.user_attrs.get("outcome") != "infeasible"
+
+
 def _best(study):
     """The best feasible complete trial, or None."""
     from optuna.trial import TrialState
 
     best = None
     for t in study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,)):
-        if t.user_attrs.get("feasible", True) and t.value is not None and (best is None or t.value < best.value):
+        if _feasible(t) and t.value is not None and (best is None or t.value < best.value):
             best = t
     return best
 
@@ -415,14 +424,10 @@ def _start_batch(spec, ctl: _Ctl, budget: int, store: RunStore, stats: dict, pru
     best = _best(study)
     threshold = best.value if best is not None else None
     D = spec.draws
-    rnd = int(study.user_attrs.get("rounds", 0)) + 1
-    study.set_user_attr("rounds", rnd)
     # (a trial is numbered when asked, before it can be tagged: the first number marks the batch)
-    study.set_user_attr("asking", {"round": rnd, "sampled": waiting == 0,
-                                   "first": len(study.get_trials(deepcopy=False))})
+    study.set_user_attr("asking", {"sampled": waiting == 0, "first": len(study.get_trials(deepcopy=False))})
     for _ in range(n):
         trial = study.ask(ctl.dists)
-        trial.set_user_attr("round", rnd)
         if "threshold" in trial.user_attrs:  # re-queued: the threshold of the batch it was first asked in
             threshold_t = trial.user_attrs["threshold"]
         else:
@@ -499,11 +504,9 @@ def _tell_ready(spec, ctl: _Ctl) -> int:
     while ctl.told < len(ctl.batch) and ctl.batch[ctl.told].decided is not None:
         tr = ctl.batch[ctl.told]
         t = tr.trial
-        for m in range(tr.step + 1):
+        for m in range(tr.step + 1):  # the per-draw values (inf: no value), in draw order
             t.report(math.inf if tr.values[m] is None else float(tr.values[m]), m)
         t.set_user_attr("run_ids", tr.run_ids[:tr.step + 1])
-        t.set_user_attr("draw_values", tr.values[:tr.step + 1])
-        t.set_user_attr("feasible", tr.decided != "infeasible")
         t.set_user_attr("outcome", tr.decided)
         if tr.reason:
             t.set_user_attr("reason", tr.reason)
@@ -652,7 +655,7 @@ def _summarize(spec: TuneSpec, ctls, budget: int, stats: dict) -> dict:
         n_trials_total += len(fin)
         conv, best_v = [], math.inf
         for i, t in enumerate(fin, 1):
-            if t.state == TrialState.COMPLETE and t.user_attrs.get("feasible", True) and t.value is not None:
+            if t.state == TrialState.COMPLETE and _feasible(t) and t.value is not None:
                 best_v = min(best_v, t.value)
             conv.append([i, t.number, best_v if math.isfinite(best_v) else None])
         best = _best(ctl.study)
