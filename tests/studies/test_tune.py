@@ -416,3 +416,11 @@ def test_a_second_tune_command_on_a_folder_being_tuned_exits_2_in_one_line(tmp_p
     assert second.returncode == 2
     assert second.stderr.count("\n") == 1 and f"another tune (PID {first.pid} on " in second.stderr
     assert len(history(out, "ctc")) == 12  # the first met its budget, alone
+
+
+def test_throughput_counts_the_trials_of_this_session_only(tmp_path):
+    tune(TuneSpec.from_dict(tiny()), tmp_path / "o", workers=1, trials=2, validate=False)
+    s = tune(TuneSpec.from_dict(tiny()), tmp_path / "o", workers=1, validate=False)  # resumes: 4 more
+    assert s["stats"]["trials"] == 4
+    assert s["stats"]["trials_per_s"] == 4 / s["stats"]["wall_s"]
+    assert len(history(tmp_path / "o", "ctc")) == 6

@@ -383,7 +383,7 @@ def tune(spec: TuneSpec, out, executor=None, *, workers: int | None = None, tria
             dists = {key: optuna.distributions.FloatDistribution(r.low, r.high, log=r.log)
                      for key, r in spec.search[c].items()}
             ctls.append(_Ctl(c, study, dists, k=k_c))
-        stats = {"runs": 0, "reused": 0, "retried": 0, "busy_s": 0.0, "runs_saved_by_pruning": 0}
+        stats = {"trials": 0, "runs": 0, "reused": 0, "retried": 0, "busy_s": 0.0, "runs_saved_by_pruning": 0}
         t_tune = time.perf_counter()
         watch = ClusterWatch(client, own, worker_timeout_s)
         _tune_loop(spec, ctls, store, ex, n_workers, budget, stats, progress, prune, watch,
@@ -567,7 +567,9 @@ def _tune_loop(spec, ctls, store, ex, n_workers, budget, stats, progress, prune,
                 for ctl in ctls:
                     if ctl.done:
                         continue
-                    if _tell_ready(spec, ctl) and progress:
+                    told = _tell_ready(spec, ctl)
+                    stats["trials"] += told
+                    if told and progress:
                         progress(n_finished(), total, "trials")
                     if ctl.told == len(ctl.batch):
                         _start_batch(spec, ctl, budget, store, stats, prune)
@@ -648,11 +650,9 @@ def _summarize(spec: TuneSpec, ctls, budget: int, stats: dict) -> dict:
            "sampler": spec.sampler, "seed": spec.seed, "controllers": {}, "stats": dict(stats)}
     if stats.get("wall_s"):
         out["stats"]["busy_share"] = stats["busy_s"] / (stats["wall_s"] * stats["workers"])
-    n_trials_total = 0
     for ctl in ctls:
         trials = [t for t in ctl.study.get_trials(deepcopy=False)]
         fin = sorted((t for t in trials if t.state in (TrialState.COMPLETE, TrialState.PRUNED)), key=lambda t: t.number)
-        n_trials_total += len(fin)
         conv, best_v = [], math.inf
         for i, t in enumerate(fin, 1):
             if t.state == TrialState.COMPLETE and _feasible(t) and t.value is not None:
@@ -668,7 +668,7 @@ def _summarize(spec: TuneSpec, ctls, budget: int, stats: dict) -> dict:
         entry["importances"] = _importances(ctl.study)
         out["controllers"][ctl.name] = entry
     if stats.get("wall_s"):
-        out["stats"]["trials_per_s"] = n_trials_total / stats["wall_s"] if stats["wall_s"] else None
+        out["stats"]["trials_per_s"] = stats["trials"] / stats["wall_s"]  # told in this session
     return out
 
 
