@@ -142,6 +142,26 @@ def test_dask_scheduler_killed_stops_then_resumes(reference, tmp_path, external)
     assert as_undisturbed(tmp_path, reference[1])
 
 
+def test_a_killed_pool_process_stops_in_one_line_then_resumes(reference, tmp_path):
+    import multiprocessing as mp
+
+    before = {p.pid for p in mp.active_children()}
+
+    def kill_one():
+        pool = [p for p in mp.active_children() if p.name.startswith("SpawnProcess") and p.pid not in before]
+        os.kill(pool[0].pid, signal.SIGKILL)
+
+    progress, state = killer(2, kill_one)
+    with pytest.raises(InfrastructureError) as info:
+        tune(spec(), tmp_path, workers=2, validate=False, progress=progress)
+    msg = str(info.value)
+    assert msg.startswith("a process of the local pool died (BrokenProcessPool") and "\n" not in msg
+    assert f"{info.value.remaining} of 6 trials still to do" in msg and 0 < info.value.remaining <= 4
+    tune(spec(), tmp_path, workers=2, validate=False)
+    assert finished(history(tmp_path)) == finished(reference[0])
+    assert as_undisturbed(tmp_path, reference[1])
+
+
 # ------------------------------------------------------------------------------ the sweep engine's retry rule
 def _run_id(trial: int, draw: int, reference) -> str:
     h = {x[0]: x for x in reference[0]}
