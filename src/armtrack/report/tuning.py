@@ -5,10 +5,12 @@ plots (``optuna.visualization.matplotlib``)."""
 from __future__ import annotations
 
 import json
+import math
 import warnings
 from pathlib import Path
 
 import matplotlib.pyplot as plt
+from matplotlib.ticker import FuncFormatter, MaxNLocator, NullFormatter
 
 from armtrack.report.studies import _save  # one way to save a study's figure (Agg, no timestamp)
 
@@ -52,6 +54,21 @@ def plot_importances(summary: dict, path) -> Path:
     return _save(fig, path)
 
 
+def _log_ticks(lo: float, hi: float, most: int = 4) -> list[float]:
+    """At most ``most`` ticks in [lo, hi] at 1-2-5 × 10^k (thinned to decades over a wide
+    range), or, over less than a factor 5, three ticks evenly spaced in log."""
+    e0, e1 = math.floor(math.log10(lo)), math.ceil(math.log10(hi))
+    for subs in ((1.0, 2.0, 5.0), (1.0,)):
+        ticks = [m * 10.0 ** e for e in range(e0, e1 + 1) for m in subs if lo <= m * 10.0 ** e <= hi]
+        if len(ticks) <= most:
+            break
+    if len(ticks) > most:
+        ticks = ticks[::math.ceil(len(ticks) / most)]
+    if len(ticks) < 2:
+        ticks = [float(f"{lo * (hi / lo) ** f:.2g}") for f in (0.15, 0.5, 0.85)]
+    return ticks
+
+
 def write_figures(out_dir, report_dir=None) -> list[Path]:
     """Every figure of the tune in ``out_dir`` into ``report_dir`` (default ``out_dir/report``)."""
     import optuna
@@ -67,12 +84,24 @@ def write_figures(out_dir, report_dir=None) -> list[Path]:
     storage = f"sqlite:///{(out / STUDY_DB).resolve()}"
     for c in summary["controllers"]:
         study = optuna.load_study(study_name=c, storage=storage)
-        if not any(t.state == optuna.trial.TrialState.COMPLETE for t in study.get_trials(deepcopy=False)):
+        trials = study.get_trials(deepcopy=False)
+        complete = sum(t.state == optuna.trial.TrialState.COMPLETE for t in trials)
+        if not complete:
             continue
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # optuna's matplotlib backend is "experimental"
             ax = plot_slice(study)
-        fig = (ax.flat[0] if hasattr(ax, "flat") else ax).get_figure()
-        fig.suptitle(f"{c}: objective against each parameter")
+        axes = list(ax.flat) if hasattr(ax, "flat") else [ax]
+        for a in axes:  # a few readable ticks (optuna's log axes label overlapping minor ticks)
+            if a.get_xscale() == "log":
+                a.set_xticks(_log_ticks(*a.get_xlim()))
+                a.xaxis.set_major_formatter(FuncFormatter(lambda x, _: f"{x:.3g}"))
+                a.xaxis.set_minor_formatter(NullFormatter())
+            else:
+                a.xaxis.set_major_locator(MaxNLocator(4))
+        fig = axes[0].get_figure()
+        finished = sum(t.state.is_finished() and t.state != optuna.trial.TrialState.FAIL for t in trials)
+        fig.suptitle(f"{c}: objective against each parameter ({complete} of {finished} trials complete; "
+                     "pruned and infeasible ones have no value)")
         written.append(_save(fig, rep / f"slice_{c}.png"))
     return written
