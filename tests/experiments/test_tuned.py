@@ -158,3 +158,24 @@ def test_retune_re_derives_the_data_from_the_tune_files(tmp_path, monkeypatch):
         s = json.loads((tmp_path / "studies" / f"tune_{exp}" / "tune_summary.json").read_text())
         assert data[exp]["ctc"] == s["controllers"]["ctc"]["best"]["params"]
         assert data["meta"]["objectives"][exp]["metric"] == "band_rad"
+
+
+def test_a_best_on_the_edge_of_its_box_is_recorded_with_the_budget(tmp_path):
+    pytest.importorskip("optuna")
+    from armtrack.studies import TuneSpec
+
+    dirs = {}
+    for exp in tuned.TUNE_FILES:
+        spec = TuneSpec.from_toml(tuned.tune_file(exp))
+        best = {c: {"params": {"gains.kd": 100.0}, "on_edge": ["gains.kd"] if c == "smc" else []}
+                for c in spec.controllers}
+        dirs[exp] = tmp_path / exp
+        dirs[exp].mkdir()
+        (dirs[exp] / "tune_summary.json").write_text(json.dumps(
+            {"hash": spec.hash, "budget": 7, "controllers": {c: {"best": b} for c, b in best.items()}}))
+    data = tuned.build(dirs, command="test")
+    for exp in tuned.TUNE_FILES:
+        o = data["meta"]["objectives"][exp]
+        assert o["on_edge"] == {"smc": ["gains.kd"]} and o["trials"] == 7 and o["draws"] == 16
+    tuned.write(tmp_path / "t.toml", data)
+    assert tuned.load(tmp_path / "t.toml").meta["objectives"]["load_change"]["on_edge"] == {"smc": ["gains.kd"]}

@@ -3,7 +3,9 @@
 The file (written by the tuner) maps experiment -> controller -> dotted scenario
 overrides, with a ``[meta]`` table: the armtrack version and command that produced it,
 the tuner's seed, and per experiment the objective (``metric``, ``aggregate``,
-``definition_sha256``: the hash of the objective metric's definition). ``meta.placeholder
+``definition_sha256``: the hash of the objective metric's definition), the budget
+(``trials``, ``draws``, ``validation_draws``) and ``on_edge`` (controller -> the keys whose
+best lies on the edge of its box; absent when none does). ``meta.placeholder
 = true`` marks a file that holds the shipped gains, not tuned ones.
 
 :func:`build` makes the file's contents from finished tunes of the shipped tune files
@@ -129,6 +131,10 @@ def build(out_dirs: dict, *, command: str) -> dict:
             "definition_sha256": definition_sha256(spec.metric, spec.objective_definition(), spec.aggregate),
             "trials": summary["budget"], "draws": spec.draws, "validation_draws": spec.validation_draws,
         }
+        edge = {c: e["best"]["on_edge"] for c, e in summary["controllers"].items()
+                if e.get("best") is not None and e["best"].get("on_edge")}
+        if edge:  # a best there may lie outside its box: said, never widened
+            data["meta"]["objectives"][exp]["on_edge"] = edge
         data[exp] = {c: {k: float(v) for k, v in e["best"]["params"].items()}
                      for c, e in summary["controllers"].items() if e.get("best") is not None}
     return data

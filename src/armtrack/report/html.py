@@ -534,10 +534,15 @@ def _gains_section(d: dict) -> str:
         state = {True: "matches", None: "not recorded",
                  False: ("differs: a --quick run shortens the windows the full run was tuned on" if d["quick"]
                          else "MISMATCH: the file was tuned for another definition")}
+        o = t["meta"].get("objectives", {}).get(exp, {})
+        budget = (f"{o['trials']} trials × {o['draws']} plants, {o['validation_draws']} held out"
+                  if {"trials", "draws", "validation_draws"} <= o.keys() else "not recorded")
+        edge = "; ".join(f"{_name(c)}: {', '.join(keys)}" for c, keys in o.get("on_edge", {}).items()) or "none"
         rows.append([_Raw(_e(exp.replace("_", " "))), _Raw(_e(chk["metric"])), _Raw(_e(chk["aggregate"])),
-                     _Raw(_e(state[chk["match"]]))])
-    out.append(_table(["experiment", "tuner's objective", "aggregate", "definition hash"], rows, tid="objectives",
-                      left_cols=(0, 1, 2, 3)))
+                     _Raw(_e(budget)), _Raw(_e(edge)), _Raw(_e(state[chk["match"]]))])
+    out.append(_table(["experiment", "tuner's objective", "aggregate", "budget per controller",
+                       "best on the edge of its box", "definition hash"], rows, tid="objectives",
+                      left_cols=(0, 1, 2, 3, 4, 5)))
     return "".join(out)
 
 
