@@ -424,3 +424,10 @@ def test_throughput_counts_the_trials_of_this_session_only(tmp_path):
     assert s["stats"]["trials"] == 4
     assert s["stats"]["trials_per_s"] == 4 / s["stats"]["wall_s"]
     assert len(history(tmp_path / "o", "ctc")) == 6
+
+
+def test_a_tune_folder_of_another_tune_is_refused_naming_it_a_tune(one_worker):
+    from armtrack.studies import StoreError
+
+    with pytest.raises(StoreError, match=r"runs.sqlite: holds another tune \(hash .*, this one .*\); results are never"):
+        tune(TuneSpec.from_dict(tiny(draws=2)), one_worker[0], workers=1, validate=False)

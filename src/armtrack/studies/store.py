@@ -231,8 +231,9 @@ class RunStore:
                                      f"{stored[path][:12]}… then, {files[path][:12]}… now): put it back, or run the "
                                      f"sweep into another --out folder than {self.out}")
             if meta.get("sweep_hash") != sweep_hash:
-                raise StoreError(f"{self.path}: holds another sweep (hash {meta.get('sweep_hash', '?')[:12]}…, this "
-                                 f"sweep {sweep_hash[:12]}…); results are never mixed: use another --out folder or "
+                held = "tune" if meta.get("kind") == "tune" else "sweep"
+                raise StoreError(f"{self.path}: holds another {held} (hash {meta.get('sweep_hash', '?')[:12]}…, this "
+                                 f"one {sweep_hash[:12]}…); results are never mixed: use another --out folder or "
                                  "delete it")
             self.conn.execute("PRAGMA journal_mode = WAL")
             self.conn.execute("PRAGMA synchronous = NORMAL")
