@@ -9,7 +9,7 @@ import time
 from concurrent.futures import ThreadPoolExecutor
 
 import pytest
-from conftest import Flaky, killer, short_base
+from conftest import Flaky, KilledWorker, killer, short_base
 
 from armtrack import errors
 from armtrack.studies import Sweep, load_results, run
@@ -172,3 +172,61 @@ def test_every_task_lost_with_no_run_finishing_is_the_infrastructure(sweep, tmp_
     assert "was lost with its worker 3 times and no run finished in between (last: KilledWorker" in msg
     assert f"{len(sweep)} of {len(sweep)} runs still to do" in msg and "\n" not in msg
     assert len(load_results(tmp_path)) == 0  # nothing lost was stored as a failure
+
+
+# ------------------------------------------------------------------------------ Dask futures
+class _DaskFuture:
+    """Stands for a distributed.Future: done at once, with ``outcome`` (a value or an
+    exception) once fetched."""
+
+    def __init__(self, outcome):
+        self.outcome, self.cancelled = outcome, False
+
+    def add_done_callback(self, fn):
+        fn(self)
+
+    def result(self):
+        if isinstance(self.outcome, BaseException):
+            raise self.outcome
+        return self.outcome
+
+    def cancel(self):
+        self.cancelled = True
+
+
+class _Client:
+    def __init__(self, outcome):
+        self.outcome, self.futures = outcome, []
+
+    def submit(self, fn, *args, pure=True):
+        assert pure is False  # a run sent again must get a new key
+        self.futures.append(_DaskFuture(self.outcome))
+        return self.futures[-1]
+
+
+@pytest.mark.parametrize("outcome", [[{"run_id": "x"}], KilledWorker("lost while recomputed"),
+                                     errors.InputError("robot file changed")])
+def test_every_outcome_of_a_dask_task_reaches_the_coordinators_future(outcome):
+    from armtrack.studies.execute import DaskTasks
+
+    fut = DaskTasks(_Client(outcome)).submit(run_one, None)
+    assert fut.done()
+    if isinstance(outcome, BaseException):
+        assert fut.exception() is outcome
+    else:
+        assert fut.result() is outcome
+
+
+def test_cancelling_the_coordinators_future_cancels_the_dask_task():
+    from armtrack.studies.execute import DaskTasks
+
+    class Later(_DaskFuture):
+        def add_done_callback(self, fn):
+            self.fn = fn
+
+    client = _Client(None)
+    client.submit = lambda fn, *a, pure=True: client.futures.append(Later(None)) or client.futures[-1]
+    fut = DaskTasks(client).submit(run_one, None)
+    assert fut.cancel() and client.futures[0].cancelled
+    client.futures[0].fn(client.futures[0])  # Dask reports it done later: nothing breaks
+    assert fut.cancelled()

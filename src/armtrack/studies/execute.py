@@ -21,7 +21,7 @@ when the local pool breaks, when the Dask scheduler is lost, or when no Dask wor
 left for ``worker_timeout_s``. The same command then resumes.
 
 Executors: a local :class:`~concurrent.futures.ProcessPoolExecutor` (default, all cores),
-a Dask ``distributed.Client`` (its ``get_executor()``, or the client itself), or any
+a Dask ``distributed.Client`` (run through :class:`DaskTasks`; its ``get_executor()`` is taken too), or any
 object with ``submit(fn, *args) -> Future``.
 """
 
@@ -33,7 +33,7 @@ import math
 import os
 import time
 import traceback
-from concurrent.futures import FIRST_COMPLETED, BrokenExecutor, Executor, ProcessPoolExecutor
+from concurrent.futures import FIRST_COMPLETED, BrokenExecutor, Executor, Future, ProcessPoolExecutor
 from concurrent.futures import wait as wait_futures
 from pathlib import Path
 from typing import Callable
@@ -148,10 +148,9 @@ class SweepSummary(dict):
     "retried", "wall_s"}`` (``retried``: runs sent again after their worker was lost)."""
 
 
-def _n_workers(executor, workers: int | None) -> int:
+def _n_workers(executor, workers: int | None, client=None) -> int:
     if workers:
         return int(workers)
-    client = getattr(executor, "_client", None) or (executor if hasattr(executor, "scheduler_info") else None)
     if client is not None:
         try:
             info = client.scheduler_info()["workers"]
@@ -161,14 +160,47 @@ def _n_workers(executor, workers: int | None) -> int:
     return int(getattr(executor, "_max_workers", 0) or os.cpu_count() or 1)
 
 
+class DaskTasks:
+    """``submit(fn, *args) -> concurrent.futures.Future`` on a Dask ``Client``, each call
+    one task (``pure=False``: a run sent again gets a new key, never the lost task's).
+
+    Not ``Client.get_executor()``: the futures of that executor stay pending for ever when
+    a task finished, lost the worker holding its result, and erred when recomputed (every
+    worker killed at once did it), so a study waited for ever. Here the Dask future's own
+    done-callback fetches the outcome, and whatever it is (result, error, loss) reaches the
+    returned future.
+    """
+
+    def __init__(self, client):
+        self.client = client
+
+    def submit(self, fn, *args):
+        dask_future = self.client.submit(fn, *args, pure=False)
+        future = Future()
+        future.add_done_callback(lambda f: dask_future.cancel() if f.cancelled() else None)
+        dask_future.add_done_callback(functools.partial(_transmit, future))
+        return future
+
+
+def _transmit(future: Future, dask_future) -> None:
+    """Called in a thread of the Dask client once ``dask_future`` is done."""
+    if future.done():  # cancelled by the coordinator
+        return
+    try:
+        result = dask_future.result()
+    except BaseException as exc:  # noqa: BLE001 - every outcome reaches the coordinator
+        future.set_exception(exc)
+    else:
+        future.set_result(result)
+
+
 def _as_executor(executor):
-    """``(executor, Dask client or None)``: a Dask ``Client`` becomes its
-    ``concurrent.futures`` executor, its workers warmed first."""
-    if hasattr(executor, "get_executor") and hasattr(executor, "scheduler_info"):
+    """``(executor, Dask client or None)``: a Dask ``Client`` becomes :class:`DaskTasks`,
+    its workers warmed first."""
+    if hasattr(executor, "submit") and hasattr(executor, "scheduler_info"):
         executor.run(warm_worker)
-        # pure=False: a run sent again gets a new key, never the lost task's
-        return executor.get_executor(pure=False), executor
-    client = getattr(executor, "_client", None)  # a Client's executor given directly
+        return DaskTasks(executor), executor
+    client = getattr(executor, "_client", None)  # a Client's get_executor() given directly
     return executor, client if hasattr(client, "scatter") else None
 
 
@@ -353,7 +385,7 @@ def _run(sweep, store, out, executor, workers, progress, batch_size, worker_time
         client = None
     else:
         executor, client = _as_executor(executor)
-    n_workers = _n_workers(executor, workers)
+    n_workers = _n_workers(executor, workers, client)
     pending_total = total - done
     if batch_size is None:
         batch_size = max(1, min(8, math.ceil(pending_total / (8 * n_workers))))

@@ -352,7 +352,7 @@ def tune(spec: TuneSpec, out, executor=None, *, workers: int | None = None, tria
             wait([pool.submit(time.sleep, 0.2) for _ in range(n)])
         else:
             ex, client = _as_executor(executor)
-        n_workers = _n_workers(ex, workers)
+        n_workers = _n_workers(ex, workers, client)
         storage = _storage(out)
         k = spec.batch_size or 2 * n_workers
         ctls = []
