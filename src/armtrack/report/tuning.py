@@ -100,7 +100,7 @@ def write_figures(out_dir, report_dir=None) -> list[Path]:
             else:
                 a.xaxis.set_major_locator(MaxNLocator(4))
         fig = axes[0].get_figure()
-        finished = sum(t.state.is_finished() and t.state != optuna.trial.TrialState.FAIL for t in trials)
+        finished = sum(t.state in (optuna.trial.TrialState.COMPLETE, optuna.trial.TrialState.PRUNED) for t in trials)
         fig.suptitle(f"{c}: objective against each parameter ({complete} of {finished} trials complete; "
                      "pruned and infeasible ones have no value)")
         written.append(_save(fig, rep / f"slice_{c}.png"))

@@ -95,9 +95,11 @@ from typing import Callable
 
 import numpy as np
 
-from armtrack.errors import InfrastructureError, InputError
+from armtrack.errors import ArmtrackError, InfrastructureError, InputError
+from armtrack.studies.execute import (ClusterWatch, LossRule, _as_executor, _n_workers, _worker_sweep, lost_record,
+                                      run_one, warm_worker)
 from armtrack.studies.store import RunStore, StoreError
-from armtrack.studies.sweep import SCHEMA_VERSION, Sweep, _plain
+from armtrack.studies.sweep import SCHEMA_VERSION, _plain
 from armtrack.studies.tunefile import TuneSpec
 
 __all__ = ["tune", "run_points", "aggregate", "TuneBusyError", "STUDY_DB"]
@@ -123,20 +125,10 @@ def aggregate(values, how: str) -> float:
 
 
 # ------------------------------------------------------------------------------ worker
-_SWEEPS: dict = {}
-
-
 def run_points(sweep_json: str, items: list, metric_entries: dict, base_dir: str | None) -> list[dict]:
     """Run ``items`` = ``[(controller, point, draw index, run id)]`` of the plants sweep
     ``sweep_json`` (its normalized JSON; rebuilt once per worker process)."""
-    from armtrack.studies.execute import run_one
-
-    key = (sweep_json, base_dir)
-    sweep = _SWEEPS.get(key)
-    if sweep is None:
-        sweep = Sweep.from_normalized(json.loads(sweep_json), Path(base_dir) if base_dir else None)
-        _SWEEPS.clear()  # one tune per worker at a time: keep one
-        _SWEEPS[key] = sweep
+    sweep = _worker_sweep(sweep_json, base_dir)
     out = []
     for c, point, di, run_id in items:
         spec = sweep.spec_at(c, point, di)
@@ -316,7 +308,6 @@ def tune(spec: TuneSpec, out, executor=None, *, workers: int | None = None, tria
     import optuna
     from optuna.trial import TrialState
 
-    from armtrack.studies.execute import ClusterWatch, _as_executor, _n_workers, warm_worker
 
     if workers is not None and (not isinstance(workers, int) or workers < 1):
         raise InputError(f"workers: must be an integer >= 1, got {workers!r}")
@@ -523,9 +514,6 @@ def _tell_ready(spec, ctl: _Ctl) -> int:
 
 
 def _tune_loop(spec, ctls, store, ex, n_workers, budget, stats, progress, prune, watch, resume: str) -> None:
-    from armtrack.errors import ArmtrackError
-    from armtrack.studies.execute import LossRule, lost_record
-
     sweep_json = json.dumps(spec.sweep.normalized())
     entries = spec.sweep.metrics["named"]
     base_dir = str(spec.sweep.base_dir) if spec.sweep.base_dir else None
