@@ -62,11 +62,28 @@ def add_force_option(s) -> None:
                    help="write into an existing --out folder that does not hold armtrack output")
 
 
+#: The executor options and their ``args`` attributes, in the order a command line gives them.
+_EXECUTOR_OPTIONS = (("--workers", "workers"), ("--dask-local", "dask_local"), ("--dashboard", "dashboard"),
+                     ("--scheduler", "scheduler"), ("--tls-ca-file", "tls_ca_file"), ("--tls-cert", "tls_cert"),
+                     ("--tls-key", "tls_key"))
+_TLS_OPTIONS = _EXECUTOR_OPTIONS[4:]
+
+
 def add_executor_options(s) -> None:
-    """``--workers`` / ``--dask-local`` / ``--scheduler``: where a study's runs go."""
+    """``--workers`` / ``--dask-local`` (``--dashboard``) / ``--scheduler`` (``--tls-*``):
+    where a study's runs go."""
     s.add_argument("--workers", type=int, help="local worker processes (default: all cores)")
-    s.add_argument("--dask-local", type=int, metavar="N", help="start a Dask LocalCluster of N workers")
-    s.add_argument("--scheduler", metavar="URL", help="Dask scheduler of an existing cluster, tcp://HOST:PORT")
+    s.add_argument("--dask-local", type=int, metavar="N",
+                   help="start a Dask LocalCluster of N workers (listening on 127.0.0.1 only)")
+    s.add_argument("--dashboard", action="store_true",
+                   help="with --dask-local: start its Dask dashboard on 127.0.0.1 and print its URL")
+    s.add_argument("--scheduler", metavar="URL", help="Dask scheduler of an existing cluster: tls://HOST:PORT with "
+                   "--tls-ca-file, --tls-cert, --tls-key (or Dask's config distributed.comm.tls), or tcp://HOST:PORT "
+                   "(unencrypted, unauthenticated)")
+    s.add_argument("--tls-ca-file", metavar="FILE", help="with --scheduler tls://: the CA certificate the cluster's "
+                   "certificates are signed by (PEM)")
+    s.add_argument("--tls-cert", metavar="FILE", help="with --scheduler tls://: this client's certificate (PEM)")
+    s.add_argument("--tls-key", metavar="FILE", help="with --scheduler tls://: this client's private key (PEM)")
 
 
 def resume_command(args, command: str, file: str, *extra) -> str:
@@ -75,13 +92,16 @@ def resume_command(args, command: str, file: str, *extra) -> str:
     import shlex
 
     words = ["armtrack", command, file, "--out", args.out, *extra]
-    for flag, v in (("--workers", args.workers), ("--dask-local", args.dask_local), ("--scheduler", args.scheduler)):
-        words += [flag, str(v)] if v is not None else []
+    for flag, key in _EXECUTOR_OPTIONS:
+        v = getattr(args, key, None)
+        words += [flag] if v is True else [flag, str(v)] if v not in (None, False) else []
     return shlex.join(map(str, words))
 
 
 def check_executor_options(args) -> None:
-    """At most one of the executor options, and counts >= 1."""
+    """At most one of the executor options, counts >= 1, a scheduler URL of
+    :func:`armtrack.studies.execute.scheduler_url`, ``--dashboard`` only with
+    ``--dask-local``, the ``--tls-*`` options all three and only with ``tls://``."""
     chosen = [name for name, v in (("--workers", args.workers), ("--dask-local", args.dask_local),
                                    ("--scheduler", args.scheduler)) if v is not None]
     if len(chosen) > 1:
@@ -89,18 +109,78 @@ def check_executor_options(args) -> None:
     for name, v in (("--workers", args.workers), ("--dask-local", args.dask_local)):
         if v is not None and v < 1:
             raise InputError(f"{name}: must be >= 1, got {v}")
+    if args.dashboard and args.dask_local is None:
+        raise InputError("--dashboard: only with --dask-local (a cluster's own dashboard is its scheduler's)")
+    tls = [flag for flag, key in _TLS_OPTIONS if getattr(args, key) is not None]
+    scheme = None
+    if args.scheduler is not None:
+        from armtrack.studies.execute import scheduler_url
+
+        scheme = scheduler_url(args.scheduler, "--scheduler")[0]
+    if tls and scheme != "tls":
+        raise InputError(f"{tls[0]}: only with --scheduler tls://HOST:PORT"
+                         + (f", got --scheduler {args.scheduler}" if args.scheduler else ""))
+    if tls and len(tls) < len(_TLS_OPTIONS):
+        missing = [flag for flag, _ in _TLS_OPTIONS if flag not in tls]
+        raise InputError(f"{', '.join(tls)}: give {' and '.join(missing)} too")
+    for flag, key in _TLS_OPTIONS:
+        path = getattr(args, key)
+        if path is not None and not Path(path).is_file():
+            raise InputError(f"{flag}: no such file: {path}")
+    if tls:  # a file that is not what it should be is the user's mistake, not a lost machine
+        import ssl
+
+        try:
+            ssl.create_default_context(cafile=args.tls_ca_file)
+        except ssl.SSLError as exc:
+            raise InputError(f"--tls-ca-file: {args.tls_ca_file}: not a PEM CA certificate ({exc.reason})") from None
+        try:
+            ssl.create_default_context().load_cert_chain(args.tls_cert, args.tls_key)
+        except ssl.SSLError as exc:
+            raise InputError(f"--tls-cert, --tls-key: {args.tls_cert}, {args.tls_key}: not a PEM certificate and "
+                             f"its private key ({exc.reason})") from None
 
 
 @contextlib.contextmanager
 def dask_client_of(args):
     """The Dask client ``--dask-local``/``--scheduler`` ask for (None for the local pool),
-    closed, with its local cluster, when the block ends."""
+    closed, with its local cluster, when the block ends.
+
+    distributed logs what it sees of a lost machine (tracebacks included) on stderr; the
+    command says it in one line, so its loggers are raised to CRITICAL here (Python's
+    logging configuration, after distributed set its own up on import).
+    """
     if args.scheduler is None and args.dask_local is None:
         yield None
         return
-    from armtrack.studies import dask_executor
+    import logging
 
-    client = dask_executor(scheduler=args.scheduler, local_workers=args.dask_local)
+    from armtrack.studies import dask_executor
+    from armtrack.studies.execute import is_loopback, scheduler_url
+
+    import distributed  # noqa: F401 - its import configures its loggers, which are set after it
+
+    for name in ("distributed", "distributed.client", "distributed.gc", "tornado", "tornado.application", "bokeh"):
+        logging.getLogger(name).setLevel(logging.CRITICAL)
+    security = None
+    if args.scheduler is not None:
+        scheme, host, port = scheduler_url(args.scheduler, "--scheduler")
+        if scheme == "tcp" and not is_loopback(host):
+            print(f"armtrack: warning: --scheduler {args.scheduler}: tcp:// is unencrypted and unauthenticated "
+                  "(anyone who reaches that port can run code on the cluster); use tls:// with --tls-ca-file, "
+                  "--tls-cert, --tls-key", file=sys.stderr)
+        if args.tls_ca_file is not None:
+            security = distributed.Security(tls_ca_file=args.tls_ca_file, tls_client_cert=args.tls_cert,
+                                            tls_client_key=args.tls_key, require_encryption=True)
+        elif scheme == "tls":
+            security = distributed.Security()  # Dask's config: distributed.comm.tls, DASK_DISTRIBUTED__COMM__TLS__*
+            if not (security.tls_ca_file and security.tls_client_cert):
+                raise InputError(f"--scheduler {args.scheduler}: tls:// needs --tls-ca-file, --tls-cert and "
+                                 "--tls-key (or Dask's config distributed.comm.tls)")
+    client = dask_executor(scheduler=args.scheduler, local_workers=args.dask_local, security=security,
+                           dashboard=args.dashboard)
+    if args.dashboard:
+        print(f"armtrack: Dask dashboard at {client.dashboard_link}", file=sys.stderr)
     try:
         yield client
     finally:

@@ -29,11 +29,12 @@ from __future__ import annotations
 
 import functools
 import json
+import logging
 import math
 import os
 import time
 import traceback
-from concurrent.futures import FIRST_COMPLETED, BrokenExecutor, Executor, Future, ProcessPoolExecutor
+from concurrent.futures import FIRST_COMPLETED, BrokenExecutor, Executor, Future, InvalidStateError, ProcessPoolExecutor
 from concurrent.futures import wait as wait_futures
 from pathlib import Path
 from typing import Callable
@@ -44,11 +45,56 @@ from armtrack.studies.store import RunStore, StoreError
 from armtrack.studies.sweep import SCHEMA_VERSION, RunSpec, Sweep, file_digests
 
 __all__ = ["run", "run_one", "warm_worker", "SweepSummary", "dask_executor", "MAX_LOSSES", "LossRule", "ClusterWatch",
-           "lost_record"]
+           "lost_record", "process_pool", "scheduler_url"]
 
 #: Times a run may be lost with its worker before it is stored ``failed`` (other runs
 #: finished meanwhile) or the sweep stops (none did).
 MAX_LOSSES = 3
+
+
+# ------------------------------------------------------------------------------ the local pool
+def process_pool(workers: int, *, start_method: str = "spawn", initializer: Callable | None = None,
+                 initargs: tuple = ()) -> ProcessPoolExecutor:
+    """The one recipe of a local process pool: ``workers`` processes that end with their
+    coordinator, however it dies (``kill -9``, the out-of-memory killer).
+
+    A pool worker holds both ends of its call queue's pipe, so it never sees its parent
+    go; on Linux each worker asks the kernel for SIGKILL when its parent dies
+    (``PR_SET_PDEATHSIG``). The kernel sends it when the *thread* that started the worker
+    ends, so every worker is started here, by the thread that owns the pool, not later by
+    whichever thread submits first (reproduce's feeder threads). multiprocessing's
+    resource tracker ends by itself once no process holds its pipe.
+
+    Parameters
+    ----------
+    workers : int, number of processes
+    start_method : ``"spawn"`` or ``"fork"``
+    initializer, initargs : called in each worker once started, as ProcessPoolExecutor's
+    """
+    import multiprocessing as mp
+
+    pool = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context(start_method),
+                               initializer=_pool_worker_start, initargs=(os.getpid(), initializer, initargs))
+    # back-to-back submissions find no idle worker, so each starts one (a process takes far
+    # longer to start than this loop); their results are not waited for
+    for _ in range(workers):
+        pool.submit(os.getpid)
+    return pool
+
+
+def _pool_worker_start(parent_pid: int, initializer, initargs) -> None:
+    import sys
+
+    if sys.platform.startswith("linux"):
+        import ctypes
+        import signal
+
+        PR_SET_PDEATHSIG = 1  # <linux/prctl.h>
+        ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
+        if os.getppid() != parent_pid:  # the parent died before the request was made
+            os._exit(1)
+    if initializer is not None:
+        initializer(*initargs)
 
 
 # ------------------------------------------------------------------------------ worker
@@ -187,11 +233,14 @@ def _transmit(future: Future, dask_future) -> None:
     if future.done():  # cancelled by the coordinator
         return
     try:
-        result = dask_future.result()
-    except BaseException as exc:  # noqa: BLE001 - every outcome reaches the coordinator
-        future.set_exception(exc)
-    else:
-        future.set_result(result)
+        try:
+            result = dask_future.result()
+        except BaseException as exc:  # noqa: BLE001 - every outcome reaches the coordinator
+            future.set_exception(exc)
+        else:
+            future.set_result(result)
+    except InvalidStateError:  # the coordinator cancelled it meanwhile (it stops): nothing to tell
+        pass
 
 
 def _as_executor(executor):
@@ -220,7 +269,7 @@ def _lost_machine(exc: BaseException | None, client, own: bool) -> str | None:
         status = getattr(client, "status", "running")
         if type(exc).__name__ == "ClosedClientError" or status != "running":
             address = getattr(getattr(client, "scheduler", None), "address", "?")
-            return f"lost the Dask scheduler at {address} (the client is {status}){why}"
+            return f"lost the Dask scheduler at {address} (it stopped answering)"
     if isinstance(exc, RuntimeError) and "after shutdown" in str(exc):
         return f"the executor was shut down{why}"
     return None
@@ -377,11 +426,8 @@ def _run(sweep, store, out, executor, workers, progress, batch_size, worker_time
         return summary
     own = executor is None
     if own:
-        import multiprocessing as mp
-
-        n = workers or os.cpu_count() or 1
         # spawn: workers start clean (no copy of the coordinator's state), warm once
-        executor = ProcessPoolExecutor(max_workers=n, mp_context=mp.get_context("spawn"), initializer=warm_worker)
+        executor = process_pool(workers or os.cpu_count() or 1, initializer=warm_worker)
         client = None
     else:
         executor, client = _as_executor(executor)
@@ -491,26 +537,99 @@ def _run(sweep, store, out, executor, workers, progress, batch_size, worker_time
     return summary
 
 
-def dask_executor(*, scheduler: str | None = None, local_workers: int | None = None):
-    """A Dask ``distributed.Client`` on ``scheduler`` (``tcp://HOST:PORT``) or on a new
-    ``LocalCluster`` of ``local_workers`` single-threaded processes.
+#: Schemes ``dask_executor`` connects with: plain TCP, or TLS (``distributed.Security``).
+SCHEMES = ("tcp", "tls")
+
+
+def scheduler_url(url: str, name: str = "scheduler") -> tuple[str, str, int]:
+    """``(scheme, host, port)`` of a scheduler URL ``tcp://HOST:PORT`` or ``tls://HOST:PORT``.
 
     Raises
     ------
     InputError
-        If ``dask[distributed]`` is not installed (says how to install it).
+        Naming ``name`` and the URL, for any other scheme, no host, or no port in 1…65535.
+    """
+    from urllib.parse import urlsplit
+
+    expected = f"{name}: expected tcp://HOST:PORT or tls://HOST:PORT, got {url!r}"
+    try:
+        parts = urlsplit(url.strip())
+        port = parts.port
+    except ValueError:  # a port that is not a number, a bracket left open
+        raise InputError(expected) from None
+    if parts.scheme not in SCHEMES or not parts.hostname or port is None or not 0 < port < 65536 \
+            or parts.path or parts.query or parts.fragment or parts.username or parts.password:
+        raise InputError(expected)
+    return parts.scheme, parts.hostname, port
+
+
+def is_loopback(host: str) -> bool:
+    """Whether ``host`` names this machine's loopback interface (``localhost``, 127.0.0.0/8,
+    ::1); a name is not resolved."""
+    import ipaddress
+
+    if host.lower() == "localhost":
+        return True
+    try:
+        return ipaddress.ip_address(host).is_loopback
+    except ValueError:
+        return False
+
+
+def dask_executor(*, scheduler: str | None = None, local_workers: int | None = None, security=None,
+                  dashboard: bool = False):
+    """A Dask ``distributed.Client`` on ``scheduler`` (``tcp://HOST:PORT`` or
+    ``tls://HOST:PORT``) or on a new ``LocalCluster`` of ``local_workers`` single-threaded
+    processes, whose scheduler, workers and dashboard listen on 127.0.0.1 only.
+
+    Parameters
+    ----------
+    scheduler : str, optional
+    local_workers : int, optional
+    security : distributed.Security, optional
+        TLS certificates for ``tls://`` (default: Dask's config, ``distributed.comm.tls``).
+    dashboard : bool
+        Start the local cluster's dashboard (on 127.0.0.1, a free port); off by default.
+
+    Raises
+    ------
+    InputError
+        If ``dask[distributed]`` is not installed (says how to install it), the URL is not
+        one of :func:`scheduler_url`'s, or ``tls://`` is given without certificates.
+    InfrastructureError
+        If the scheduler cannot be reached within Dask's connect timeout
+        (``distributed.comm.timeouts.connect``).
     """
     try:
-        from distributed import Client, LocalCluster
+        from distributed import Client, LocalCluster, Security
     except ImportError:
         raise InputError("Dask is not installed: pip install 'armtrack[cluster]' (dask[distributed])") from None
-    if scheduler:
-        return Client(scheduler, timeout="30s")
     import dask
 
+    if scheduler:
+        scheme, _, _ = scheduler_url(scheduler)
+        security = security if security is not None else Security()  # Security() reads Dask's config
+        if scheme == "tls" and not (security.tls_ca_file and security.tls_client_cert):
+            raise InputError(f"security: {scheduler} needs TLS certificates (the CA file, this client's "
+                             "certificate and key): none given, none in Dask's config distributed.comm.tls")
+        timeout = dask.config.get("distributed.comm.timeouts.connect")
+        try:
+            return Client(scheduler, security=security, timeout=timeout)
+        except (OSError, TimeoutError) as exc:  # refused, timed out, the TLS handshake failed
+            cause = f"cannot reach the Dask scheduler at {scheduler} within {timeout} ({_what(exc)})"
+            raise InfrastructureError(cause, cause=cause) from None
+        except Exception as exc:  # noqa: BLE001 - what answers there is not a Dask scheduler (seen: a 3 EiB frame)
+            cause = f"no Dask scheduler answers at {scheduler} ({_what(exc)})"
+            raise InfrastructureError(cause, cause=cause) from None
     # allowed-failures 0: a task whose worker dies comes back to the coordinator at once,
-    # which sends it again itself and tells a run that kills workers from a lost cluster
-    with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
+    # which sends it again itself and tells a run that kills workers from a lost cluster.
+    # The scheduler serves HTTP even without its dashboard (/info pages, metrics): without
+    # one it serves no page, and every server listens on loopback, on a free port.
+    config = {"distributed.scheduler.allowed-failures": 0}
+    if not dashboard:
+        config["distributed.scheduler.http.routes"] = []
+    with dask.config.set(config):
         cluster = LocalCluster(n_workers=int(local_workers or os.cpu_count() or 1), threads_per_worker=1,
-                               processes=True, dashboard_address=":0")
+                               processes=True, host="127.0.0.1", dashboard_address="127.0.0.1:0" if dashboard else None,
+                               scheduler_kwargs={"dashboard_address": "127.0.0.1:0"}, silence_logs=logging.CRITICAL)
     return Client(cluster)
