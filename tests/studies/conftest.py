@@ -90,13 +90,17 @@ ENV = dict(os.environ, PYTHONPATH=os.pathsep.join(sys.path))
 
 
 class ExternalCluster:
-    """A ``dask scheduler`` and one ``dask worker`` (1 thread), each its own process."""
+    """A ``dask scheduler`` and one ``dask worker`` (1 thread), each its own process, on
+    127.0.0.1; with ``tls=(ca_file, cert, key)`` they speak TLS only."""
 
-    def __init__(self, folder, *, nanny: bool):
+    def __init__(self, folder, *, nanny: bool, tls=None):
         self.file = folder / f"scheduler-{time.monotonic_ns()}.json"
         self.procs = []
+        self.tls = [] if tls is None else ["--tls-ca-file", str(tls[0]), "--tls-cert", str(tls[1]),
+                                           "--tls-key", str(tls[2])]
         self.scheduler = self._start("distributed.cli.dask_scheduler", "--scheduler-file", str(self.file),
-                                     "--port", "0", "--no-dashboard")
+                                     "--host", "127.0.0.1", "--port", "0", "--no-dashboard",
+                                     *(["--protocol", "tls"] if tls else []), *self.tls)
         deadline = time.monotonic() + 60
         while not self.file.exists() and time.monotonic() < deadline:
             time.sleep(0.05)
@@ -112,7 +116,14 @@ class ExternalCluster:
 
     def add_worker(self):
         return self._start("distributed.cli.dask_worker", "--scheduler-file", str(self.file), "--nworkers", "1",
-                           "--nthreads", "1", "--no-dashboard", *([] if self.nanny else ["--no-nanny"]))
+                           "--nthreads", "1", "--no-dashboard", "--host", "127.0.0.1", *self.tls,
+                           *([] if self.nanny else ["--no-nanny"]))
+
+    @property
+    def address(self) -> str:
+        import json
+
+        return json.loads(self.file.read_text())["address"]
 
     def client(self, timeout="30s"):
         import distributed
@@ -187,3 +198,40 @@ class Flaky(ThreadPoolExecutor):
             super().submit(die)
             return fut
         return super().submit(self._counted, fn, *args)
+
+
+# ------------------------------------------------------------------------------ the command line, in its own process
+def armtrack(*argv, env=None, **popen):
+    """``armtrack ARGV…`` in its own process (the installed package of this interpreter)."""
+    return subprocess.Popen([sys.executable, "-m", "armtrack.cli", *map(str, argv)], env=env or ENV,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **popen)
+
+
+def stored_rows(db) -> int:
+    """Runs committed to the run store ``db`` so far (0 before it exists), read-only."""
+    import sqlite3
+
+    if not db.exists():
+        return 0
+    try:
+        con = sqlite3.connect(f"{db.as_uri()}?mode=ro", uri=True, timeout=1.0)
+        try:
+            return con.execute("SELECT COUNT(*) FROM runs").fetchone()[0]
+        finally:
+            con.close()
+    except sqlite3.OperationalError:  # not created yet
+        return 0
+
+
+def wait_for_rows(proc, db, n: int, timeout_s: float = 240.0) -> int:
+    """Wait until ``db`` holds ``n`` runs (or ``proc`` ended); the count then."""
+    deadline = time.monotonic() + timeout_s
+    while stored_rows(db) < n and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.02)
+    return stored_rows(db)
+
+
+def messages(stderr: str, command: str) -> list:
+    """The lines of a command's stderr that are not its progress lines (``sweep: …``,
+    ``tune: …``): what it said."""
+    return [line for line in stderr.splitlines() if line.strip() and not line.startswith(f"{command}: ")]

@@ -118,7 +118,7 @@ def check_executor_options(args) -> None:
 
         scheme = scheduler_url(args.scheduler, "--scheduler")[0]
     if tls and scheme != "tls":
-        raise InputError(f"{tls[0]}: only with --scheduler tls://HOST:PORT"
+        raise InputError(f"{', '.join(tls)}: only with --scheduler tls://HOST:PORT"
                          + (f", got --scheduler {args.scheduler}" if args.scheduler else ""))
     if tls and len(tls) < len(_TLS_OPTIONS):
         missing = [flag for flag, _ in _TLS_OPTIONS if flag not in tls]
@@ -156,10 +156,9 @@ def dask_client_of(args):
     import logging
 
     from armtrack.studies import dask_executor
-    from armtrack.studies.execute import is_loopback, scheduler_url
+    from armtrack.studies.execute import is_loopback, require_distributed, scheduler_url
 
-    import distributed  # noqa: F401 - its import configures its loggers, which are set after it
-
+    distributed = require_distributed()  # its import configures its loggers: they are set after it
     for name in ("distributed", "distributed.client", "distributed.gc", "tornado", "tornado.application", "bokeh"):
         logging.getLogger(name).setLevel(logging.CRITICAL)
     security = None

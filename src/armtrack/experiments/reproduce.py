@@ -546,6 +546,8 @@ def make_executor(workers: int | None = None) -> ProcessPoolExecutor:
     Pinocchio and loading the compiled kernels before its first run)."""
     import os
 
+    from armtrack.studies.execute import process_pool  # the one recipe: workers end with their coordinator
+
     n = workers or min(4, os.cpu_count() or 1)
     if "fork" in mp.get_all_start_methods():
         # every controller's loop loaded once, before the workers fork (each forked worker
@@ -553,10 +555,8 @@ def make_executor(workers: int | None = None) -> ProcessPoolExecutor:
         from armtrack.sim import warm_up
 
         warm_up(CONTROLLERS)
-        return ProcessPoolExecutor(max_workers=n, mp_context=mp.get_context("fork"), initializer=_worker_init,
-                                   initargs=(False,))
-    return ProcessPoolExecutor(max_workers=n, mp_context=mp.get_context("spawn"), initializer=_worker_init,
-                               initargs=(True,))
+        return process_pool(n, start_method="fork", initializer=_worker_init, initargs=(False,))
+    return process_pool(n, initializer=_worker_init, initargs=(True,))
 
 
 def _worker_init(warm: bool) -> None:

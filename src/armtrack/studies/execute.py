@@ -45,7 +45,7 @@ from armtrack.studies.store import RunStore, StoreError
 from armtrack.studies.sweep import SCHEMA_VERSION, RunSpec, Sweep, file_digests
 
 __all__ = ["run", "run_one", "warm_worker", "SweepSummary", "dask_executor", "MAX_LOSSES", "LossRule", "ClusterWatch",
-           "lost_record", "process_pool", "scheduler_url"]
+           "lost_record", "process_pool", "scheduler_url", "is_loopback", "require_distributed"]
 
 #: Times a run may be lost with its worker before it is stored ``failed`` (other runs
 #: finished meanwhile) or the sweep stops (none did).
@@ -576,6 +576,21 @@ def is_loopback(host: str) -> bool:
         return False
 
 
+def require_distributed():
+    """The ``distributed`` module.
+
+    Raises
+    ------
+    InputError
+        If ``dask[distributed]`` is not installed (says how to install it).
+    """
+    try:
+        import distributed
+    except ImportError:
+        raise InputError("Dask is not installed: pip install 'armtrack[cluster]' (dask[distributed])") from None
+    return distributed
+
+
 def dask_executor(*, scheduler: str | None = None, local_workers: int | None = None, security=None,
                   dashboard: bool = False):
     """A Dask ``distributed.Client`` on ``scheduler`` (``tcp://HOST:PORT`` or
@@ -600,10 +615,8 @@ def dask_executor(*, scheduler: str | None = None, local_workers: int | None = N
         If the scheduler cannot be reached within Dask's connect timeout
         (``distributed.comm.timeouts.connect``).
     """
-    try:
-        from distributed import Client, LocalCluster, Security
-    except ImportError:
-        raise InputError("Dask is not installed: pip install 'armtrack[cluster]' (dask[distributed])") from None
+    distributed = require_distributed()
+    Client, LocalCluster, Security = distributed.Client, distributed.LocalCluster, distributed.Security
     import dask
 
     if scheduler:

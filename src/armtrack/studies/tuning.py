@@ -88,7 +88,7 @@ import math
 import os
 import socket
 import time
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures import FIRST_COMPLETED, wait
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
@@ -97,7 +97,7 @@ import numpy as np
 
 from armtrack.errors import ArmtrackError, InfrastructureError, InputError
 from armtrack.studies.execute import (ClusterWatch, LossRule, _as_executor, _n_workers, _worker_sweep, lost_record,
-                                      run_one, warm_worker)
+                                      process_pool, run_one, warm_worker)
 from armtrack.studies.store import RunStore, StoreError
 from armtrack.studies.sweep import SCHEMA_VERSION, _plain
 from armtrack.studies.tunefile import TuneSpec
@@ -334,10 +334,8 @@ def tune(spec: TuneSpec, out, executor=None, *, workers: int | None = None, tria
             store.conn.execute("INSERT OR IGNORE INTO meta VALUES ('kind', 'tune'), ('tune', ?)",
                                (json.dumps(spec.data, sort_keys=True),))
         if own:
-            import multiprocessing as mp
-
             n = workers or os.cpu_count() or 1
-            pool = ProcessPoolExecutor(max_workers=n, mp_context=mp.get_context("spawn"), initializer=warm_worker)
+            pool = process_pool(n, initializer=warm_worker)
             ex, client = pool, None
             # start and warm every worker before the clock of the busy share starts
             wait([pool.submit(time.sleep, 0.2) for _ in range(n)])
