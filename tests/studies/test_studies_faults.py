@@ -230,3 +230,64 @@ def test_cancelling_the_coordinators_future_cancels_the_dask_task():
     assert fut.cancel() and client.futures[0].cancelled
     client.futures[0].fn(client.futures[0])  # Dask reports it done later: nothing breaks
     assert fut.cancelled()
+
+
+# ------------------------------------------------------------------------------ the command line: one line
+def _sweep_file(tmp_path, samples=8):
+    import tomli_w
+
+    path = tmp_path / "sweep.toml"
+    path.write_text(tomli_w.dumps({  # the sweep of _sweep()
+        "base": short_base(0.5), "controllers": ["afnnc", "smc"],
+        "monte_carlo": {"samples": samples, "seed": 5, "payload": {"low": 1.0, "high": 3.0, "apply": "absolute"}}}))
+    return path
+
+
+def test_the_command_line_says_a_lost_scheduler_in_one_line(tmp_path, external):
+    """The scheduler killed under ``armtrack sweep --scheduler``: besides its progress lines,
+    stderr holds one line, the last (what was lost, what is left, the command that
+    resumes), no traceback and no log line of distributed; exit 1."""
+    from conftest import ENV, armtrack, messages, wait_for_rows
+
+    cl = external(nanny=True)
+    path, out = _sweep_file(tmp_path), tmp_path / "out"
+    proc = armtrack("sweep", path, "--out", out, "--scheduler", cl.address,
+                    env=dict(ENV, DASK_DISTRIBUTED__COMM__TIMEOUTS__CONNECT="3s"))
+    try:
+        assert wait_for_rows(proc, out / "runs.sqlite", 2) >= 2 and proc.poll() is None
+        os.kill(cl.scheduler.pid, signal.SIGKILL)
+        _, err = proc.communicate(timeout=240)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 1, err
+    said = messages(err, "sweep")
+    assert len(said) == 1 and said[0] == err.strip().splitlines()[-1], err
+    assert "Traceback" not in err
+    assert said[0].startswith(f"armtrack: error: lost the Dask scheduler at {cl.address} (it stopped answering); ")
+    assert said[0].endswith(f"to resume: armtrack sweep {path} --out {out} --scheduler {cl.address}")
+
+
+def test_the_command_line_says_nothing_of_dask_workers_killed_and_restarted(tmp_path):
+    """Every worker of ``--dask-local`` killed at once: the sweep completes, and stderr holds
+    its progress lines only (distributed's warnings of the workers' and nannies' deaths are
+    not the user's business)."""
+    import psutil
+    from conftest import armtrack, messages, wait_for_rows
+
+    path, out = _sweep_file(tmp_path), tmp_path / "out"
+    proc = armtrack("sweep", path, "--out", out, "--dask-local", "2")
+    try:
+        assert wait_for_rows(proc, out / "runs.sqlite", 2) >= 2 and proc.poll() is None
+        workers = [p for p in psutil.Process(proc.pid).children()  # (the nannies are in the coordinator)
+                   if "resource_tracker" not in " ".join(p.cmdline())]
+        assert len(workers) == 2, workers
+        for p in workers:
+            p.kill()
+        stdout, err = proc.communicate(timeout=300)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 0, err
+    assert messages(err, "sweep") == [] and "Traceback" not in err, err
+    assert stdout.startswith("16 of 16 runs in ") and "0 failed" in stdout, stdout

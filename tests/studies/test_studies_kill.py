@@ -72,3 +72,46 @@ def test_sigkill_then_resume(tmp_path):
     whole = {r.run_id: (r.status, r.metrics) for r in load_results(tmp_path / "whole")}
     assert resumed == whole
     assert set(resumed) == {s.run_id for s in sweep.runs()}
+
+
+def _gone(p) -> bool:
+    import psutil
+
+    try:
+        return p.status() == psutil.STATUS_ZOMBIE  # ended; only its exit status is left to reap
+    except psutil.NoSuchProcess:
+        return True
+
+
+def test_the_pool_of_a_coordinator_killed_with_sigkill_ends_within_5_s(tmp_path):
+    """kill -9 of the coordinator alone (not its group): its pool workers and
+    multiprocessing's resource tracker end with it, within 5 s."""
+    import psutil
+    from conftest import armtrack, wait_for_rows
+
+    path = tmp_path / "sweep.toml"
+    path.write_text(tomli_w.dumps({"base": short_base(2.0), "controllers": ["afnnc", "smc"],
+                                   "monte_carlo": {"samples": 8, "seed": 3,
+                                                   "payload": {"low": 1.0, "high": 3.0, "apply": "absolute"}}}))
+    out = tmp_path / "out"
+    proc = armtrack("sweep", path, "--out", out, "--workers", "2")
+    children = []
+    try:
+        assert wait_for_rows(proc, out / "runs.sqlite", 1) >= 1 and proc.poll() is None
+        children = psutil.Process(proc.pid).children(recursive=True)
+        names = [" ".join(c.cmdline()) for c in children]
+        assert sum("resource_tracker" in n for n in names) == 1 and len(children) == 3, names
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait(timeout=30)
+        deadline = time.monotonic() + 5.0
+        while not all(_gone(c) for c in children) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        alive = [" ".join(c.cmdline()) for c in children if not _gone(c)]
+        assert alive == []
+    finally:
+        for c in children:
+            if not _gone(c):
+                c.kill()
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
