@@ -21,11 +21,15 @@ optuna.logging.set_verbosity(optuna.logging.WARNING)
 
 
 def spec() -> TuneSpec:
+    return TuneSpec.from_dict(spec_data())
+
+
+def spec_data(trials: int = 6) -> dict:
     # 6 trials of ctc (the base gains, then batches of 2), 3 plants each, runs of 1.5 s
-    return TuneSpec.from_dict({
+    return ({
         "name": "faults", "base": short_base(1.5), "controllers": ["ctc"], "seed": 3, "draws": 3,
         "validation_draws": 3, "monte_carlo": {"seed": 7, "payload": {"low": 1.0, "high": 3.5, "apply": "absolute"}},
-        "objective": {"metric": "band_rad", "aggregate": "mean"}, "budget": {"trials": 6, "batch_size": 2},
+        "objective": {"metric": "band_rad", "aggregate": "mean"}, "budget": {"trials": trials, "batch_size": 2},
         "search": {"ctc": {"gains.kd": {"low": 50.0, "high": 2000.0, "log": True},
                            "gains.lam": {"low": 5.0, "high": 200.0, "log": True}}}})
 
@@ -203,3 +207,74 @@ def test_every_task_lost_with_no_run_finishing_is_the_infrastructure(tmp_path):
     assert "was lost with its worker 3 times and no run finished in between (last: KilledWorker" in msg
     assert "6 of 6 trials still to do" in msg and "\n" not in msg
     assert runs(tmp_path) == {}  # nothing lost was stored as a failure
+
+
+# ------------------------------------------------------------------------------ the command line
+def _tune_file(tmp_path, trials: int = 6):
+    import tomli_w
+
+    path = tmp_path / "tune.toml"
+    path.write_text(tomli_w.dumps(spec_data(trials)))
+    return path
+
+
+def test_the_command_line_says_a_lost_scheduler_in_one_line(tmp_path, external):
+    """As a sweep's (test_studies_faults.py): besides the progress lines, stderr holds one
+    line, the last, naming the scheduler and the command that resumes; exit 1."""
+    from conftest import ENV, armtrack, messages, wait_for_rows
+
+    cl = external(nanny=True)
+    path, out = _tune_file(tmp_path), tmp_path / "out"
+    proc = armtrack("tune", path, "--out", out, "--scheduler", cl.address, "--no-figures",
+                    env=dict(ENV, DASK_DISTRIBUTED__COMM__TIMEOUTS__CONNECT="3s"))
+    try:
+        assert wait_for_rows(proc, out / "runs.sqlite", 2) >= 2 and proc.poll() is None
+        os.kill(cl.scheduler.pid, signal.SIGKILL)
+        _, err = proc.communicate(timeout=240)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 1, err
+    said = messages(err, "tune")
+    assert len(said) == 1 and said[0] == err.strip().splitlines()[-1], err
+    assert "Traceback" not in err
+    assert said[0].startswith(f"armtrack: error: lost the Dask scheduler at {cl.address} (it stopped answering); ")
+    assert said[0].endswith(f"to resume: armtrack tune {path} --out {out} --scheduler {cl.address}")
+
+
+def _gone(p) -> bool:
+    import psutil
+
+    try:
+        return p.status() == psutil.STATUS_ZOMBIE
+    except psutil.NoSuchProcess:
+        return True
+
+
+def test_the_pool_of_a_coordinator_killed_with_sigkill_ends_within_5_s(tmp_path):
+    """kill -9 of a tune's coordinator alone: its pool workers and multiprocessing's
+    resource tracker end with it, within 5 s."""
+    import psutil
+    from conftest import armtrack, wait_for_rows
+
+    out = tmp_path / "out"
+    proc = armtrack("tune", _tune_file(tmp_path, trials=40), "--out", out, "--workers", "2", "--no-figures")
+    children = []
+    try:
+        assert wait_for_rows(proc, out / "runs.sqlite", 1) >= 1 and proc.poll() is None
+        children = psutil.Process(proc.pid).children(recursive=True)
+        names = [" ".join(c.cmdline()) for c in children]
+        assert sum("resource_tracker" in n for n in names) == 1 and len(children) == 3, names
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait(timeout=30)
+        deadline = time.monotonic() + 5.0
+        while not all(_gone(c) for c in children) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert [" ".join(c.cmdline()) for c in children if not _gone(c)] == []
+    finally:
+        for c in children:
+            if not _gone(c):
+                c.kill()
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
