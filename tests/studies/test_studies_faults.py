@@ -291,3 +291,24 @@ def test_the_command_line_says_nothing_of_dask_workers_killed_and_restarted(tmp_
     assert proc.returncode == 0, err
     assert messages(err, "sweep") == [] and "Traceback" not in err, err
     assert stdout.startswith("16 of 16 runs in ") and "0 failed" in stdout, stdout
+
+
+def test_a_task_cancelled_while_its_outcome_is_fetched_is_left_so():
+    """The coordinator stops (and cancels its futures) while Dask's thread fetches a lost
+    task's outcome: nothing is raised in that thread (distributed logged InvalidStateError
+    and its traceback before the one line)."""
+    from armtrack.studies.execute import DaskTasks
+
+    class Racing(_DaskFuture):
+        def add_done_callback(self, fn):
+            self.fn = fn
+
+        def result(self):
+            coordinator.cancel()  # the coordinator's cancel lands between the check and the set
+            raise KilledWorker("scheduler-connection-lost")
+
+    client = _Client(None)
+    client.submit = lambda fn, *a, pure=True: client.futures.append(Racing(None)) or client.futures[-1]
+    coordinator = DaskTasks(client).submit(run_one, None)
+    client.futures[0].fn(client.futures[0])  # raised InvalidStateError before
+    assert coordinator.cancelled()

@@ -354,7 +354,8 @@ def test_the_report_draws_convergence_importances_and_slices(one_worker, tmp_pat
 def test_a_closed_dask_client_ends_in_one_infrastructure_error_and_the_rerun_completes(one_worker, tmp_path):
     distributed = pytest.importorskip("distributed")
     spec = TuneSpec.from_dict(tiny())
-    cluster = distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=":0")
+    cluster = distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True, host="127.0.0.1",
+                                       dashboard_address="127.0.0.1:0")
     client = distributed.Client(cluster)
     try:
         def close_after_two(done, total, stage):  # the scheduler goes away mid-tune
