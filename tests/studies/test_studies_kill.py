@@ -115,3 +115,32 @@ def test_the_pool_of_a_coordinator_killed_with_sigkill_ends_within_5_s(tmp_path)
         if proc.poll() is None:
             proc.kill()
             proc.wait()
+
+
+def test_reproduce_says_a_lost_pool_process_in_one_line_with_its_own_command(tmp_path):
+    """A pool process of ``armtrack reproduce`` killed: one line, the last, naming what was
+    lost and the reproduce command that resumes (not a staging folder's sweep); exit 1."""
+    import psutil
+    from conftest import armtrack, messages
+
+    out = tmp_path / "report"
+    proc = armtrack("reproduce", "--quick", "--out", out, "--workers", "2")
+    lines = []
+    try:
+        for line in proc.stderr:  # the first run finished: the pool is at work
+            lines.append(line)
+            if line.startswith("reproduce: ") and " 0/" not in line:
+                break
+        pool = [c for c in psutil.Process(proc.pid).children() if "resource_tracker" not in " ".join(c.cmdline())]
+        assert len(pool) == 2, lines
+        pool[0].kill()
+        _, rest = proc.communicate(timeout=600)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    err = "".join(lines) + rest
+    said = [m for m in messages(err, "reproduce") if not m.startswith("compiling the simulation kernels")]
+    assert proc.returncode == 1 and len(said) == 1 and said[0] == err.strip().splitlines()[-1], err
+    assert said[0].startswith("armtrack: error: the executor broke (BrokenProcessPool") and "Traceback" not in err
+    assert said[0].endswith(f"to resume: armtrack reproduce --quick --out {out} --workers 2")

@@ -11,7 +11,7 @@ from pathlib import Path
 
 from armtrack.cli._output import OutputDir, marker_command
 from armtrack.cli._shared import Progress
-from armtrack.errors import InputError
+from armtrack.errors import InfrastructureError, InputError
 
 #: Default report folders: a --quick run never replaces a full report by default.
 DEFAULT_OUT = "armtrack-report"
@@ -45,6 +45,24 @@ def run(args) -> int:
                          f"choose another folder (the default for --quick is {DEFAULT_OUT_QUICK}), or pass --force")
     from armtrack.experiments import reproduce as R
 
+    try:
+        return _run(R, out, command, args, t0)
+    except InfrastructureError as exc:  # its resume hint names the staging folder: name the command
+        raise InfrastructureError(f"{exc.cause}; to resume: {_resume_command(args, out)}", cause=exc.cause,
+                                  remaining=exc.remaining) from None
+
+
+def _resume_command(args, out: Path) -> str:
+    import shlex
+
+    words = ["armtrack", "reproduce", *(["--quick"] if args.quick else []), "--out", str(out)]
+    for flag, v in (("--workers", args.workers), ("--tuned-gains", getattr(args, "tuned_gains", None))):
+        words += [flag, str(v)] if v is not None else []
+    words += [flag for flag, v in (("--retune", getattr(args, "retune", False)), ("--force", args.force)) if v]
+    return shlex.join(words)
+
+
+def _run(R, out: Path, command: str, args, t0: float) -> int:
     with OutputDir(out, command, force=args.force) as stage:
         bar = Progress("reproduce", delay_s=0.0)
         studies, moved = out / "studies", False
