@@ -20,9 +20,11 @@ and the sweep stops with :class:`~armtrack.errors.InfrastructureError`, as it do
 when the local pool breaks, when the Dask scheduler is lost, or when no Dask worker is
 left for ``worker_timeout_s``. The same command then resumes.
 
-Executors: a local :class:`~concurrent.futures.ProcessPoolExecutor` (default, all cores),
-a Dask ``distributed.Client`` (run through :class:`DaskTasks`; its ``get_executor()`` is taken too), or any
-object with ``submit(fn, *args) -> Future``.
+Executors: a local :class:`~concurrent.futures.ProcessPoolExecutor` (default, all cores;
+built by :func:`process_pool`, whose workers end with their coordinator), a Dask
+``distributed.Client`` (run through :class:`DaskTasks`; its ``get_executor()`` is taken
+too; :func:`dask_executor` makes one on loopback, or connects over ``tcp://`` or
+``tls://``), or any object with ``submit(fn, *args) -> Future``.
 """
 
 from __future__ import annotations
