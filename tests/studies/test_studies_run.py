@@ -35,7 +35,7 @@ def test_pool_of_1_and_2_and_dask_store_identical_metrics(sweep, reference, tmp_
     assert len(reference) == len(sweep) == 8
     run(sweep, tmp_path / "p1", workers=1)
     run(sweep, tmp_path / "p2", workers=2)
-    with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False, host="127.0.0.1",
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False,  # inproc://: no socket
                                   dashboard_address="127.0.0.1:0") as cl, \
             distributed.Client(cl) as client:
         seen = []
