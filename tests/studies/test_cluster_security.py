@@ -217,3 +217,15 @@ def test_a_sweep_on_a_tls_cluster(tmp_path, external, certificates):
         assert proc.returncode == 1 and len(err.splitlines()) == 1, err
         assert err.startswith("armtrack: error: ") and "Traceback" not in err
     assert not (tmp_path / "refused" / "runs.sqlite").exists()
+
+
+def test_the_resume_command_keeps_the_cluster_options():
+    from armtrack.cli import build_parser
+    from armtrack.cli._shared import resume_command
+
+    args = build_parser().parse_args(["sweep", "f.toml", "--out", "o", "--scheduler", "tls://h:1", "--tls-ca-file",
+                                      "ca.pem", "--tls-cert", "c.pem", "--tls-key", "k.pem"])
+    assert resume_command(args, "sweep", "f.toml") == ("armtrack sweep f.toml --out o --scheduler tls://h:1 "
+                                                       "--tls-ca-file ca.pem --tls-cert c.pem --tls-key k.pem")
+    args = build_parser().parse_args(["tune", "t.toml", "--out", "o", "--dask-local", "2", "--dashboard"])
+    assert resume_command(args, "tune", "t.toml") == "armtrack tune t.toml --out o --dask-local 2 --dashboard"
