@@ -312,3 +312,25 @@ def test_a_task_cancelled_while_its_outcome_is_fetched_is_left_so():
     coordinator = DaskTasks(client).submit(run_one, None)
     client.futures[0].fn(client.futures[0])  # raised InvalidStateError before
     assert coordinator.cancelled()
+
+
+def test_the_command_line_says_every_worker_lost_in_one_line(tmp_path, external):
+    """The only worker of the cluster killed, none comes back: after the 60 s wait, one line
+    (what was lost, the command that resumes), no traceback, no log line; exit 1."""
+    from conftest import armtrack, messages, wait_for_rows
+
+    cl = external(nanny=False)
+    path, out = _sweep_file(tmp_path), tmp_path / "out"
+    proc = armtrack("sweep", path, "--out", out, "--scheduler", cl.address)
+    try:
+        assert wait_for_rows(proc, out / "runs.sqlite", 2) >= 2 and proc.poll() is None
+        os.kill(cl.worker.pid, signal.SIGKILL)
+        _, err = proc.communicate(timeout=300)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 1, err
+    said = messages(err, "sweep")
+    assert len(said) == 1 and said[0] == err.strip().splitlines()[-1] and "Traceback" not in err, err
+    assert said[0].startswith("armtrack: error: every Dask worker was lost and none came back within 60 s; ")
+    assert said[0].endswith(f"to resume: armtrack sweep {path} --out {out} --scheduler {cl.address}")
