@@ -357,3 +357,38 @@ def test_check_limits_rejects_bad_limits(limits, match):
     # A NaN limit used to be skipped as "no limit", hiding a real violation.
     with pytest.raises(LimitError, match="joint 2"):
         tr.check_limits([np.inf, 0.6])
+
+
+def test_acceleration_jumps_are_exact_from_the_pieces():
+    """A C⁴ quintic B-spline has no acceleration jump at any breakpoint, a C² quintic none
+    but a jerk jump, the cubic a real one; finite differences would see a jump that scales
+    with their step in all three."""
+    from scipy.interpolate import CubicSpline, make_interp_spline
+
+    from armtrack.planning.trajectory import Trajectory
+
+    x = np.linspace(0.0, 2.0, 9)
+    y = np.column_stack([np.sin(3 * x), np.cos(2 * x)])
+    c4 = Trajectory("bspline5", x, y, make_interp_spline(x, y, k=5))
+    assert np.all(c4.max_derivative_jump(2) < 1e-9)
+    assert np.all(c4.max_derivative_jump(4) < 1e-7)
+    # a PPoly with a known jump: q = t² on [0, 1], then q = 1 + 2(t−1) + 1.5 (t−1)² on [1, 2]
+    from scipy.interpolate import PPoly
+
+    pp = PPoly(np.array([[1.0, 1.5], [0.0, 2.0], [0.0, 1.0]])[:, :, None], np.array([0.0, 1.0, 2.0]))
+    tr = Trajectory("quintic", np.array([0.0, 1.0, 2.0]), pp(np.array([0.0, 1.0, 2.0])), pp)
+    assert tr.max_derivative_jump(0)[0] == pytest.approx(0.0, abs=1e-15)
+    assert tr.max_derivative_jump(1)[0] == pytest.approx(0.0, abs=1e-15)
+    assert tr.max_derivative_jump(2)[0] == pytest.approx(1.0, abs=1e-14)  # 2 → 3 rad/s²
+    # a natural cubic spline is C²: no acceleration jump, a jerk jump
+    cs = Trajectory("cubic", x, y, CubicSpline(x, y, bc_type="natural"))
+    assert np.all(cs.max_derivative_jump(2) < 1e-9) and np.all(cs.max_derivative_jump(3) > 1e-3)
+    with pytest.raises(InputError, match="nu"):
+        tr.max_derivative_jump(-1)
+
+
+@pytest.mark.parametrize("method,c2", [("cubic", False), ("quintic", True), ("bspline5", True)])
+def test_planners_acceleration_jump_at_their_breakpoints(method, c2):
+    q = np.array([[0.0, 0.0], [0.5, 0.3], [0.2, 0.9], [1.0, 0.1], [0.3, 0.3]])
+    jump = plan(None, q, method, max_velocity=np.array([1.0, 1.0])).max_derivative_jump(2)
+    assert np.all(jump < 1e-9) if c2 else np.all(jump > 1.0)

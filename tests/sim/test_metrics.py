@@ -114,3 +114,32 @@ def test_jump_error_window_is_exactly_span_s_after_the_event():
     # e at the end of the span: the ramp (2e-4) plus the peak's tail, far below the peak
     assert M.jump_error(r, 1.0, span_s=0.2)[0] == pytest.approx(2e-4 + 5e-3 * np.exp(-50), rel=1e-9)
     assert M.jump_error(r, 1.0, span_s=0.4)[0] == pytest.approx(5e-3 + 1e-3 * 0.3, rel=1e-9)  # the peak, once inside
+
+
+def test_recovery_time_is_measured_from_the_event_within_its_window():
+    # |e| spikes at the event (10 s), decays below the threshold 0.2 s later, then a second
+    # spike far after the window (17.4 s, a velocity reversal's) must not count
+    t = np.arange(20001) * 1e-3
+    e = np.where((t >= 10.0) & (t < 10.2), 1e-4, 1e-7)
+    e = np.where((t >= 17.3) & (t < 17.45), 1e-4, e)
+    r = synthetic(np.column_stack([e, np.full_like(t, 1e-7)]), t)
+    rec = M.recovery_time(r, 10.0, 5e-6, 5.0)
+    np.testing.assert_allclose(rec, [0.2, 0.0], atol=1e-9)
+    # the old reading (convergence after the event, over the rest of the run) timed the
+    # late spike: 17.45 s, not the 0.2 s recovery
+    assert M.convergence_time(r, 5e-6, after_s=10.0)[0] == pytest.approx(17.45)
+
+
+def test_recovery_time_not_recovered_in_the_window_is_nan():
+    t = np.arange(20001) * 1e-3
+    e = np.where(t >= 10.0, 1e-4, 1e-7)
+    e[(t >= 16.0)] = 1e-7  # recovers, but only after the 5 s window
+    r = synthetic(e[:, None], t)
+    assert np.isnan(M.recovery_time(r, 10.0, 5e-6, 5.0)[0])
+    assert M.recovery_time(r, 10.0, 5e-6, 7.0)[0] == pytest.approx(6.0)
+
+
+def test_recovery_time_of_a_run_that_stopped_inside_the_window_is_nan():
+    t = np.arange(12001) * 1e-3  # ends at 12 s, the window runs to 15 s
+    r = synthetic(np.full((t.size, 1), 1e-7), t)
+    assert np.isnan(M.recovery_time(r, 10.0, 5e-6, 5.0)[0])

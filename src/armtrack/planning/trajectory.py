@@ -237,6 +237,33 @@ class Trajectory:
                 best = max(best, float(np.max(np.abs(pp(r)))))
         return best
 
+    def max_derivative_jump(self, nu: int = 2) -> np.ndarray:
+        """Largest jump of the ``nu``-th derivative across an interior breakpoint, per joint.
+
+        Exact: at each breakpoint ``b`` strictly inside ``(t0, tf)`` the right-hand value
+        is the next piece's constant coefficient and the left-hand value the previous
+        piece evaluated at its length (zero-length pieces, such as a B-spline's repeated
+        knots, are skipped); no finite differences. ``0`` for a plan that is C^nu.
+
+        Returns
+        -------
+        ndarray, shape ``(n,)``, [rad/s^nu]
+        """
+        if not (isinstance(nu, (int, np.integer)) and not isinstance(nu, bool) and nu >= 0):
+            raise InputError(f"nu: must be an integer >= 0, got {nu!r}")
+        out = np.zeros(self.n_dof)
+        for j in range(self.n_dof):
+            pp = self.joint_ppoly(j, int(nu))
+            c, h = pp.c, np.diff(pp.x)
+            live = np.flatnonzero(h > 0)
+            if live.size < 2:
+                continue
+            powers = h[live][None, :] ** np.arange(c.shape[0] - 1, -1, -1)[:, None]
+            left = np.sum(c[:, live] * powers, axis=0)[:-1]  # each live piece at its right end
+            right = c[-1, live[1:]]                           # the next live piece at its left end
+            out[j] = float(np.max(np.abs(right - left)))
+        return out
+
     def position_extrema(self) -> PositionExtrema:
         """Exact lowest and highest position of every joint, and when they are reached.
 

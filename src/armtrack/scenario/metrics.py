@@ -30,6 +30,7 @@ band_p95             window_s (95th percentile of |e|)                scenario b
 steady_state         window_s                                         scenario steady-state
 jump_error           event_s (required), span_s                       [event, event + span]
 convergence_time     threshold_rad, after_s                           after ``after_s``
+recovery_time        event_s, span_s (required), threshold_rad        [event, event + span)
 approx_response_time event_s (required), band_nm, hold_s              after the event
 approx_error_max     window_s (max |F − F̂|, N·m)                      scenario band window
 control_effort       window_s (scalar, ∫‖τ‖² dt)                      whole run
@@ -58,13 +59,14 @@ __all__ = ["DEFAULT_METRICS", "METRIC_KINDS", "SCALAR_METRICS", "MetricSpec", "d
 
 METRIC_KINDS = (
     "initial_abs_error", "max_abs_error", "mean_abs_error", "rms_error", "band", "band_p95", "steady_state", "jump_error",
-    "convergence_time", "approx_response_time", "approx_error_max", "control_effort", "chattering",
+    "convergence_time", "recovery_time", "approx_response_time", "approx_error_max", "control_effort", "chattering",
     "saturated_fraction",
 )
 #: Keys each kind accepts besides ``kind`` and ``joints``.
 KIND_KEYS = {
     "jump_error": ("event_s", "span_s"),
     "convergence_time": ("threshold_rad", "after_s"),
+    "recovery_time": ("event_s", "span_s", "threshold_rad"),
     "approx_response_time": ("event_s", "band_nm", "hold_s"),
 }
 _WINDOWED = ("window_s",)
@@ -187,7 +189,7 @@ def resolve_specs(specs, scenario) -> tuple[MetricSpec, ...]:
                 ch["window_s"] = ss_w
         if s.kind == "jump_error" and s.span_s is None:
             ch["span_s"] = m.jump_span_s
-        if s.kind == "convergence_time" and s.threshold_rad is None:
+        if s.kind in ("convergence_time", "recovery_time") and s.threshold_rad is None:
             ch["threshold_rad"] = m.convergence_threshold_rad
         if s.kind == "approx_response_time" and s.band_nm is None:
             ch["band_nm"] = m.approximation_band_nm
@@ -238,6 +240,8 @@ def _evaluate(result, s: MetricSpec):
         return M.jump_error(result, s.event_s, s.span_s)
     if k == "convergence_time":
         return M.convergence_time(result, s.threshold_rad, s.after_s)
+    if k == "recovery_time":
+        return M.recovery_time(result, s.event_s, s.threshold_rad, s.span_s)
     if k == "approx_response_time":
         if not result.has_estimate:
             return np.full(result.n_dof, np.nan)

@@ -28,6 +28,7 @@ __all__ = [
     "jump_error",
     "steady_state_error",
     "convergence_time",
+    "recovery_time",
     "approximation_error",
     "response_time",
     "control_effort",
@@ -127,6 +128,30 @@ def convergence_time(result: SimResult, threshold: float, after_s: float = 0.0) 
             out[j] = t[0]
         elif above[-1] < len(t) - 1:
             out[j] = t[above[-1] + 1]
+    return out
+
+
+def recovery_time(result: SimResult, t_event: float, threshold: float, span_s: float) -> np.ndarray:
+    """Time after ``t_event`` from which |e| stays below ``threshold`` for the rest of the
+    window ``[t_event, t_event + span_s)`` [s, relative to the event], per joint.
+
+    ``0`` when |e| is below the threshold throughout; ``nan`` when it is not below it at
+    the window's last sample ("not recovered in the window") or the run ends before the
+    window does. What happens after the window never counts.
+    """
+    t_end = t_event + span_s
+    step = float(result.t[1] - result.t[0]) if len(result.t) > 1 else 0.0
+    if result.t[-1] < t_end - step - 1e-9:
+        return np.full(result.n_dof, np.nan)  # the run stopped inside the window
+    mask = window_mask(result, (t_event, t_end))
+    t, e = result.t[mask], np.abs(result.e[mask])
+    out = np.full(result.n_dof, np.nan)
+    for j in range(result.n_dof):
+        above = np.flatnonzero(e[:, j] >= threshold)
+        if above.size == 0:
+            out[j] = 0.0
+        elif above[-1] < len(t) - 1:
+            out[j] = t[above[-1] + 1] - t_event
     return out
 
 

@@ -133,9 +133,12 @@ class MetricEntry(StrictModel):
         extra = given - allowed
         if extra:
             raise ValueError(f"{sorted(extra)[0]} does not apply to kind {self.kind!r}")
-        if self.kind in ("jump_error", "approx_response_time") and self.event_s is None:
+        if self.kind in ("jump_error", "recovery_time", "approx_response_time") and self.event_s is None:
             raise ValueError(f"kind {self.kind!r} needs event_s")
-        if self.kind in ("jump_error", "convergence_time", "approx_response_time") and self.window_s is not None:
+        if self.kind == "recovery_time" and self.span_s is None:
+            raise ValueError("kind 'recovery_time' needs span_s (the window after the event)")
+        if self.kind in ("jump_error", "convergence_time", "recovery_time", "approx_response_time") \
+                and self.window_s is not None:
             raise ValueError(f"window_s does not apply to kind {self.kind!r}")
         if self.window_s is not None and (len(self.window_s) != 2 or not self.window_s[1] > self.window_s[0]):
             raise ValueError(f"window_s must be [start, end] with end > start, got {self.window_s}")
