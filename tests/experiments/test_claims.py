@@ -32,11 +32,12 @@ def test_each_paper_claim_once_extensions_apart_and_the_count(d):
     assert len(ids) == len(set(ids)) == len(C.CLAIMS)
     paper = [c for c in d["claims"] if c["kind"] == C.PAPER]
     ext = [c for c in d["claims"] if c["kind"] == C.EXTENSION]
-    assert len(paper) == d["count"]["n"] == 20 and ext
+    assert len(paper) == d["count"]["n"] == 25 and ext
     assert sum(d["count"][v] for v in C.VERDICTS) == d["count"]["n"]
     # the claims the earlier report did not judge are in, Table 3 judged as its text claims
     for cid in ("plan_joint1_velocity", "plan_joint1_change", "plan_table1_bounds", "fric_afnnc_faster_than_rbf",
-                "fnn_faster_than_rbf", "load_table3"):
+                "fnn_faster_than_rbf", "load_table3", "sens_gamma_w_too_large", "sens_gamma_w_values",
+                "sens_gamma_c_value", "fnn_fits_better", "fnn_error_range"):
         assert cid in ids
     assert all(c["id"].startswith("ext_table3_order_") for c in ext)
     # every claim states the paper's words, a section, a rule and how it was decided
@@ -55,21 +56,26 @@ def test_results_json_is_the_serialisation_of_the_typed_results(d):
 
 
 def test_verdicts_follow_the_stated_share_rule(d):
+    """The rule re-implemented here with scipy's beta quantiles (Clopper–Pearson)."""
+    from scipy.stats import beta
+
     for c in d["claims"]:
         dec = c["decision"]
-        shares = [o["share"] for o in dec["outcomes"] if o["share"] is not None]
+        outs = [o for o in dec["outcomes"] if o["share"] is not None]
         if c["cannot_fail"]:
             assert c["verdict"] == C.CANNOT_FAIL
             continue
-        if all(s >= 0.95 for s in shares):
-            want = C.CONFIRMED
-        elif all(s <= 0.05 for s in shares):
-            want = C.NOT_CONFIRMED
+        if c["experiment"] in C.DRAWN:
+            lows = [beta.ppf(0.025, o["k"], o["n"] - o["k"] + 1) if o["k"] else 0.0 for o in outs]
+            highs = [beta.ppf(0.975, o["k"] + 1, o["n"] - o["k"]) if o["k"] < o["n"] else 1.0 for o in outs]
+            assert [o["low"] for o in outs] == pytest.approx(lows) and [o["high"] for o in outs] == pytest.approx(highs)
+            holds, fails = [x >= 0.90 for x in lows], [x <= 0.10 for x in highs]
         else:
-            want = C.INCONCLUSIVE
+            holds, fails = [o["share"] == 1 for o in outs], [o["share"] == 0 for o in outs]
+        want = C.CONFIRMED if all(holds) else C.NOT_CONFIRMED if all(fails) else C.INCONCLUSIVE
         assert c["verdict"] == want, c["id"]
         if want == C.INCONCLUSIVE:
-            flip = [o["label"] for o in dec["outcomes"] if o["share"] is not None and o["share"] < 0.95]
+            flip = [o["label"] for o, h in zip(outs, holds) if not h]
             assert all(lab in dec["flips"] for lab in flip), (c["id"], dec["flips"])
 
 
@@ -89,7 +95,7 @@ def test_alternatives_are_the_accepted_ones(d):
 def test_shares_recomputed_from_the_draws(d):
     by = _by_id(d["claims"])
     runs = d["draws"]["friction_step"]["runs"]["afnnc"]
-    assert len(runs) == d["draws"]["n"] >= 20
+    assert len(runs) == d["draws"]["n"] >= C.MIN_DRAWS
     bound = C.MAGNITUDE_FACTOR * max(published.friction_bands()["afnnc"])
     for stat, name in C.BAND_STATS.items():
         vals = [r["metrics"][name] for r in runs if r["status"] in ("ok", "limits_exceeded")]
@@ -116,8 +122,8 @@ def test_a_band_out_of_the_papers_magnitude_in_every_draw_is_not_confirmed(d):
             if k.startswith("band"):
                 r["metrics"][k] = 1e-3
     assert _rejudge(d)["fric_afnnc_band"]["verdict"] == C.NOT_CONFIRMED
-    # one draw in ten holding again: 10 % is neither <= 5 % nor >= 95 %
-    for r in d["draws"]["friction_step"]["runs"]["afnnc"][: max(2, d["draws"]["n"] // 10)]:
+    # one draw in five holding again: its interval neither starts at 0.90 nor ends at 0.10
+    for r in d["draws"]["friction_step"]["runs"]["afnnc"][: max(2, d["draws"]["n"] // 5)]:
         for k in list(r["metrics"]):
             if k.startswith("band"):
                 r["metrics"][k] = 1e-7

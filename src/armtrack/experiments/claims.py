@@ -1,24 +1,29 @@
 """The paper's claims as data, each decided by a rule under every accepted alternative.
 
-:data:`CLAIMS` is the one table: for each claim its id, the paper's words and section,
-its kind (:data:`PAPER` or :data:`EXTENSION`, ours, listed apart and never counted), the
-metrics it reads, its rule, the alternatives a careful reader would accept for our
-choices (:data:`AXES`), and ``cannot_fail``, the reason a rule cannot fail by
-construction (such a claim is said to be so, not counted as confirmed). Every rule's
-text is generated from the constants that compute it.
+:data:`CLAIMS` is the one table: for each claim its id, the paper's words (verbatim,
+abridged only with …) and section, our reading where the words need one, its kind
+(:data:`PAPER` or :data:`EXTENSION`, ours, listed apart and never counted), the metrics it
+reads, its rule, the alternatives a careful reader would accept for our choices
+(:data:`AXES`), and ``cannot_fail``, the reason a rule cannot fail by construction (such a
+claim is said to be so, not counted as confirmed). Every rule's text is generated from
+the constants that compute it.
 
 :func:`judge` takes the assembled results of :mod:`armtrack.experiments.reproduce` and
 returns one :class:`ClaimResult` per claim. A claim is re-decided under each combination
 of its alternatives and, for the friction-step and load-change claims, over the seeded
-draws at tuned gains: *confirmed* if it holds in at least :data:`SHARE_CONFIRMED` of the
-draws under every alternative, *not confirmed* if in at most :data:`SHARE_REJECTED` under
-every alternative, otherwise *inconclusive*, naming the choice under which it flips. A
-planning or sensitivity claim (no draws) is decided over its alternatives alone. The
-same claims at the shared gains (one run each) are decided beside, not counted.
+draws at tuned gains, where each share carries its exact (Clopper–Pearson)
+:data:`CONFIDENCE_LEVEL` interval: *confirmed* if the interval's lower end is at least
+:data:`SHARE_CONFIRMED` under every alternative, *not confirmed* if its upper end is at
+most :data:`SHARE_REJECTED` under every alternative, otherwise *inconclusive*, naming
+where it flips (:func:`decision_rule_text`). A planning or sensitivity claim (one
+deterministic run per alternative) is decided over its alternatives alone: confirmed if it
+holds under every one, not confirmed if under none. The same claims at the shared gains
+(one run each) are decided beside, not counted.
 """
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 from dataclasses import asdict, dataclass, field
@@ -30,9 +35,11 @@ from armtrack.experiments import published
 
 __all__ = [
     "MAGNITUDE_FACTOR", "ORDER_TOLERANCE_REL", "ACC_JUMP_TOL", "BAND_STATS", "CONVERGENCE_THRESHOLDS_RAD",
-    "RECOVERY_THRESHOLDS_RAD", "IK_BRANCHES", "SHARE_CONFIRMED", "SHARE_REJECTED", "PAPER", "EXTENSION",
-    "CONFIRMED", "NOT_CONFIRMED", "INCONCLUSIVE", "CANNOT_FAIL", "NOT_JUDGED", "VERDICTS",
-    "Claim", "Outcome", "Number", "Decision", "ClaimResult", "CLAIMS", "AXES", "magnitude_rule_text",
+    "RECOVERY_THRESHOLDS_RAD", "RECOVERY_WINDOW_S", "IK_BRANCHES", "BOUND_READINGS", "SENSITIVITY_STATS",
+    "APPROX_WINDOWS", "CONFIDENCE_LEVEL", "SHARE_CONFIRMED", "SHARE_REJECTED", "MIN_DRAWS", "PAPER", "EXTENSION",
+    "CONFIRMED", "NOT_CONFIRMED", "INCONCLUSIVE", "CANNOT_FAIL", "NOT_JUDGED", "VERDICTS", "HOLDS", "FAILS",
+    "UNDECIDED", "Claim", "Outcome", "Number", "Decision", "ClaimResult", "CLAIMS", "AXES", "magnitude_rule_text",
+    "decision_rule_text", "draws_power_text", "share_interval", "median_interval", "recovery_window_s",
     "judge", "count", "as_dicts",
 ]
 
@@ -55,15 +62,34 @@ CONVERGENCE_THRESHOLDS_RAD = (5e-4, 1e-3, 2e-3)
 #: Thresholds of "recovered" after the friction step, joint 1 [rad] (the paper's AFNNC band
 #: 2e-6, and 5e-6, 1e-5).
 RECOVERY_THRESHOLDS_RAD = (2e-6, 5e-6, 1e-5)
+#: Recovery after the friction step is timed over [step, step + this) [s]: it ends before
+#: the reference's next joint-1 velocity reversal (17.36 s), whose error spike is no part
+#: of the recovery (:func:`recovery_window_s`; reproduce records the reversal times).
+RECOVERY_WINDOW_S = 5.0
+#: How a bound the paper states ("within ±x", "not more than x") is read: ours at most
+#: this factor times it (the magnitude rule's slack, the default) or strictly.
+BOUND_READINGS = {"2× the bound": MAGNITUDE_FACTOR, "strict": 1.0}
+#: What "not different" compares across Table 2's settings: the paper's window means
+#: (Fig. 6-7), or the whole run's band from SENSITIVITY_BAND_FROM_S (max or 95th percentile).
+SENSITIVITY_STATS = {"window means": None, "band": "band", "band p95": "band_p95"}
+#: The window of max |F − F̂| (AFNNC's and RBF's approximation error): the whole run from
+#: 1 s, or the load change's steady-state window (no jump inside).
+APPROX_WINDOWS = {"from 1 s": "approx_error_max", "steady state": "approx_error_steady"}
 #: The two valid IK branches of the rectangle, with how each is seeded.
 IK_BRANCHES = {
     "elbow-up": "seeded from the home q = 0 (the paper's p0 = 0; our default)",
     "elbow-down": "seeded from the elbow-up first solution with the elbow flipped (q2 + q3, −q3)",
 }
-#: Counted verdict: confirmed at or above this share of draws under every alternative ...
-SHARE_CONFIRMED = 0.95
-#: ... not confirmed at or below this share under every alternative.
-SHARE_REJECTED = 0.05
+#: Each share over draws carries its exact binomial (Clopper–Pearson) interval at this level.
+CONFIDENCE_LEVEL = 0.95
+#: Counted verdict: confirmed when the share's interval starts at or above this under every
+#: alternative ...
+SHARE_CONFIRMED = 0.90
+#: ... not confirmed when it ends at or below this under every alternative.
+SHARE_REJECTED = 0.10
+#: The fewest draws with which a claim can be confirmed: n of n draws give an interval
+#: starting at 0.025^(1/n), at least SHARE_CONFIRMED from 36 draws on.
+MIN_DRAWS = 36
 
 #: Windows the rules read [s] (the studies of :mod:`armtrack.experiments.reproduce` measure
 #: over the same constants): the friction step, the band after it, Table 2's band start,
@@ -76,9 +102,13 @@ MEAN_WINDOW_J2_S = (5.0, 5.3)
 GAMMA_C_WINDOW_S = (1.0, 2.0)
 
 PAPER, EXTENSION = "paper claim", "our extension"
+#: The experiments judged over seeded draws (at tuned gains), the others over their alternatives.
+DRAWN = ("friction_step", "load_change")
 CONFIRMED, NOT_CONFIRMED, INCONCLUSIVE = "confirmed", "not confirmed", "inconclusive"
 CANNOT_FAIL, NOT_JUDGED = "cannot fail", "not judged"
 VERDICTS = (CONFIRMED, NOT_CONFIRMED, INCONCLUSIVE, CANNOT_FAIL, NOT_JUDGED)
+#: How one alternative reads: the claim holds, fails, or the draws leave it undecided.
+HOLDS, FAILS, UNDECIDED = "holds", "fails", "undecided"
 
 PLANNERS = published.PLANNERS
 FOUR = published.PAPER_CONTROLLERS
@@ -147,10 +177,78 @@ def at_magnitude(ours, paper) -> bool | None:
     return paper / MAGNITUDE_FACTOR <= ours <= paper * MAGNITUDE_FACTOR
 
 
-def within_bound(ours, bound) -> bool | None:
+def within_bound(ours, bound, factor: float = MAGNITUDE_FACTOR) -> bool | None:
     if ours is None:
         return None
-    return ours <= MAGNITUDE_FACTOR * bound
+    return ours <= factor * bound
+
+
+def recovery_window_s(duration_s: float) -> float:
+    """Length of the recovery window after the friction step [s]: :data:`RECOVERY_WINDOW_S`,
+    or up to the run's end in a shorter run (``--quick``)."""
+    return min(RECOVERY_WINDOW_S, duration_s - FRICTION_STEP_S)
+
+
+@functools.lru_cache(maxsize=None)
+def share_interval(k: int, n: int) -> tuple[float, float]:
+    """The exact binomial (Clopper–Pearson) :data:`CONFIDENCE_LEVEL` interval of a share
+    ``k`` of ``n`` (scipy's ``binomtest(...).proportion_ci(method="exact")``)."""
+    from scipy.stats import binomtest
+
+    ci = binomtest(int(k), int(n)).proportion_ci(confidence_level=CONFIDENCE_LEVEL, method="exact")
+    return float(ci.low), float(ci.high)
+
+
+@functools.lru_cache(maxsize=None)
+def _median_ranks(n: int) -> tuple[int, int] | None:
+    """0-based order statistics that bracket the median of ``n`` values at
+    :data:`CONFIDENCE_LEVEL` (scipy's ``quantile_test`` on the ranks themselves)."""
+    from scipy.stats import quantile_test
+
+    ci = quantile_test(np.arange(n, dtype=float), q=(n - 1) / 2, p=0.5).confidence_interval(CONFIDENCE_LEVEL)
+    if not (math.isfinite(ci.low) and math.isfinite(ci.high)):
+        return None
+    return int(ci.low), int(ci.high)
+
+
+def median_interval(values) -> tuple[float | None, float | None]:
+    """A distribution-free :data:`CONFIDENCE_LEVEL` interval of the median (order
+    statistics, scipy's ``quantile_test``); ``(None, None)`` where too few values allow one."""
+    x = np.sort(np.asarray(values, dtype=float))
+    ranks = _median_ranks(int(x.size)) if x.size >= 2 else None
+    if ranks is None:
+        return None, None
+    return float(x[ranks[0]]), float(x[ranks[1]])
+
+
+def decision_rule_text() -> str:
+    """The verdict rule in words, from its constants (the page and docs/method.md say this)."""
+    pct = f"{100 * CONFIDENCE_LEVEL:g} %"
+    return (f"Over draws, each share comes with its exact binomial (Clopper–Pearson) {pct} interval. A claim is "
+            f"confirmed when the interval's lower end is at least {SHARE_CONFIRMED:g} under every alternative, not "
+            f"confirmed when its upper end is at most {SHARE_REJECTED:g} under every alternative, and otherwise "
+            f"inconclusive, naming where it flips; at least {MIN_DRAWS} draws are run ({MIN_DRAWS} of {MIN_DRAWS} "
+            f"give a lower end of {share_interval(MIN_DRAWS, MIN_DRAWS)[0]:.3f}). A claim without draws (one "
+            "deterministic run per alternative) is confirmed when it holds under every alternative, not confirmed "
+            "when under none, otherwise inconclusive.")
+
+
+def draws_power_text(n: int) -> str:
+    """One sentence on what ``n`` draws can and cannot show, computed with scipy."""
+    from scipy.stats import binom
+
+    ok = [k for k in range(n + 1) if share_interval(k, n)[0] >= SHARE_CONFIRMED]
+    kmin = ok[0] if ok else None
+    p90 = float(binom.sf(kmin - 1, n, 0.9)) if kmin is not None else 0.0
+    p99 = float(binom.sf(kmin - 1, n, 0.99)) if kmin is not None else 0.0
+    lo = share_interval(n, n)[0]
+    if kmin is None:
+        return (f"With {n} draws no claim can be confirmed: even {n} of {n} give a lower end of {lo:.3f}, below "
+                f"{SHARE_CONFIRMED:g}.")
+    return (f"With {n} draws a confirmed claim held in at least {kmin} of them, so it holds for at least "
+            f"{100 * SHARE_CONFIRMED:g} % of such plants at {100 * CONFIDENCE_LEVEL:g} % confidence; but a claim "
+            f"true for 90 % of plants is confirmed only with probability {p90:.2f} (99 %: {p99:.2f}), so "
+            "inconclusive says the draws are too few to tell, not that the claim is false.")
 
 
 def lt(a, b) -> bool | None:
@@ -176,6 +274,9 @@ AXES = {
     "band_stat": ("band statistic", tuple(BAND_STATS), "max"),
     "threshold_rad": ("convergence threshold [rad]", CONVERGENCE_THRESHOLDS_RAD, 1e-3),
     "recovery_rad": ("recovery threshold after the friction step [rad]", RECOVERY_THRESHOLDS_RAD, 5e-6),
+    "bound_reading": ("reading of a bound the paper states", tuple(BOUND_READINGS), "2× the bound"),
+    "sens_stat": ("what “not different” compares across settings", tuple(SENSITIVITY_STATS), "window means"),
+    "approx_window": ("window of max |F − F̂|", tuple(APPROX_WINDOWS), "from 1 s"),
 }
 
 
@@ -196,6 +297,12 @@ def _alt_label(alt: dict) -> str:
             parts.append(f"threshold {tag(v)} rad")
         elif k == "recovery_rad":
             parts.append(f"recovery within {tag(v)} rad")
+        elif k == "bound_reading":
+            parts.append("bounds strict" if v == "strict" else f"bounds with {_g(BOUND_READINGS[v])}× slack")
+        elif k == "sens_stat":
+            parts.append(f"settings compared by {v}")
+        elif k == "approx_window":
+            parts.append(f"|F − F̂| {v}")
         else:
             parts.append(str(v))
     return ", ".join(parts) or "the rule as stated"
@@ -218,7 +325,13 @@ class View:
             head = f"convergence_time_s@{tag(self.alt.get('threshold_rad', 1e-3))}"
         elif head == "recovery_s":
             head = f"recovery_s@{tag(self.alt.get('recovery_rad', 5e-6))}"
+        elif head == "approx_error":
+            head = APPROX_WINDOWS[self.alt.get("approx_window", "from 1 s")]
         return head + dot + joint
+
+    def bound(self, ours, bound) -> bool | None:
+        """``ours`` within a bound the paper states, as the alternative reads bounds."""
+        return within_bound(ours, bound, BOUND_READINGS[self.alt.get("bound_reading", "2× the bound")])
 
     def m(self, who, metric: str):
         v = self.values.get(who)
@@ -228,14 +341,15 @@ class View:
 
 
 # ----------------------------------------------------------------------------- the table
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class Claim:
-    """One claim of the paper (or one of ours), as data.
+    """One claim of the paper (or one of ours), as data; every field by keyword.
 
     Attributes
     ----------
     id, section : str
-    words : the paper's words (abridged only where it repeats itself)
+    words : the paper's words, verbatim (abridged only with …)
+    reading : how we read the words where they need it ("" when they state the rule)
     kind : :data:`PAPER` or :data:`EXTENSION`
     experiment : ``rectangle`` | ``sensitivity`` | ``friction_step`` | ``load_change``
     metrics : the metrics the rule reads (our generic names)
@@ -250,7 +364,8 @@ class Claim:
     id: str
     section: str
     words: str
-    kind: str
+    reading: str = ""
+    kind: str = PAPER
     experiment: str
     metrics: tuple
     rule: Callable = field(repr=False)
@@ -284,6 +399,12 @@ def _smallest(vals: dict, who) -> bool | None:
     return all(lt(vals[who], x) for k, x in vals.items() if k != who)
 
 
+def _largest(vals: dict, who) -> bool | None:
+    if any(x is None for x in vals.values()):
+        return None
+    return all(lt(x, vals[who]) for k, x in vals.items() if k != who)
+
+
 _RECT_ALTS = ("ik_branch", "spacing_cm")
 _PR = published.rectangle()
 _T1 = published.table1()["summary"]
@@ -291,10 +412,7 @@ _SP = published.sensitivity()
 _FB = published.friction_bands()
 _T3 = published.table3()
 _FR = published.fnn_response()
-
-
-def _rect(cid, words, section, rule, text, numbers, paper, metrics, cannot_fail=""):
-    return Claim(cid, section, words, PAPER, "rectangle", metrics, rule, text, _RECT_ALTS, numbers, paper, cannot_fail)
+_BOUND_TEXT = (f"a bound is met at most {_g(MAGNITUDE_FACTOR)}× the bound (alternative: strictly)")
 
 
 def _band_claims() -> list[Claim]:
@@ -302,58 +420,72 @@ def _band_claims() -> list[Claim]:
         return _all(*(_smallest({c: v.m(c, f"band.j{j}") for c in FOUR}, "afnnc") for j in (1, 2)))
 
     def band_mag(v):
-        return within_bound(v.m("afnnc", "band"), max(_FB["afnnc"]))
+        return v.bound(v.m("afnnc", "band"), max(_FB["afnnc"]))
+
+    others = [c for c in FOUR if c != "afnnc"]
+    want2 = sorted(others, key=lambda c: _FB[c][1])
 
     def order(v):
-        j1 = {c: v.m(c, "band.j1") for c in FOUR}
-        j2 = {c: v.m(c, "band.j2") for c in FOUR}
+        j1 = {c: v.m(c, "band.j1") for c in others}
+        j2 = {c: v.m(c, "band.j2") for c in others}
         if None in j1.values() or None in j2.values():
             return None
-        want2 = sorted(FOUR, key=lambda c: _FB[c][1])
         ok2 = all(lt(j2[a], j2[b]) for a, b in zip(want2, want2[1:]))
-        ok1 = lt(j1["afnnc"], j1["rbf"]) and lt(j1["rbf"], j1["ntsm"]) and lt(j1["rbf"], j1["smc"])
+        ok1 = lt(j1["rbf"], j1["ntsm"]) and lt(j1["rbf"], j1["smc"])
         return ok1 and ok2
 
     def faster(v):
-        a, r = v.m("afnnc", "recovery_s.j1"), v.m("rbf", "recovery_s.j1")
         if v.values.get("afnnc") is None or v.values.get("rbf") is None:
             return None
-        return lt(a, r)
+        return lt(v.m("afnnc", "recovery_s.j1"), v.m("rbf", "recovery_s.j1"))
 
     bands = lambda v: {f"{published.paper_name(c)} band, joint {j} [rad]": v.m(c, f"band.j{j}")  # noqa: E731
                        for j in (1, 2) for c in FOUR}
     paper_b = {f"{published.paper_name(c)} band, joint {j} [rad]": _FB[c][j - 1] for j in (1, 2) for c in FOUR}
-    want2 = " < ".join(published.paper_name(c) for c in sorted(FOUR, key=lambda c: _FB[c][1]))
+    bands3 = lambda v: {k: x for k, x in bands(v).items() if not k.startswith("AFNNC")}  # noqa: E731
+    paper_b3 = {k: x for k, x in paper_b.items() if not k.startswith("AFNNC")}
+    w2 = " < ".join(published.paper_name(c) for c in want2)
     return [
-        Claim("fric_afnnc_smallest", "3.3 / Fig. 9",
-              "It shows that the performance of AFNNC controller studied is better: its error fluctuates within "
-              "±0.2×10⁻⁵ rad on both joints, RBF's within ±0.2×10⁻⁴ (joint 1) and ±0.3×10⁻⁴ rad (joint 2); NTS "
-              "and MAC have a wider error range.",
-              PAPER, "friction_step", ("band.j1", "band.j2"), smallest,
-              lambda: f"On each joint AFNNC's band after the step (over [{FRICTION_BAND_FROM_S:g} s, end)) is below RBF's, "
-                      "NTS's and MAC's.",
-              ("band_stat",), bands, paper_b),
-        Claim("fric_afnnc_band", "3.3 / Fig. 9; Sec. 4, conclusion 4",
-              "Its track tracking error mainly fluctuates in the range of ±0.2×10⁻⁵ rad.",
-              PAPER, "friction_step", ("band",), band_mag,
-              lambda: f"AFNNC's band after the step (max over joints) is at most {_g(MAGNITUDE_FACTOR)}× the paper's "
-                      f"{tag(max(_FB['afnnc']))} rad (a bound).",
-              ("band_stat",), lambda v: {"AFNNC band, max over joints [rad]": v.m("afnnc", "band")},
-              {"AFNNC band, max over joints [rad]": max(_FB["afnnc"])}),
-        Claim("fric_order", "3.3 / Fig. 9",
-              "For joint 2 ... AFNNC ±0.2×10⁻⁵ rad, RBF ±0.3×10⁻⁴ rad, NTS ±0.4×10⁻⁴ rad and MAC ±0.35×10⁻⁴ rad; "
-              "for joint 1 RBF ±0.2×10⁻⁴ rad, NTS and MAC wider.",
-              PAPER, "friction_step", ("band.j1", "band.j2"), order,
-              lambda: f"Our bands order joint 2 as {want2} and joint 1 as AFNNC < RBF < each of NTS and MAC.",
-              ("band_stat",), bands, paper_b),
-        Claim("fric_afnnc_faster_than_rbf", "3.3 / Fig. 9(a)",
-              "For joint 1, when the friction coefficient changes abruptly, the convergence speed of AFNNC is "
-              "faster than that of RBF controller.",
-              PAPER, "friction_step", ("recovery_s.j1",), faster,
-              lambda: "AFNNC's recovery time on joint 1 (from the step until |e1| stays below the recovery threshold; "
-                      "never = ∞) is shorter than RBF's.",
-              ("recovery_rad",), lambda v: {f"{published.paper_name(c)} recovery, joint 1 [s after the step]":
-                                            v.m(c, "recovery_s.j1") for c in ("afnnc", "rbf")}),
+        Claim(id="fric_afnnc_smallest", section="3.3 / Fig. 9",
+              words="From Fig. 9(a), for joint 1, when the friction coefficient changes abruptly, … Its track tracking "
+                    "error mainly fluctuates in the range of ±0.2×10⁻⁵ rad. The error fluctuation range of RBF is "
+                    "±0.2×10⁻⁴ rad. NTS and MAC have a wider error range. For joint 2, the track tracking error of "
+                    "AFNNC fluctuates within ±0.2×10⁻⁵ rad … It shows that the performance of AFNNC controller "
+                    "studied is better.",
+              reading="“Better” as the smallest band on each joint.",
+              experiment="friction_step", metrics=("band.j1", "band.j2"), rule=smallest,
+              rule_text=lambda: f"On each joint AFNNC's band after the step (over [{FRICTION_BAND_FROM_S:g} s, end)) "
+                                "is below RBF's, NTS's and MAC's.",
+              alternatives=("band_stat",), numbers=bands, paper=paper_b),
+        Claim(id="fric_afnnc_band", section="3.3 / Fig. 9; Sec. 4, conclusion 4",
+              words="Its track tracking error mainly fluctuates in the range of ±0.2×10⁻⁵ rad.",
+              experiment="friction_step", metrics=("band",), rule=band_mag,
+              rule_text=lambda: f"AFNNC's band after the step (max over joints) is within the paper's "
+                                f"{tag(max(_FB['afnnc']))} rad; {_BOUND_TEXT}.",
+              alternatives=("band_stat", "bound_reading"),
+              numbers=lambda v: {"AFNNC band, max over joints [rad]": v.m("afnnc", "band")},
+              paper={"AFNNC band, max over joints [rad]": max(_FB["afnnc"])}),
+        Claim(id="fric_order", section="3.3 / Fig. 9",
+              words="From Fig. 9(a), for joint 1, … The error fluctuation range of RBF is ±0.2×10⁻⁴ rad. NTS and MAC "
+                    "have a wider error range. For joint 2, … the error of RBF fluctuates within ±0.3×10⁻⁴ rad. The "
+                    "error ranges for NTS and MAC are ±0.4×10⁻⁴ rad and ±0.35×10⁻⁴ rad.",
+              reading="The order of the three baselines' bands; AFNNC's place is fric_afnnc_smallest's, not "
+                      "counted again.",
+              experiment="friction_step", metrics=("band.j1", "band.j2"), rule=order,
+              rule_text=lambda: f"Our bands order joint 2 as {w2} and joint 1 as RBF < each of NTS and MAC.",
+              alternatives=("band_stat",), numbers=bands3, paper=paper_b3),
+        Claim(id="fric_afnnc_faster_than_rbf", section="3.3 / Fig. 9(a)",
+              words="From Fig. 9(a), for joint 1, when the friction coefficient changes abruptly, the convergence "
+                    "speed of AFNNC is faster than that of RBF controller.",
+              reading="Convergence after the step as the time from the step until |e1| stays below a threshold, "
+                      "within a window that ends before the reference's next joint-1 velocity reversal.",
+              experiment="friction_step", metrics=("recovery_s.j1",), rule=faster,
+              rule_text=lambda: f"AFNNC's recovery on joint 1 (the time from the step at {FRICTION_STEP_S:g} s until "
+                                f"|e1| stays below the recovery threshold for the rest of [step, step + "
+                                f"{RECOVERY_WINDOW_S:g} s); not recovered in the window = ∞) is shorter than RBF's.",
+              alternatives=("recovery_rad",),
+              numbers=lambda v: {f"{published.paper_name(c)} recovery, joint 1 [s after the step]":
+                                 v.m(c, "recovery_s.j1") for c in ("afnnc", "rbf")}),
     ]
 
 
@@ -363,17 +495,13 @@ _COLS = (("jump_5s", 0, "jump error at the first load jump"), ("jump_17s", 1, "j
 
 def _load_claims() -> list[Claim]:
     def lowest(v):
-        out = []
-        for k, _, _ in _COLS:
-            vals = {c: v.m(c, k) for c in FOUR}
-            out.append(_smallest(vals, "afnnc"))
-        return _all(*out)
+        return _all(*(_smallest({c: v.m(c, k) for c in FOUR}, "afnnc") for k, _, _ in _COLS))
 
     def values(v):
         return _all(*(at_magnitude(v.m("afnnc", k), _T3["afnnc"][i]) for k, i, _ in _COLS))
 
     def fnn(v):
-        return _all(*(within_bound(v.m("afnnc", k), _FR["response_time_s"])
+        return _all(*(v.bound(v.m("afnnc", k), _FR["response_time_s"])
                       for k in ("approx_response_5s", "approx_response_17s")))
 
     def fnn_rbf(v):
@@ -381,37 +509,69 @@ def _load_claims() -> list[Claim]:
             return None
         return all(lt(v.m("afnnc", k), v.m("rbf", k)) for k in ("approx_response_5s", "approx_response_17s"))
 
+    def fits(v):
+        a, r = v.m("afnnc", "approx_error"), v.m("rbf", "approx_error")
+        return None if None in (a, r) else lt(a, r)
+
+    def err_range(v):
+        return v.bound(v.m("afnnc", "approx_error"), _FR["error_band_nm"])
+
     t3 = lambda v: {f"{published.paper_name(c)} {lab} [rad]": v.m(c, k) for k, _, lab in _COLS for c in FOUR}  # noqa: E731
     t3p = {f"{published.paper_name(c)} {lab} [rad]": _T3[c][i] for k, i, lab in _COLS for c in FOUR}
     resp = lambda v: {f"{published.paper_name(c)} response after jump {i} [s]": v.m(c, k)  # noqa: E731
                       for c in ("afnnc", "rbf") for i, k in ((1, "approx_response_5s"), (2, "approx_response_17s"))}
+    approx = lambda v: {f"{published.paper_name(c)} max |F − F̂| [N·m]": v.m(c, "approx_error")  # noqa: E731
+                        for c in ("afnnc", "rbf")}
     out = [
-        Claim("load_table3", "3.3 / Table 3",
-              "The jump error of AFNNC is 2×10⁻⁴ rad when t = 5 s, and 0.6×10⁻³ rad when t = 17 s, which is lower "
-              "than RBF. Its steady-state error is 0.5×10⁻⁴ rad ... The jump error and steady-state error of NTS "
-              "and MAC are much larger than that of AFNNC.",
-              PAPER, "load_change", tuple(k for k, _, _ in _COLS), lowest,
-              lambda: "In each Table 3 column (both jump errors and the steady-state error, max over joints) AFNNC is "
-                      "below RBF, NTS and MAC.", (), t3, t3p),
-        Claim("load_afnnc_values", "3.3 / Table 3",
-              "AFNNC: jump error 2×10⁻⁴ rad at t = 5 s, 0.6×10⁻³ rad at t = 17 s, steady-state error 0.5×10⁻⁴ rad.",
-              PAPER, "load_change", tuple(k for k, _, _ in _COLS), values,
-              lambda: f"Each of AFNNC's three Table 3 numbers is within a factor {_g(MAGNITUDE_FACTOR)} of the paper's.", (),
-              lambda v: {f"AFNNC {lab} [rad]": v.m("afnnc", k) for k, _, lab in _COLS},
-              {f"AFNNC {lab} [rad]": _T3["afnnc"][i] for k, i, lab in _COLS}),
-        Claim("fnn_response", "3.3 / Fig. 10(b); Sec. 4, conclusion 4",
-              "The response time is within 0.03 s and the error range is ±2 Nm.",
-              PAPER, "load_change", ("approx_response_5s", "approx_response_17s"), fnn,
-              lambda: f"After each load jump AFNNC's response time (until |F − F̂| is back within "
-                      f"±{_FR['error_band_nm']:g} N·m for 0.1 s, max over joints) is at most {_g(MAGNITUDE_FACTOR)} × "
-                      f"{_FR['response_time_s']:g} s (a bound).", (), resp,
-              {"AFNNC response after jump 1 [s]": _FR["response_time_s"],
-               "AFNNC response after jump 2 [s]": _FR["response_time_s"]}),
-        Claim("fnn_faster_than_rbf", "3.3 / Fig. 10(b)",
-              "The approximation error curve of FNN converges faster and has less response time in case of sudden "
-              "change [than RBF's].",
-              PAPER, "load_change", ("approx_response_5s", "approx_response_17s"), fnn_rbf,
-              lambda: "After each load jump AFNNC's response time is shorter than RBF's.", (), resp),
+        Claim(id="load_table3", section="3.3 / Table 3",
+              words="From Table 3, the jump error of AFNNC is 2×10⁻⁴ rad when t = 5 s, and 0.6×10⁻³ rad when t = 17 s, "
+                    "which is lower than RBF. Its steady-state error is 0.5×10⁻⁴ rad, and the error is 1×10⁻⁴ rad "
+                    "lower, indicating that AFNNC has better tracking accuracy. The jump error and steady-state error "
+                    "of NTS and MAC are much larger than that of AFNNC.",
+              reading="“Lower” in every Table 3 column against each of RBF, NTS and MAC (the 1×10⁻⁴ rad gap is not "
+                      "judged).",
+              experiment="load_change", metrics=tuple(k for k, _, _ in _COLS), rule=lowest,
+              rule_text=lambda: "In each Table 3 column (both jump errors and the steady-state error, max over joints) "
+                                "AFNNC is below RBF, NTS and MAC.", numbers=t3, paper=t3p),
+        Claim(id="load_afnnc_values", section="3.3 / Table 3",
+              words="From Table 3, the jump error of AFNNC is 2×10⁻⁴ rad when t = 5 s, and 0.6×10⁻³ rad when t = 17 s, "
+                    "… Its steady-state error is 0.5×10⁻⁴ rad …",
+              experiment="load_change", metrics=tuple(k for k, _, _ in _COLS), rule=values,
+              rule_text=lambda: f"Each of AFNNC's three Table 3 numbers is within a factor {_g(MAGNITUDE_FACTOR)} of "
+                                "the paper's.",
+              numbers=lambda v: {f"AFNNC {lab} [rad]": v.m("afnnc", k) for k, _, lab in _COLS},
+              paper={f"AFNNC {lab} [rad]": _T3["afnnc"][i] for k, i, lab in _COLS}),
+        Claim(id="fnn_response", section="3.3 / Fig. 10(b); Sec. 4, conclusion 4",
+              words="The response time is within 0.03 s …",
+              experiment="load_change", metrics=("approx_response_5s", "approx_response_17s"), rule=fnn,
+              rule_text=lambda: f"After each load jump AFNNC's response time (until |F − F̂| is back within "
+                                f"±{_FR['error_band_nm']:g} N·m for 0.1 s, max over joints) is within the paper's "
+                                f"{_FR['response_time_s']:g} s; {_BOUND_TEXT}.",
+              alternatives=("bound_reading",), numbers=resp,
+              paper={"AFNNC response after jump 1 [s]": _FR["response_time_s"],
+                     "AFNNC response after jump 2 [s]": _FR["response_time_s"]}),
+        Claim(id="fnn_faster_than_rbf", section="3.3 / Fig. 10(b)",
+              words="When the load suddenly changes from 2 kg to 3 kg, RBF and FNN are used in the experiment to "
+                    "compare the approximation error of the nonlinear function. … In Fig. 10(b), the approximation "
+                    "error curve of FNN converges faster and has less response time in case of sudden change.",
+              reading="Faster than RBF, the other approximating controller of the comparison.",
+              experiment="load_change", metrics=("approx_response_5s", "approx_response_17s"), rule=fnn_rbf,
+              rule_text=lambda: "After each load jump AFNNC's response time is shorter than RBF's.", numbers=resp),
+        Claim(id="fnn_fits_better", section="3.3 / Fig. 10(a)",
+              words="The approximate function curve of FNN has the same trend as the original function, and the "
+                    "fitting effect is better.",
+              reading="“Fits better” than the other approximating controller, RBF: a smaller max |F − F̂|.",
+              experiment="load_change", metrics=("approx_error",), rule=fits,
+              rule_text=lambda: "AFNNC's max |F − F̂| (max over joints) is below RBF's.",
+              alternatives=("approx_window",), numbers=approx),
+        Claim(id="fnn_error_range", section="3.3 / Fig. 10(b); Sec. 4, conclusion 4",
+              words="… and the error range is ± 2 Nm.",
+              experiment="load_change", metrics=("approx_error",), rule=err_range,
+              rule_text=lambda: f"AFNNC's max |F − F̂| (max over joints) is within the paper's "
+                                f"±{_FR['error_band_nm']:g} N·m; {_BOUND_TEXT}.",
+              alternatives=("approx_window", "bound_reading"),
+              numbers=lambda v: {"AFNNC max |F − F̂| [N·m]": v.m("afnnc", "approx_error")},
+              paper={"AFNNC max |F − F̂| [N·m]": _FR["error_band_nm"]}),
     ]
     for k, i, lab in _COLS:
         want = sorted(FOUR, key=lambda c: _T3[c][i])
@@ -423,12 +583,14 @@ def _load_claims() -> list[Claim]:
             return all(lt(a, b) for a, b in zip(vals, vals[1:]))
 
         out.append(Claim(
-            f"ext_table3_order_{k}", "3.3 / Table 3", f"Table 3's full order by {lab}: "
-            + " < ".join(published.paper_name(c) for c in want) + " (the table's numbers; the text claims less).",
-            EXTENSION, "load_change", (k,), full,
-            lambda lab=lab, want=want: f"Sorting our {lab} gives " + " < ".join(published.paper_name(c) for c in want)
-            + ".", (), lambda v, k=k, lab=lab: {f"{published.paper_name(c)} {lab} [rad]": v.m(c, k) for c in FOUR},
-            {f"{published.paper_name(c)} {lab} [rad]": _T3[c][i] for c in FOUR}))
+            id=f"ext_table3_order_{k}", section="3.3 / Table 3",
+            words=f"Table 3's full order by {lab}: " + " < ".join(published.paper_name(c) for c in want)
+            + " (the table's numbers; the text claims less).",
+            kind=EXTENSION, experiment="load_change", metrics=(k,), rule=full,
+            rule_text=lambda lab=lab, want=want: f"Sorting our {lab} gives "
+            + " < ".join(published.paper_name(c) for c in want) + ".",
+            numbers=lambda v, k=k, lab=lab: {f"{published.paper_name(c)} {lab} [rad]": v.m(c, k) for c in FOUR},
+            paper={f"{published.paper_name(c)} {lab} [rad]": _T3[c][i] for c in FOUR}))
     return out
 
 
@@ -440,8 +602,9 @@ def _sens_claims() -> list[Claim]:
         cells = rows(v, row)
         if len(cells) != 3:
             return None
+        stat = SENSITIVITY_STATS[v.alt.get("sens_stat", "window means")]
         out = []
-        for m in ("e1_mean_3s", "e2_mean_5s"):
+        for m in (("e1_mean_3s", "e2_mean_5s") if stat is None else (stat,)):
             vals = [c.get(m) for c in cells]
             if None in vals or min(vals) <= 0:
                 return None
@@ -458,6 +621,24 @@ def _sens_claims() -> list[Claim]:
             return None
         return lt(conv[2], conv[0]) and lt(band[2], band[0])
 
+    def gamma_w_values(v):
+        cells = rows(v, "gamma_w")
+        if len(cells) != 3:
+            return None
+        c1, c3 = cells[0].get(v.name("convergence_time_s")), cells[2].get(v.name("convergence_time_s"))
+        b1, b3 = cells[0].get(v.name("band")), cells[2].get(v.name("band"))
+        return _all(at_magnitude(c1, _SP["gamma_w_small"]["convergence_time_s"]),
+                    at_magnitude(c3, _SP["gamma_w_large"]["convergence_time_s"]),
+                    v.bound(b1, _SP["gamma_w_small"]["band_rad"]),
+                    at_magnitude(b3, _SP["gamma_w_large"]["band_rad"]))
+
+    def too_large(v):
+        cells = rows(v, "gamma_w")
+        if len(cells) != 3:
+            return None
+        b2, b3 = cells[1].get(v.name("band")), cells[2].get(v.name("band"))
+        return None if None in (b2, b3) else lt(b2, b3)
+
     def gamma_c(v):
         cells = rows(v, "gamma_c")
         m = [c.get("max_e_1_2s") for c in cells]
@@ -465,66 +646,111 @@ def _sens_claims() -> list[Claim]:
             return None
         return lt(m[0], m[2]) and lt(m[1], m[2])
 
+    def gamma_c_value(v):
+        cells = rows(v, "gamma_c")
+        return at_magnitude(cells[2].get("max_e_1_2s"), _SP["gamma_c_small"]["max_error_rad"]) \
+            if len(cells) == 3 else None
+
     def sens_numbers(row, metrics):
         def f(v):
             cells = rows(v, row)
             return {f"{lab}, setting {k + 1}": c.get(v.name(m)) for m, lab in metrics for k, c in enumerate(cells)}
         return f
 
-    w_lab = (("e1_mean_3s", "mean |e1| over 3–3.3 s [rad]"), ("e2_mean_5s", "mean |e2| over 5–5.3 s [rad]"))
+    w_lab = (("e1_mean_3s", "mean |e1| over 3–3.3 s [rad]"), ("e2_mean_5s", "mean |e2| over 5–5.3 s [rad]"),
+             ("band", "band from 2 s [rad]"), ("band_p95", "band p95 from 2 s [rad]"))
     wp = {f"{lab}, setting {k + 1}": x for (m, lab), key in zip(w_lab, ("w_init_mean_error_joint1_3_3p3s",
                                                                        "w_init_mean_error_joint2_5_5p3s"))
           for k, x in enumerate(_SP[key]["values"])}
     cp = {f"{lab}, setting {k + 1}": x for (m, lab), key in zip(w_lab, ("c_init_mean_error_fig7b_3_3p3s",
                                                                        "c_init_mean_error_fig7a_5_5p3s"))
           for k, x in enumerate(_SP[key]["values"])}
+    gw_lab = (("convergence_time_s", "convergence time [s]"), ("band", "band [rad]"))
+    gw_paper = {"convergence time [s], setting 1": _SP["gamma_w_small"]["convergence_time_s"],
+                "convergence time [s], setting 3": _SP["gamma_w_large"]["convergence_time_s"],
+                "band [rad], setting 1": _SP["gamma_w_small"]["band_rad"],
+                "band [rad], setting 3": _SP["gamma_w_large"]["band_rad"]}
+    not_diff = (f"the largest over the smallest of the three settings is within {_g(MAGNITUDE_FACTOR)}× for mean |e1| "
+                f"over {_w(MEAN_WINDOW_J1_S)} and mean |e2| over {_w(MEAN_WINDOW_J2_S)} (alternatives: for the band, "
+                f"max or 95th percentile of |e|, max over joints, over [{SENSITIVITY_BAND_FROM_S:g} s, end))")
     t2 = published.table2()
     return [
-        Claim("sens_w_init", "3.2 / Fig. 6",
-              "The tracking error results obtained by selecting different FNN weight coefficient matrices are not "
-              "different ... the weight coefficient matrix Ŵ(0) does not affect the controller performance "
-              "obviously (Fig. 6: 0.2, 0.3, 0.2×10⁻⁵ rad on joint 1 over 3–3.3 s; 0.15, 0.25, 0.2×10⁻⁵ rad on "
-              "joint 2 over 5–5.3 s).",
-              PAPER, "sensitivity", ("e1_mean_3s", "e2_mean_5s"), lambda v: barely(v, "w_init"),
-              lambda: f"Across the three Ŵ(0) settings (D, E, F) the largest mean |e1| over {_w(MEAN_WINDOW_J1_S)} and "
-                      f"mean |e2| over {_w(MEAN_WINDOW_J2_S)} are each within {_g(MAGNITUDE_FACTOR)}× of the smallest.",
-              (), sens_numbers("w_init", w_lab), wp),
-        Claim("sens_c_init", "3.2 / Fig. 7",
-              "The tracking error results of different initial values of Gausky function are not significantly "
-              "different, and the overall trend is basically the same (Fig. 7: 0.2, 0.25, 0.2×10⁻⁵ rad; 0.25, "
-              "0.33, 0.3×10⁻⁵ rad).",
-              PAPER, "sensitivity", ("e1_mean_3s", "e2_mean_5s"), lambda v: barely(v, "c_init"),
-              lambda: f"Across the three c(0)-with-κ(0) settings the largest mean |e1| over {_w(MEAN_WINDOW_J1_S)} and "
-                      f"mean |e2| over {_w(MEAN_WINDOW_J2_S)} are each within {_g(MAGNITUDE_FACTOR)}× of the smallest.",
-              (), sens_numbers("c_init", w_lab), cp,
+        Claim(id="sens_w_init", section="3.2 / Fig. 6",
+              words="From Fig. 6, the tracking error results obtained by selecting different FNN weight coefficient "
+                    "matrices are not different. … It shows that the weight coefficient matrix Ŵ(0) does not affect "
+                    "the controller performance obviously.",
+              experiment="sensitivity", metrics=("e1_mean_3s", "e2_mean_5s", "band", "band_p95"),
+              rule=lambda v: barely(v, "w_init"),
+              rule_text=lambda: f"Across the three Ŵ(0) settings (D, E, F) {not_diff}.",
+              alternatives=("sens_stat",), numbers=sens_numbers("w_init", w_lab), paper=wp),
+        Claim(id="sens_c_init", section="3.2 / Fig. 7",
+              words="From Fig. 7(a), the tracking error results of different initial values of Gausky function are "
+                    "not significantly different, and the overall trend is basically the same.",
+              experiment="sensitivity", metrics=("e1_mean_3s", "e2_mean_5s", "band", "band_p95"),
+              rule=lambda v: barely(v, "c_init"),
+              rule_text=lambda: f"Across the three c(0)-with-κ(0) settings {not_diff}.",
+              alternatives=("sens_stat",), numbers=sens_numbers("c_init", w_lab), paper=cp,
               cannot_fail=f"Table 2's base Ŵ(0) is uniform (all {t2['w_init'][1]!r}: 10): the normalised firing "
                           "strengths sum to 1, so F̂(0) = 10 for every c(0) and κ(0); the three settings start from "
                           "the same estimate and differ only through the adaptation that follows."),
-        Claim("sens_gamma_w", "3.2 / Fig. 8(a)",
-              "When the value of Γ_w is small, the error convergence speed is slow, about 0.14 s before convergence, "
-              "and the fluctuation range of steady-state error is large, within ±0.1×10⁻³ rad ... When Γ_w is "
-              "large, its convergence speed is faster. It completes convergence in about 0.07 s, and has small "
-              "steady-state error.",
-              PAPER, "sensitivity", ("convergence_time_s", "band"), gamma_w,
-              lambda: f"With Γ_w = {t2['gamma_w'][2]:g} (setting 3) the convergence time (until |e| stays below the "
-                      f"threshold, max over joints) is shorter and the band over "
-                      f"[{SENSITIVITY_BAND_FROM_S:g} s, end) (max over joints) "
-                      f"smaller than with Γ_w = {t2['gamma_w'][0]:g} (setting 1).",
-              ("threshold_rad", "band_stat"),
-              sens_numbers("gamma_w", (("convergence_time_s", "convergence time [s]"), ("band", "band [rad]"))),
-              {"convergence time [s], setting 1": _SP["gamma_w_small"]["convergence_time_s"],
-               "convergence time [s], setting 3": _SP["gamma_w_large"]["convergence_time_s"],
-               "band [rad], setting 1": _SP["gamma_w_small"]["band_rad"],
-               "band [rad], setting 3": _SP["gamma_w_large"]["band_rad"]}),
-        Claim("sens_gamma_c", "3.2 / Fig. 8(b)",
-              "The value of Γ_c, Γ_κ is too small (case 3), and the tracking error is relatively large. Within 1–2 s, "
-              "the maximum error is 0.9×10⁻⁴ rad, and the error difference of other values is not large.",
-              PAPER, "sensitivity", ("max_e_1_2s",), gamma_c,
-              lambda: f"With Γ_c = Γ_κ = {t2['gamma_c'][2]:g} (setting 3) max |e| over {_w(GAMMA_C_WINDOW_S)} (max over joints) "
-                      f"is larger than with {t2['gamma_c'][0]:g} and {t2['gamma_c'][1]:g}.",
-              (), sens_numbers("gamma_c", (("max_e_1_2s", "max |e| over 1–2 s [rad]"),)),
-              {"max |e| over 1–2 s [rad], setting 3": _SP["gamma_c_small"]["max_error_rad"]}),
+        Claim(id="sens_gamma_w", section="3.2 / Fig. 8(a)",
+              words="When the value of Γ_w is small, the error convergence speed is slow, about 0.14 s before "
+                    "convergence. And the fluctuation range of steady-state error is large … When Γ_w is large, its "
+                    "convergence speed is faster. It completes convergence in about 0.07 s, and has small "
+                    "steady-state error.",
+              experiment="sensitivity", metrics=("convergence_time_s", "band"), rule=gamma_w,
+              rule_text=lambda: f"With Γ_w = {t2['gamma_w'][2]:g} (setting 3) the convergence time (until |e| stays "
+                                f"below the threshold, max over joints) is shorter and the band over "
+                                f"[{SENSITIVITY_BAND_FROM_S:g} s, end) (max over joints) "
+                                f"smaller than with Γ_w = {t2['gamma_w'][0]:g} (setting 1).",
+              alternatives=("threshold_rad", "band_stat"), numbers=sens_numbers("gamma_w", gw_lab), paper=gw_paper),
+        Claim(id="sens_gamma_w_values", section="3.2 / Fig. 8(a)",
+              words="When the value of Γ_w is small, the error convergence speed is slow, about 0.14 s before "
+                    "convergence. And the fluctuation range of steady-state error is large, within ±0.1×10⁻³ rad. … "
+                    "It completes convergence in about 0.07 s … However, when Γ_w is too large, the steady-state "
+                    "error fluctuates, with a range of ±0.3×10⁻⁴ rad.",
+              reading="Small Γ_w is setting 1, large and too large setting 3 (Table 2 has three settings).",
+              experiment="sensitivity", metrics=("convergence_time_s", "band"), rule=gamma_w_values,
+              rule_text=lambda: f"Setting 1's convergence time is within a factor {_g(MAGNITUDE_FACTOR)} of "
+                                f"{_SP['gamma_w_small']['convergence_time_s']:g} s and setting 3's of "
+                                f"{_SP['gamma_w_large']['convergence_time_s']:g} s; setting 1's band is within "
+                                f"{tag(_SP['gamma_w_small']['band_rad'])} rad ({_BOUND_TEXT}); setting 3's band is "
+                                f"within a factor {_g(MAGNITUDE_FACTOR)} of {tag(_SP['gamma_w_large']['band_rad'])} rad.",
+              alternatives=("threshold_rad", "band_stat", "bound_reading"),
+              numbers=sens_numbers("gamma_w", gw_lab), paper=gw_paper),
+        Claim(id="sens_gamma_w_too_large", section="3.2 / Fig. 8(a)",
+              words="However, when Γ_w is too large, the steady-state error fluctuates, with a range of ±0.3×10⁻⁴ "
+                    "rad. It shows that different Γ_w values will affect controller tracking performance, and this "
+                    "value should not be too large.",
+              reading="Table 2 has no setting beyond setting 3: “too large” as the steady-state band growing again "
+                      "from setting 2 to setting 3.",
+              experiment="sensitivity", metrics=("band",), rule=too_large,
+              rule_text=lambda: f"The band over [{SENSITIVITY_BAND_FROM_S:g} s, end) (max over joints) with Γ_w = "
+                                f"{t2['gamma_w'][2]:g} (setting 3) is larger than with {t2['gamma_w'][1]:g} (setting 2).",
+              alternatives=("band_stat",), numbers=sens_numbers("gamma_w", (("band", "band [rad]"),)),
+              paper={"band [rad], setting 3": _SP["gamma_w_large"]["band_rad"]}),
+        Claim(id="sens_gamma_c", section="3.2 / Fig. 8(b)",
+              words="The value of Γ_c, Γ_k is too small (case 3), and the tracking error is relatively large. Within "
+                    "1-2 s, the maximum error is 0.9×10⁻⁴ rad, and the error difference of other values is not large.",
+              experiment="sensitivity", metrics=("max_e_1_2s",), rule=gamma_c,
+              rule_text=lambda: f"With Γ_c = Γ_κ = {t2['gamma_c'][2]:g} (setting 3) max |e| over {_w(GAMMA_C_WINDOW_S)} "
+                                f"(max over joints) is larger than with {t2['gamma_c'][0]:g} and {t2['gamma_c'][1]:g}.",
+              numbers=sens_numbers("gamma_c", (("max_e_1_2s", "max |e| over 1–2 s [rad]"),)),
+              paper={"max |e| over 1–2 s [rad], setting 3": _SP["gamma_c_small"]["max_error_rad"]}),
+        Claim(id="sens_gamma_c_value", section="3.2 / Fig. 8(b)",
+              words="Within 1-2 s, the maximum error is 0.9×10⁻⁴ rad …",
+              experiment="sensitivity", metrics=("max_e_1_2s",), rule=gamma_c_value,
+              rule_text=lambda: f"With Γ_c = Γ_κ = {t2['gamma_c'][2]:g} (setting 3) max |e| over {_w(GAMMA_C_WINDOW_S)} "
+                                f"is within a factor {_g(MAGNITUDE_FACTOR)} of "
+                                f"{tag(_SP['gamma_c_small']['max_error_rad'])} rad.",
+              numbers=lambda v: {"max |e| over 1–2 s [rad], setting 3":
+                                 (rows(v, "gamma_c")[2].get("max_e_1_2s") if len(rows(v, "gamma_c")) == 3 else None)},
+              paper={"max |e| over 1–2 s [rad], setting 3": _SP["gamma_c_small"]["max_error_rad"]}),
     ]
+
+
+def _rect(**kw) -> Claim:
+    return Claim(experiment="rectangle", alternatives=_RECT_ALTS + kw.pop("extra_alternatives", ()), **kw)
 
 
 def _rect_claims() -> list[Claim]:
@@ -536,11 +762,11 @@ def _rect_claims() -> list[Claim]:
                     *(at_magnitude(c[m], _PR["joint1_displacement_change_rad"][m]) for m in PLANNERS))
 
     def vel(v):
-        b = {m: _pm(v, m, "joint1_velocity_band_rad_s") for m in ("cubic", "bspline5")}
+        b = {m: _pm(v, m, "joint1_velocity_band_rad_s") for m in PLANNERS}
         if None in b.values():
             return None
-        return _all(lt(b["bspline5"], b["cubic"]),
-                    *(within_bound(b[m], _PR["joint1_velocity_band_rad_s"][m]) for m in ("cubic", "bspline5")))
+        return _all(_largest(b, "cubic"), lt(b["bspline5"], b["cubic"]),
+                    *(v.bound(b[m], _PR["joint1_velocity_band_rad_s"][m]) for m in ("cubic", "bspline5")))
 
     def smooth(v):
         j2 = {m: _pm(v, m, "jerk_squared_integral_total") for m in PLANNERS}
@@ -564,10 +790,10 @@ def _rect_claims() -> list[Claim]:
         return _all(_smallest(p, "bspline5"), _smallest(q, "bspline5"))
 
     def bounds(v):
-        return _all(within_bound(_mean_max(v, "bspline5", "mean_position_error_rad"),
-                                 _T1["bspline5_position_error_bound_rad"]),
-                    within_bound(_mean_max(v, "bspline5", "mean_velocity_error_rad_s"),
-                                 _T1["bspline5_velocity_error_bound_rad_s"]))
+        return _all(v.bound(_mean_max(v, "bspline5", "mean_position_error_rad"),
+                            _T1["bspline5_position_error_bound_rad"]),
+                    v.bound(_mean_max(v, "bspline5", "mean_velocity_error_rad_s"),
+                            _T1["bspline5_velocity_error_bound_rad_s"]))
 
     per = lambda key, lab: (lambda v: {f"{m}: {lab}": _pm(v, m, key) for m in PLANNERS})  # noqa: E731
     cart_n = per("max_cartesian_error_cm", "max Cartesian error [cm]")
@@ -582,64 +808,83 @@ def _rect_claims() -> list[Claim]:
               **{f"{m}: max |mean velocity error| [rad/s]": max(abs(x) for x in t1["mean_velocity_error_rad_s"][m])
                  for m in PLANNERS}}
     return [
-        _rect("plan_joint1_change",
-              "When the cubic polynomial is used for trajectory planning, the angular displacement change of joint 1 "
-              "is 0.26 rad ... quintic polynomial 0.24 rad ... 5-B interpolation 0.22 rad.", "3.1 / Fig. 4(a)",
-              change, lambda: f"Joint 1's displacement change over the first second is smallest for 5-B and largest "
-                              f"for the cubic, each within {_g(MAGNITUDE_FACTOR)}× of the paper's.",
-              per("joint1_displacement_change_rad", "joint-1 change [rad]"),
-              {f"{m}: joint-1 change [rad]": _PR["joint1_displacement_change_rad"][m] for m in PLANNERS},
-              ("joint1_displacement_change_rad",)),
-        _rect("plan_joint1_velocity",
-              "The curve of cubic polynomial has the largest movement amplitude and moves within ±0.3 rad/s ... the "
-              "motion trajectory of 5-B interpolation method is smoother, the motion amplitude is smaller, and it "
-              "moves within ±0.2 rad/s.", "3.1 / Fig. 4(b); Sec. 4, conclusion 1",
-              vel, lambda: f"Joint 1's max |dq1| over the first second is smaller for 5-B than for the cubic, and "
-                           f"each is at most {_g(MAGNITUDE_FACTOR)}× the paper's bound.",
-              per("joint1_velocity_band_rad_s", "joint-1 max |dq1| [rad/s]"),
-              {f"{m}: joint-1 max |dq1| [rad/s]": v for m, v in _PR["joint1_velocity_band_rad_s"].items()},
-              ("joint1_velocity_band_rad_s",)),
-        _rect("plan_smoothest",
-              "The curve obtained by 5-B interpolation method is smoother and the number of mutation points is the "
-              "least.", "3.1 / Fig. 4", smooth,
-              lambda: f"5-B has the smallest ∫ jerk² dt (sum over joints) and the smallest max |jerk|; a planner whose "
-                      f"acceleration jumps by more than {ACC_JUMP_TOL:g} rad/s² at a via point has a jerk impulse "
-                      "there (max |jerk| = ∞).",
-              lambda v: {**{f"{m}: ∫ jerk² dt": _pm(v, m, "jerk_squared_integral_total") for m in PLANNERS},
-                         **{f"{m}: max |jerk| [rad/s³]": _jerk_max(v, m) for m in PLANNERS}},
-              {}, ("jerk_squared_integral_total", "max_jerk_max")),
-        _rect("plan_min_cartesian",
-              "The trajectory error of the research method planning is the smallest, and its maximum value is "
-              "0.026 cm.", "3.1 / Fig. 5; Sec. 4, conclusion 1", cart,
-              lambda: "5-B's max Cartesian error over the 200 sample instants is the smallest of the three planners.",
-              cart_n, cart_p, ("max_cartesian_error_cm",)),
-        _rect("plan_cartesian_values",
-              "The trajectory error of cubic polynomial programming is the highest, and its maximum error value is "
-              "0.037 cm. While it is 0.028 cm in the trajectory error of quintic polynomial programming ... 0.026 cm.",
-              "3.1 / Fig. 5", cart_values,
-              lambda: f"Each planner's max Cartesian error is within a factor {_g(MAGNITUDE_FACTOR)} of the paper's.",
-              cart_n, cart_p, ("max_cartesian_error_cm",)),
-        _rect("plan_degree",
-              "In the polynomial programming method, the higher the degree, the smaller the planning path error.",
-              "3.1", degree, lambda: "The quintic's max Cartesian error is below the cubic's.",
-              per("max_cartesian_error_cm", "max Cartesian error [cm]"), cart_p, ("max_cartesian_error_cm",)),
-        _rect("plan_mean_errors",
-              "The average error of the research method is the smallest.", "3.1 / Table 1", mean_err,
-              lambda: "5-B has the smallest max over joints of |mean position error| and of |mean velocity error| "
-                      "against the ideal joint trajectory.", mean_n, mean_p,
-              ("mean_position_error_rad", "mean_velocity_error_rad_s")),
-        _rect("plan_table1_bounds",
-              "The position error is not more than 0.10 rad, and the maximum speed error is 0.09 rad/s.",
-              "3.1 / Table 1; Sec. 4, conclusion 2", bounds,
-              lambda: f"5-B's max |mean position error| is at most {_g(MAGNITUDE_FACTOR)} × "
-                      f"{_T1['bspline5_position_error_bound_rad']:g} rad and its max |mean velocity error| at most "
-                      f"{_g(MAGNITUDE_FACTOR)} × {_T1['bspline5_velocity_error_bound_rad_s']:g} rad/s (bounds).",
-              lambda v: {"bspline5: max |mean position error| [rad]": _mean_max(v, "bspline5", "mean_position_error_rad"),
-                         "bspline5: max |mean velocity error| [rad/s]":
-                             _mean_max(v, "bspline5", "mean_velocity_error_rad_s")},
-              {"bspline5: max |mean position error| [rad]": _T1["bspline5_position_error_bound_rad"],
-               "bspline5: max |mean velocity error| [rad/s]": _T1["bspline5_velocity_error_bound_rad_s"]},
-              ("mean_position_error_rad", "mean_velocity_error_rad_s")),
+        _rect(id="plan_joint1_change",
+              words="When the cubic polynomial is used for trajectory planning, the angular displacement change of "
+                    "joint 1 is 0.26 rad. The change of joint angular displacement in quintic polynomial trajectory "
+                    "planning is 0.24 rad. The angular displacement variation of 5-B interpolation trajectory "
+                    "planning is 0.22 rad.", section="3.1 / Fig. 4(a)",
+              rule=change, rule_text=lambda: f"Joint 1's displacement change over the first second is smallest for "
+                                             f"5-B and largest for the cubic, each within {_g(MAGNITUDE_FACTOR)}× of "
+                                             "the paper's.",
+              numbers=per("joint1_displacement_change_rad", "joint-1 change [rad]"),
+              paper={f"{m}: joint-1 change [rad]": _PR["joint1_displacement_change_rad"][m] for m in PLANNERS},
+              metrics=("joint1_displacement_change_rad",)),
+        _rect(id="plan_joint1_velocity",
+              words="From the angular velocity curve in Fig. 4(b), the curve of cubic polynomial has the largest "
+                    "movement amplitude and moves within ± 0.3 rad/s. … However, the motion trajectory of 5-B "
+                    "interpolation method is smoother, the motion amplitude is smaller, and it moves within ± 0.2 "
+                    "rad/s.", section="3.1 / Fig. 4(b); Sec. 4, conclusion 1",
+              rule=vel, rule_text=lambda: "Joint 1's max |dq1| over the first second is largest for the cubic (above "
+                                          "the quintic's and 5-B's), and the cubic's and 5-B's are within the paper's "
+                                          f"bounds; {_BOUND_TEXT}.",
+              numbers=per("joint1_velocity_band_rad_s", "joint-1 max |dq1| [rad/s]"),
+              paper={f"{m}: joint-1 max |dq1| [rad/s]": v for m, v in _PR["joint1_velocity_band_rad_s"].items()},
+              metrics=("joint1_velocity_band_rad_s",), extra_alternatives=("bound_reading",)),
+        _rect(id="plan_smoothest",
+              words="From the change amount and curve smoothness, the curve obtained by 5-B interpolation method is "
+                    "smoother and the number of mutation points is the least.", section="3.1 / Fig. 4",
+              reading="Smoother as the smallest ∫ jerk² dt and max |jerk|; a mutation point as a jump of the "
+                      "acceleration (an impulse of jerk).",
+              rule=smooth,
+              rule_text=lambda: f"5-B has the smallest ∫ jerk² dt (sum over joints) and the smallest max |jerk|; a "
+                                f"planner whose acceleration jumps by more than {ACC_JUMP_TOL:g} rad/s² at a "
+                                "breakpoint of its pieces (one-sided values, exact) has a jerk impulse there "
+                                "(max |jerk| = ∞).",
+              numbers=lambda v: {**{f"{m}: ∫ jerk² dt": _pm(v, m, "jerk_squared_integral_total") for m in PLANNERS},
+                                 **{f"{m}: max |jerk| [rad/s³]": _jerk_max(v, m) for m in PLANNERS},
+                                 **{f"{m}: largest acceleration jump [rad/s²]":
+                                    _pm(v, m, "max_acceleration_jump_rad_s2") for m in PLANNERS}},
+              metrics=("jerk_squared_integral_total", "max_jerk_max", "max_acceleration_jump_rad_s2")),
+        _rect(id="plan_min_cartesian",
+              words="The trajectory error of the research method planning is the smallest, and its maximum value is "
+                    "0.026 cm.", section="3.1 / Fig. 5; Sec. 4, conclusion 1", rule=cart,
+              rule_text=lambda: "5-B's max Cartesian error over the 200 sample instants is the smallest of the three "
+                                "planners.",
+              numbers=cart_n, paper=cart_p, metrics=("max_cartesian_error_cm",)),
+        _rect(id="plan_cartesian_values",
+              words="Through the comparison between Fig. 5, the trajectory error of cubic polynomial programming is "
+                    "the highest, and its maximum error value is 0.037 cm. While it is 0.028 cm in the trajectory "
+                    "error of quintic polynomial programming. The trajectory error of the research method planning "
+                    "is the smallest, and its maximum value is 0.026 cm.",
+              section="3.1 / Fig. 5", rule=cart_values,
+              rule_text=lambda: f"Each planner's max Cartesian error is within a factor {_g(MAGNITUDE_FACTOR)} of the "
+                                "paper's.",
+              numbers=cart_n, paper=cart_p, metrics=("max_cartesian_error_cm",)),
+        _rect(id="plan_degree",
+              words="In the polynomial programming method, the higher the degree, the smaller the planning path error.",
+              section="3.1", rule=degree, rule_text=lambda: "The quintic's max Cartesian error is below the cubic's.",
+              numbers=per("max_cartesian_error_cm", "max Cartesian error [cm]"), paper=cart_p,
+              metrics=("max_cartesian_error_cm",)),
+        _rect(id="plan_mean_errors",
+              words="The average error of the research method is the smallest, …", section="3.1 / Table 1",
+              rule=mean_err,
+              rule_text=lambda: "5-B has the smallest max over joints of |mean position error| and of |mean velocity "
+                                "error| against the ideal joint trajectory.",
+              numbers=mean_n, paper=mean_p, metrics=("mean_position_error_rad", "mean_velocity_error_rad_s")),
+        _rect(id="plan_table1_bounds",
+              words="… the position error is not more than 0.10 rad, and the maximum speed error is 0.09 rad/s.",
+              section="3.1 / Table 1; Sec. 4, conclusion 2", rule=bounds,
+              reading="Both numbers as bounds on 5-B's max over joints of |mean error|.",
+              rule_text=lambda: f"5-B's max |mean position error| is within {_T1['bspline5_position_error_bound_rad']:g} "
+                                f"rad and its max |mean velocity error| within "
+                                f"{_T1['bspline5_velocity_error_bound_rad_s']:g} rad/s; {_BOUND_TEXT}.",
+              numbers=lambda v: {"bspline5: max |mean position error| [rad]":
+                                 _mean_max(v, "bspline5", "mean_position_error_rad"),
+                                 "bspline5: max |mean velocity error| [rad/s]":
+                                 _mean_max(v, "bspline5", "mean_velocity_error_rad_s")},
+              paper={"bspline5: max |mean position error| [rad]": _T1["bspline5_position_error_bound_rad"],
+                     "bspline5: max |mean velocity error| [rad/s]": _T1["bspline5_velocity_error_bound_rad_s"]},
+              metrics=("mean_position_error_rad", "mean_velocity_error_rad_s"), extra_alternatives=("bound_reading",)),
     ]
 
 
@@ -648,46 +893,58 @@ CLAIMS: tuple[Claim, ...] = tuple(_rect_claims() + _sens_claims() + _band_claims
 
 
 # ----------------------------------------------------------------------------- results
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class Outcome:
-    """The claim under one alternative: ``share`` of the draws in which it holds (1 or 0
-    for a single run; None: not computed), over ``n`` draws."""
+    """The claim under one alternative: it holds in ``k`` of ``n`` draws (1 or 0 of 1 for a
+    single run), ``share`` = k/n (None: not computed), with the share's exact
+    :data:`CONFIDENCE_LEVEL` interval [``low``, ``high``] over draws (None for one run), and
+    ``reading``: :data:`HOLDS`, :data:`FAILS` or :data:`UNDECIDED` (None: not computed)."""
 
     alternative: dict
     label: str
     share: float | None
     n: int
+    k: int | None = None
+    low: float | None = None
+    high: float | None = None
+    reading: str | None = None
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class Number:
-    """One number beside the paper's: ``ours`` (a single run) or the median over draws with
-    the 2.5–97.5 % range over draws (``low``, ``high``)."""
+    """One number beside the paper's: ``ours`` (a single run) or the median over the ``n``
+    draws where it was computed, with the 2.5–97.5 % range over draws (``low``, ``high``)
+    and the median's distribution-free :data:`CONFIDENCE_LEVEL` interval
+    (``median_low``, ``median_high``; None where n is too small for one)."""
 
     label: str
     paper: float | None
     ours: float | None
     low: float | None = None
     high: float | None = None
+    median_low: float | None = None
+    median_high: float | None = None
+    n: int = 1
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class Decision:
     """A verdict and how it was reached: every alternative's outcome, and the flip."""
 
     verdict: str
     outcomes: tuple
     flips: str
-    basis: str  # "draws at tuned gains", "one run at the shared gains", "alternatives"
+    basis: str  # "36 draws at tuned gains", "one run at the shared gains", "its alternatives"
     numbers: tuple
     numbers_under: str  # the alternative the numbers are shown under
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class ClaimResult:
     id: str
     section: str
     words: str
+    reading: str
     kind: str
     experiment: str
     metrics: tuple
@@ -700,31 +957,46 @@ class ClaimResult:
     evidence: tuple
 
 
+def _outcome(alt: dict, results: list, over_draws: bool) -> Outcome:
+    """One alternative's outcome from the rule's results (one per draw or run)."""
+    known = [r for r in results if r is not None]
+    n, k = len(known), sum(bool(r) for r in known)
+    label = _alt_label(alt)
+    if not known:
+        return Outcome(alternative=alt, label=label, share=None, n=0)
+    if not over_draws:
+        return Outcome(alternative=alt, label=label, share=k / n, n=n, k=k,
+                       reading=HOLDS if k == n else FAILS if k == 0 else UNDECIDED)
+    lo, hi = share_interval(k, n)
+    reading = HOLDS if lo >= SHARE_CONFIRMED else FAILS if hi <= SHARE_REJECTED else UNDECIDED
+    return Outcome(alternative=alt, label=label, share=k / n, n=n, k=k, low=lo, high=hi, reading=reading)
+
+
+def _outcome_text(o: Outcome) -> str:
+    if o.low is None:
+        return o.label
+    return f"{o.label} ({o.k} of {o.n} draws, {100 * CONFIDENCE_LEVEL:g} % interval [{o.low:.2f}, {o.high:.2f}])"
+
+
 def _decide(outcomes: list[Outcome]) -> tuple[str, str]:
-    shares = [o.share for o in outcomes if o.share is not None]
-    if not shares:
+    known = [o for o in outcomes if o.reading is not None]
+    if not known:
         return NOT_JUDGED, "a run it needs failed or a number is missing"
-    missing = [o.label for o in outcomes if o.share is None]
-    if all(s >= SHARE_CONFIRMED for s in shares):
+    missing = [o.label for o in outcomes if o.reading is None]
+    if all(o.reading == HOLDS for o in known):
         v = CONFIRMED
-    elif all(s <= SHARE_REJECTED for s in shares):
+    elif all(o.reading == FAILS for o in known):
         v = NOT_CONFIRMED
     else:
         v = INCONCLUSIVE
     flips = ""
     if v == INCONCLUSIVE:
-        def txt(o):
-            return o.label if o.n <= 1 else f"{o.label} ({100 * o.share:.0f} % of {o.n} draws)"
-        holds = [txt(o) for o in outcomes if o.share is not None and o.share >= SHARE_CONFIRMED]
-        fails = [txt(o) for o in outcomes if o.share is not None and o.share <= SHARE_REJECTED]
-        mixed = [txt(o) for o in outcomes if o.share is not None and SHARE_REJECTED < o.share < SHARE_CONFIRMED]
         parts = []
-        if holds:
-            parts.append("holds under " + "; ".join(holds))
-        if fails:
-            parts.append("fails under " + "; ".join(fails))
-        if mixed:
-            parts.append("undecided over the draws under " + "; ".join(mixed))
+        for reading, head in ((HOLDS, "holds under "), (FAILS, "fails under "),
+                              (UNDECIDED, "undecided over the draws under ")):
+            these = [_outcome_text(o) for o in known if o.reading == reading]
+            if these:
+                parts.append(head + "; ".join(these))
         flips = ", ".join(parts)
     if missing:
         flips = (flips + "; " if flips else "") + "not computed under " + "; ".join(missing)
@@ -770,37 +1042,39 @@ def _numbers(claim: Claim, views: list[dict], alt: dict) -> tuple:
         return ()
     out = []
     for label in per[0]:
-        vals = [p.get(label) for p in per]
-        vals = [x for x in vals if x is not None and math.isfinite(x)]
+        raw = [p.get(label) for p in per]
         paper = claim.paper.get(label)
         if len(per) == 1:
-            out.append(Number(label, paper, vals[0] if vals else None))
-        elif vals:
+            out.append(Number(label=label, paper=paper, ours=raw[0]))
+            continue
+        vals = [x for x in raw if x is not None and math.isfinite(x)]
+        if vals:
             lo, med, hi = np.percentile(vals, [2.5, 50.0, 97.5])
-            out.append(Number(label, paper, float(med), float(lo), float(hi)))
+            mlo, mhi = median_interval(vals)
+            out.append(Number(label=label, paper=paper, ours=float(med), low=float(lo), high=float(hi),
+                              median_low=mlo, median_high=mhi, n=len(vals)))
         else:
-            out.append(Number(label, paper, None))
+            out.append(Number(label=label, paper=paper, ours=None, n=0))
     return tuple(out)
 
 
 def _decision(claim: Claim, d: dict, variant: str) -> Decision | None:
+    over_draws = claim.experiment in DRAWN and variant == "tuned"
     outcomes = []
     for alt in _alternatives(claim, d):
         views = _experiment_views(claim, d, alt, variant)
         if views is None:
             return None
-        res = [claim.rule(View(v, alt)) for v in views]
-        known = [r for r in res if r is not None]
-        share = (sum(bool(r) for r in known) / len(known)) if known else None
-        outcomes.append(Outcome(alt, _alt_label(alt), share, len(known)))
+        outcomes.append(_outcome(alt, [claim.rule(View(v, alt)) for v in views], over_draws))
     verdict, flips = _decide(outcomes)
     alt = _default_alt(claim, d)
     views = _experiment_views(claim, d, alt, variant) or [{}]
-    basis = {"rectangle": "its alternatives", "sensitivity": "its alternatives"}.get(claim.experiment)
-    if basis is None:
-        basis = "one run at the shared gains" if variant == "shared" else \
-            f"{d['draws']['n']} draws at {'placeholder' if d['tuned']['placeholder'] else 'tuned'} gains"
-    return Decision(verdict, tuple(outcomes), flips, basis, _numbers(claim, views, alt), _alt_label(alt))
+    if not over_draws:
+        basis = "one run at the shared gains" if claim.experiment in DRAWN else "its alternatives"
+    else:
+        basis = f"{d['draws']['n']} draws at {'placeholder' if d['tuned']['placeholder'] else 'tuned'} gains"
+    return Decision(verdict=verdict, outcomes=tuple(outcomes), flips=flips, basis=basis,
+                    numbers=_numbers(claim, views, alt), numbers_under=_alt_label(alt))
 
 
 # ----------------------------------------------------------------------------- evidence
@@ -863,8 +1137,26 @@ def _evidence(claim: Claim, res: Decision, d: dict) -> tuple:
                           + ", ".join(f"{100 * x:.0f} %" for x in sat) + ": the start offset is taken up at the "
                           "torque limit whatever Γ_w is.")
     if cid == "fric_afnnc_band":
-        ev.append("The paper's “mainly fluctuates” fits a percentile better than a strict max: a single spike at a "
-                  "joint-1 velocity reversal sets the max; the p95 alternative reads the band without it.")
+        peaks = (d.get("friction_step") or {}).get("band_peaks", {}).get("afnnc")
+        if peaks:
+            rev = ", ".join(f"{t:.2f}" for t in peaks["reversals_s"]) or "none"
+            where = "; ".join(f"joint {j + 1}: {fmt(m)} rad at {t:.2f} s" for j, (m, t) in
+                              enumerate(zip(peaks["max_rad"], peaks["at_s"])))
+            ev.append(f"At the shared gains AFNNC's largest |e| after {FRICTION_BAND_FROM_S:g} s is {where}; the "
+                      f"reference's joint velocities reverse at {rev} s. {peaks['excursions']} excursions above half "
+                      "the band; the p95 alternative reads the band without its largest samples.")
+    if cid == "fric_afnnc_faster_than_rbf":
+        runs = d.get("draws", {}).get("friction_step", {}).get("runs", {})
+        parts = []
+        for c in ("afnnc", "rbf"):
+            rs = [r for r in runs.get(c, []) if r["status"] in ("ok", "limits_exceeded")]
+            if rs:
+                never = {thr: sum(r["metrics"].get(f"recovery_s@{tag(thr)}.j1") is None for r in rs)
+                         for thr in RECOVERY_THRESHOLDS_RAD}
+                parts.append(f"{published.paper_name(c)} not recovered within {RECOVERY_WINDOW_S:g} s in "
+                             + ", ".join(f"{never[t]} of {len(rs)} draws at {tag(t)} rad" for t in never))
+        if parts:
+            ev.append("; ".join(parts) + ".")
     if cid == "fnn_response":
         ev.append(f"The response time counts until |F − F̂| is back within ±{_FR['error_band_nm']:g} N·m and stays "
                   "there 0.1 s; the paper defines neither this nor its Γ_w, network inputs or arm, all of which set "
@@ -879,14 +1171,16 @@ def judge(d: dict) -> list[ClaimResult]:
     for c in CLAIMS:
         main = _decision(c, d, "tuned")
         shared = None
-        if c.experiment in ("friction_step", "load_change"):
+        if c.experiment in DRAWN:
             shared = _decision(c, d, "shared")
             if main is None:
                 main, shared = shared, None
         verdict = CANNOT_FAIL if c.cannot_fail and main.verdict != NOT_JUDGED else main.verdict
         alts = {a: [x if isinstance(x, str) else float(x) for x in _axis_values(a, d)] for a in c.alternatives}
-        out.append(ClaimResult(c.id, c.section, c.words, c.kind, c.experiment, c.metrics, c.rule_text(), alts,
-                               c.cannot_fail, verdict, main, shared, _evidence(c, main, d)))
+        out.append(ClaimResult(id=c.id, section=c.section, words=c.words, reading=c.reading, kind=c.kind,
+                               experiment=c.experiment, metrics=c.metrics, rule=c.rule_text(), alternatives=alts,
+                               cannot_fail=c.cannot_fail, verdict=verdict, decision=main, shared=shared,
+                               evidence=_evidence(c, main, d)))
     return out
 
 
@@ -900,6 +1194,25 @@ def count(results) -> dict:
 
 def _get(r, key):
     return r[key] if isinstance(r, dict) else getattr(r, key)
+
+
+def schema_text() -> str:
+    """results.json's ``claims[]`` and ``count`` layout, generated from the dataclasses."""
+    import dataclasses
+
+    def of(cls) -> str:
+        parts = []
+        for f in dataclasses.fields(cls):
+            sub = {"decision": Decision, "shared": Decision, "outcomes": Outcome, "numbers": Number}.get(f.name)
+            if sub is None:
+                parts.append(f.name)
+            else:
+                many = "[]" if f.name in ("outcomes", "numbers") else ""
+                parts.append(f"{f.name}{many}.{{{of(sub)}}}" + (" (or null)" if f.name == "shared" else ""))
+        return ", ".join(parts)
+
+    return (f"claims[]: {of(ClaimResult)}\n    (verdict: {' | '.join(VERDICTS)}; outcomes[].reading: "
+            f"{HOLDS} | {FAILS} | {UNDECIDED} | null)\ncount: {', '.join(VERDICTS)}, n (paper claims only)")
 
 
 def as_dicts(results) -> list[dict]:

@@ -71,7 +71,7 @@ DRAWN = ("friction_step", "load_change")
 STUDY_NAMES = ("sensitivity", "friction_step", "load_change") + tuple(
     f"draws_{exp}_{c}" for exp in DRAWN for c in COMPARED)
 #: Version of the results.json layout.
-RESULTS_SCHEMA = "armtrack.reproduce/2"
+RESULTS_SCHEMA = "armtrack.reproduce/3"
 #: Monte Carlo seed of the draws: disjoint from the tuner's seeds (its ``meta.seed`` must
 #: differ; :func:`run` refuses a file whose seed is this one).
 DRAW_SEED = 1000
@@ -95,8 +95,8 @@ SENSITIVITY_ROWS = (
     ("c_init", "c(0) with κ(0)", ("2b−8, κ = 2", "b−4, κ = 1", "0.5b−2, κ = 0.5")),
 )
 
-RESULTS_SCHEMA_DOC = """\
-results.json (schema "armtrack.reproduce/2"); every length in the unit its key names,
+_SCHEMA_HEAD = """\
+results.json (schema "armtrack.reproduce/3"); every length in the unit its key names,
 per-joint lists in joint order 1..n; null = not computed (a run that failed or never
 reached the window).
 
@@ -128,7 +128,9 @@ sensitivity: base (the setting-2 parameters), rows.<row>[3].{setting, label, par
     band, band_p95, max_e_1_2s, saturated_0_05s}} (each the max over its joints, plus
     per joint "<name>.j<k>")
 friction_step, load_change: the shared-gain runs: runs.<controller>.{status, error,
-    metrics, scenario, csv}, gains, afnnc, control_dt_s, duration_s, events
+    metrics, scenario, csv}, gains, afnnc, control_dt_s, duration_s, events;
+    friction_step.band_peaks.<controller>.{max_rad[n], at_s[n], reversals_s[], excursions}
+    (where each joint's band after the step comes from, and the reference's velocity reversals)
 tuned: source, placeholder (bool: the shipped gains, not tuned ones), seed (the tuner's),
     meta, gains.<experiment>.<controller> (dotted overrides), definition_check.<experiment>
     .{metric, aggregate, file_sha256, ours_sha256, spec, match (null: not recorded)}
@@ -136,16 +138,14 @@ draws: seed, n, indices [first, end), tuner_seed, model (what each draw varies),
     status.<experiment>.<controller>.{ok, limits_exceeded, diverged, failed},
     <experiment>.runs.<controller>[n].{draw, status, error, metrics}
 paper: the published values (armtrack.experiments.published.load())
-claims[]: id, section, words (the paper's), kind ("paper claim" | "our extension"),
-    experiment, metrics, rule (text), alternatives.<axis>[values], cannot_fail (reason or ""),
-    verdict ("confirmed" | "not confirmed" | "inconclusive" | "cannot fail" | "not judged"),
-    decision.{verdict, outcomes[].{alternative, label, share, n}, flips, basis,
-    numbers[].{label, paper, ours, low, high} (low/high: the 2.5-97.5 % range over draws),
-    numbers_under}, shared (the same at the shared gains, or null), evidence[]
-count: confirmed, not confirmed, inconclusive, cannot fail, not judged, n (paper claims only)
+"""
+_SCHEMA_TAIL = """\
 limits_exceeded[]: study, controller, params, draw, status, error (counted, shown)
 failures[]: study, controller, params, status, error (every run that diverged or failed)
 """
+#: The layout of results.json, its claims part generated from the claim dataclasses.
+RESULTS_SCHEMA_DOC = _SCHEMA_HEAD + C.schema_text() + "\n" + _SCHEMA_TAIL
+
 
 
 # ----------------------------------------------------------------------------- settings
@@ -166,7 +166,7 @@ class Settings:
 
     quick: bool = False
     seed: int = 0
-    draws: int = 20
+    draws: int = C.MIN_DRAWS
     tuned_gains: str | None = None
     base_overrides: tuple = ()
 
@@ -331,8 +331,9 @@ def study_definitions(s: Settings, tuned=None) -> dict[str, dict]:
         "jump_10s": {"kind": "jump_error", "event_s": C.FRICTION_STEP_S},
     }
     for thr in C.RECOVERY_THRESHOLDS_RAD:
-        friction_metrics[f"recovery_s@{C.tag(thr)}"] = {"kind": "convergence_time", "threshold_rad": thr,
-                                                   "after_s": C.FRICTION_STEP_S, "joints": [1]}
+        friction_metrics[f"recovery_s@{C.tag(thr)}"] = {
+            "kind": "recovery_time", "event_s": C.FRICTION_STEP_S, "threshold_rad": thr,
+            "span_s": C.recovery_window_s(s.friction_duration_s), "joints": [1]}
     load_metrics = {
         "primary": "steady_state",
         "jump_5s": {"kind": "jump_error", "event_s": t5},
@@ -341,6 +342,7 @@ def study_definitions(s: Settings, tuned=None) -> dict[str, dict]:
         "approx_response_5s": {"kind": "approx_response_time", "event_s": t5, "band_nm": 2.0},
         "approx_response_17s": {"kind": "approx_response_time", "event_s": t17, "band_nm": 2.0},
         "approx_error_max": {"kind": "approx_error_max", "window_s": [1.0, s.load_duration_s]},
+        "approx_error_steady": {"kind": "approx_error_max", "window_s": list(s.load_steady_window_s)},
     }
     sens_metrics = {
         "primary": "band",
@@ -413,7 +415,7 @@ def _rectangle_task(spacing_cm: float, ik_grid_cm: float, full: bool, branch: st
             "jerk_squared_integral": r.jerk_squared_integral.tolist(),
             "jerk_squared_integral_total": float(np.sum(r.jerk_squared_integral)),
             "max_jerk_max": float(np.max(r.max_jerk)),
-            "max_acceleration_jump_rad_s2": _acceleration_jump(r.trajectory, res.waypoint_times),
+            "max_acceleration_jump_rad_s2": _acceleration_jump(r.trajectory),
             "max_path_error_cm": r.max_path_error_cm,
             "jerk_squared_integral_rectangle_total": float(np.sum(r.jerk_squared_integral_rectangle)),
         }
@@ -448,15 +450,11 @@ def _rectangle_task(spacing_cm: float, ik_grid_cm: float, full: bool, branch: st
     return out
 
 
-def _acceleration_jump(traj, times) -> float:
-    """Largest jump of any joint's acceleration across an interior waypoint [rad/s²]
-    (0 for a C² plan; a jump is a jerk impulse that no max |jerk| of the pieces shows)."""
-    inner = np.asarray(times[1:-1], dtype=float)
-    if inner.size == 0:
-        return 0.0
-    eps = 1e-7 * max(1.0, float(times[-1] - times[0]))
-    jump = np.abs(traj(inner + eps, 2) - traj(inner - eps, 2))
-    return float(jump.max())
+def _acceleration_jump(traj) -> float:
+    """Largest jump of any joint's acceleration across a breakpoint of the plan [rad/s²],
+    exact from its pieces (0 for a C² plan; a jump is a jerk impulse that no max |jerk|
+    of the pieces shows)."""
+    return float(np.max(traj.max_derivative_jump(2)))
 
 
 def _table1_consistency(robot, res) -> dict:
@@ -841,10 +839,14 @@ def _assemble(settings, defs, sweeps, results, rect, studies_dir, wall, tuned) -
                 series[(name, c)] = s
                 runs[c]["csv"] = f"runs/{stem}.csv"
         base = defs[name]["base"]
-        data[name] = {"runs": runs, "primary": sw.primary, "gains": _clean(base["gains"]),
+        if name == "friction_step":
+            data[name] = {"band_peaks": {c: _band_peaks(series[(name, c)], C.FRICTION_BAND_FROM_S)
+                                         for c in CONTROLLERS if (name, c) in series}}
+        data.setdefault(name, {})
+        data[name].update({"runs": runs, "primary": sw.primary, "gains": _clean(base["gains"]),
                       "afnnc": _clean({k: v for k, v in base["controller"].items() if k != "name"}),
                       "control_dt_s": base["control_dt_s"], "duration_s": base["duration_s"],
-                      "events": _clean(base["events"])}
+                      "events": _clean(base["events"])})
 
     # -- draws at the tuned gains
     data["tuned"] = {"source": tuned.source, "placeholder": tuned.placeholder, "seed": tuned.seed,
@@ -872,6 +874,22 @@ def _assemble(settings, defs, sweeps, results, rect, studies_dir, wall, tuned) -
     data["count"] = C.count(results_)
     data = _clean(data)
     return Reproduction(data=data, series=series, scenarios=scenarios, rectangle_curves=curves, wall_s=wall)
+
+
+def _band_peaks(res, t_from: float) -> dict:
+    """Where a run's band after ``t_from`` comes from: each joint's max |e| and its time,
+    the reference's joint-velocity reversals (sign changes of dq_ref) after ``t_from``,
+    and how many separate excursions above half the band the error makes."""
+    m = res.t >= t_from
+    t, e, v = res.t[m], np.abs(res.e[m]), res.dq_ref[m]
+    k = np.argmax(e, axis=0)
+    flips = np.flatnonzero(np.any(np.signbit(v[1:]) != np.signbit(v[:-1]), axis=1))
+    above = np.any(e > 0.5 * e.max(axis=0), axis=1)
+    # an excursion: a run of samples above half the band, apart from the next by > 0.1 s
+    idx = np.flatnonzero(above)
+    excursions = int(idx.size and 1 + np.sum(np.diff(t[idx]) > 0.1))
+    return {"max_rad": [float(e[k[j], j]) for j in range(e.shape[1])], "at_s": [float(t[i]) for i in k],
+            "reversals_s": [float(t[i + 1]) for i in flips], "excursions": excursions}
 
 
 def _own_overrides(overrides: dict, controller: str, base: dict) -> dict:

@@ -132,7 +132,11 @@ def _ours(num: dict) -> _Raw:
     """Median with its range over draws, or a single run's number."""
     if num.get("low") is None:
         return _Raw(_n(num.get("ours")))
-    return _Raw(f'{_n(num["ours"])} <span class="n" title="2.5–97.5 % range over draws">'
+    ci = ""
+    if num.get("median_low") is not None:
+        ci = (f' <span class="n" title="{100 * C.CONFIDENCE_LEVEL:g} % interval of the median (distribution-free)">'
+              f'(median {_e(fmt(num["median_low"]))}–{_e(fmt(num["median_high"]))})</span>')
+    return _Raw(f'{_n(num["ours"])}{ci} <span class="n" title="2.5–97.5 % range over draws">'
                 f'[{_e(fmt(num["low"]))}, {_e(fmt(num["high"]))}]</span>')
 
 
@@ -140,9 +144,9 @@ def _ours(num: dict) -> _Raw:
 def _outcome_cell(o: dict) -> _Raw:
     if o["share"] is None:
         return _Raw("—")
-    if o["n"] <= 1:
-        return _Raw("holds" if o["share"] >= 0.5 else "fails")
-    return _Raw(f'<span class="n">{100 * o["share"]:.0f} % of {o["n"]}</span>')
+    if o.get("low") is None:
+        return _Raw(_e(o["reading"]) if o["n"] <= 1 else f'<span class="n">{o["k"]} of {o["n"]}</span>')
+    return _Raw(f'<span class="n">{o["k"]} of {o["n"]} [{o["low"]:.2f}, {o["high"]:.2f}]</span> {_e(o["reading"])}')
 
 
 def _claim_html(c: dict) -> str:
@@ -150,6 +154,7 @@ def _claim_html(c: dict) -> str:
     out = [f'<div class="claim" id="claim-{_e(c["id"])}" data-claim="{_e(c["id"])}" data-kind="{_e(c["kind"])}">',
            f'{_badge(c["verdict"])} <b>{_e(c["kind"]).capitalize()} (Sec. {_e(c["section"])}):</b> '
            f'<span class="words">“{_e(c["words"])}”</span>',
+           (f'<div class="rule"><b>Our reading:</b> {_e(c["reading"])}</div>' if c.get("reading") else ""),
            f'<div class="rule"><b>Rule:</b> {_e(c["rule"])} <i>Decided over {_e(dec["basis"])}.</i></div>']
     if c["cannot_fail"]:
         out.append(f'<div class="rule"><b>Cannot fail by construction:</b> {_e(c["cannot_fail"])} '
@@ -157,7 +162,8 @@ def _claim_html(c: dict) -> str:
     if dec["flips"]:
         out.append(f'<div class="flips"><b>Flips:</b> {_e(dec["flips"])}</div>')
     if len(dec["outcomes"]) > 1 or (dec["outcomes"] and dec["outcomes"][0]["n"] > 1):
-        head = ["alternative", "holds" if dec["outcomes"][0]["n"] <= 1 else "holds in"]
+        head = ["alternative", "holds" if dec["outcomes"][0]["n"] <= 1 else
+                f"holds in [{100 * C.CONFIDENCE_LEVEL:g} % interval of the share]"]
         rows = []
         shared_by = {o["label"]: o for o in (sh or {}).get("outcomes", [])}
         for o in dec["outcomes"]:
@@ -170,7 +176,8 @@ def _claim_html(c: dict) -> str:
         out.append(_table(head, rows, tid=f"alternatives-{c['id']}"))
     if dec["numbers"]:
         draws = any(x.get("low") is not None for x in dec["numbers"])
-        parts = (["median [range over draws]"] if draws else []) + (
+        parts = ([f"median ({100 * C.CONFIDENCE_LEVEL:g} % interval of the median) [range over draws]"]
+                 if draws else []) + (
             [dec["numbers_under"]] if len(dec["outcomes"]) > 1 else [])
         head = ["number", "paper", "ours" + (f" ({', '.join(parts)})" if parts else "")]
         shared_nums = {x["label"]: x for x in (sh or {}).get("numbers", [])}
@@ -261,25 +268,25 @@ def _rules_text(d: dict) -> str:
     dr = d["draws"]
     return (f"<p><b>How a claim is decided.</b> {_e(C.magnitude_rule_text())} Each claim is re-decided under "
             "every alternative a careful reader would accept for our choices (band as max or 95th percentile, "
-            "convergence thresholds, both IK branches, every waypoint spacing) and, for the friction-step and "
-            f"load-change claims, over {dr['n']} seeded draws (Monte Carlo seed {dr['seed']}, draws "
-            f"{dr['indices'][0]}–{dr['indices'][1] - 1}; the tuner's seed is {fmt(dr['tuner_seed'])}). "
-            f"<i>Confirmed</i>: it holds in ≥ {100 * C.SHARE_CONFIRMED:.0f} % of draws under every alternative; "
-            f"<i>not confirmed</i>: in ≤ {100 * C.SHARE_REJECTED:.0f} % under every alternative; otherwise "
-            "<i>inconclusive</i>, naming the choice under which it flips. Claims without draws are decided over "
-            "their alternatives alone. A rule that cannot fail by construction is said to be so and not counted. "
-            "Ranges are the 2.5–97.5 % percentiles of the draws, labelled “range over draws”. Verdicts at the "
-            "shared gains (one run) are shown beside, not counted.</p>")
+            "convergence and recovery thresholds, a bound read with the magnitude rule's slack or strictly, both IK "
+            "branches, every waypoint spacing) and, for the friction-step and load-change claims, over "
+            f"{dr['n']} seeded draws (Monte Carlo seed {dr['seed']}, draws {dr['indices'][0]}–{dr['indices'][1] - 1}; "
+            f"the tuner's seed is {fmt(dr['tuner_seed'])}). {_e(C.decision_rule_text())} "
+            f"{_e(C.draws_power_text(dr['n']))} A rule that cannot fail by construction is said to be so and not "
+            "counted. Ranges are the 2.5–97.5 % percentiles of the draws, labelled “range over draws”; beside each "
+            f"median, its distribution-free {100 * C.CONFIDENCE_LEVEL:g} % interval. Verdicts at the shared gains "
+            "(one run) are shown beside, not counted. The sensitivity claims rest on one deterministic run per "
+            "setting, not on draws.</p>")
 
 
 def _flips_short(dec: dict) -> str:
     """The flip in a line: every alternative when there are at most three, else how many
     hold, with one example each way (the claim's card lists them all)."""
-    outs = [o for o in dec["outcomes"] if o["share"] is not None]
+    outs = [o for o in dec["outcomes"] if o["reading"] is not None]
     if len(outs) <= 3:
         return dec["flips"]
-    hold = [o["label"] for o in outs if o["share"] >= C.SHARE_CONFIRMED]
-    fail = [o["label"] for o in outs if o["share"] <= C.SHARE_REJECTED]
+    hold = [o["label"] for o in outs if o["reading"] == C.HOLDS]
+    fail = [o["label"] for o in outs if o["reading"] == C.FAILS]
     mixed = len(outs) - len(hold) - len(fail)
     parts = [f"holds under {len(hold)} of {len(outs)} alternatives" + (f" (e.g. {hold[0]})" if hold else "")]
     if fail:
