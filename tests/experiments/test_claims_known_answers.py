@@ -81,6 +81,9 @@ def paper_world() -> dict:
     """Results in which every claim of the paper holds, in every draw."""
     rect = _rect_metrics()
     draws = {"n": N, "seed": C.MIN_DRAWS, "indices": [0, N], "tuner_seed": 0}
+    sens = _sens_rows()
+    draws["sensitivity"] = {"rows": {row: [[{"draw": i, **copy.deepcopy(c)} for i in range(N)] for c in cells]
+                                     for row, cells in sens.items()}}
     for exp, f in (("friction_step", _fric), ("load_change", _load)):
         draws[exp] = {"runs": {c: [{"draw": i, "status": "ok", "metrics": f(c)} for i in range(N)] for c in FOUR}}
     return {
@@ -91,7 +94,7 @@ def paper_world() -> dict:
         "table1_consistency": {"implied_max_cartesian_error_cm": {m: 3.0 for m in PLANNERS},
                                "implied_if_degrees_cm": {m: 0.05 for m in PLANNERS},
                                "paper_max_cartesian_error_cm": {m: 0.03 for m in PLANNERS}},
-        "sensitivity": {"rows": _sens_rows()},
+        "sensitivity": {"rows": sens},
         "friction_step": {"runs": {c: {"status": "ok", "metrics": _fric(c)} for c in FOUR}},
         "load_change": {"runs": {c: {"status": "ok", "metrics": _load(c)} for c in FOUR}},
         "draws": draws,
@@ -114,8 +117,14 @@ def _rect_alt(d, branch, spacing, planner, key, value):
     d["rectangle_branches"][branch][f"{spacing:g}"][planner][key] = value
 
 
-def _sens(d, row, k, key, value):
-    d["sensitivity"]["rows"][row][k]["metrics"][key] = value
+def _sens(d, row, k, key, value, share=1.0):
+    """Set one metric of setting k + 1 in the first ``share`` of the draws (all: and on the
+    nominal plant too)."""
+    if share == 1.0:
+        d["sensitivity"]["rows"][row][k]["metrics"][key] = value
+    draws = d["draws"]["sensitivity"]["rows"][row][k]
+    for r in draws[: round(share * len(draws))]:
+        r["metrics"][key] = value
 
 
 def _draws(d, exp, c, updates, share=1.0):
@@ -276,3 +285,14 @@ def test_recovery_window_ends_before_the_next_joint1_velocity_reversal():
     # shipped planar2 friction-step reference); the window must close before it
     assert C.FRICTION_STEP_S + C.RECOVERY_WINDOW_S < 17.3
     assert C.recovery_window_s(13.0) == pytest.approx(3.0)
+
+
+def test_sensitivity_claims_are_decided_over_the_draws_and_the_nominal_run_beside():
+    d = paper_world()
+    r = _judged(d)["sens_gamma_c"]
+    assert r.decision.basis.startswith(f"{N} draws") and r.shared.basis == "one run on the nominal plant"
+    # true on the nominal plant, false in a third of the draws: the counted verdict moves
+    _sens(d, "gamma_c", 0, "max_e_1_2s", 1e-4, share=1 / 3)
+    r = _judged(d)["sens_gamma_c"]
+    assert r.verdict == C.INCONCLUSIVE and r.shared.verdict == C.CONFIRMED
+    assert r.decision.outcomes[0].k == N - round(N / 3)

@@ -59,6 +59,7 @@ def run(args) -> int:
                 "total_wall_s": time.perf_counter() - t0,
                 "report_wall_s": report_s,
                 "parts_wall_s": rep.wall_s,
+                "budget_s": R.BUDGET_S["quick" if args.quick else "full"],
                 "load_average_1_5_15": list(os.getloadavg()) if hasattr(os, "getloadavg") else None,
                 "cpu_count": os.cpu_count(),
                 "workers": args.workers,

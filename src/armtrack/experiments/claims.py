@@ -102,8 +102,9 @@ MEAN_WINDOW_J2_S = (5.0, 5.3)
 GAMMA_C_WINDOW_S = (1.0, 2.0)
 
 PAPER, EXTENSION = "paper claim", "our extension"
-#: The experiments judged over seeded draws (at tuned gains), the others over their alternatives.
-DRAWN = ("friction_step", "load_change")
+#: The experiments judged over seeded draws of the plant (the comparisons at tuned gains,
+#: the sensitivity at Table 2's settings); the rectangle, deterministic, over its alternatives.
+DRAWN = ("sensitivity", "friction_step", "load_change")
 CONFIRMED, NOT_CONFIRMED, INCONCLUSIVE = "confirmed", "not confirmed", "inconclusive"
 CANNOT_FAIL, NOT_JUDGED = "cannot fail", "not judged"
 VERDICTS = (CONFIRMED, NOT_CONFIRMED, INCONCLUSIVE, CANNOT_FAIL, NOT_JUDGED)
@@ -1016,23 +1017,36 @@ def _default_alt(claim: Claim, d: dict) -> dict:
     return out
 
 
+def _ok(rec) -> bool:
+    return rec.get("status") in ("ok", "limits_exceeded")
+
+
 def _experiment_views(claim: Claim, d: dict, alt: dict, variant: str) -> list[dict] | None:
-    """The values one rule reads under ``alt``: a list (one per draw; one for a single run)."""
+    """The values one rule reads under ``alt``: a list (one per draw; one for a single run).
+    ``variant`` "tuned" reads the draws, "shared" the single run beside them (the shared
+    gains; for the sensitivity, the nominal plant)."""
     exp = claim.experiment
     if exp == "rectangle":
         r = d["rectangle_branches"].get(alt["ik_branch"], {}).get(_g(alt["spacing_cm"]))
         return [r] if r is not None else [{}]
     if exp == "sensitivity":
-        return [{row: [c.get("metrics", {}) if c.get("status") in ("ok", "limits_exceeded") else {}
-                       for c in cells] for row, cells in d["sensitivity"]["rows"].items()}]
+        if variant == "shared":
+            return [{row: [c.get("metrics", {}) if _ok(c) else {} for c in cells]
+                     for row, cells in d["sensitivity"]["rows"].items()}]
+        rows = d.get("draws", {}).get("sensitivity", {}).get("rows")
+        if not rows:
+            return None
+        n = d["draws"]["n"]
+        return [{row: [(ds[i]["metrics"] if i < len(ds) and _ok(ds[i]) else {}) for ds in cells]
+                 for row, cells in rows.items()} for i in range(n)]
     if variant == "shared":
         runs = d[exp]["runs"]
-        return [{c: (r["metrics"] if r.get("status") in ("ok", "limits_exceeded") else None) for c, r in runs.items()}]
+        return [{c: (r["metrics"] if _ok(r) else None) for c, r in runs.items()}]
     draws = d.get("draws", {}).get(exp)
     if not draws:
         return None
     n = d["draws"]["n"]
-    return [{c: (rs[i]["metrics"] if i < len(rs) and rs[i]["status"] in ("ok", "limits_exceeded") else None)
+    return [{c: (rs[i]["metrics"] if i < len(rs) and _ok(rs[i]) else None)
              for c, rs in draws["runs"].items()} for i in range(n)]
 
 
@@ -1058,19 +1072,31 @@ def _numbers(claim: Claim, views: list[dict], alt: dict) -> tuple:
     return tuple(out)
 
 
-def _decision(claim: Claim, d: dict, variant: str) -> Decision | None:
+def _decision(claim: Claim, d: dict, variant: str, cache: dict) -> Decision | None:
     over_draws = claim.experiment in DRAWN and variant == "tuned"
+
+    def views_of(alt):
+        if claim.experiment == "rectangle":  # the only views that depend on the alternative
+            return _experiment_views(claim, d, alt, variant)
+        key = (claim.experiment, variant)
+        if key not in cache:
+            cache[key] = _experiment_views(claim, d, alt, variant)
+        return cache[key]
+
     outcomes = []
     for alt in _alternatives(claim, d):
-        views = _experiment_views(claim, d, alt, variant)
+        views = views_of(alt)
         if views is None:
             return None
         outcomes.append(_outcome(alt, [claim.rule(View(v, alt)) for v in views], over_draws))
     verdict, flips = _decide(outcomes)
     alt = _default_alt(claim, d)
-    views = _experiment_views(claim, d, alt, variant) or [{}]
+    views = views_of(alt) or [{}]
     if not over_draws:
-        basis = "one run at the shared gains" if claim.experiment in DRAWN else "its alternatives"
+        basis = {"rectangle": "its alternatives", "sensitivity": "one run on the nominal plant"}.get(
+            claim.experiment, "one run at the shared gains")
+    elif claim.experiment == "sensitivity":
+        basis = f"{d['draws']['n']} draws of the plant at Table 2's settings"
     else:
         basis = f"{d['draws']['n']} draws at {'placeholder' if d['tuned']['placeholder'] else 'tuned'} gains"
     return Decision(verdict=verdict, outcomes=tuple(outcomes), flips=flips, basis=basis,
@@ -1167,12 +1193,12 @@ def _evidence(claim: Claim, res: Decision, d: dict) -> tuple:
 # ----------------------------------------------------------------------------- judge
 def judge(d: dict) -> list[ClaimResult]:
     """Every claim of :data:`CLAIMS` decided on the assembled results ``d``."""
-    out = []
+    out, cache = [], {}
     for c in CLAIMS:
-        main = _decision(c, d, "tuned")
+        main = _decision(c, d, "tuned", cache)
         shared = None
         if c.experiment in DRAWN:
-            shared = _decision(c, d, "shared")
+            shared = _decision(c, d, "shared", cache)
             if main is None:
                 main, shared = shared, None
         verdict = CANNOT_FAIL if c.cannot_fail and main.verdict != NOT_JUDGED else main.verdict

@@ -68,7 +68,7 @@ SPACINGS_CM = (10.0, 5.0, 2.0, 1.0, 0.5, 0.2)
 #: Study folders under ``studies/``.
 #: The two experiments repeated over seeded draws.
 DRAWN = ("friction_step", "load_change")
-STUDY_NAMES = ("sensitivity", "friction_step", "load_change") + tuple(
+STUDY_NAMES = ("sensitivity", "friction_step", "load_change", "draws_sensitivity") + tuple(
     f"draws_{exp}_{c}" for exp in DRAWN for c in COMPARED)
 #: Version of the results.json layout.
 RESULTS_SCHEMA = "armtrack.reproduce/3"
@@ -85,6 +85,16 @@ DRAW_MODEL = {
     "viscous_friction": {"low": -0.1, "high": 0.1},
     "payload": {"low": -0.1, "high": 0.1},
     "reference_waypoints": {"low": -0.05, "high": 0.05, "apply": "absolute"},
+}
+
+#: Wall-time budget of a warm run on a quiet 2-core machine [s], by stage, each measured from
+#: the start (the stages share one pool) and the total; timings.json records it beside the
+#: measured times. Where a budget and the draws conflict, the draws are kept.
+BUDGET_S = {
+    "full": {"rectangle": 20.0, "sensitivity": 30.0, "friction step (shared gains)": 30.0,
+             "load change (shared gains)": 30.0, "draws": 65.0, "total": 75.0},
+    "quick": {"rectangle": 6.0, "sensitivity": 8.0, "friction step (shared gains)": 8.0,
+              "load change (shared gains)": 8.0, "draws": 17.0, "total": 20.0},
 }
 
 #: Table 2 rows in the report's order: (key, label, paper's setting labels).
@@ -136,7 +146,8 @@ tuned: source, placeholder (bool: the shipped gains, not tuned ones), seed (the 
     .{metric, aggregate, file_sha256, ours_sha256, spec, match (null: not recorded)}
 draws: seed, n, indices [first, end), tuner_seed, model (what each draw varies),
     status.<experiment>.<controller>.{ok, limits_exceeded, diverged, failed},
-    <experiment>.runs.<controller>[n].{draw, status, error, metrics}
+    <experiment>.runs.<controller>[n].{draw, status, error, metrics},
+    sensitivity.rows.<row>[3][n].{draw, status, error, metrics} (Table 2's settings over the draws)
 paper: the published values (armtrack.experiments.published.load())
 """
 _SCHEMA_TAIL = """\
@@ -371,6 +382,15 @@ def study_definitions(s: Settings, tuned=None) -> dict[str, dict]:
             "grid": sens_grid,
             "metrics": sens_metrics,
             "series": True,
+        },
+        # Table 2's settings over the same draws of the plant as the comparisons
+        "draws_sensitivity": {
+            "name": "draws_sensitivity",
+            "base": _sensitivity_base(s),
+            "controllers": ["afnnc"],
+            "grid": copy.deepcopy(sens_grid),
+            "metrics": copy.deepcopy(sens_metrics),
+            "monte_carlo": {"samples": s.draws, "seed": DRAW_SEED, **copy.deepcopy(DRAW_MODEL)},
         },
         "friction_step": {"name": "friction_step", "base": fric, "controllers": list(CONTROLLERS),
                           "metrics": friction_metrics, "series": True},
@@ -669,10 +689,11 @@ def run(
            and k.startswith("study:")}
     wall["stages (finished at)"] = {
         "rectangle": wall.get("rectangle (finished at)"),
-        "sensitivity": fin.get("sensitivity"),
+        "sensitivity": max(fin.get("sensitivity") or 0.0, fin.get("draws_sensitivity") or 0.0),
         "friction step (shared gains)": fin.get("friction_step"),
         "load change (shared gains)": fin.get("load_change"),
-        "draws": max((v for k, v in fin.items() if k.startswith("draws_")), default=None),
+        "draws": max((v for k, v in fin.items() if k.startswith("draws_") and k != "draws_sensitivity"),
+                     default=None),
     }
     results = {name: load_results(studies_dir / name) for name in sweeps}
     t0 = time.perf_counter()
@@ -815,6 +836,16 @@ def _assemble(settings, defs, sweeps, results, rect, studies_dir, wall, tuned) -
             if s is not None:
                 series[("sensitivity", row, k)] = s
         rows.setdefault(row, []).append(cell)
+    # the same cells over the draws: rows.<row>[k] is the list of draws of setting k + 1
+    by_draw: dict = {}
+    for r in results["draws_sensitivity"]:
+        p = {k.split(".", 1)[1]: v for k, v in r.params.items() if k.startswith("controller.")}
+        by_draw.setdefault(_key(p), []).append(r)
+    drawn_rows: dict = {}
+    for row, k, p in sensitivity_points(settings):
+        recs = sorted(by_draw.get(_key(p), []), key=lambda r: r.params.get("draw", 0))
+        drawn_rows.setdefault(row, []).append([{"draw": r.params.get("draw"), "status": r.status,
+                                                "error": r.error or "", "metrics": _clean(r.metrics)} for r in recs])
     data["sensitivity"] = {"base": _clean(defs_base_params(settings)), "rows": rows,
                            "base_note": "setting 2 of every Table 2 row (docs/method.md §7), not the shipped "
                                         "scenarios' AFNNC gains (gamma_w = 1e5, W(0) = 0)"}
@@ -867,6 +898,7 @@ def _assemble(settings, defs, sweeps, results, rect, studies_dir, wall, tuned) -
                 scenarios[f"{exp}_{c}_tuned_draw0"] = _resolved_toml(specs[recs[0].run_id])
         draws[exp] = {"runs": runs}
         draws["status"][exp] = status
+    draws["sensitivity"] = {"rows": drawn_rows}
     data["draws"] = draws
 
     results_ = C.judge(data)

@@ -172,7 +172,7 @@ def _claim_html(c: dict) -> str:
                 row.append(_outcome_cell(shared_by.get(o["label"], {"share": None, "n": 0})))
             rows.append(row)
         if sh:
-            head.append("shared gains (one run)")
+            head.append(_e(sh["basis"]))
         out.append(_table(head, rows, tid=f"alternatives-{c['id']}"))
     if dec["numbers"]:
         draws = any(x.get("low") is not None for x in dec["numbers"])
@@ -182,7 +182,7 @@ def _claim_html(c: dict) -> str:
         head = ["number", "paper", "ours" + (f" ({', '.join(parts)})" if parts else "")]
         shared_nums = {x["label"]: x for x in (sh or {}).get("numbers", [])}
         if sh:
-            head.append("ours, shared gains")
+            head.append("ours, " + _e(sh["basis"]))
         rows = []
         for x in dec["numbers"]:
             row = [_Raw(_e(x["label"])), x["paper"], _ours(x)]
@@ -191,7 +191,7 @@ def _claim_html(c: dict) -> str:
             rows.append(row)
         out.append(_table(head, rows, paper_cols=(1,), tid=f"numbers-{c['id']}"))
     if sh:
-        out.append(f'<div class="rule"><b>At the shared gains</b> (shown, not counted): {_badge(sh["verdict"])}'
+        out.append(f'<div class="rule"><b>On {_e(sh["basis"])}</b> (shown, not counted): {_badge(sh["verdict"])}'
                    + (f" — {_e(sh['flips'])}" if sh["flips"] else "") + "</div>")
     for ev in c.get("evidence") or []:
         out.append(f'<div class="evidence" data-evidence="{_e(c["id"])}"><b>Evidence:</b> {_e(ev)}</div>')
@@ -275,8 +275,8 @@ def _rules_text(d: dict) -> str:
             f"{_e(C.draws_power_text(dr['n']))} A rule that cannot fail by construction is said to be so and not "
             "counted. Ranges are the 2.5–97.5 % percentiles of the draws, labelled “range over draws”; beside each "
             f"median, its distribution-free {100 * C.CONFIDENCE_LEVEL:g} % interval. Verdicts at the shared gains "
-            "(one run) are shown beside, not counted. The sensitivity claims rest on one deterministic run per "
-            "setting, not on draws.</p>")
+            "(one run) are shown beside, not counted; so are the sensitivity verdicts on the nominal plant (one run "
+            "per setting), its counted verdicts being over the same draws of the plant.</p>")
 
 
 def _flips_short(dec: dict) -> str:
