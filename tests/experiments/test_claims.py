@@ -191,8 +191,13 @@ def test_cannot_fail_reason_of_the_c_init_claim_holds():
             fhat.append(W @ fnn_basis(x, c, k))
         spread = np.ptp(np.array(fhat), axis=0).max()
         assert (spread < 1e-12) == same, (w_init, spread)
+    # the reason is evidence, not a "cannot fail": over draws of the plant the adaptation
+    # that follows does separate the settings
+    d = {"sensitivity": {"rows": {}}, "spacing_study": {}}
     claim = next(c for c in C.CLAIMS if c.id == "sens_c_init")
-    assert "uniform" in claim.cannot_fail
+    assert not claim.cannot_fail
+    assert any("uniform" in e for e in C._evidence(claim, C.Decision(
+        verdict=C.INCONCLUSIVE, outcomes=(), flips="", basis="", numbers=(), numbers_under=""), d))
 
 
 def test_numbers_are_formatted_for_people():

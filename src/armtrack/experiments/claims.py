@@ -690,10 +690,7 @@ def _sens_claims() -> list[Claim]:
               experiment="sensitivity", metrics=("e1_mean_3s", "e2_mean_5s", "band", "band_p95"),
               rule=lambda v: barely(v, "c_init"),
               rule_text=lambda: f"Across the three c(0)-with-κ(0) settings {not_diff}.",
-              alternatives=("sens_stat",), numbers=sens_numbers("c_init", w_lab), paper=cp,
-              cannot_fail=f"Table 2's base Ŵ(0) is uniform (all {t2['w_init'][1]!r}: 10): the normalised firing "
-                          "strengths sum to 1, so F̂(0) = 10 for every c(0) and κ(0); the three settings start from "
-                          "the same estimate and differ only through the adaptation that follows."),
+              alternatives=("sens_stat",), numbers=sens_numbers("c_init", w_lab), paper=cp),
         Claim(id="sens_gamma_w", section="3.2 / Fig. 8(a)",
               words="When the value of Γ_w is small, the error convergence speed is slow, about 0.14 s before "
                     "convergence. And the fluctuation range of steady-state error is large … When Γ_w is large, its "
@@ -1135,6 +1132,10 @@ def _evidence(claim: Claim, res: Decision, d: dict) -> tuple:
                   f"{max(c['paper_max_cartesian_error_cm'].values()):g} cm; read as degrees they would move it by "
                   f"{fmt(min(deg.values()), 2)}–{fmt(max(deg.values()), 2)} cm, still not the published numbers. Table 1 and "
                   "Fig. 5 cannot both describe one arm and path.")
+    if cid == "sens_c_init":
+        ev.append(f"Table 2's base Ŵ(0) is uniform (all {published.table2()['w_init'][1]!r}: 10): the normalised "
+                  "firing strengths sum to 1, so F̂(0) = 10 for every c(0) and κ(0); the three settings start from "
+                  "the same estimate and differ only through the adaptation that follows.")
     if cid in ("sens_w_init", "sens_c_init"):
         row = "w_init" if cid == "sens_w_init" else "c_init"
         cells = d["sensitivity"]["rows"].get(row, [])
@@ -1165,12 +1166,14 @@ def _evidence(claim: Claim, res: Decision, d: dict) -> tuple:
     if cid == "fric_afnnc_band":
         peaks = (d.get("friction_step") or {}).get("band_peaks", {}).get("afnnc")
         if peaks:
-            rev = ", ".join(f"{t:.2f}" for t in peaks["reversals_s"]) or "none"
+            rev = peaks["reversals_s"]
+            rev_txt = (f"the reference's joint velocities reverse at {', '.join(f'{t:.2f}' for t in rev)} s"
+                       if rev else "no joint velocity of the reference reverses in the window")
             where = "; ".join(f"joint {j + 1}: {fmt(m)} rad at {t:.2f} s" for j, (m, t) in
                               enumerate(zip(peaks["max_rad"], peaks["at_s"])))
-            ev.append(f"At the shared gains AFNNC's largest |e| after {FRICTION_BAND_FROM_S:g} s is {where}; the "
-                      f"reference's joint velocities reverse at {rev} s. {peaks['excursions']} excursions above half "
-                      "the band; the p95 alternative reads the band without its largest samples.")
+            ev.append(f"At the shared gains AFNNC's largest |e| after {FRICTION_BAND_FROM_S:g} s is {where}; "
+                      f"{rev_txt}; |e| rises above half the band in {peaks['excursions']} separate excursion(s). The "
+                      "p95 alternative reads the band without its largest samples.")
     if cid == "fric_afnnc_faster_than_rbf":
         runs = d.get("draws", {}).get("friction_step", {}).get("runs", {})
         parts = []
