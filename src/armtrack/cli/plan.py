@@ -31,6 +31,9 @@ def add_parser(sub) -> None:
                    "velocity limits or leaves its position limits between waypoints (with a warning) instead of refusing it")
     s.add_argument("--cartesian", action="store_true", help="waypoints are tool positions x,y,z [m] or poses "
                    "(x,y,z,qx,qy,qz,qw or x,y,z,roll,pitch,yaw [rad] by header), mapped through IK")
+    s.add_argument("--continuous", default="shortest", choices=("shortest", "as-given"),
+                   help="continuous joints (no position limits): shortest unwraps each waypoint to the equivalent angle "
+                   "(±2πk) nearest the previous one, as MoveIt does; as-given keeps the literal angles")
     s.add_argument("--q0", help="comma-separated IK seed for the first Cartesian waypoint (default 0, or mid-range where 0 is outside the limits)")
     s.add_argument("--dt", type=float, default=0.001, help="sampling step of the output CSV [s]")
     s.add_argument("--out", required=True, help="output CSV (t, q, dq, ddq, dddq)")
@@ -90,7 +93,13 @@ def read_waypoints(args, robot) -> np.ndarray:
         Q = read_number_table(args.waypoints, "--waypoints", names,
                               f"one angle [rad] per joint of robot {robot.name}")
     robot.check_joint_positions(Q, name="--waypoints")
-    return Q
+    from armtrack.robots.continuous import unwrap_note, unwrap_waypoints
+
+    unwrapped = unwrap_waypoints(Q, robot.continuous, args.continuous)
+    note = unwrap_note(Q, unwrapped, robot.joint_names)
+    if note is not None:
+        print(note)
+    return unwrapped
 
 
 def run(args) -> int:

@@ -54,6 +54,7 @@ def run_time_optimal(args, robot, Q) -> int:
     traj, info = plan_time_optimal(
         Q, vmax, amax, jmax, jerk_weight=args.jerk_weight, knots_per_segment=args.knots_per_segment,
         position_lower=robot.position_lower, position_upper=robot.position_upper, return_info=True,
+        continuous=args.continuous,
     )
     write_outputs(args, traj, robot)
     m = traj.measures()

@@ -114,6 +114,21 @@ def allocate_times(waypoints, max_velocity, *, min_segment_s: float = 0.1, t0: f
 
 
 # --------------------------------------------------------------------------- the planner
+def unwrap_continuous(Q: np.ndarray, position_lower, position_upper, continuous: str = "shortest") -> np.ndarray:
+    """``Q`` with the continuous joints (range ``(−inf, inf)``) unwrapped, or as given
+    (:func:`armtrack.robots.continuous.unwrap_waypoints`); unchanged without both limits."""
+    from armtrack.robots.continuous import check_continuous_mode, continuous_mask, unwrap_waypoints
+
+    mode = check_continuous_mode(continuous)
+    if position_lower is None or position_upper is None:
+        return Q
+    n = Q.shape[1]
+    lo, hi = (np.asarray(v, dtype=float) for v in (position_lower, position_upper))
+    if lo.shape not in ((), (n,)) or hi.shape not in ((), (n,)):
+        return Q  # the limit check names the mistake
+    return unwrap_waypoints(Q, continuous_mask(np.broadcast_to(lo, (n,)), np.broadcast_to(hi, (n,))), mode)
+
+
 def plan(
     times,
     waypoints,
@@ -131,6 +146,7 @@ def plan(
     position_lower=None,
     position_upper=None,
     joint_names=None,
+    continuous: str = "shortest",
 ) -> Trajectory:
     """Plan a smooth joint trajectory through waypoints.
 
@@ -168,6 +184,14 @@ def plan(
         when given, the whole curve is checked against them exactly
         (:meth:`Trajectory.check_position_limits`; ``joint_names`` are named in its
         message). A smooth curve can overshoot between waypoints that are all inside.
+        A joint whose range is ``(−inf, inf)`` is continuous (see ``continuous``).
+    continuous : {"shortest", "as_given"}
+        ``shortest`` (default, as MoveIt): each waypoint of a continuous joint is replaced
+        by its equivalent angle (±2πk) nearest the previous waypoint before planning
+        (:func:`armtrack.robots.continuous.unwrap_waypoints`; the first is kept), so
+        3.0 → −3.0 rad travels 0.283 rad; ``Trajectory.waypoints`` holds the unwrapped
+        angles. ``as_given`` keeps the literal angles. Without position limits no joint
+        is continuous.
 
     Returns
     -------
@@ -181,7 +205,7 @@ def plan(
     """
     if not isinstance(method, str) or method not in METHODS + PROFILES:
         raise InputError(unknown_name("method", "planner", method, METHODS + PROFILES))
-    Q = waypoint_array(waypoints)
+    Q = unwrap_continuous(waypoint_array(waypoints), position_lower, position_upper, continuous)
     if method in PROFILES:
         from armtrack.planning.trapezoidal import plan_trapezoidal
 

@@ -38,7 +38,7 @@ from armtrack._validate import (
     as_limit_array, check_choice, check_int, check_limit, check_scalar, check_vector, joint_vector, waypoint_array,
 )
 from armtrack.errors import InputError, LimitError
-from armtrack.planning.planners import plan
+from armtrack.planning.planners import plan, unwrap_continuous
 from armtrack.planning.trajectory import POSITION_ATOL, Trajectory  # one tolerance for every position check
 
 __all__ = ["plan_time_optimal", "TimeOptimalInfo", "LIMIT_RTOL", "POSITION_ATOL", "missing_limit_message"]
@@ -496,6 +496,7 @@ def plan_time_optimal(
     knots_per_segment: int = 1,
     return_info: bool = False,
     robot=None,
+    continuous: str = "shortest",
 ):
     """The fastest (or time–jerk balanced) C⁴ quintic B-spline through the waypoints.
 
@@ -547,6 +548,9 @@ def plan_time_optimal(
         Whose limits fill the caps not given: velocity, acceleration, jerk and positions.
         A cap neither given nor carried by the robot is an error naming it (the UR5 and
         PUMA 560 carry no acceleration limits: no source publishes them).
+    continuous : {"shortest", "as_given"}
+        How the waypoints of continuous joints (range ``(−inf, inf)``) are taken, as in
+        :func:`armtrack.planning.plan`: unwrapped the short way (default) or as given.
 
     Returns
     -------
@@ -573,6 +577,7 @@ def plan_time_optimal(
         max_jerk = robot.jerk_limit if max_jerk is None else max_jerk
         position_lower = robot.position_lower if position_lower is None else position_lower
         position_upper = robot.position_upper if position_upper is None else position_upper
+    Q = unwrap_continuous(Q, position_lower, position_upper, continuous)
     for name, value, attr in (("max_velocity", max_velocity, "velocity"), ("max_acceleration", max_acceleration, "acceleration")):
         if value is None:
             raise InputError(missing_limit_message(name, attr, robot))

@@ -34,6 +34,8 @@ from armtrack.errors import IKError, InputError
 
 from armtrack._validate import as_array, as_scalar
 
+from .continuous import nearest_equivalent
+
 if TYPE_CHECKING:  # pragma: no cover
     from .model import Robot
 
@@ -81,8 +83,8 @@ def default_seed(robot: "Robot") -> np.ndarray:
     range excludes 0 (the Panda's joint 4, [−3.07, −0.07] rad)."""
     lo = np.asarray(robot.position_lower, dtype=float)
     hi = np.asarray(robot.position_upper, dtype=float)
-    inside = (lo <= 0.0) & (hi >= 0.0)
-    return np.where(inside, 0.0, 0.5 * (lo + hi))
+    inside = (lo <= 0.0) & (hi >= 0.0)  # a continuous joint's (-inf, inf) holds 0: no inf - inf
+    return np.where(inside, 0.0, 0.5 * (np.where(inside, 0.0, lo) + np.where(inside, 0.0, hi)))
 
 
 def _fmt_target(p, pose) -> str:
@@ -130,7 +132,8 @@ def ik(
     Returns
     -------
     numpy.ndarray, shape (n,)
-        Joint positions [rad] within the position limits.
+        Joint positions [rad] within the position limits; a continuous joint's angle is the
+        equivalent (±2πk) nearest its seed ``q0``, as planning unwraps waypoints.
 
     Raises
     ------
@@ -154,6 +157,8 @@ def ik(
         q = default_seed(robot)
     else:
         q = np.clip(as_array(q0, "q0", (n,), joint_axis=0), lo, hi)
+    seed = q.copy()
+    wrap = robot.continuous
 
     model, data, fid = robot.model, robot._data, robot._tool_frame_id
 
@@ -248,8 +253,8 @@ def ik(
                     break
             elif res[1] < best[1]:
                 best = res
-        if found:
-            best = min(found, key=lambda r: float(np.linalg.norm(r[0] - q_ref)))
+        if found:  # continuous joints compared on their nearest branch
+            best = min(found, key=lambda r: float(np.linalg.norm(nearest_equivalent(r[0], q_ref, wrap) - q_ref)))
     q, cost, errs, it = best
     if not done(errs):
         orient = f" (orientation {np.degrees(errs[1]):.2g}°)" if pose is not None else ""
@@ -257,4 +262,4 @@ def ik(
             f"target: {_fmt_target(p_target, pose)} unreachable by robot {robot.name!r}: the closest point found "
             f"is {_sci(errs[0])} m away{orient}, after {1 + restarts} starts (tolerance {tol:g})"
         )
-    return q.copy()
+    return nearest_equivalent(q, seed, wrap)  # a continuous joint on the branch nearest the seed

@@ -162,6 +162,14 @@ class Robot:
         """Number of joints ``n``."""
         return int(self.base_model.nv)
 
+    @property
+    def continuous(self) -> np.ndarray:
+        """Which joints are continuous (no position limits; :mod:`armtrack.robots.continuous`),
+        shape ``(dof,)`` bool."""
+        from .continuous import continuous_mask
+
+        return continuous_mask(self.position_lower, self.position_upper)
+
     def __repr__(self) -> str:
         return f"Robot(name={self.name!r}, dof={self.dof}, payload_mass_kg={self.payload_mass_kg})"
 
