@@ -89,6 +89,8 @@ def run(args) -> int:
         pages = write_pages(args, sc, result, out, label)
         target = out.commit()
     w = metrics["windows_s"]
+    if sc.unwrap_note is not None:
+        print(sc.unwrap_note)
     print(f"{label}: {sc.controller.name} on {sc.robot.name}, {result.t[-1]:g} s of {sc.options.duration_s:g} s logged"
           + ("" if result.completed else " (stopped early)"))
     print(f"  status                 {result.status.value}")

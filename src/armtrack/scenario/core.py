@@ -55,6 +55,7 @@ from armtrack import control, robots
 from armtrack._validate import did_you_mean, joint_vector, unknown_name
 from armtrack.errors import ArmtrackError, InputError, PositionLimitError, SimulationError
 from armtrack.planning import Trajectory, plan
+from armtrack.robots.continuous import unwrap_note, unwrap_waypoints
 from armtrack.scenario.plants import default_plant
 from armtrack.scenario.schema import (SHARED_GAINS, ControllerModel, RobotModel, ScenarioError, ScenarioModel,
                                       parse_scenario, read_scenario)
@@ -141,6 +142,9 @@ class Scenario:
     #: The reference leaves the robot's position limits somewhere (only possible with
     #: ``allow_limit_violation = true``; without it such a scenario is refused).
     reference_outside_limits: bool = False
+    #: The line saying which waypoints of continuous joints were unwrapped the short way
+    #: (``continuous = "shortest"``, the default), or None when none moved.
+    unwrap_note: str | None = None
 
     @property
     def name(self) -> str:
@@ -261,6 +265,8 @@ class Scenario:
             out["controller_params"] = others
         if m.allow_limit_violation:  # written only when set: every other scenario keeps its hash
             out["allow_limit_violation"] = True
+        if m.continuous != "shortest":  # the waypoints written are the unwrapped ones otherwise
+            out["continuous"] = m.continuous
         return out
 
     def _robot_entry(self):
@@ -350,6 +356,8 @@ def resolve(model: ScenarioModel, base_dir: Path | None = None) -> Scenario:
         robot.check_joint_positions(Q, name="reference.waypoints")
     except ArmtrackError as exc:
         raise ScenarioError(str(exc)) from None
+    literal, Q = Q, unwrap_waypoints(Q, robot.continuous, model.continuous)
+    note = unwrap_note(literal, Q, robot.joint_names)
     if r.times_s is not None and r.segment_s is not None:
         raise ScenarioError("reference: give times_s or segment_s, not both")
     if r.times_s is not None:
@@ -472,4 +480,4 @@ def resolve(model: ScenarioModel, base_dir: Path | None = None) -> Scenario:
     own = {**(model.controller.model_extra or {}), **model.controller_params.get(model.controller.name, {})}
     ctrl = _controller(model.controller.name, n, gains, own, robot)
 
-    return Scenario(model, robot, traj, ctrl, plant, tuple(events), q0, dq0, options, base_dir, outside)
+    return Scenario(model, robot, traj, ctrl, plant, tuple(events), q0, dq0, options, base_dir, outside, note)

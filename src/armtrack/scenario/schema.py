@@ -156,6 +156,7 @@ class ScenarioModel(StrictModel):
     position_margin_rad: float = Field(default=_default(SimOptions, "position_margin_rad"), ge=0)
     engine: Literal[ENGINES] = _arg_default(simulate, "engine")
     allow_limit_violation: bool = False  # run a reference that leaves the position limits
+    continuous: Literal["shortest", "as_given"] = "shortest"  # continuous joints' waypoints (robots.continuous)
     reference: ReferenceModel
     initial: InitialModel = InitialModel()
     gains: GainsModel = GainsModel()
