@@ -110,7 +110,7 @@ def test_panda_explicit_tool_frame():
     "kwargs, match",
     [
         ({"tool_frame": "nope"}, r"tool_frame: must be a frame .* got 'nope'; links there: .*panda_hand"),
-        ({"tool_frame": "panda_link3"}, r"tool_frame: must be carried by the last chain joint 'panda_joint7', got 'panda_link3'"),
+        ({"tool_frame": "panda_link3", "joints": ARM}, r"tool_frame: must be carried by the last chain joint 'panda_joint7', got 'panda_link3'"),
         ({"joints": ["panda_joint2", "panda_joint1"]}, r"joints\[1\]: must be the next joint after 'panda_joint2'"),
         ({"joints": ARM + ["panda_finger_joint1", "panda_finger_joint2"]}, r"joints\[8\]: must be the next joint"),
         ({"joints": ["panda_joint1", "elbow"]}, r"joints\[1\]: must be a movable joint .* got 'elbow'"),

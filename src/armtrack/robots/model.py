@@ -50,6 +50,9 @@ class Robot:
     limits_source : str
         Where the velocity, acceleration and jerk limits come from, and which are not
         published.
+    notes : tuple of str
+        One line per choice the loader made that the user should know of: each locked
+        joint with its value and why, a tool-frame name shared by a joint and a link.
     source : str
         Where the parameters come from (paper, datasheet or URDF path).
     payload_mass_kg : float
@@ -90,6 +93,7 @@ class Robot:
     acceleration_limit: np.ndarray | None = field(default=None, repr=False)
     jerk_limit: np.ndarray | None = field(default=None, repr=False)
     limits_source: str = field(default="", repr=False)
+    notes: tuple[str, ...] = field(default=(), repr=False)
     model: pin.Model = field(init=False, repr=False, compare=False)
     _data: pin.Data = field(init=False, repr=False, compare=False)
     _tool_frame_id: int = field(init=False, repr=False, compare=False)
@@ -339,6 +343,7 @@ def robot_from_model(
     acceleration_limit=None,
     jerk_limit=None,
     limits_source: str = "",
+    notes: tuple[str, ...] = (),
 ) -> Robot:
     """A :class:`Robot` whose limits, joint names and gravity are read from ``model``,
     the payload and tool on its last joint at placement ``tool``; the acceleration and
@@ -362,4 +367,5 @@ def robot_from_model(
         acceleration_limit=acceleration_limit,
         jerk_limit=jerk_limit,
         limits_source=limits_source,
+        notes=tuple(notes),
     )

@@ -248,9 +248,9 @@ def _child_link(model: pin.Model, j: int) -> str:
     return ""
 
 
-def _is_gripper_name(text: str) -> bool:
+def _gripper_word(text: str) -> str | None:
     t = text.lower()
-    return any(w in t for w in GRIPPER_WORDS)
+    return next((w for w in GRIPPER_WORDS if w in t), None)
 
 
 def _span(model: pin.Model, path: list[int]) -> str:
@@ -258,26 +258,75 @@ def _span(model: pin.Model, path: list[int]) -> str:
     return names[0] if len(names) == 1 else f"{names[0]}..{names[-1]}"
 
 
-def _auto_chain(model: pin.Model, p: Path) -> list[int]:
-    """The serial arm chain of a tree whose only side branches are grippers (see module doc)."""
+def _path_to(model: pin.Model, j: int) -> list[int]:
+    """Joint ids from the base down to ``j`` (included)."""
+    return list(reversed([j] + _ancestors(model, j)))
+
+
+def _gripper_joints(model: pin.Model) -> dict[int, str]:
+    """``joint id -> why it is a gripper joint`` (module doc, step 2).
+
+    A joint is a gripper joint when its name holds a gripper word, when its child link's
+    name does and no movable joint hangs below it (a finger or jaw; a joint carrying other
+    joints, like SO-101's ``wrist_roll`` -> ``gripper_link``, carries the gripper and is an
+    arm joint), or when it hangs below a gripper joint.
+    """
     kids = _children(model)
-    gripper: set[int] = set()
+    out: dict[int, str] = {}
     for j in range(1, model.njoints):  # parents come before children in Pinocchio's order
-        if model.parents[j] in gripper or _is_gripper_name(model.names[j]) or _is_gripper_name(_child_link(model, j)):
-            gripper.add(j)
-    arm = [j for j in range(1, model.njoints) if j not in gripper]
+        parent = model.parents[j]
+        link = _child_link(model, j)
+        if parent in out:
+            out[j] = f"below gripper joint {model.names[parent]!r}"
+        elif (w := _gripper_word(model.names[j])) is not None:
+            out[j] = f"gripper joint: its name holds {w!r}"
+        elif not kids[j] and (w := _gripper_word(link)) is not None:
+            out[j] = f"gripper joint: its link {link!r} holds {w!r} and carries no joint"
+    return out
+
+
+def _auto_chain(model: pin.Model, p: Path) -> tuple[list[int], dict[int, str]]:
+    """The longest path of movable joints once gripper joints are set aside (module doc),
+    and why each other joint is locked; a tie of different paths is refused."""
+    kids = _children(model)
+    why = _gripper_joints(model)
+    arm = [j for j in range(1, model.njoints) if j not in why]
     leaves = [j for j in arm if not any(c in arm for c in kids[j])]
-    if len(leaves) > 1:
-        paths = [list(reversed([leaf] + [a for a in _ancestors(model, leaf) if a in arm])) for leaf in leaves]
-        spans = ", ".join(_span(model, q) for q in paths)
-        first = ",".join(model.names[j] for j in paths[0])
-        raise InputError(
-            f"path: must be a serial arm, got {len(leaves)} branches of movable joints in URDF '{p}' "
-            f"({spans}); pick one chain with joints=[...] (CLI: --joints {first})"
-        )
     if not leaves:
         raise InputError(f"path: must have movable arm joints, got only gripper joints in URDF '{p}'")
-    return list(reversed([leaves[0]] + _ancestors(model, leaves[0])))
+    paths = [_path_to(model, leaf) for leaf in leaves]  # a gripper joint's subtree is gripper: all arm
+    longest = max(len(q) for q in paths)
+    best = [q for q in paths if len(q) == longest]
+    if len(best) > 1:
+        spans = ", ".join(_span(model, q) for q in paths)
+        first = ",".join(model.names[j] for j in best[0])
+        raise InputError(
+            f"path: must be a serial arm, got {len(leaves)} branches of movable joints in URDF '{p}' "
+            f"({spans}), {len(best)} of them longest ({longest} joints); pick one chain with joints=[...] "
+            f"(CLI: --joints {first}) or a tool frame on it"
+        )
+    chain = best[0]
+    for j in arm:
+        if j not in chain:
+            why[j] = f"off the longest chain {_span(model, chain)}"
+    return chain, why
+
+
+def _tool_frame_id(model: pin.Model, name: str, p: Path) -> tuple[int | None, str | None]:
+    """The frame named ``name`` (None if none), and a note when the name is shared.
+
+    A URDF may give a joint and a link one name (Unitree Z1's ``gripperStator``); the
+    link's (body) frame is the tool then; two links cannot share a name, so any other
+    clash is refused naming the frames.
+    """
+    ids = [k for k, f in enumerate(model.frames) if f.name == name]
+    if len(ids) <= 1:
+        return (ids[0] if ids else None), None
+    bodies = [k for k in ids if model.frames[k].type == pin.FrameType.BODY]
+    kinds = " and ".join(("a link" if model.frames[k].type == pin.FrameType.BODY else "a joint") for k in ids)
+    if len(bodies) != 1:
+        raise InputError(f"tool_frame: {name!r} names {len(ids)} frames ({kinds}) in URDF '{p}'; rename one")
+    return bodies[0], f"tool frame {name!r} names both a joint and a link of URDF '{p.name}': the link's frame is used"
 
 
 def _named_chain(model: pin.Model, joints, p: Path) -> list[int]:
@@ -598,16 +647,30 @@ def from_urdf(
     if model.nv == 0:
         raise InputError(f"path: URDF '{p}' has no movable joints")
     floating = [j for j in range(1, model.njoints) if model.joints[j].shortname() in _FLOATING]
-    if joints is None:
-        if floating:
-            f = floating[0]
-            raise InputError(
-                f"path: must be a fixed-base arm, got a floating base (joint {model.names[f]!r}, "
-                f"{_kind_words(model.joints[f])}) in URDF '{p}'; pick one chain with joints=[...] to fix the base"
-            )
-        chain = _auto_chain(model, p)
-    else:
+    notes: list[str] = []
+    tool_fid = None
+    if tool_frame is not None:
+        if not isinstance(tool_frame, str):
+            raise InputTypeError(f"tool_frame: must be a frame name, got {tool_frame!r}")
+        tool_fid, note = _tool_frame_id(model, tool_frame, p)
+        notes += [note] if note else []
+    if joints is None and floating:
+        f = floating[0]
+        raise InputError(
+            f"path: must be a fixed-base arm, got a floating base (joint {model.names[f]!r}, "
+            f"{_kind_words(model.joints[f])}) in URDF '{p}'; pick one chain with joints=[...] to fix the base"
+        )
+    if joints is not None:
         chain = _named_chain(model, joints, p)
+        why = {j: "not in joints=[...]" for j in range(1, model.njoints) if j not in chain}
+    elif tool_fid is not None:  # the joints from the base to the tool frame; names lock none of them
+        carrier = model.frames[tool_fid].parentJoint
+        if carrier == 0:
+            raise InputError(f"tool_frame: must be carried by a movable joint, got {tool_frame!r}, fixed to the base of URDF '{p}'")
+        chain = _path_to(model, carrier)
+        why = {j: f"off the path from the base to tool frame {tool_frame!r}" for j in range(1, model.njoints) if j not in chain}
+    else:
+        chain, why = _auto_chain(model, p)
     for k, j in enumerate(chain):
         if model.joints[j].shortname() not in _ONE_DOF:
             raise InputError(
@@ -654,17 +717,17 @@ def from_urdf(
     tip = reduced.njoints - 1
     if tool_frame is None:
         tool_name = default_tool_frame(full, chain[-1])
+        tool_type = pin.FrameType.BODY if full.existFrame(tool_name, pin.FrameType.BODY) else None
     else:
-        if not isinstance(tool_frame, str):
-            raise InputTypeError(f"tool_frame: must be a frame name, got {tool_frame!r}")
         tool_name = tool_frame
-    if not reduced.existFrame(tool_name):
+        tool_type = None if tool_fid is None else full.frames[tool_fid].type
+    if tool_fid is None and tool_frame is not None or not reduced.existFrame(tool_name):
         links = [f.name for f in reduced.frames if f.parentJoint == tip and f.type == pin.FrameType.BODY]
         raise InputError(
             f"tool_frame: must be a frame of URDF '{p}' on joint {chain_names[-1]!r}, got {tool_name!r}; "
             f"links there: {', '.join(links)}"
         )
-    frame = reduced.frames[reduced.getFrameId(tool_name)]
+    frame = reduced.frames[reduced.getFrameId(tool_name, tool_type) if tool_type is not None else reduced.getFrameId(tool_name)]
     if frame.parentJoint != tip:
         on = reduced.names[frame.parentJoint] if frame.parentJoint else "the base"
         raise InputError(
@@ -679,6 +742,15 @@ def from_urdf(
         f"{full.names[j]}={q_ref[full.joints[j].idx_q]:.6g}" if full.joints[j].nq == 1 else f"{full.names[j]}=neutral"
         for j in lock_ids
     )
+    for j in lock_ids:  # one line per locked joint: where and why
+        name_j = full.names[j]
+        value = f"{q_ref[full.joints[j].idx_q]:.6g}" if full.joints[j].nq == 1 else "its neutral pose"
+        reason = why.get(j, "")
+        if name_j in mimics:
+            reason += f"; mimics {mimics[name_j][0]!r}"
+        if name_j in locked:
+            reason += "; value from locked="
+        notes.append(f"joint {name_j!r} locked at {value}: {reason}")
     source = (
         f"URDF {p.resolve()} (robot {full.name!r}; chain {chain_names[0]}..{chain_names[-1]}; tool {tool_name}; "
         f"base frame {base}" + (f"; locked {lock_text}" if lock_text else "") + ")"
@@ -686,5 +758,5 @@ def from_urdf(
     acc, jerk, limits_source = _rate_limits(p, limits, chain_names)
     return robot_from_model(
         name or p.name, reduced, tool, source, payload_mass_kg, base_frame=base, tool_frame=tool_name,
-        acceleration_limit=acc, jerk_limit=jerk, limits_source=limits_source,
+        acceleration_limit=acc, jerk_limit=jerk, limits_source=limits_source, notes=tuple(notes),
     )
