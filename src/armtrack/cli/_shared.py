@@ -113,20 +113,27 @@ def dask_client_of(args):
 def add_urdf_options(s) -> None:
     s.add_argument("--tool-frame", help="URDF robots: name of the tool frame (default: the flange/hand/TCP link rule)")
     s.add_argument("--joints", help="URDF robots: comma-separated chain joints, base to tip (others are locked)")
+    s.add_argument("--limits", metavar="FILE", help="URDF robots: MoveIt's joint_limits.yaml; its velocity, acceleration, "
+                   "jerk and position limits replace the URDF's")
 
 
-def load_robot(name_or_path: str, tool_frame: str | None = None, joints: str | None = None):
+def load_robot(name_or_path: str, tool_frame: str | None = None, joints: str | None = None, limits: str | None = None):
     """A robot by name (``panda`` included) or a URDF arm (a path, ``package://armtrack/...``);
-    ``--tool-frame`` and ``--joints`` apply to URDF robots (:func:`armtrack.robots.load_any`)."""
+    ``--tool-frame``, ``--joints`` and ``--limits`` apply to URDF robots (:func:`armtrack.robots.load_any`)."""
     from armtrack import robots
 
     key = name_or_path.strip().lower()
     if key in robots.names() and key not in robots.SHIPPED_URDF:
-        for opt, v in (("--tool-frame", tool_frame), ("--joints", joints)):
+        for opt, v in (("--tool-frame", tool_frame), ("--joints", joints), ("--limits", limits)):
             if v is not None:
                 raise InputError(f"{opt}: must be used with a URDF --robot, got {v!r} with built-in robot {name_or_path!r}")
     names = None if joints is None else [j.strip() for j in joints.split(",") if j.strip()]
-    return robots.load_any(name_or_path, tool_frame=tool_frame, joints=names, name="--robot")
+    try:
+        return robots.load_any(name_or_path, tool_frame=tool_frame, joints=names, limits_file=limits, name="--robot")
+    except InputError as exc:  # the option's name, not the function's argument
+        if str(exc).startswith("limits_file:"):
+            raise InputError("--limits:" + str(exc)[len("limits_file:"):]) from None
+        raise
 
 
 def load_scenario_file(path):
@@ -141,7 +148,8 @@ def load_scenario_file(path):
 
 
 def robot_of(args):
-    return load_robot(args.robot, getattr(args, "tool_frame", None), getattr(args, "joints", None))
+    return load_robot(args.robot, getattr(args, "tool_frame", None), getattr(args, "joints", None),
+                      getattr(args, "limits", None))
 
 
 def float_list(text: str, name: str):

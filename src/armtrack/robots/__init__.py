@@ -103,7 +103,7 @@ def _is_urdf_reference(text: str) -> bool:
             or Path(text).is_file())
 
 
-def load_any(name_or_path, *, tool_frame=None, joints=None, locked=None, limits=None, base_dir=None,
+def load_any(name_or_path, *, tool_frame=None, joints=None, locked=None, limits=None, limits_file=None, base_dir=None,
              name: str = "robot") -> Robot:
     """A robot by name (:func:`load`) or from a URDF (:func:`from_urdf`), as ``--robot`` takes it.
 
@@ -112,7 +112,7 @@ def load_any(name_or_path, *, tool_frame=None, joints=None, locked=None, limits=
     name_or_path : str or os.PathLike
         A name of :func:`names` (case-insensitive), or a URDF: ``package://armtrack/...``,
         a path ending in ``.urdf``, containing a path separator, or naming an existing file.
-    tool_frame, joints, locked, limits
+    tool_frame, joints, locked, limits, limits_file
         :func:`from_urdf`'s options; they apply to URDF robots (``panda`` included) only.
     base_dir : str or os.PathLike, optional
         Folder a relative URDF path is relative to (default the current directory).
@@ -130,7 +130,7 @@ def load_any(name_or_path, *, tool_frame=None, joints=None, locked=None, limits=
     if not isinstance(name_or_path, str):
         raise InputTypeError(f"{name}: must be a robot name or a URDF path, got {type(name_or_path).__name__} {name_or_path!r}")
     key = name_or_path.strip().lower()
-    options = {"tool_frame": tool_frame, "joints": joints, "locked": locked, "limits": limits}
+    options = {"tool_frame": tool_frame, "joints": joints, "locked": locked, "limits": limits, "limits_file": limits_file}
     if key in BUILTINS:
         for opt, value in options.items():
             if value is not None:

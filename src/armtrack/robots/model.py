@@ -53,6 +53,12 @@ class Robot:
     notes : tuple of str
         One line per choice the loader made that the user should know of: each locked
         joint with its value and why, a tool-frame name shared by a joint and a link.
+    limit_origins : dict or None
+        For a URDF robot, where each limit came from: ``{"lower", "upper", "velocity",
+        "effort", "acceleration", "jerk"} -> (origin per joint)``, an origin being
+        ``URDF``, ``published`` (a table shipped with armtrack), ``limits file`` (MoveIt's
+        ``joint_limits.yaml``), ``limits=`` or ``none``; ``None`` for a built-in robot
+        (its :attr:`limits_source` says).
     source : str
         Where the parameters come from (paper, datasheet or URDF path).
     payload_mass_kg : float
@@ -94,6 +100,7 @@ class Robot:
     jerk_limit: np.ndarray | None = field(default=None, repr=False)
     limits_source: str = field(default="", repr=False)
     notes: tuple[str, ...] = field(default=(), repr=False)
+    limit_origins: dict | None = field(default=None, repr=False, compare=False)
     model: pin.Model = field(init=False, repr=False, compare=False)
     _data: pin.Data = field(init=False, repr=False, compare=False)
     _tool_frame_id: int = field(init=False, repr=False, compare=False)
@@ -165,6 +172,16 @@ class Robot:
     def dof(self) -> int:
         """Number of joints ``n``."""
         return int(self.base_model.nv)
+
+    @property
+    def joint_types(self) -> tuple[str, ...]:
+        """``revolute``, ``continuous`` (revolute without position limits) or ``prismatic`` per joint."""
+        cont = self.continuous
+        return tuple(
+            "prismatic" if self.base_model.joints[k + 1].shortname().startswith("JointModelP")
+            else ("continuous" if cont[k] else "revolute")
+            for k in range(self.dof)
+        )
 
     @property
     def continuous(self) -> np.ndarray:
@@ -344,6 +361,7 @@ def robot_from_model(
     jerk_limit=None,
     limits_source: str = "",
     notes: tuple[str, ...] = (),
+    limit_origins: dict | None = None,
 ) -> Robot:
     """A :class:`Robot` whose limits, joint names and gravity are read from ``model``,
     the payload and tool on its last joint at placement ``tool``; the acceleration and
@@ -368,4 +386,5 @@ def robot_from_model(
         jerk_limit=jerk_limit,
         limits_source=limits_source,
         notes=tuple(notes),
+        limit_origins=limit_origins,
     )

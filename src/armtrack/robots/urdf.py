@@ -524,7 +524,45 @@ def _apply_limits(model: pin.Model, limits, chain_names: list[str]):
     return lo, hi, vel, eff
 
 
-def _rate_limits(p: Path, limits, chain_names: list[str]):
+def _merge_limits(model: pin.Model, chain_names: list[str], continuous, limits, limits_file, p: Path):
+    """``limits=`` over the ``limits_file`` values of the chain joints, and each limit's
+    origin: ``key -> [origin per chain joint]`` (``URDF``, ``limits file``, ``limits=``,
+    ``none``; ``published`` is set later for the shipped Panda's rates)."""
+    n = len(chain_names)
+    origins = {key: ["URDF"] * n for key in ("lower", "upper", "velocity", "effort")}
+    origins.update({key: ["none"] * n for key in _RATE_KEYS})
+    for k, jname in enumerate(chain_names):
+        if jname in continuous:
+            origins["lower"][k] = origins["upper"][k] = "none (continuous)"
+    merged: dict = {}
+    if limits_file is not None:
+        from .limits_file import read_joint_limits
+
+        table = read_joint_limits(limits_file)
+        for jname, spec in table.items():
+            if not model.existJointName(jname) and not model.existFrame(jname, pin.FrameType.FIXED_JOINT):
+                raise InputError(f"limits_file: {str(limits_file)!r}: joint_limits.{jname}: no such joint in URDF '{p}'; "
+                                 f"joints: {', '.join(model.names[1:])}")
+            if jname in chain_names:
+                merged[jname] = dict(spec)
+                for key in spec:
+                    origins[key][chain_names.index(jname)] = "limits file"
+    if limits is None:
+        return (merged or None), origins
+    if not isinstance(limits, dict):
+        return limits, origins  # _apply_limits names the mistake
+    for jname, spec in limits.items():
+        if isinstance(spec, dict) and jname in chain_names:
+            merged[jname] = {**merged.get(jname, {}), **spec}
+            for key in spec:
+                if key in origins:
+                    origins[key][chain_names.index(jname)] = "limits="
+        else:
+            merged[jname] = spec  # _apply_limits names the mistake
+    return merged, origins
+
+
+def _rate_limits(p: Path, limits, chain_names: list[str], by: str = "limits="):
     """``(acceleration, jerk, source)``: each ``(n,)`` with inf where none, or None when no
     joint has one; the shipped Panda's published values, then ``limits=`` overrides."""
     n = len(chain_names)
@@ -551,7 +589,7 @@ def _rate_limits(p: Path, limits, chain_names: list[str]):
                 rates[key][chain_names.index(jname)] = value
                 given.append(key)
     if given:
-        source += "; " + " and ".join(sorted(set(given))) + " limits overridden by limits="
+        source += "; " + " and ".join(sorted(set(given))) + f" limits overridden by {by}"
     acc, jerk = (rates[key] if np.isfinite(rates[key]).any() else None for key in _RATE_KEYS)
     return acc, jerk, source
 
@@ -582,6 +620,7 @@ def from_urdf(
     locked=None,
     *,
     limits=None,
+    limits_file=None,
     name: str | None = None,
     payload_mass_kg: float = 0.0,
 ) -> Robot:
@@ -606,6 +645,12 @@ def from_urdf(
         the URDF limits of chain joints (any subset of the keys; acceleration [rad/s²] and
         jerk [rad/s³], which a URDF cannot hold, become :attr:`Robot.acceleration_limit`
         and :attr:`Robot.jerk_limit`).
+    limits_file : str or os.PathLike, optional
+        MoveIt's ``joint_limits.yaml`` (:func:`armtrack.robots.limits_file.read_joint_limits`):
+        its velocity, acceleration, jerk and position limits of the chain joints replace
+        the URDF's (joints it lists that are locked are ignored; one the URDF lacks is an
+        error); ``limits=`` overrides it in turn. :attr:`Robot.limit_origins` says where
+        each limit came from.
     name : str, optional
         Robot name; default the URDF file name (e.g. ``"panda.urdf"``), so that outputs
         never confuse it with a built-in robot.
@@ -708,6 +753,7 @@ def from_urdf(
             raise InputError(f"joints: must form one serial chain, got {reduced.names[k]!r} branching off")
 
     kinds = ["prismatic" if reduced.joints[k].shortname().startswith("JointModelP") else "revolute" for k in range(1, reduced.njoints)]
+    limits, origins = _merge_limits(full, chain_names, continuous, limits, limits_file, p)
     lo, hi, vel, eff = _apply_limits(reduced, limits, chain_names)
     _check_limits(p, chain_names, kinds, lo, hi, vel, eff, continuous)
     reduced.lowerPositionLimit, reduced.upperPositionLimit = lo, hi
@@ -755,8 +801,16 @@ def from_urdf(
         f"URDF {p.resolve()} (robot {full.name!r}; chain {chain_names[0]}..{chain_names[-1]}; tool {tool_name}; "
         f"base frame {base}" + (f"; locked {lock_text}" if lock_text else "") + ")"
     )
-    acc, jerk, limits_source = _rate_limits(p, limits, chain_names)
+    acc, jerk, limits_source = _rate_limits(p, limits, chain_names,
+                                            "limits=" if limits_file is None else f"limits file {Path(limits_file).name}")
+    for key, values in (("acceleration", acc), ("jerk", jerk)):
+        for k in range(len(chain_names)):
+            if origins[key][k] == "none" and values is not None and np.isfinite(values[k]):
+                origins[key][k] = "published"
+    if limits_file is not None and "limits file" not in limits_source:
+        limits_source += f"; velocity or position limits from limits file {Path(limits_file).name}"
     return robot_from_model(
         name or p.name, reduced, tool, source, payload_mass_kg, base_frame=base, tool_frame=tool_name,
         acceleration_limit=acc, jerk_limit=jerk, limits_source=limits_source, notes=tuple(notes),
+        limit_origins={key: tuple(v) for key, v in origins.items()},
     )
