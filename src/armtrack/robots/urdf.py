@@ -7,11 +7,16 @@ What :func:`from_urdf` does, in order:
    that it keeps one angle (Pinocchio would represent it by ``(cos θ, sin θ)``); the
    ``<mimic>`` elements are read from the XML (Pinocchio ignores them).
 2. **Pick the actuated chain.** With ``joints=`` the chain is exactly those joints, base to
-   tip. Without it, the movable joints must form one serial path once *gripper* side
-   branches are set aside; a joint belongs to a gripper when its name or its child link's
-   name contains ``finger``, ``gripper``, ``knuckle``, ``jaw`` or ``claw`` (the same holds for
-   everything below it). A tree with several branches of other joints (a quadruped's legs,
-   a humanoid's limbs) or a floating base is refused, naming the branches.
+   tip. Else, with ``tool_frame=``, it is the movable joints on the path from the base to
+   that frame (no name pattern locks any of them); a name shared by a joint and a link
+   (Unitree Z1's ``gripperStator``) means the link's frame, and the robot's notes say so.
+   Else it is the longest path of movable joints once *gripper* joints are set aside: a
+   joint is a gripper joint when its name contains ``finger``, ``gripper``, ``knuckle``,
+   ``jaw`` or ``claw``, or its child link's name does and no joint hangs below it (a
+   finger, a jaw; a joint that carries the gripper, like SO-101's ``wrist_roll`` ->
+   ``gripper_link``, is an arm joint), and everything below a gripper joint is one. Two
+   different longest paths (a quadruped's legs, a humanoid's limbs) are refused, naming
+   the branches; so is a floating base.
 3. **Lock** every other joint through Pinocchio's reduced model
    (``pinocchio.buildReducedModel``), at the value given in ``locked=`` or else at its
    neutral position (0), or at the middle of its range when 0 lies outside it. A mimic
@@ -19,13 +24,16 @@ What :func:`from_urdf` does, in order:
    at ``m · q_leader + c``, its leader's locked value. Mimic couplings are not modelled: a
    mimic joint inside the chain is refused, and so is one outside whose leader is in the
    chain (unless ``locked=`` gives its value, which freezes it). Locked bodies' inertias
-   are merged into the chain, so a locked gripper's mass is carried.
+   are merged into the chain, so a locked gripper's mass is carried. :attr:`Robot.notes`
+   has one line per locked joint: its value and why.
 4. **Check limits**: every chain joint needs a position range (``lower < upper``; a
-   continuous joint has ``(−inf, inf)``) and
-   positive finite velocity and effort limits, from the URDF ``<limit>`` or ``limits=``.
-   A URDF has no acceleration or jerk limits; ``limits=`` may give them per joint, and the
-   shipped Panda carries the ones Franka publishes (``data/panda/limits.toml``).
-5. **Choose the tool frame** (:func:`default_tool_frame`): ``tool_frame=`` names any frame;
+   continuous joint has ``(−inf, inf)``) and positive finite velocity and effort limits,
+   from the URDF ``<limit>``, MoveIt's ``joint_limits.yaml`` (``limits_file=``) or
+   ``limits=``, each overriding the one before; :attr:`Robot.limit_origins` says which.
+   A URDF has no acceleration or jerk limits; the file or ``limits=`` may give them per
+   joint, and the shipped Panda carries the ones Franka publishes (``data/panda/limits.toml``).
+5. **Choose the tool frame** (:func:`default_tool_frame`): ``tool_frame=`` names any frame
+   carried by a movable joint;
    by default it is a link rigidly attached to the last chain joint (never one below a
    locked joint, so never a finger), preferring by name ``tcp``/``tool*``, then
    ``flange``, then ``hand``/``ee``/``eef``/``end_effector``, and within a rank (or when
