@@ -207,3 +207,16 @@ def test_plan_simulate_animate_on_both_arms(tmp_path, urdf, _cli):
     (tmp_path / "w.csv").write_text("\n".join(",".join(map(str, w)) for w in (w0, w1)) + "\n")
     r = _cli("plan", "--robot", urdf, "--waypoints", "w.csv", "--out", "p.csv", cwd=tmp_path)
     assert r.returncode == 0, r.stderr
+
+
+def test_cartesian_line_stays_on_the_branch_of_its_seed(kinova):
+    from armtrack.planning import plan_cartesian
+
+    qa = np.array([3.0 + 2 * np.pi, 2.6, 1.8, 0.4, 2.0, -2.9])  # joint 1 on its second turn
+    qb = qa + np.array([0.3, 0.05, -0.05, 0.1, 0.05, 0.3])  # joint 1 crosses 3π
+    traj, fraction = plan_cartesian(kinova, np.array([kinova.fk(qa), kinova.fk(qb)]), q0=qa,
+                                    velocity_limit=0.5, acceleration_limit=2.0)
+    assert fraction == 1.0
+    q = traj.waypoints
+    assert np.allclose(kinova.fk(q[-1]), kinova.fk(qb), atol=1e-6)
+    assert np.all(np.abs(q[:, 0] - qa[0]) < 1.0) and np.all(np.abs(np.diff(q, axis=0)) < 0.1)
