@@ -220,3 +220,13 @@ def test_cartesian_line_stays_on_the_branch_of_its_seed(kinova):
     q = traj.waypoints
     assert np.allclose(kinova.fk(q[-1]), kinova.fk(qb), atol=1e-6)
     assert np.all(np.abs(q[:, 0] - qa[0]) < 1.0) and np.all(np.abs(np.diff(q, axis=0)) < 0.1)
+
+
+def test_the_scenario_key_takes_the_modes_of_robots_continuous():
+    import typing
+
+    from armtrack.robots.continuous import CONTINUOUS_MODES, DEFAULT_CONTINUOUS
+    from armtrack.scenario.schema import ScenarioModel
+
+    field = ScenarioModel.model_fields["continuous"]
+    assert typing.get_args(field.annotation) == CONTINUOUS_MODES and field.default == DEFAULT_CONTINUOUS

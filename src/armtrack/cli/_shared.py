@@ -111,7 +111,8 @@ def dask_client_of(args):
 
 
 def add_urdf_options(s) -> None:
-    s.add_argument("--tool-frame", help="URDF robots: name of the tool frame (default: the flange/hand/TCP link rule)")
+    s.add_argument("--tool-frame", help="URDF robots: name of the tool frame (a link, or a fixed joint); the arm is then the "
+                   "joints from the base to it (default: the longest chain, tool by the flange/hand/TCP link rule)")
     s.add_argument("--joints", help="URDF robots: comma-separated chain joints, base to tip (others are locked)")
     s.add_argument("--limits", metavar="FILE", help="URDF robots: MoveIt's joint_limits.yaml; its velocity, acceleration, "
                    "jerk and position limits replace the URDF's")
