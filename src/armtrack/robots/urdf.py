@@ -7,11 +7,16 @@ What :func:`from_urdf` does, in order:
    that it keeps one angle (Pinocchio would represent it by ``(cos θ, sin θ)``); the
    ``<mimic>`` elements are read from the XML (Pinocchio ignores them).
 2. **Pick the actuated chain.** With ``joints=`` the chain is exactly those joints, base to
-   tip. Without it, the movable joints must form one serial path once *gripper* side
-   branches are set aside; a joint belongs to a gripper when its name or its child link's
-   name contains ``finger``, ``gripper``, ``knuckle``, ``jaw`` or ``claw`` (the same holds for
-   everything below it). A tree with several branches of other joints (a quadruped's legs,
-   a humanoid's limbs) or a floating base is refused, naming the branches.
+   tip. Else, with ``tool_frame=``, it is the movable joints on the path from the base to
+   that frame (no name pattern locks any of them); a name shared by a joint and a link
+   (Unitree Z1's ``gripperStator``) means the link's frame, and the robot's notes say so.
+   Else it is the longest path of movable joints once *gripper* joints are set aside: a
+   joint is a gripper joint when its name contains ``finger``, ``gripper``, ``knuckle``,
+   ``jaw`` or ``claw``, or its child link's name does and no joint hangs below it (a
+   finger, a jaw; a joint that carries the gripper, like SO-101's ``wrist_roll`` ->
+   ``gripper_link``, is an arm joint), and everything below a gripper joint is one. Two
+   different longest paths (a quadruped's legs, a humanoid's limbs) are refused, naming
+   the branches; so is a floating base.
 3. **Lock** every other joint through Pinocchio's reduced model
    (``pinocchio.buildReducedModel``), at the value given in ``locked=`` or else at its
    neutral position (0), or at the middle of its range when 0 lies outside it. A mimic
@@ -19,13 +24,16 @@ What :func:`from_urdf` does, in order:
    at ``m · q_leader + c``, its leader's locked value. Mimic couplings are not modelled: a
    mimic joint inside the chain is refused, and so is one outside whose leader is in the
    chain (unless ``locked=`` gives its value, which freezes it). Locked bodies' inertias
-   are merged into the chain, so a locked gripper's mass is carried.
+   are merged into the chain, so a locked gripper's mass is carried. :attr:`Robot.notes`
+   has one line per locked joint: its value and why.
 4. **Check limits**: every chain joint needs a position range (``lower < upper``; a
-   continuous joint has ``(−inf, inf)``) and
-   positive finite velocity and effort limits, from the URDF ``<limit>`` or ``limits=``.
-   A URDF has no acceleration or jerk limits; ``limits=`` may give them per joint, and the
-   shipped Panda carries the ones Franka publishes (``data/panda/limits.toml``).
-5. **Choose the tool frame** (:func:`default_tool_frame`): ``tool_frame=`` names any frame;
+   continuous joint has ``(−inf, inf)``) and positive finite velocity and effort limits,
+   from the URDF ``<limit>``, MoveIt's ``joint_limits.yaml`` (``limits_file=``) or
+   ``limits=``, each overriding the one before; :attr:`Robot.limit_origins` says which.
+   A URDF has no acceleration or jerk limits; the file or ``limits=`` may give them per
+   joint, and the shipped Panda carries the ones Franka publishes (``data/panda/limits.toml``).
+5. **Choose the tool frame** (:func:`default_tool_frame`): ``tool_frame=`` names any frame
+   carried by a movable joint;
    by default it is a link rigidly attached to the last chain joint (never one below a
    locked joint, so never a finger), preferring by name ``tcp``/``tool*``, then
    ``flange``, then ``hand``/``ee``/``eef``/``end_effector``, and within a rank (or when
@@ -248,9 +256,9 @@ def _child_link(model: pin.Model, j: int) -> str:
     return ""
 
 
-def _is_gripper_name(text: str) -> bool:
+def _gripper_word(text: str) -> str | None:
     t = text.lower()
-    return any(w in t for w in GRIPPER_WORDS)
+    return next((w for w in GRIPPER_WORDS if w in t), None)
 
 
 def _span(model: pin.Model, path: list[int]) -> str:
@@ -258,26 +266,75 @@ def _span(model: pin.Model, path: list[int]) -> str:
     return names[0] if len(names) == 1 else f"{names[0]}..{names[-1]}"
 
 
-def _auto_chain(model: pin.Model, p: Path) -> list[int]:
-    """The serial arm chain of a tree whose only side branches are grippers (see module doc)."""
+def _path_to(model: pin.Model, j: int) -> list[int]:
+    """Joint ids from the base down to ``j`` (included)."""
+    return list(reversed([j] + _ancestors(model, j)))
+
+
+def _gripper_joints(model: pin.Model) -> dict[int, str]:
+    """``joint id -> why it is a gripper joint`` (module doc, step 2).
+
+    A joint is a gripper joint when its name holds a gripper word, when its child link's
+    name does and no movable joint hangs below it (a finger or jaw; a joint carrying other
+    joints, like SO-101's ``wrist_roll`` -> ``gripper_link``, carries the gripper and is an
+    arm joint), or when it hangs below a gripper joint.
+    """
     kids = _children(model)
-    gripper: set[int] = set()
+    out: dict[int, str] = {}
     for j in range(1, model.njoints):  # parents come before children in Pinocchio's order
-        if model.parents[j] in gripper or _is_gripper_name(model.names[j]) or _is_gripper_name(_child_link(model, j)):
-            gripper.add(j)
-    arm = [j for j in range(1, model.njoints) if j not in gripper]
+        parent = model.parents[j]
+        link = _child_link(model, j)
+        if parent in out:
+            out[j] = f"below gripper joint {model.names[parent]!r}"
+        elif (w := _gripper_word(model.names[j])) is not None:
+            out[j] = f"gripper joint: its name holds {w!r}"
+        elif not kids[j] and (w := _gripper_word(link)) is not None:
+            out[j] = f"gripper joint: its link {link!r} holds {w!r} and carries no joint"
+    return out
+
+
+def _auto_chain(model: pin.Model, p: Path) -> tuple[list[int], dict[int, str]]:
+    """The longest path of movable joints once gripper joints are set aside (module doc),
+    and why each other joint is locked; a tie of different paths is refused."""
+    kids = _children(model)
+    why = _gripper_joints(model)
+    arm = [j for j in range(1, model.njoints) if j not in why]
     leaves = [j for j in arm if not any(c in arm for c in kids[j])]
-    if len(leaves) > 1:
-        paths = [list(reversed([leaf] + [a for a in _ancestors(model, leaf) if a in arm])) for leaf in leaves]
-        spans = ", ".join(_span(model, q) for q in paths)
-        first = ",".join(model.names[j] for j in paths[0])
-        raise InputError(
-            f"path: must be a serial arm, got {len(leaves)} branches of movable joints in URDF '{p}' "
-            f"({spans}); pick one chain with joints=[...] (CLI: --joints {first})"
-        )
     if not leaves:
         raise InputError(f"path: must have movable arm joints, got only gripper joints in URDF '{p}'")
-    return list(reversed([leaves[0]] + _ancestors(model, leaves[0])))
+    paths = [_path_to(model, leaf) for leaf in leaves]  # a gripper joint's subtree is gripper: all arm
+    longest = max(len(q) for q in paths)
+    best = [q for q in paths if len(q) == longest]
+    if len(best) > 1:
+        spans = ", ".join(_span(model, q) for q in paths)
+        first = ",".join(model.names[j] for j in best[0])
+        raise InputError(
+            f"path: must be a serial arm, got {len(leaves)} branches of movable joints in URDF '{p}' "
+            f"({spans}), {len(best)} of them longest ({longest} joints); pick one chain with joints=[...] "
+            f"(CLI: --joints {first}) or a tool frame on it"
+        )
+    chain = best[0]
+    for j in arm:
+        if j not in chain:
+            why[j] = f"off the longest chain {_span(model, chain)}"
+    return chain, why
+
+
+def _tool_frame_id(model: pin.Model, name: str, p: Path) -> tuple[int | None, str | None]:
+    """The frame named ``name`` (None if none), and a note when the name is shared.
+
+    A URDF may give a joint and a link one name (Unitree Z1's ``gripperStator``); the
+    link's (body) frame is the tool then; two links cannot share a name, so any other
+    clash is refused naming the frames.
+    """
+    ids = [k for k, f in enumerate(model.frames) if f.name == name]
+    if len(ids) <= 1:
+        return (ids[0] if ids else None), None
+    bodies = [k for k in ids if model.frames[k].type == pin.FrameType.BODY]
+    kinds = " and ".join(("a link" if model.frames[k].type == pin.FrameType.BODY else "a joint") for k in ids)
+    if len(bodies) != 1:
+        raise InputError(f"tool_frame: {name!r} names {len(ids)} frames ({kinds}) in URDF '{p}'; rename one")
+    return bodies[0], f"tool frame {name!r} names both a joint and a link of URDF '{p.name}': the link's frame is used"
 
 
 def _named_chain(model: pin.Model, joints, p: Path) -> list[int]:
@@ -475,7 +532,45 @@ def _apply_limits(model: pin.Model, limits, chain_names: list[str]):
     return lo, hi, vel, eff
 
 
-def _rate_limits(p: Path, limits, chain_names: list[str]):
+def _merge_limits(model: pin.Model, chain_names: list[str], continuous, limits, limits_file, p: Path):
+    """``limits=`` over the ``limits_file`` values of the chain joints, and each limit's
+    origin: ``key -> [origin per chain joint]`` (``URDF``, ``limits file``, ``limits=``,
+    ``none``; ``published`` is set later for the shipped Panda's rates)."""
+    n = len(chain_names)
+    origins = {key: ["URDF"] * n for key in ("lower", "upper", "velocity", "effort")}
+    origins.update({key: ["none"] * n for key in _RATE_KEYS})
+    for k, jname in enumerate(chain_names):
+        if jname in continuous:
+            origins["lower"][k] = origins["upper"][k] = "none (continuous)"
+    merged: dict = {}
+    if limits_file is not None:
+        from .limits_file import read_joint_limits
+
+        table = read_joint_limits(limits_file)
+        for jname, spec in table.items():
+            if not model.existJointName(jname) and not model.existFrame(jname, pin.FrameType.FIXED_JOINT):
+                raise InputError(f"limits_file: {str(limits_file)!r}: joint_limits.{jname}: no such joint in URDF '{p}'; "
+                                 f"joints: {', '.join(model.names[1:])}")
+            if jname in chain_names:
+                merged[jname] = dict(spec)
+                for key in spec:
+                    origins[key][chain_names.index(jname)] = "limits file"
+    if limits is None:
+        return (merged or None), origins
+    if not isinstance(limits, dict):
+        return limits, origins  # _apply_limits names the mistake
+    for jname, spec in limits.items():
+        if isinstance(spec, dict) and jname in chain_names:
+            merged[jname] = {**merged.get(jname, {}), **spec}
+            for key in spec:
+                if key in origins:
+                    origins[key][chain_names.index(jname)] = "limits="
+        else:
+            merged[jname] = spec  # _apply_limits names the mistake
+    return merged, origins
+
+
+def _rate_limits(p: Path, limits, chain_names: list[str], by: str = "limits="):
     """``(acceleration, jerk, source)``: each ``(n,)`` with inf where none, or None when no
     joint has one; the shipped Panda's published values, then ``limits=`` overrides."""
     n = len(chain_names)
@@ -502,7 +597,7 @@ def _rate_limits(p: Path, limits, chain_names: list[str]):
                 rates[key][chain_names.index(jname)] = value
                 given.append(key)
     if given:
-        source += "; " + " and ".join(sorted(set(given))) + " limits overridden by limits="
+        source += "; " + " and ".join(sorted(set(given))) + f" limits overridden by {by}"
     acc, jerk = (rates[key] if np.isfinite(rates[key]).any() else None for key in _RATE_KEYS)
     return acc, jerk, source
 
@@ -533,6 +628,7 @@ def from_urdf(
     locked=None,
     *,
     limits=None,
+    limits_file=None,
     name: str | None = None,
     payload_mass_kg: float = 0.0,
 ) -> Robot:
@@ -557,6 +653,12 @@ def from_urdf(
         the URDF limits of chain joints (any subset of the keys; acceleration [rad/s²] and
         jerk [rad/s³], which a URDF cannot hold, become :attr:`Robot.acceleration_limit`
         and :attr:`Robot.jerk_limit`).
+    limits_file : str or os.PathLike, optional
+        MoveIt's ``joint_limits.yaml`` (:func:`armtrack.robots.limits_file.read_joint_limits`):
+        its velocity, acceleration, jerk and position limits of the chain joints replace
+        the URDF's (joints it lists that are locked are ignored; one the URDF lacks is an
+        error); ``limits=`` overrides it in turn. :attr:`Robot.limit_origins` says where
+        each limit came from.
     name : str, optional
         Robot name; default the URDF file name (e.g. ``"panda.urdf"``), so that outputs
         never confuse it with a built-in robot.
@@ -598,16 +700,30 @@ def from_urdf(
     if model.nv == 0:
         raise InputError(f"path: URDF '{p}' has no movable joints")
     floating = [j for j in range(1, model.njoints) if model.joints[j].shortname() in _FLOATING]
-    if joints is None:
-        if floating:
-            f = floating[0]
-            raise InputError(
-                f"path: must be a fixed-base arm, got a floating base (joint {model.names[f]!r}, "
-                f"{_kind_words(model.joints[f])}) in URDF '{p}'; pick one chain with joints=[...] to fix the base"
-            )
-        chain = _auto_chain(model, p)
-    else:
+    notes: list[str] = []
+    tool_fid = None
+    if tool_frame is not None:
+        if not isinstance(tool_frame, str):
+            raise InputTypeError(f"tool_frame: must be a frame name, got {tool_frame!r}")
+        tool_fid, note = _tool_frame_id(model, tool_frame, p)
+        notes += [note] if note else []
+    if joints is None and floating:
+        f = floating[0]
+        raise InputError(
+            f"path: must be a fixed-base arm, got a floating base (joint {model.names[f]!r}, "
+            f"{_kind_words(model.joints[f])}) in URDF '{p}'; pick one chain with joints=[...] to fix the base"
+        )
+    if joints is not None:
         chain = _named_chain(model, joints, p)
+        why = {j: "not in joints=[...]" for j in range(1, model.njoints) if j not in chain}
+    elif tool_fid is not None:  # the joints from the base to the tool frame; names lock none of them
+        carrier = model.frames[tool_fid].parentJoint
+        if carrier == 0:
+            raise InputError(f"tool_frame: must be carried by a movable joint, got {tool_frame!r}, fixed to the base of URDF '{p}'")
+        chain = _path_to(model, carrier)
+        why = {j: f"off the path from the base to tool frame {tool_frame!r}" for j in range(1, model.njoints) if j not in chain}
+    else:
+        chain, why = _auto_chain(model, p)
     for k, j in enumerate(chain):
         if model.joints[j].shortname() not in _ONE_DOF:
             raise InputError(
@@ -645,6 +761,7 @@ def from_urdf(
             raise InputError(f"joints: must form one serial chain, got {reduced.names[k]!r} branching off")
 
     kinds = ["prismatic" if reduced.joints[k].shortname().startswith("JointModelP") else "revolute" for k in range(1, reduced.njoints)]
+    limits, origins = _merge_limits(full, chain_names, continuous, limits, limits_file, p)
     lo, hi, vel, eff = _apply_limits(reduced, limits, chain_names)
     _check_limits(p, chain_names, kinds, lo, hi, vel, eff, continuous)
     reduced.lowerPositionLimit, reduced.upperPositionLimit = lo, hi
@@ -654,17 +771,17 @@ def from_urdf(
     tip = reduced.njoints - 1
     if tool_frame is None:
         tool_name = default_tool_frame(full, chain[-1])
+        tool_type = pin.FrameType.BODY if full.existFrame(tool_name, pin.FrameType.BODY) else None
     else:
-        if not isinstance(tool_frame, str):
-            raise InputTypeError(f"tool_frame: must be a frame name, got {tool_frame!r}")
         tool_name = tool_frame
-    if not reduced.existFrame(tool_name):
+        tool_type = None if tool_fid is None else full.frames[tool_fid].type
+    if tool_fid is None and tool_frame is not None or not reduced.existFrame(tool_name):
         links = [f.name for f in reduced.frames if f.parentJoint == tip and f.type == pin.FrameType.BODY]
         raise InputError(
             f"tool_frame: must be a frame of URDF '{p}' on joint {chain_names[-1]!r}, got {tool_name!r}; "
             f"links there: {', '.join(links)}"
         )
-    frame = reduced.frames[reduced.getFrameId(tool_name)]
+    frame = reduced.frames[reduced.getFrameId(tool_name, tool_type) if tool_type is not None else reduced.getFrameId(tool_name)]
     if frame.parentJoint != tip:
         on = reduced.names[frame.parentJoint] if frame.parentJoint else "the base"
         raise InputError(
@@ -679,12 +796,29 @@ def from_urdf(
         f"{full.names[j]}={q_ref[full.joints[j].idx_q]:.6g}" if full.joints[j].nq == 1 else f"{full.names[j]}=neutral"
         for j in lock_ids
     )
+    for j in lock_ids:  # one line per locked joint: where and why
+        name_j = full.names[j]
+        value = f"{q_ref[full.joints[j].idx_q]:.6g}" if full.joints[j].nq == 1 else "its neutral pose"
+        reason = why.get(j, "")
+        if name_j in mimics:
+            reason += f"; mimics {mimics[name_j][0]!r}"
+        if name_j in locked:
+            reason += "; value from locked="
+        notes.append(f"joint {name_j!r} locked at {value}: {reason}")
     source = (
         f"URDF {p.resolve()} (robot {full.name!r}; chain {chain_names[0]}..{chain_names[-1]}; tool {tool_name}; "
         f"base frame {base}" + (f"; locked {lock_text}" if lock_text else "") + ")"
     )
-    acc, jerk, limits_source = _rate_limits(p, limits, chain_names)
+    acc, jerk, limits_source = _rate_limits(p, limits, chain_names,
+                                            "limits=" if limits_file is None else f"limits file {Path(limits_file).name}")
+    for key, values in (("acceleration", acc), ("jerk", jerk)):
+        for k in range(len(chain_names)):
+            if origins[key][k] == "none" and values is not None and np.isfinite(values[k]):
+                origins[key][k] = "published"
+    if limits_file is not None and "limits file" not in limits_source:
+        limits_source += f"; velocity or position limits from limits file {Path(limits_file).name}"
     return robot_from_model(
         name or p.name, reduced, tool, source, payload_mass_kg, base_frame=base, tool_frame=tool_name,
-        acceleration_limit=acc, jerk_limit=jerk, limits_source=limits_source,
+        acceleration_limit=acc, jerk_limit=jerk, limits_source=limits_source, notes=tuple(notes),
+        limit_origins={key: tuple(v) for key, v in origins.items()},
     )
