@@ -156,12 +156,12 @@ def test_failed_runs_are_left_out_and_all_failed_is_not_judged(d):
 
 def test_rule_texts_are_generated_from_the_constants(monkeypatch):
     text = {c.id: c.rule_text() for c in C.CLAIMS}
-    assert "2× the paper's 2e-6 rad" in text["fric_afnnc_band"]
+    assert "within the paper's 2e-6 rad" in text["fric_afnnc_band"] and "at most 2× the bound" in text["fric_afnnc_band"]
     assert f"[{C.FRICTION_BAND_FROM_S:g} s, end)" in text["fric_afnnc_smallest"]
     monkeypatch.setattr(C, "MAGNITUDE_FACTOR", 3.0)
     monkeypatch.setattr(C, "FRICTION_BAND_FROM_S", 11.0)
     again = {c.id: c.rule_text() for c in C.CLAIMS}
-    assert "3× the paper's 2e-6 rad" in again["fric_afnnc_band"]
+    assert "at most 3× the bound" in again["fric_afnnc_band"]
     assert "[11 s, end)" in again["fric_afnnc_smallest"]
     assert "factor 3" in C.magnitude_rule_text()
 

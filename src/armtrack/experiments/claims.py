@@ -413,7 +413,8 @@ _SP = published.sensitivity()
 _FB = published.friction_bands()
 _T3 = published.table3()
 _FR = published.fnn_response()
-_BOUND_TEXT = (f"a bound is met at most {_g(MAGNITUDE_FACTOR)}× the bound (alternative: strictly)")
+def _bound_text() -> str:
+    return f"a bound is met at most {_g(MAGNITUDE_FACTOR)}× the bound (alternative: strictly)"
 
 
 def _band_claims() -> list[Claim]:
@@ -462,7 +463,7 @@ def _band_claims() -> list[Claim]:
               words="Its track tracking error mainly fluctuates in the range of ±0.2×10⁻⁵ rad.",
               experiment="friction_step", metrics=("band",), rule=band_mag,
               rule_text=lambda: f"AFNNC's band after the step (max over joints) is within the paper's "
-                                f"{tag(max(_FB['afnnc']))} rad; {_BOUND_TEXT}.",
+                                f"{tag(max(_FB['afnnc']))} rad; {_bound_text()}.",
               alternatives=("band_stat", "bound_reading"),
               numbers=lambda v: {"AFNNC band, max over joints [rad]": v.m("afnnc", "band")},
               paper={"AFNNC band, max over joints [rad]": max(_FB["afnnc"])}),
@@ -547,7 +548,7 @@ def _load_claims() -> list[Claim]:
               experiment="load_change", metrics=("approx_response_5s", "approx_response_17s"), rule=fnn,
               rule_text=lambda: f"After each load jump AFNNC's response time (until |F − F̂| is back within "
                                 f"±{_FR['error_band_nm']:g} N·m for 0.1 s, max over joints) is within the paper's "
-                                f"{_FR['response_time_s']:g} s; {_BOUND_TEXT}.",
+                                f"{_FR['response_time_s']:g} s; {_bound_text()}.",
               alternatives=("bound_reading",), numbers=resp,
               paper={"AFNNC response after jump 1 [s]": _FR["response_time_s"],
                      "AFNNC response after jump 2 [s]": _FR["response_time_s"]}),
@@ -569,7 +570,7 @@ def _load_claims() -> list[Claim]:
               words="… and the error range is ± 2 Nm.",
               experiment="load_change", metrics=("approx_error",), rule=err_range,
               rule_text=lambda: f"AFNNC's max |F − F̂| (max over joints) is within the paper's "
-                                f"±{_FR['error_band_nm']:g} N·m; {_BOUND_TEXT}.",
+                                f"±{_FR['error_band_nm']:g} N·m; {_bound_text()}.",
               alternatives=("approx_window", "bound_reading"),
               numbers=lambda v: {"AFNNC max |F − F̂| [N·m]": v.m("afnnc", "approx_error")},
               paper={"AFNNC max |F − F̂| [N·m]": _FR["error_band_nm"]}),
@@ -712,7 +713,7 @@ def _sens_claims() -> list[Claim]:
               rule_text=lambda: f"Setting 1's convergence time is within a factor {_g(MAGNITUDE_FACTOR)} of "
                                 f"{_SP['gamma_w_small']['convergence_time_s']:g} s and setting 3's of "
                                 f"{_SP['gamma_w_large']['convergence_time_s']:g} s; setting 1's band is within "
-                                f"{tag(_SP['gamma_w_small']['band_rad'])} rad ({_BOUND_TEXT}); setting 3's band is "
+                                f"{tag(_SP['gamma_w_small']['band_rad'])} rad ({_bound_text()}); setting 3's band is "
                                 f"within a factor {_g(MAGNITUDE_FACTOR)} of {tag(_SP['gamma_w_large']['band_rad'])} rad.",
               alternatives=("threshold_rad", "band_stat", "bound_reading"),
               numbers=sens_numbers("gamma_w", gw_lab), paper=gw_paper),
@@ -824,7 +825,7 @@ def _rect_claims() -> list[Claim]:
                     "rad/s.", section="3.1 / Fig. 4(b); Sec. 4, conclusion 1",
               rule=vel, rule_text=lambda: "Joint 1's max |dq1| over the first second is largest for the cubic (above "
                                           "the quintic's and 5-B's), and the cubic's and 5-B's are within the paper's "
-                                          f"bounds; {_BOUND_TEXT}.",
+                                          f"bounds; {_bound_text()}.",
               numbers=per("joint1_velocity_band_rad_s", "joint-1 max |dq1| [rad/s]"),
               paper={f"{m}: joint-1 max |dq1| [rad/s]": v for m, v in _PR["joint1_velocity_band_rad_s"].items()},
               metrics=("joint1_velocity_band_rad_s",), extra_alternatives=("bound_reading",)),
@@ -875,7 +876,7 @@ def _rect_claims() -> list[Claim]:
               reading="Both numbers as bounds on 5-B's max over joints of |mean error|.",
               rule_text=lambda: f"5-B's max |mean position error| is within {_T1['bspline5_position_error_bound_rad']:g} "
                                 f"rad and its max |mean velocity error| within "
-                                f"{_T1['bspline5_velocity_error_bound_rad_s']:g} rad/s; {_BOUND_TEXT}.",
+                                f"{_T1['bspline5_velocity_error_bound_rad_s']:g} rad/s; {_bound_text()}.",
               numbers=lambda v: {"bspline5: max |mean position error| [rad]":
                                  _mean_max(v, "bspline5", "mean_position_error_rad"),
                                  "bspline5: max |mean velocity error| [rad/s]":
