@@ -7,6 +7,10 @@
   header row is accepted only if it names the columns; every other cell must be a finite
   number. Blank lines and ``#`` comments are skipped. Errors name the file, the row and
   the column (both 1-based, as an editor shows them) and the cell.
+* XML (URDF) is parsed by ``defusedxml`` with no DTD allowed: a file with a DOCTYPE, and
+  so with entity declarations, is refused before the parser expands anything (a
+  "billion laughs" file grows to gigabytes; Pinocchio's parser does not expand entities,
+  so the two would read different names).
 """
 
 from __future__ import annotations
@@ -14,6 +18,7 @@ from __future__ import annotations
 import codecs
 import math
 import os
+import re
 import tomllib
 from pathlib import Path
 from typing import Sequence
@@ -22,7 +27,7 @@ import numpy as np
 
 from armtrack.errors import InputError
 
-__all__ = ["missing_file", "read_number_table", "read_toml", "read_utf8"]
+__all__ = ["missing_file", "read_number_table", "read_toml", "read_utf8", "read_xml"]
 
 
 def missing_file(path) -> str:
@@ -48,6 +53,39 @@ def read_utf8(path, name: str, error: type[InputError] = InputError) -> str:
     except UnicodeDecodeError as exc:
         line = data[: exc.start].count(b"\n") + 1
         raise error(f"{name}: {str(path)!r} line {line}: must be UTF-8 text, got byte 0x{data[exc.start]:02x}") from None
+
+
+_ENTITY = re.compile(rb"<!ENTITY\s+(?:%\s+)?([^\s>\"']+)")
+
+
+def read_xml(path, name: str, what: str = "XML file", error: type[InputError] = InputError):
+    """The root element of XML file ``path``; refused if it has a DOCTYPE or entity declarations.
+
+    Parsed once, from its bytes, by ``defusedxml.ElementTree`` with ``forbid_dtd=True``:
+    the refusal comes at the DOCTYPE, before any entity is declared or expanded.
+
+    Raises
+    ------
+    InputError (``error``)
+        One line naming the DOCTYPE and the entities the file declares.
+    xml.etree.ElementTree.ParseError
+        If the file is not well-formed XML.
+    OSError
+        If it cannot be read.
+    """
+    import defusedxml
+    import defusedxml.ElementTree as DET
+
+    data = Path(path).read_bytes()
+    try:
+        return DET.fromstring(data, forbid_dtd=True)
+    except (defusedxml.DTDForbidden, defusedxml.EntitiesForbidden, defusedxml.ExternalReferenceForbidden) as exc:
+        names = list(dict.fromkeys(m.decode("utf-8", "replace") for m in _ENTITY.findall(data)))
+        doctype = f"<!DOCTYPE {exc.name}>" if isinstance(exc, defusedxml.DTDForbidden) else "a DTD"
+        listed = ", ".join(names[:5]) + (f" and {len(names) - 5} more" if len(names) > 5 else "")
+        entities = f" declaring the entit{'y' if len(names) == 1 else 'ies'} {listed}" if names else ""
+        raise error(f"{name}: {what} {str(path)!r} has {doctype}{entities}; armtrack reads no DTD or entity "
+                    "declarations (an entity can grow a small file into gigabytes): remove them") from None
 
 
 def read_toml(path, name: str, error: type[InputError] = InputError) -> dict:

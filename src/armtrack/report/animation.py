@@ -37,6 +37,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
+from armtrack._files import read_xml
 from armtrack._validate import as_array, check_scalar, fmt_value
 from armtrack.errors import InputError
 from armtrack.report.plotly_page import event_lines, log_range, typed, write_page
@@ -115,12 +116,12 @@ def urdf_visuals(robot, urdf) -> tuple[Visual, ...]:
     Raises
     ------
     InputError
-        If the file cannot be read as XML, or a primitive's numbers are malformed (naming
-        the link and the attribute).
+        If the file cannot be read as XML or has a DOCTYPE or entities, or a primitive's
+        numbers are malformed (naming the link and the attribute).
     """
     p = Path(urdf)
     try:
-        root = ET.parse(p).getroot()
+        root = read_xml(p, "urdf", "URDF")  # refused with a DOCTYPE or entities, as from_urdf refuses it
     except (OSError, ET.ParseError) as exc:
         raise InputError(f"urdf: cannot read URDF '{p}' for its visuals: {exc}") from None
     model = robot.model

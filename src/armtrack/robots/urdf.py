@@ -50,7 +50,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from armtrack._files import missing_file
+from armtrack._files import missing_file, read_xml
 from armtrack.errors import InputError, InputTypeError
 
 from .model import Robot, robot_from_model
@@ -167,9 +167,10 @@ def urdf_path(text, base_dir=None, *, name: str = "urdf") -> Path:
 
 # ------------------------------------------------------------------- continuous, mimic
 def _read_xml(p: Path) -> ET.Element | None:
-    """The URDF's XML tree, or None if the file is not XML."""
+    """The URDF's XML tree, or None if the file is not XML; refused if it has a DOCTYPE
+    or entities (:func:`armtrack._files.read_xml`), before Pinocchio reads it."""
     try:
-        return ET.parse(p).getroot()
+        return read_xml(p, "path", "URDF")
     except (ET.ParseError, OSError, UnicodeDecodeError):
         return None
 
