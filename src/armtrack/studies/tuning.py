@@ -40,7 +40,9 @@ Tune file (TOML)
 ``[sampler]``
     ``name = "tpe"`` (default; an infeasible trial is pruned, which TPE ranks below every
     complete one) or ``"cmaes"`` (CMA-ES has no constraints: an infeasible trial is told
-    to it as complete with the value ``penalty``, which the file must give).
+    to it as complete with the value ``penalty``, which the file must give; its state is
+    rebuilt from the stored trials at each batch, never unpickled:
+    :class:`armtrack.studies.cma.RebuiltCmaEs`).
 ``seed``
     The samplers' seed (default 0).
 ``[search.<controller>]``
@@ -68,7 +70,9 @@ machines are gone (the pool broke, the Dask scheduler was lost, no Dask worker f
 
 Outputs
 -------
-``DIR/tune.sqlite``: one Optuna study per controller; a finished trial holds its draws'
+``DIR/tune.sqlite``: one Optuna study per controller (its user attribute
+``format_version`` is :data:`TUNE_FORMAT`; a store of another version is refused, naming
+it); a finished trial holds its draws'
 values as intermediate values (step = draw index; inf: the draw gave no value) up to
 the draw that decided it, and the user attributes ``run_ids`` (those draws' runs),
 ``outcome`` (``complete``, ``pruned`` or ``infeasible``), ``reason`` (why it was cut)
@@ -102,10 +106,17 @@ from armtrack.studies.store import RunStore, StoreError
 from armtrack.studies.sweep import SCHEMA_VERSION, _plain
 from armtrack.studies.tunefile import TuneSpec
 
-__all__ = ["tune", "run_points", "aggregate", "TuneBusyError", "STUDY_DB"]
+__all__ = ["tune", "run_points", "aggregate", "TuneBusyError", "STUDY_DB", "TUNE_FORMAT"]
 
 STUDY_DB = "tune.sqlite"
 _LOCK = ".tune.lock"
+#: Version of what ``tune.sqlite`` holds (each study's ``format_version``; none: version 1).
+TUNE_FORMAT = 2
+#: Why each version's tune stores cannot be resumed by the next (quoted when one is refused).
+TUNE_FORMAT_CHANGES = {
+    2: "since version 2 CMA-ES's state is rebuilt from the stored trials, not from the pickles of it that Optuna's "
+       "sampler stored, which armtrack never unpickles",
+}
 
 
 class TuneBusyError(StoreError):
@@ -200,9 +211,20 @@ def _sampler(spec: TuneSpec, c: str, finished: int):
     import optuna
 
     s = _seed(spec.seed, c, finished)
-    if spec.sampler == "cmaes":
-        return optuna.samplers.CmaEsSampler(seed=s, consider_pruned_trials=False, warn_independent_sampling=False)
+    if spec.sampler == "cmaes":  # not Optuna's CmaEsSampler: it unpickles its state from the storage
+        from armtrack.studies.cma import RebuiltCmaEs
+
+        return RebuiltCmaEs(spec.search[c], seed=s)
     return optuna.samplers.TPESampler(seed=s)
+
+
+def _format_refusal(path: Path, found) -> StoreError:
+    if isinstance(found, int) and found < TUNE_FORMAT:
+        why = "; ".join(TUNE_FORMAT_CHANGES[v] for v in sorted(TUNE_FORMAT_CHANGES) if found < v <= TUNE_FORMAT)
+    else:
+        why = "written by another armtrack"
+    return StoreError(f"{path}: tune store format version {found}, this armtrack reads version {TUNE_FORMAT} ({why}); "
+                      "use another --out folder")
 
 
 def _storage(out: Path):
@@ -354,10 +376,13 @@ def tune(spec: TuneSpec, out, executor=None, *, workers: int | None = None, tria
                 start = spec.base_point(c) if spec.start_at_base else None
                 if start is not None:  # the base gains are trial 0: a best is never worse than them
                     study.enqueue_trial(start, user_attrs={"threshold": None, "base": True})
+                study.set_user_attr("format_version", TUNE_FORMAT)
                 study.set_user_attr("tune_hash", spec.hash)
                 study.set_user_attr("batch_size", k)
             elif attrs["tune_hash"] != spec.hash:
                 raise StoreError(f"{out / STUDY_DB}: holds another tune's study {c!r}; use another --out folder")
+            elif attrs.get("format_version", 1) != TUNE_FORMAT:
+                raise _format_refusal(out / STUDY_DB, attrs.get("format_version", 1))
             k_c = int(study.user_attrs["batch_size"])
             # Optuna's heartbeat does not cover ask/tell: a trial left running was cut short.
             # It is run again with its parameters (and its pruning threshold, the best known
