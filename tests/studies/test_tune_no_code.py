@@ -123,13 +123,26 @@ def test_kill_9_of_a_cma_es_tune_then_a_rerun_gives_the_undisturbed_study(undist
     assert history(out, "ctc") == history(undisturbed, "ctc")
 
 
-def test_a_tune_folder_of_an_older_format_is_refused_naming_its_version(tmp_path):
-    out = tmp_path / "old"
-    tune(TuneSpec.from_dict(cma(1)), out, workers=1, validate=False)
+def test_a_tune_folder_of_an_older_format_is_refused_naming_its_version(tmp_path, capsys):
+    import tomli_w
+
+    from armtrack.cli import main
+    from armtrack.scenario.core import toml_safe
+
+    f, out = tmp_path / "cma.toml", tmp_path / "old"
+    f.write_text(tomli_w.dumps(toml_safe(cma())))
+    cmd = ["tune", str(f), "--out", str(out), "--workers", "1", "--no-figures", "--trials"]
+    assert main(cmd + ["1"]) == 0
     with sqlite3.connect(out / STUDY_DB) as db:  # a store written before the format was recorded
         db.execute("DELETE FROM study_user_attributes WHERE key = 'format_version'")
     db.close()
-    with pytest.raises(StoreError, match=f"tune store format version 1, this armtrack reads version {TUNE_FORMAT} "
-                       r"\(since version 2 .*CMA-ES.*\); use another --out folder"):
+    capsys.readouterr()
+    assert main(cmd + ["2"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith(
+        f"armtrack: error: {out / STUDY_DB}: tune store format version 1, this armtrack reads version {TUNE_FORMAT} "
+        "(since version 2 CMA-ES's state is rebuilt from the stored trials")
+    assert err.endswith("); use another --out folder\n")
+    with pytest.raises(StoreError, match="tune store format version 1"):
         tune(TuneSpec.from_dict(cma(2)), out, workers=1, validate=False)
     assert len(history(out, "ctc")) == 1  # nothing was read into it or added
