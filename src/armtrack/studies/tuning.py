@@ -223,7 +223,7 @@ def _format_refusal(path: Path, found) -> StoreError:
         why = "; ".join(TUNE_FORMAT_CHANGES[v] for v in sorted(TUNE_FORMAT_CHANGES) if found < v <= TUNE_FORMAT)
     else:
         why = "written by another armtrack"
-    return StoreError(f"{path}: tune store format version {found}, this armtrack reads version {TUNE_FORMAT} ({why}); "
+    return StoreError(f"{path}: tune store format version {found!r}, this armtrack reads version {TUNE_FORMAT} ({why}); "
                       "use another --out folder")
 
 
