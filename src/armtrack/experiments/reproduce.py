@@ -913,6 +913,8 @@ def _band_peaks(res, t_from: float) -> dict:
     the reference's joint-velocity reversals (sign changes of dq_ref) after ``t_from``,
     and how many separate excursions above half the band the error makes."""
     m = res.t >= t_from
+    if not m.any():  # a run that stopped before the window
+        return None
     t, e, v = res.t[m], np.abs(res.e[m]), res.dq_ref[m]
     k = np.argmax(e, axis=0)
     flips = np.flatnonzero(np.any(np.signbit(v[1:]) != np.signbit(v[:-1]), axis=1))
