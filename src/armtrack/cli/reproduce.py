@@ -77,6 +77,7 @@ def _run(R, out: Path, command: str, args, t0: float) -> int:
                 "total_wall_s": time.perf_counter() - t0,
                 "report_wall_s": report_s,
                 "parts_wall_s": rep.wall_s,
+                "budget_s": R.BUDGET_S["quick" if args.quick else "full"],
                 "load_average_1_5_15": list(os.getloadavg()) if hasattr(os, "getloadavg") else None,
                 "cpu_count": os.cpu_count(),
                 "workers": args.workers,
