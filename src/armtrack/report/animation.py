@@ -39,6 +39,7 @@ import pinocchio as pin
 
 from armtrack._validate import as_array, check_scalar, fmt_value
 from armtrack.errors import InputError
+from armtrack.report.palette import planner_color
 from armtrack.report.plotly_page import event_lines, log_range, typed, write_page
 from armtrack.report.series import E_FLOOR_RAD, envelope_min_max, event_labels
 from armtrack.robots.model import TOOL_FRAME_NAME
@@ -285,9 +286,11 @@ def _planar_axis(points: np.ndarray) -> int | None:
 
 # --------------------------------------------------------------------------- the figure
 def animation_figure(robot, t, q, *, q_ref=None, events=(), labels=None, ideal_path_m=None,
-                     extra_paths=None, path_name: str | None = None, title: str = "", urdf=None,
+                     extra_paths=None, path_name: str | None = None, path_colors=None, title: str = "", urdf=None,
                      joint_names=None, frame_rate_hz: float = FRAME_RATE_HZ, max_frames: int = MAX_FRAMES) -> dict:
-    """The plotly figure (a dict) of :func:`animate`; same parameters, no file."""
+    """The plotly figure (a dict) of :func:`animate`; same parameters, no file, and
+    ``path_colors``: ``{path name: colour}`` of the tool path and the extra paths (a plan's
+    from :func:`armtrack.report.palette.planner_color`), the others' default where absent."""
     n = robot.dof
     t = as_array(t, "t", ndim=1)
     q = as_array(q, "q", (len(t), n), joint_axis=1)
@@ -308,6 +311,7 @@ def animation_figure(robot, t, q, *, q_ref=None, events=(), labels=None, ideal_p
     if len(labels) != len(events):
         raise InputError(f"labels: must hold one label per event ({len(events)}), got {len(labels)}")
     names = list(joint_names) if joint_names is not None else list(robot.joint_names)
+    path_colors = dict(path_colors or {})
 
     if urdf is None:
         urdf = _robot_urdf(robot)
@@ -359,13 +363,15 @@ def animation_figure(robot, t, q, *, q_ref=None, events=(), labels=None, ideal_p
                               "line": {"color": "#1f77b4", "width": 3, "dash": "dash"}}))
     data.append(on_scene({"type": tr, "mode": "lines", **xyz(actual),
                           "name": path_name or ("tool path" if ref is not None else "reference path"),
-                          "line": {"color": "#d62728" if ref is not None else "#1f77b4", "width": 3}}))
+                          "line": {"color": path_colors.get(path_name) or ("#d62728" if ref is not None else "#1f77b4"),
+                                   "width": 3}}))
     if ideal_path_m is not None:
         data.append(on_scene({"type": tr, "mode": "lines", **xyz(ideal_path_m), "name": "ideal path",
                               "line": {"color": "#000", "width": 2, "dash": "dot"}}))
     for i, (name, P) in enumerate(extra.items()):
         data.append(on_scene({"type": tr, "mode": "lines", **xyz(P), "name": name,
-                              "line": {"color": _EXTRA_COLORS[i % len(_EXTRA_COLORS)], "width": 2}}))
+                              "line": {"color": path_colors.get(name) or _EXTRA_COLORS[i % len(_EXTRA_COLORS)],
+                                       "width": 2}}))
     moving = []
     if visuals:
         offs = np.cumsum([0] + [len(vv) for vv, _ in solids])[:-1]
@@ -577,6 +583,8 @@ def rectangle_figure(robot, plans: dict, corners_m, *, arm: str | None = None, d
     step = max(1, math.ceil(len(t) / MAX_PATH_POINTS))
     others = {f"{name} tool path": _tool_path(robot, _plan_samples(tr, dt_s)[1][::step])
               for name, tr in plans.items() if name != arm}
+    colors = {f"{name} tool path": planner_color(name) for name in plans if name != arm}
+    colors[f"{arm} tool path (the arm's)"] = planner_color(arm)
     return animation_figure(robot, t, q, ideal_path_m=np.vstack([corners, corners[:1]]), extra_paths=others,
-                            path_name=f"{arm} tool path (the arm's)",
+                            path_name=f"{arm} tool path (the arm's)", path_colors=colors,
                             title=title or f"rectangle on the {robot.name}: the arm follows the {arm} plan")

@@ -19,6 +19,7 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
+from armtrack.report.palette import controller_color, planner_color, planner_label
 # What the figures draw is computed without matplotlib (armtrack.report.series).
 from armtrack.report.series import _abs_e, _status_note, envelope_max, event_labels, event_marks, tracking_series
 from armtrack.report.series import E_FLOOR_RAD, MAX_POINTS, envelope_min_max  # noqa: F401  (figures' names too)
@@ -33,7 +34,6 @@ __all__ = [
     "event_labels",
 ]
 
-_METHOD_LABEL = {"cubic": "cubic", "quintic": "quintic", "bspline5": "quintic B-spline (5-B)"}
 # Fixed metadata so the same figure gives the same bytes.
 _SAVE = dict(dpi=110, metadata={"Software": None})
 
@@ -136,7 +136,7 @@ def plot_rectangle_joint1(result, path) -> Path:
     axes = fig.subplots(3, 1, sharex=True)
     for m, r in result.methods.items():
         for ax, y in zip(axes, (r.joint1_q, r.joint1_dq, r.joint1_ddq)):
-            ax.plot(r.joint1_t, y, lw=1.4, label=_METHOD_LABEL.get(m, m))
+            ax.plot(r.joint1_t, y, lw=1.4, color=planner_color(m), label=planner_label(m))
     t_w = next(iter(result.methods.values())).joint1_t
     if result.ideal_joint1_q is not None:
         axes[0].plot(t_w, result.ideal_joint1_q, "k--", lw=1.2, label="ideal (IK of the path)")
@@ -164,19 +164,17 @@ def plot_rectangle_cartesian_error(result, path, *, paper: dict | None = None) -
     fig = _figure(figsize=(8, 4.5))
     ax = fig.subplots()
     dense = result.dense_times is not None
-    for i, (m, r) in enumerate(result.methods.items()):
-        color = f"C{i}"
-        label = f"{_METHOD_LABEL.get(m, m)} (max over samples {r.max_cartesian_error_cm:.3g} cm)"
+    for m, r in result.methods.items():
+        color = planner_color(m)
+        label = f"{planner_label(m)} (max over samples {r.max_cartesian_error_cm:.3g} cm)"
         if dense:
             ax.plot(result.dense_times, r.dense_cartesian_error_cm, lw=1.1, color=color, label=label)
             ax.plot(result.sample_times, r.cartesian_error_cm, "o", ms=2.2, color=color, mfc="none", mew=0.7)
         else:
             ax.plot(result.sample_times, r.cartesian_error_cm, lw=1.3, color=color, label=label)
     ax.plot([], [], "o", ms=3, color="0.3", mfc="none", label=f"the {len(result.sample_times)} evaluation samples")
-    colors = {m: f"C{i}" for i, m in enumerate(result.methods)}
     for (m, v), ls in zip((paper or {}).items(), ("--", "-.", ":", (0, (5, 1)))):
-        ax.axhline(v, color=colors.get(m, "0.3"), ls=ls, lw=1.1,
-                   label=f"paper's max, {_METHOD_LABEL.get(m, m)}: {v:g} cm")
+        ax.axhline(v, color=planner_color(m), ls=ls, lw=1.1, label=f"paper's max, {planner_label(m)}: {v:g} cm")
     if result.corner_times is not None:
         trans = mtransforms.blended_transform_factory(ax.transData, ax.transAxes)
         for k, tc in enumerate(result.corner_times):
@@ -248,11 +246,11 @@ def plot_comparison(results: dict, path, *, scenario: str = "") -> Path:
     axes = fig.subplots(rows, cols, sharex=True, squeeze=False)
     for ax in axes.flat[:n]:
         _log_y(ax)
-    for i, (name, r) in enumerate(results.items()):
+    for name, r in results.items():
         te, ae = envelope_max(r.t, _abs_e(r))
         label = name + _status_note(r)
         for j in range(n):
-            axes.flat[j].plot(te, ae[:, j], lw=0.9, color=f"C{i}", label=label)
+            axes.flat[j].plot(te, ae[:, j], lw=0.9, color=controller_color(name), label=label)
     for j in range(n):
         ax = axes.flat[j]
         ax.set_ylabel(f"|e{j + 1}| [rad]")

@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
+from armtrack.report.palette import controller_color, controller_label, cycle_color
 from armtrack.report.plotly_page import event_lines, log_range, typed, write_page
 from armtrack.report.series import (E_FLOOR_RAD, envelope_max, envelope_min_max, event_marks,
                                     tracking_series)
@@ -28,10 +29,6 @@ __all__ = ["tracking_figure", "comparison_figure", "fig9_friction", "fig10_load"
 
 #: Most bins of a signed signal's min/max envelope in Fig. 10 (twice as many points).
 FIG10_BINS = 1500
-# the static figures' colours (matplotlib's C0…C9)
-_C = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f", "#bcbd22", "#17becf")
-_COLORS = {"afnnc": _C[3], "rbf": _C[0], "ntsm": _C[2], "smc": _C[1], "ctc": _C[4], "pd": _C[7]}
-_PAPER_CTRL = {"afnnc": "AFNNC", "rbf": "RBF", "ntsm": "NTS (ntsm)", "smc": "MAC (smc)", "ctc": "ctc", "pd": "pd"}
 
 
 def _grid(row_cols, *, top=0.93, bottom=0.07, gap_x=0.08, gap_y=0.09, heights=None):
@@ -99,8 +96,9 @@ def tracking_figure(result, *, scenario: str = "") -> dict:
     lo_hi = log_range(s["ae"])
     for j, name in enumerate(s["joint_names"]):
         e_ref, tau_ref = cells[2 * j], cells[2 * j + 1]
-        data.append(_line(s["te"], s["ae"][:, j], e_ref, f"|e{j + 1}| {name}", _C[0], legend=False))
-        data.append(_line(s["tt"], s["tau"][:, j], tau_ref, f"τ{j + 1} {name}", _C[1], legend=False, width=0.9))
+        data.append(_line(s["te"], s["ae"][:, j], e_ref, f"|e{j + 1}| {name}", cycle_color(0), legend=False))
+        data.append(_line(s["tt"], s["tau"][:, j], tau_ref, f"τ{j + 1} {name}", cycle_color(1), legend=False,
+                          width=0.9))
         _axis(layout, e_ref[1]).update(type="log", range=lo_hi, exponentformat="power",
                                        title={"text": f"|e{j + 1}| [rad]"})
         _axis(layout, tau_ref[1]).update(title={"text": f"τ{j + 1} [N·m]"})
@@ -129,12 +127,12 @@ def comparison_figure(results: dict, *, scenario: str = "") -> dict:
         layout.pop(f"xaxis{k}", None)
         layout.pop(f"yaxis{k}", None)
     data, drawn = [], []
-    for i, (name, r) in enumerate(results.items()):
+    for name, r in results.items():
         te, ae = envelope_max(r.t, np.maximum(np.abs(r.e), E_FLOOR_RAD))
         drawn.append(ae)
         label = name + ("" if r.status == "ok" else f" [{r.status}]")
         for j in range(n):
-            data.append(_line(te, ae[:, j], cells[j], label, _C[i % len(_C)], legend=j == 0))
+            data.append(_line(te, ae[:, j], cells[j], label, controller_color(name), legend=j == 0))
     lo_hi = log_range(drawn)
     for j, ref in enumerate(cells):
         _axis(layout, ref[1]).update(type="log", range=lo_hi, exponentformat="power",
@@ -175,7 +173,7 @@ def fig9_friction(runs: dict, t_event: float, *, t_before_s: float = 1.0) -> dic
         te, ae = envelope_max(res.t[keep], np.maximum(np.abs(res.e[keep]), E_FLOOR_RAD))
         drawn.append(ae)
         for j in range(2):
-            data.append(_line(te, ae[:, j], cells[j], _PAPER_CTRL.get(c, c), _COLORS.get(c, "#333"), legend=j == 0))
+            data.append(_line(te, ae[:, j], cells[j], controller_label(c), controller_color(c), legend=j == 0))
     lo_hi = log_range(drawn) if drawn else [-6.0, 0.0]
     for j, ref in enumerate(cells):
         _axis(layout, ref[1]).update(type="log", range=lo_hi, exponentformat="power",
@@ -213,7 +211,7 @@ def fig10_load(runs: dict, events, *, t_from_s: float = 1.0, zoom_s: float = 0.5
             continue
         keep = res.t >= t_from_s
         tt = res.t[keep]
-        name, color = f"F̂ {_PAPER_CTRL[c]}", _COLORS[c]
+        name, color = f"F̂ {controller_label(c)}", controller_color(c)
         for j in range(2):
             if c == "afnnc":
                 t_, f = envelope_min_max(tt, res.f_true[keep, j], max_bins=FIG10_BINS)
@@ -221,7 +219,7 @@ def fig10_load(runs: dict, events, *, t_from_s: float = 1.0, zoom_s: float = 0.5
             t_, fh = envelope_min_max(tt, res.f_hat[keep, j], max_bins=FIG10_BINS)
             data.append(_line(t_, fh, main[j], name, color, legend=j == 0, width=0.9))
             t_, d = envelope_min_max(tt, res.f_true[keep, j] - res.f_hat[keep, j], max_bins=FIG10_BINS)
-            data.append(_line(t_, d, err[j], f"F − F̂ {_PAPER_CTRL[c]}", color, group=name, legend=False, width=0.9))
+            data.append(_line(t_, d, err[j], f"F − F̂ {controller_label(c)}", color, group=name, legend=False, width=0.9))
             for k, te in enumerate(times):  # the zoom: every sample of [t_e − 5 %, t_e + zoom_s]
                 w = (res.t >= te - 0.05 * zoom_s) & (res.t <= te + zoom_s)
                 ref = zoom[2 * k + j]
@@ -264,7 +262,7 @@ def sensitivity_figure(panels: list) -> dict:
             te, ae = envelope_max(res.t, np.maximum(np.abs(res.e), E_FLOOR_RAD))
             drawn.append(ae)
             for j in range(2):
-                data.append(_line(te, ae[:, j], cells[2 * p + j], label, _C[k % len(_C)],
+                data.append(_line(te, ae[:, j], cells[2 * p + j], label, cycle_color(k),
                                   group=f"{p}:{label}", legend=j == 0, width=0.9))
     lo_hi = log_range(drawn) if drawn else [-6.0, 0.0]
     for p, (title, _) in enumerate(panels):

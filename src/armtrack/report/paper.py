@@ -19,6 +19,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from armtrack.report.palette import (controller_color, controller_label, cycle_color, planner_color,  # noqa: E402
+                                     planner_label)
 from armtrack.report.series import envelope_max, envelope_min_max, event_marks  # noqa: E402
 
 __all__ = [
@@ -45,10 +47,6 @@ FIGURES = {
     "fig10_load": "Fig. 10: lumped unknown torque F and the networks' estimates F̂ (a), approximation error F − F̂ (b).",
     "fig10_zoom": "Fig. 10 zoomed: F − F̂ over the half-second after each load jump (the paper's 0.03 s against ours).",
 }
-_PLANNER = {"cubic": "cubic", "quintic": "quintic", "bspline5": "quintic B-spline (5-B)"}
-_PAPER_CTRL = {"afnnc": "AFNNC", "rbf": "RBF", "ntsm": "NTS (ntsm)", "smc": "MAC (smc)", "ctc": "ctc", "pd": "pd"}
-_COLORS = {"afnnc": "C3", "rbf": "C0", "ntsm": "C2", "smc": "C1", "ctc": "C4", "pd": "C7",
-           "cubic": "C0", "quintic": "C2", "bspline5": "C3"}
 _RC = {"svg.hashsalt": "armtrack", "svg.fonttype": "path", "font.size": 9}
 
 
@@ -117,8 +115,8 @@ def spacing_study(study: dict, paper: dict, folder) -> str:
     fig, ax = _figure(figsize=(6.5, 4.2))
     sp = study["spacings_cm"]
     for m, ls in zip(("cubic", "quintic", "bspline5"), ("--", "-.", ":")):
-        ax.plot(sp, study["max_cartesian_error_cm"][m], "o-", color=_COLORS[m], label=_PLANNER[m])
-        ax.axhline(paper[m], color=_COLORS[m], ls=ls, lw=1.0, label=f"paper, {_PLANNER[m]}: {paper[m]:g} cm")
+        ax.plot(sp, study["max_cartesian_error_cm"][m], "o-", color=planner_color(m), label=planner_label(m))
+        ax.axhline(paper[m], color=planner_color(m), ls=ls, lw=1.0, label=f"paper, {planner_label(m)}: {paper[m]:g} cm")
     ax.set_xscale("log")
     ax.set_yscale("log")
     ax.set_xticks(sp, [f"{x:g}" for x in sp])
@@ -146,7 +144,7 @@ def sensitivity_figure(stem: str, panels: list, folder) -> str:
             t, y = _envelope(res.t, res.e)
             drawn.append(y)
             for j in range(2):
-                row[j].plot(t, _floor(y[:, j]), lw=0.9, color=f"C{k}", label=label)
+                row[j].plot(t, _floor(y[:, j]), lw=0.9, color=cycle_color(k), label=label)
         lo, hi = _limits(drawn)
         for j in range(2):
             _log_axis(row[j], lo, hi)
@@ -173,7 +171,7 @@ def fig9_friction(runs: dict, events: list, folder) -> str:
         t, y = _envelope(res.t[mask], res.e[mask])
         drawn.append(y)
         for j in range(2):
-            axes[j].plot(t, _floor(y[:, j]), lw=0.9, color=_COLORS.get(c), label=_PAPER_CTRL.get(c, c))
+            axes[j].plot(t, _floor(y[:, j]), lw=0.9, color=controller_color(c), label=controller_label(c))
     lo, hi = _limits(drawn)
     for j in range(2):
         _label_events(axes[j], *marks)
@@ -203,9 +201,9 @@ def fig10_load(runs: dict, events: list, folder, *, t_from_s: float = 1.0) -> st
                 t, f = envelope_min_max(tt, res.f_true[keep, j])
                 axes[0, j].plot(t, f, color="k", lw=1.6, label="F (true)")
             t, fh = envelope_min_max(tt, res.f_hat[keep, j])
-            axes[0, j].plot(t, fh, color=_COLORS[c], lw=0.8, label=f"F̂ {_PAPER_CTRL[c]}")
+            axes[0, j].plot(t, fh, color=controller_color(c), lw=0.8, label=f"F̂ {controller_label(c)}")
             t, err = envelope_min_max(tt, res.f_true[keep, j] - res.f_hat[keep, j])
-            axes[1, j].plot(t, err, color=_COLORS[c], lw=0.8, label=_PAPER_CTRL[c])
+            axes[1, j].plot(t, err, color=controller_color(c), lw=0.8, label=controller_label(c))
     for j in range(2):
         axes[0, j].set_title(f"joint {j + 1} (from {t_from_s:g} s)")
         axes[0, j].set_ylabel("torque [N·m]")
@@ -241,8 +239,8 @@ def fig10_zoom(runs: dict, events: list, folder, *, span_s: float = 0.5, band_nm
                 continue
             keep = (res.t >= te - 0.05) & (res.t <= te + span_s)
             for j in range(2):
-                axes[j, k].plot(res.t[keep] - te, res.f_true[keep, j] - res.f_hat[keep, j], color=_COLORS[c],
-                                lw=1.0, label=_PAPER_CTRL[c])
+                axes[j, k].plot(res.t[keep] - te, res.f_true[keep, j] - res.f_hat[keep, j], color=controller_color(c),
+                                lw=1.0, label=controller_label(c))
         for j in range(2):
             ax = axes[j, k]
             ax.axhspan(-band_nm, band_nm, color="0.88", zorder=0, label=f"±{band_nm:g} N·m")
