@@ -138,3 +138,26 @@ def test_the_reproductions_rectangle_is_animated_from_its_plans():
     tool = fig["data"][names.index("tool point")]
     assert np.allclose([_decode(tool[k])[0] for k in "xyz"], robot.tool_position(plans[RECTANGLE_ARM](0.0)),
                        atol=1e-12)
+
+
+def test_the_papers_figures_draw_a_long_run_at_one_bin_per_pixel_column_and_keep_its_spikes():
+    spiky = _run(duration_s=22.0, dt=0.0005)  # 44 001 samples
+    k = 30_001  # one sample at 15.0005 s: a spike in |e1| and in F − F̂
+    spiky.q[k, 0] += 0.5
+    spiky.f_hat[k, 1] = spiky.f_true[k, 1] + 40.0
+    peak = np.float32(np.abs(spiky.e[:, 0]).max())
+    assert abs(peak - 0.5) < 1e-3
+    fig9 = interactive.fig9_friction({"afnnc": spiky}, 10.0)
+    fig10 = interactive.fig10_load({"afnnc": spiky}, [5.0, 17.0])
+    sens = interactive.sensitivity_figure([("row", [("1", spiky)])])
+    for fig in (fig9, fig10, sens):
+        for tr in fig["data"]:
+            lo, hi = fig["layout"]["xaxis" + tr["xaxis"][1:]]["domain"]
+            x = _decode(tr["x"])
+            if x[0] < 5.0 - 0.05:  # a whole-run curve (not the zoom on one jump's every sample)
+                assert len(x) <= 2 * (np.ceil(interactive.PLOT_WIDTH_PX * (hi - lo)) + 1), tr["name"]
+    e1 = _decode(fig9["data"][0]["y"])
+    assert e1.max() == peak
+    assert _decode(sens["data"][0]["y"]).max() == peak
+    err2 = next(tr for tr in fig10["data"] if tr["name"].startswith("F − F̂") and tr["yaxis"] == "y4")
+    assert _decode(err2["y"]).min() == np.float32(spiky.f_true[k, 1] - spiky.f_hat[k, 1])  # about −40 N·m

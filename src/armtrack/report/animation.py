@@ -53,8 +53,9 @@ __all__ = [
 FRAME_RATE_HZ = 30.0
 #: Most frames a page holds; a longer motion is shown at a lower frame rate.
 MAX_FRAMES = 3000
-#: Most bins of the |e| envelope per joint (min and max of each: twice as many points).
-MAX_ERROR_BINS = 2000
+#: Most bins of the |e| envelope per joint (min and max of each: twice as many points): about
+#: one per pixel column of its panel (38 % of the figure's width).
+MAX_ERROR_BINS = 500
 #: Bytes the frames of a page may take: an arm with many points or solids gets fewer frames.
 FRAME_BYTES = 600_000
 #: Most samples of a drawn tool path.

@@ -10,11 +10,14 @@ it an HTML fragment (plotly.js included only in the first of a page), and
 
 The data preparation is the static figures': :func:`~armtrack.report.series.tracking_series`
 (per-bin envelopes of at most a few thousand points), and events with their labels from
-:func:`~armtrack.report.series.event_marks`.
+:func:`~armtrack.report.series.event_marks`. The paper's figures reduce a long curve to
+one bin per pixel column of its panel (:data:`PLOT_WIDTH_PX`), the max or the min and max
+of each: what a screen can show, at a fraction of the bytes and of the browser's time.
 """
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
@@ -27,8 +30,10 @@ from armtrack.report.series import (E_FLOOR_RAD, envelope_max, envelope_min_max,
 __all__ = ["tracking_figure", "comparison_figure", "fig9_friction", "fig10_load", "sensitivity_figure",
            "tracking_page", "comparison_page"]
 
-#: Most bins of a signed signal's min/max envelope in Fig. 10 (twice as many points).
-FIG10_BINS = 1500
+#: The widest a page draws a figure [px] (the report's column, ``max-width`` of its body):
+#: a panel's long curve is reduced to one bin per pixel column of its share of it, the max
+#: (|e|) or the min and the max (a signed signal) of each, so every spike stays drawn.
+PLOT_WIDTH_PX = 1100
 
 
 def _grid(row_cols, *, top=0.93, bottom=0.07, gap_x=0.08, gap_y=0.09, heights=None):
@@ -53,6 +58,12 @@ def _grid(row_cols, *, top=0.93, bottom=0.07, gap_x=0.08, gap_y=0.09, heights=No
 
 def _axis(layout, ref: str) -> dict:
     return layout[("xaxis" if ref[0] == "x" else "yaxis") + ref[1:]]
+
+
+def _pixel_bins(layout, xref: str) -> int:
+    """Bins of a curve on the panel of x axis ``xref``: its pixel columns at :data:`PLOT_WIDTH_PX`."""
+    lo, hi = _axis(layout, xref)["domain"]
+    return max(1, math.ceil(PLOT_WIDTH_PX * (hi - lo)))
 
 
 def _share_x(layout, ref: str, with_: str = "x") -> None:
@@ -170,7 +181,8 @@ def fig9_friction(runs: dict, t_event: float, *, t_before_s: float = 1.0) -> dic
         if res is None or len(res.t) == 0:
             continue
         keep = res.t >= t_event - t_before_s
-        te, ae = envelope_max(res.t[keep], np.maximum(np.abs(res.e[keep]), E_FLOOR_RAD))
+        te, ae = envelope_max(res.t[keep], np.maximum(np.abs(res.e[keep]), E_FLOOR_RAD),
+                              max_bins=_pixel_bins(layout, cells[0][0]))
         drawn.append(ae)
         for j in range(2):
             data.append(_line(te, ae[:, j], cells[j], controller_label(c), controller_color(c), legend=j == 0))
@@ -204,6 +216,7 @@ def fig10_load(runs: dict, events, *, t_from_s: float = 1.0, zoom_s: float = 0.5
     layout, cells = _grid([2, 2] + ([zoom_cols] if times else []), top=0.9, heights=[1.0, 0.8, 0.9][:3 if times else 2],
                           gap_x=0.06)
     main, err, zoom = cells[:2], cells[2:4], cells[4:]
+    bins = _pixel_bins(layout, main[0][0])
     data = []
     for c in ("afnnc", "rbf"):
         res = runs.get(c)
@@ -214,11 +227,11 @@ def fig10_load(runs: dict, events, *, t_from_s: float = 1.0, zoom_s: float = 0.5
         name, color = f"F̂ {controller_label(c)}", controller_color(c)
         for j in range(2):
             if c == "afnnc":
-                t_, f = envelope_min_max(tt, res.f_true[keep, j], max_bins=FIG10_BINS)
+                t_, f = envelope_min_max(tt, res.f_true[keep, j], max_bins=bins)
                 data.append(_line(t_, f, main[j], "F (true)", "#000", legend=j == 0, width=1.6))
-            t_, fh = envelope_min_max(tt, res.f_hat[keep, j], max_bins=FIG10_BINS)
+            t_, fh = envelope_min_max(tt, res.f_hat[keep, j], max_bins=bins)
             data.append(_line(t_, fh, main[j], name, color, legend=j == 0, width=0.9))
-            t_, d = envelope_min_max(tt, res.f_true[keep, j] - res.f_hat[keep, j], max_bins=FIG10_BINS)
+            t_, d = envelope_min_max(tt, res.f_true[keep, j] - res.f_hat[keep, j], max_bins=bins)
             data.append(_line(t_, d, err[j], f"F − F̂ {controller_label(c)}", color, group=name, legend=False, width=0.9))
             for k, te in enumerate(times):  # the zoom: every sample of [t_e − 5 %, t_e + zoom_s]
                 w = (res.t >= te - 0.05 * zoom_s) & (res.t <= te + zoom_s)
@@ -259,7 +272,8 @@ def sensitivity_figure(panels: list) -> dict:
         for k, (label, res) in enumerate(runs):
             if res is None or len(res.t) == 0:
                 continue
-            te, ae = envelope_max(res.t, np.maximum(np.abs(res.e), E_FLOOR_RAD))
+            te, ae = envelope_max(res.t, np.maximum(np.abs(res.e), E_FLOOR_RAD),
+                                  max_bins=_pixel_bins(layout, cells[2 * p][0]))
             drawn.append(ae)
             for j in range(2):
                 data.append(_line(te, ae[:, j], cells[2 * p + j], label, cycle_color(k),

@@ -32,10 +32,10 @@ def _binned(y: np.ndarray, b: int) -> np.ndarray:
     return yy.reshape((-1, b) + y.shape[1:])
 
 
-def envelope_max(t: np.ndarray, y: np.ndarray):
-    """``(t_bin, max y per bin)`` for a long log (bins of equal count, first time of each
-    bin), or ``(t, y)`` unchanged when short. ``y`` is ``(k,)`` or ``(k, n)``."""
-    b = _bins(len(t))
+def envelope_max(t: np.ndarray, y: np.ndarray, *, max_bins: int = MAX_POINTS):
+    """``(t_bin, max y per bin)`` for a long log (at most ``max_bins`` bins of equal count,
+    first time of each bin), or ``(t, y)`` unchanged when short. ``y`` is ``(k,)`` or ``(k, n)``."""
+    b = _bins(len(t), max_bins)
     if b == 1:
         return t, y
     return t[::b], _binned(y, b).max(axis=1)
