@@ -45,6 +45,11 @@ def test_report_in_chromium(quick_report, tmp_path, chromium):
             page.on("pageerror", lambda e: errors.append(str(e)))
             page.on("requestfailed", lambda r: failed.append(r.url) if r.url not in blocked else None)
             page.goto((quick_report / "index.html").absolute().as_uri(), wait_until="load")
+            # a figure is drawn as it nears the window (the page loads without drawing them
+            # all): scroll to each, as a reader does
+            for stem, _ in PLOTS:
+                page.locator(f'figure[data-plot="{stem}"]').scroll_into_view_if_needed()
+                page.wait_for_selector(f"#plot-{stem}[data-drawn]", state="attached")
             drawn = page.evaluate("""() => Array.from(document.querySelectorAll('figure[data-plot]')).map(f => {
                 const g = f.querySelector('.plotly-graph-div');
                 return [f.dataset.plot, !!(g && g._fullLayout), g ? g.data.length : 0,

@@ -161,3 +161,19 @@ def test_the_papers_figures_draw_a_long_run_at_one_bin_per_pixel_column_and_keep
     assert _decode(sens["data"][0]["y"]).max() == peak
     err2 = next(tr for tr in fig10["data"] if tr["name"].startswith("F − F̂") and tr["yaxis"] == "y4")
     assert _decode(err2["y"]).min() == np.float32(spiky.f_true[k, 1] - spiky.f_hat[k, 1])  # about −40 N·m
+
+
+def test_a_lazy_fragment_is_drawn_by_the_heads_armtrackplot_and_cannot_end_its_script():
+    from armtrack.report.plotly_page import head_html
+
+    fig = interactive.fig9_friction({"afnnc": _run()}, 10.0)
+    fig["data"][0]["name"] = "</script><b>x</b>"
+    text = fragment(fig, div_id="plot-fig9", height="620px", lazy=True)
+    assert plotly_js_count(text) == 0
+    assert text.startswith('<div id="plot-fig9" class="plotly-graph-div" style="height:620px; width:100%;"></div>')
+    assert text.count("<script>") == 1 and text.count("</script>") == 1 and "<b>" not in text
+    assert 'armtrackPlot("plot-fig9", ' in text
+    assert "function armtrackPlot(" in head_html()
+    assert fragment(fig, div_id="plot-fig9", height="620px", lazy=True) == text  # byte-stable
+    with pytest.raises(ValueError, match="div_id"):
+        fragment(fig, lazy=True)

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import base64
 import html as _html
+import json
 import math
 from pathlib import Path
 
@@ -70,13 +71,38 @@ def event_lines(events, labels, xref: str = "x", yref: str = "y", *, label: bool
 
 
 def fragment(fig: dict, *, include_plotlyjs: bool = False, div_id: str | None = None,
-             height: str = "100%") -> str:
+             height: str = "100%", lazy: bool = False) -> str:
     """One figure as an HTML fragment (``<div>`` and ``<script>``), plotly.js inlined only
-    with ``include_plotlyjs``: a page holds it once, before its first figure."""
+    with ``include_plotlyjs``: a page holds it once, before its first figure.
+
+    ``lazy`` draws the figure only when it comes near the window (``armtrackPlot`` of
+    :func:`head_html`, which the page must carry; ``div_id`` is then required): a long page
+    of figures loads without drawing what the reader has not scrolled to, and each figure
+    sets ``data-drawn`` on its ``<div>`` once drawn (frames added)."""
     import plotly.io as pio
 
-    return pio.to_html(fig, config=CONFIG, auto_play=False, include_plotlyjs=bool(include_plotlyjs),
-                       full_html=False, validate=False, div_id=div_id, default_height=height)
+    if not lazy:
+        return pio.to_html(fig, config=CONFIG, auto_play=False, include_plotlyjs=bool(include_plotlyjs),
+                           full_html=False, validate=False, div_id=div_id, default_height=height)
+    if include_plotlyjs or not div_id:
+        raise ValueError("fragment(lazy=True): needs a div_id and plotly.js in the page's head (head_html)")
+    # "<" escaped: no "</script>" can end the script early, whatever a label holds
+    text = pio.to_json(fig, validate=False).replace("<", "\\u003c")
+    return (f'<div id="{_html.escape(div_id)}" class="plotly-graph-div" style="height:{_html.escape(height)}; '
+            f'width:100%;"></div><script>armtrackPlot({json.dumps(div_id)}, {text}, {json.dumps(CONFIG)});</script>')
+
+
+# A figure of fragment(lazy=True) is drawn once it comes within a screen or so of the
+# window; where IntersectionObserver is missing, at once.
+_LAZY_PLOT = ("<script>function armtrackPlot(id, fig, config) {"
+              "var el = document.getElementById(id); if (!el) return;"
+              "var draw = function () { Plotly.newPlot(el, fig.data, fig.layout, config).then(function () {"
+              "return fig.frames && fig.frames.length ? Plotly.addFrames(el, fig.frames) : null; })"
+              ".then(function () { el.dataset.drawn = '1'; }); };"
+              "if (!('IntersectionObserver' in window)) { draw(); return; }"
+              "var near = new IntersectionObserver(function (entries) {"
+              "if (entries.some(function (e) { return e.isIntersecting; })) { near.disconnect(); draw(); } },"
+              "{rootMargin: '600px 0px'}); near.observe(el); }</script>")
 
 
 # plotly.js rejects the promise of an animation that a newer one interrupts (pause, the
@@ -87,12 +113,13 @@ _QUIET_INTERRUPTS = ("<script>window.addEventListener('unhandledrejection',"
 
 def head_html() -> str:
     """What the ``<head>`` of a page of :func:`fragment` figures (none with plotly.js)
-    needs: plotly.js inlined, once, and the handler that keeps a paused animation quiet.
-    For a page whose figures are spread over other content (the reproduction report)."""
+    needs: plotly.js inlined, once, the handler that keeps a paused animation quiet, and
+    ``armtrackPlot``, which draws a ``fragment(lazy=True)`` when it nears the window. For a
+    page whose figures are spread over other content (the reproduction report)."""
     from plotly.offline import get_plotlyjs
 
     return (_QUIET_INTERRUPTS + "<script>window.PlotlyConfig = {MathJaxConfig: 'local'};</script>"
-            f'<script charset="utf-8">{get_plotlyjs()}</script>')
+            f'<script charset="utf-8">{get_plotlyjs()}</script>' + _LAZY_PLOT)
 
 
 def page(figures, *, title: str, intro: str = "", heights=None, heading: bool = True) -> str:

@@ -104,10 +104,12 @@ def write_report(folder, rep: Reproduction, executor=None) -> Path:
 
 def _plots(rep: Reproduction) -> dict:
     """:func:`interactive_figures` as the page's HTML fragments (plotly.js left to the
-    page's head), each at its layout's height, with ids that keep the page's bytes stable."""
+    page's head), each at its layout's height, with ids that keep the page's bytes stable,
+    each drawn when the reader nears it (a page of seven figures, two animated and one on a
+    3-D scene, would otherwise draw them all before its load event)."""
     from armtrack.report.plotly_page import fragment
 
-    return {stem: fragment(fig, div_id=f"plot-{stem}", height=f"{fig['layout'].get('height', 600)}px")
+    return {stem: fragment(fig, div_id=f"plot-{stem}", height=f"{fig['layout'].get('height', 600)}px", lazy=True)
             for stem, fig in interactive_figures(rep).items()}
 
 
