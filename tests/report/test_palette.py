@@ -4,6 +4,7 @@ import re
 from types import SimpleNamespace
 
 import matplotlib.colors as mcolors
+import matplotlib.pyplot as plt
 import numpy as np
 
 from armtrack.report import figures, interactive, paper, palette
@@ -78,10 +79,9 @@ def _collect(colors: dict, stem: str, label: str, color) -> None:
 def test_every_figure_of_the_report_draws_a_planner_or_controller_in_one_colour(tmp_path, monkeypatch):
     from armtrack.report import reproduction
 
-    drawn = []
-    real_save, real_fsave = paper.save, figures._save
-    monkeypatch.setattr(paper, "save", lambda fig, folder, stem: (drawn.append((stem, fig)), real_save(fig, folder, stem))[1])
-    monkeypatch.setattr(figures, "_save", lambda fig, path: (drawn.append((str(path), fig)), real_fsave(fig, path))[1])
+    drawn = []  # the figures as drawn, not written (their files are other tests' concern)
+    monkeypatch.setattr(paper, "save", lambda fig, folder, stem: drawn.append((stem, fig)) or stem)
+    monkeypatch.setattr(figures, "_save", lambda fig, path: drawn.append((str(path), fig)) or path)
     rep = _reproduction()
     for fn, args in reproduction._figure_tasks(rep, tmp_path):
         fn(*args)
@@ -92,6 +92,7 @@ def test_every_figure_of_the_report_draws_a_planner_or_controller_in_one_colour(
             for line in ax.get_lines():
                 _collect(colors, "png:" + stem.rsplit("/", 1)[-1].removesuffix(".png"), line.get_label(),
                          line.get_color())
+        plt.close(fig)
     plots = reproduction.interactive_figures(rep)
     assert {"rectangle_animation", "fig9_friction", "fig10_load"} <= set(plots)
     for stem, fig in plots.items():
