@@ -50,8 +50,9 @@ Tune file (TOML)
 
 Determinism, pruning, resuming
 ------------------------------
-Each study asks k trials at once (with a sampler seeded by the seed, the controller and
-the number of finished trials), runs their draws and tells them in trial order, so a
+Each study asks k trials at once (with a sampler seeded by the tune's hash, which covers
+``seed`` and everything else but the budget, the controller and the number of finished
+trials: two tunes differing only in their plants or objective propose different points), runs their draws and tells them in trial order, so a
 study is the same for any worker count and across resumes. A trial is pruned only on an
 exact bound, decided on its draws in index order: for ``mean`` (the metrics are
 non-negative) the sum of the first draws over all draws already exceeds the best value
@@ -173,8 +174,12 @@ class _Ctl:
     queue: list = field(default_factory=list)
 
 
-def _seed(seed: int, controller: str, finished: int) -> int:
-    return int(hashlib.sha256(f"{seed}/{controller}/{finished}".encode()).hexdigest()[:8], 16)
+def _seed(spec: TuneSpec, controller: str, finished: int) -> int:
+    """The sampler's seed of a batch: of the study's identity (the tune's hash, which
+    covers its ``seed``, plants, objective and boxes), the controller and the finished
+    trials. Two tunes that share a ``seed`` but differ in anything else (e.g. the
+    experiment) must not propose the same points."""
+    return int(hashlib.sha256(f"{spec.hash}/{controller}/{finished}".encode()).hexdigest()[:8], 16)
 
 
 def _lock(out: Path):
@@ -199,7 +204,7 @@ def _lock(out: Path):
 def _sampler(spec: TuneSpec, c: str, finished: int):
     import optuna
 
-    s = _seed(spec.seed, c, finished)
+    s = _seed(spec, c, finished)
     if spec.sampler == "cmaes":
         return optuna.samplers.CmaEsSampler(seed=s, consider_pruned_trials=False, warn_independent_sampling=False)
     return optuna.samplers.TPESampler(seed=s)
