@@ -154,10 +154,15 @@ def test_retune_re_derives_the_data_from_the_tune_files(tmp_path, monkeypatch):
         path = _retune(tmp_path / "studies", pool, SimpleNamespace(workers=1), lambda *a, **k: None)
     data = tomllib.loads(path.read_text())
     assert data["meta"]["command"] == "armtrack reproduce --retune" and data["meta"]["seed"] == 3
+    t = tuned.load(path)
     for exp in tuned.TUNE_FILES:
         s = json.loads((tmp_path / "studies" / f"tune_{exp}" / "tune_summary.json").read_text())
         assert data[exp]["ctc"] == s["controllers"]["ctc"]["best"]["params"]
         assert data["meta"]["objectives"][exp]["metric"] == "band_rad"
+        conv = tuned.convergence(t, exp, "ctc")  # the best's trial number and the best after each trial
+        assert conv.best_trial == s["controllers"]["ctc"]["best"]["trial"] and conv.trials == 2
+        assert conv.best_so_far == tuple(row[2] for row in s["controllers"]["ctc"]["convergence"])
+        assert conv.best_so_far[-1] == s["controllers"]["ctc"]["best"]["in_sample"]
 
 
 def test_a_best_on_the_edge_of_its_box_is_recorded_with_the_budget(tmp_path):
@@ -167,15 +172,44 @@ def test_a_best_on_the_edge_of_its_box_is_recorded_with_the_budget(tmp_path):
     dirs = {}
     for exp in tuned.TUNE_FILES:
         spec = TuneSpec.from_toml(tuned.tune_file(exp))
-        best = {c: {"params": {"gains.kd": 100.0}, "on_edge": ["gains.kd"] if c == "smc" else []}
+        best = {c: {"params": {"gains.kd": 100.0}, "on_edge": ["gains.kd"] if c == "smc" else [], "trial": 2}
                 for c in spec.controllers}
+        conv = [[1, 0, None], [2, 1, 0.5], [3, 2, 0.25]]
         dirs[exp] = tmp_path / exp
         dirs[exp].mkdir()
         (dirs[exp] / "tune_summary.json").write_text(json.dumps(
-            {"hash": spec.hash, "budget": 7, "controllers": {c: {"best": b} for c, b in best.items()}}))
+            {"hash": spec.hash, "budget": 7, "controllers": {c: {"best": b, "convergence": conv}
+                                                             for c, b in best.items()}}))
     data = tuned.build(dirs, command="test")
     for exp in tuned.TUNE_FILES:
         o = data["meta"]["objectives"][exp]
         assert o["on_edge"] == {"smc": ["gains.kd"]} and o["trials"] == 7 and o["draws"] == 16
     tuned.write(tmp_path / "t.toml", data)
     assert tuned.load(tmp_path / "t.toml").meta["objectives"]["load_change"]["on_edge"] == {"smc": ["gains.kd"]}
+
+
+def _with_studies(tmp_path, record: str):
+    p = tmp_path / "tuned.toml"
+    p.write_text(_FILE.format(seed=0, sha="") + "[meta.studies.friction_step.smc]\n" + record, encoding="utf-8")
+    return tuned.load(p, PAPER_CONTROLLERS)
+
+
+def test_convergence_gives_the_best_trial_and_when_the_best_was_found(tmp_path):
+    t = _with_studies(tmp_path, "best_trial = 4\nbest_so_far = [inf, inf, 0.5, 0.3, 0.3, 0.3]\n")
+    c = tuned.convergence(t, "friction_step", "smc")
+    assert c == tuned.Convergence(4, (float("inf"), float("inf"), 0.5, 0.3, 0.3, 0.3))
+    assert c.trials == 6 and c.found_after == 4  # the last two trials never improved on it
+    assert tuned.convergence(t, "friction_step", "afnnc") is None  # not recorded
+    assert tuned.convergence(t, "load_change", "smc") is None
+    assert tuned.convergence(tuned.load(tmp_path / "tuned.toml"), "friction_step", "smc").best_trial == 4
+
+
+@pytest.mark.parametrize("record, message", [
+    ("best_trial = -1\nbest_so_far = [0.5]\n", r"smc\] best_trial: must be a trial number >= 0, got -1"),
+    ("best_trial = 0\nbest_so_far = []\n", r"best_so_far: must be a non-empty list of numbers"),
+    ("best_trial = 0\nbest_so_far = [0.5, nan]\n", r"best_so_far: must be a non-empty list of numbers"),
+    ("best_trial = 1\nbest_so_far = [0.3, 0.5]\n", r"best_so_far: a best so far never rises"),
+])
+def test_a_convergence_record_that_is_not_one_is_refused_naming_the_key(tmp_path, record, message):
+    with pytest.raises(InputError, match=message):
+        tuned.convergence(_with_studies(tmp_path, record), "friction_step", "smc")

@@ -6,7 +6,11 @@ the tuner's seed, and per experiment the objective (``metric``, ``aggregate``,
 ``definition_sha256``: the hash of the objective metric's definition), the budget
 (``trials``, ``draws``, ``validation_draws``) and ``on_edge`` (controller -> the keys whose
 best lies on the edge of its box; absent when none does). ``meta.placeholder
-= true`` marks a file that holds the shipped gains, not tuned ones.
+= true`` marks a file that holds the shipped gains, not tuned ones. ``[meta.studies.
+<experiment>.<controller>]`` records how each study got to its best: ``best_trial``
+(the Optuna trial number of the best, in ``tune.sqlite``) and ``best_so_far`` (the best
+feasible value of the objective after each finished trial, in trial order; ``inf``
+before the first feasible one); :func:`convergence` reads it.
 
 :func:`build` makes the file's contents from finished tunes of the shipped tune files
 (:data:`TUNE_FILES`), :func:`write` writes it (``armtrack reproduce --retune``).
@@ -16,6 +20,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import math
 import tomllib
 from dataclasses import dataclass, field
 from importlib import resources
@@ -23,8 +28,8 @@ from pathlib import Path
 
 from armtrack.errors import InputError
 
-__all__ = ["TunedGains", "load", "definition_sha256", "EXPERIMENTS", "DATA_FILE", "TUNE_FILES", "build", "tune_file",
-           "write"]
+__all__ = ["TunedGains", "Convergence", "load", "convergence", "definition_sha256", "EXPERIMENTS", "DATA_FILE",
+           "TUNE_FILES", "build", "tune_file", "write"]
 
 #: The experiments a tuned-gains file covers.
 EXPERIMENTS = ("friction_step", "load_change")
@@ -52,6 +57,63 @@ class TunedGains:
     seed: int | None
     meta: dict = field(repr=False)
     overrides: dict = field(repr=False)
+
+
+@dataclass(frozen=True)
+class Convergence:
+    """How one study reached its best.
+
+    Attributes
+    ----------
+    best_trial : int
+        The Optuna trial number of the best (trial 0 is the base scenario's gains when
+        the tune file starts at them).
+    best_so_far : tuple of float
+        The best feasible value of the objective after each finished (complete or pruned)
+        trial, in trial order [the objective's unit]; ``inf`` until the first feasible one.
+    """
+
+    best_trial: int
+    best_so_far: tuple[float, ...]
+
+    @property
+    def trials(self) -> int:
+        """Finished trials (the budget)."""
+        return len(self.best_so_far)
+
+    @property
+    def found_after(self) -> int:
+        """Finished trials after which the final best was first reached (1-based): the
+        rest of the budget never improved on it."""
+        return self.best_so_far.index(self.best_so_far[-1]) + 1
+
+
+def convergence(tuned: TunedGains, experiment: str, controller: str) -> Convergence | None:
+    """The convergence of ``controller``'s study for ``experiment`` recorded in ``tuned``
+    (``[meta.studies.<experiment>.<controller>]``), or None when the file does not record
+    it (a placeholder, or a file written before it was recorded).
+
+    Raises
+    ------
+    InputError
+        naming the key, when the record is not a trial number and a list of numbers.
+    """
+    rec = ((tuned.meta.get("studies") or {}).get(experiment) or {}).get(controller)
+    if rec is None:
+        return None
+    where = f"tuned gains: {tuned.source}: [meta.studies.{experiment}.{controller}]"
+    if not isinstance(rec, dict):
+        raise InputError(f"{where}: must be a table (best_trial, best_so_far), got {rec!r}")
+    best, path = rec.get("best_trial"), rec.get("best_so_far")
+    if not isinstance(best, int) or isinstance(best, bool) or best < 0:
+        raise InputError(f"{where} best_trial: must be a trial number >= 0, got {best!r}")
+    if (not isinstance(path, list) or not path
+            or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and not math.isnan(v) for v in path)):
+        raise InputError(f"{where} best_so_far: must be a non-empty list of numbers (inf before a feasible trial), "
+                         f"got {path!r}")
+    if any(b > a for a, b in zip(path, path[1:])):
+        raise InputError(f"{where} best_so_far: a best so far never rises, got {path!r}")
+    return Convergence(best, tuple(float(v) for v in path))
 
 
 def load(path=None, controllers=None) -> TunedGains:
@@ -119,7 +181,7 @@ def build(out_dirs: dict, *, command: str) -> dict:
     from armtrack import __version__
     from armtrack.studies import TuneSpec
 
-    data: dict = {"meta": {"armtrack_version": __version__, "command": command, "objectives": {}}}
+    data: dict = {"meta": {"armtrack_version": __version__, "command": command, "objectives": {}, "studies": {}}}
     for exp, out in out_dirs.items():
         spec = TuneSpec.from_toml(tune_file(exp))
         summary = json.loads((Path(out) / "tune_summary.json").read_text(encoding="utf-8"))
@@ -137,6 +199,11 @@ def build(out_dirs: dict, *, command: str) -> dict:
             data["meta"]["objectives"][exp]["on_edge"] = edge
         data[exp] = {c: {k: float(v) for k, v in e["best"]["params"].items()}
                      for c, e in summary["controllers"].items() if e.get("best") is not None}
+        # the summary's convergence rows are [finished count, trial number, best so far or None]
+        data["meta"]["studies"][exp] = {
+            c: {"best_trial": int(e["best"]["trial"]),
+                "best_so_far": [math.inf if row[2] is None else float(row[2]) for row in e["convergence"]]}
+            for c, e in summary["controllers"].items() if e.get("best") is not None}
     return data
 
 
