@@ -3,6 +3,7 @@ the seed kept apart from the draws', a changed objective definition flagged, and
 ``reproduce --retune``'s re-derivation on tiny tunes."""
 
 import json
+import math
 import tomllib
 from types import SimpleNamespace
 
@@ -56,12 +57,24 @@ def test_the_shipped_file_holds_tuned_gains_inside_their_tune_files_boxes():
         assert (obj["metric"], obj["aggregate"]) == (spec.metric, spec.aggregate)
         assert obj["definition_sha256"] == tuned.definition_sha256(spec.metric, spec.objective_definition(), spec.aggregate)
         assert obj["tune_file"] == f"examples/{tuned.TUNE_FILES[exp]}.toml"
+        # found by this very tune file (its plants, boxes, objective and seed): re-tune when it changes
+        assert obj.get("tune_hash") == spec.hash, f"{exp}: tuned_gains.toml was tuned with another tune file"
         assert set(t.overrides[exp]) == set(spec.controllers)
         for c, params in t.overrides[exp].items():
             assert set(params) == set(spec.search[c]), (exp, c)
             for k, v in params.items():
                 r = spec.search[c][k]
                 assert r.low <= v <= r.high, (exp, c, k, v)
+
+
+def test_the_shipped_file_records_how_each_study_reached_its_best():
+    t = tuned.load()
+    for exp in tuned.EXPERIMENTS:
+        for c in t.overrides[exp]:
+            conv = tuned.convergence(t, exp, c)
+            assert conv is not None, f"[meta.studies.{exp}.{c}] is missing: re-tune"
+            assert conv.trials == t.meta["objectives"][exp]["trials"] and conv.best_trial < conv.trials
+            assert math.isfinite(conv.best_so_far[-1]), (exp, c)
 
 
 def test_every_controller_of_the_reproduction_runs_its_own_tuned_parameters():
@@ -159,6 +172,7 @@ def test_retune_re_derives_the_data_from_the_tune_files(tmp_path, monkeypatch):
         s = json.loads((tmp_path / "studies" / f"tune_{exp}" / "tune_summary.json").read_text())
         assert data[exp]["ctc"] == s["controllers"]["ctc"]["best"]["params"]
         assert data["meta"]["objectives"][exp]["metric"] == "band_rad"
+        assert data["meta"]["objectives"][exp]["tune_hash"] == s["hash"]
         conv = tuned.convergence(t, exp, "ctc")  # the best's trial number and the best after each trial
         assert conv.best_trial == s["controllers"]["ctc"]["best"]["trial"] and conv.trials == 2
         assert conv.best_so_far == tuple(row[2] for row in s["controllers"]["ctc"]["convergence"])
@@ -213,3 +227,46 @@ def test_convergence_gives_the_best_trial_and_when_the_best_was_found(tmp_path):
 def test_a_convergence_record_that_is_not_one_is_refused_naming_the_key(tmp_path, record, message):
     with pytest.raises(InputError, match=message):
         tuned.convergence(_with_studies(tmp_path, record), "friction_step", "smc")
+
+
+@pytest.mark.parametrize("exp", tuned.EXPERIMENTS)
+def test_every_controller_is_searched_over_every_shared_gain_its_law_reads(exp):
+    pytest.importorskip("optuna")
+    from armtrack import control
+    from armtrack.studies import TuneSpec
+
+    spec = TuneSpec.from_toml(tuned.tune_file(exp))
+    for c in spec.controllers:
+        searched = {k.split(".", 1)[1] for k in spec.search[c] if k.startswith("gains.")}
+        assert searched == set(control.gains_used(c)), (exp, c)  # φ too, for all that read it
+
+
+@pytest.mark.parametrize("exp", tuned.EXPERIMENTS)
+def test_the_tuners_plants_vary_everything_the_reports_draws_vary_over_at_least_their_range(exp):
+    """A best must have met what the report varies: each of the report's laws is drawn by
+    the tuner too, uniform over an interval that holds the report's (the start offset, the
+    disturbance phase and the waypoints exactly as the report's)."""
+    pytest.importorskip("optuna")
+    from armtrack.studies import TuneSpec
+
+    spec = TuneSpec.from_toml(tuned.tune_file(exp))
+    mc = spec.sweep.monte_carlo.model_dump(exclude_none=True)
+    payload_kg = spec.sweep.spec_at(spec.controllers[0], {}, 0).scenario_dict["plant"]["payload_mass_kg"]
+
+    def interval(law: dict, name: str):
+        lo, hi, apply = law["low"], law["high"], law.get("apply", "relative")
+        if name == "payload" and apply == "relative":  # compared in kg
+            return payload_kg * (1 + lo), payload_kg * (1 + hi), "absolute"
+        return lo, hi, apply
+
+    for name, law in R.DRAW_MODEL.items():
+        assert name in mc, f"{exp}: the tuner's plants never vary {name}"
+        ours = mc[name]
+        assert ours.get("dist", "uniform") == law.get("dist", "uniform") == "uniform", (exp, name)
+        lo, hi, apply = interval(law, name)
+        tlo, thi, tapply = interval(ours, name)
+        assert tapply == apply, (exp, name)
+        if name in ("initial_error", "disturbance_phase", "reference_waypoints"):
+            assert (tlo, thi) == (lo, hi), (exp, name)
+        else:
+            assert tlo <= lo and hi <= thi, (exp, name, (tlo, thi), (lo, hi))

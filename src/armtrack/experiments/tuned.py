@@ -2,8 +2,10 @@
 
 The file (written by the tuner) maps experiment -> controller -> dotted scenario
 overrides, with a ``[meta]`` table: the armtrack version and command that produced it,
-the tuner's seed, and per experiment the objective (``metric``, ``aggregate``,
-``definition_sha256``: the hash of the objective metric's definition), the budget
+the tuner's seed, and per experiment the tune file (``tune_file``, ``tune_hash``: its
+:attr:`~armtrack.studies.TuneSpec.hash`, of everything but the budget), the objective
+(``metric``, ``aggregate``, ``definition_sha256``: the hash of the objective metric's
+definition), the budget
 (``trials``, ``draws``, ``validation_draws``) and ``on_edge`` (controller -> the keys whose
 best lies on the edge of its box; absent when none does). ``meta.placeholder
 = true`` marks a file that holds the shipped gains, not tuned ones. ``[meta.studies.
@@ -189,7 +191,8 @@ def build(out_dirs: dict, *, command: str) -> dict:
             raise InputError(f"{out}: tuned with another tune file than the shipped {TUNE_FILES[exp]}.toml")
         data["meta"]["seed"] = spec.seed
         data["meta"]["objectives"][exp] = {
-            "tune_file": f"examples/{TUNE_FILES[exp]}.toml", "metric": spec.metric, "aggregate": spec.aggregate,
+            "tune_file": f"examples/{TUNE_FILES[exp]}.toml", "tune_hash": spec.hash,
+            "metric": spec.metric, "aggregate": spec.aggregate,
             "definition_sha256": definition_sha256(spec.metric, spec.objective_definition(), spec.aggregate),
             "trials": summary["budget"], "draws": spec.draws, "validation_draws": spec.validation_draws,
         }
