@@ -200,6 +200,11 @@ def test_a_best_on_the_edge_of_its_box_is_recorded_with_the_budget(tmp_path):
         assert o["on_edge"] == {"smc": ["gains.kd"]} and o["trials"] == 7 and o["draws"] == 16
     tuned.write(tmp_path / "t.toml", data)
     assert tuned.load(tmp_path / "t.toml").meta["objectives"]["load_change"]["on_edge"] == {"smc": ["gains.kd"]}
+    summary = json.loads((dirs["load_change"] / "tune_summary.json").read_text())
+    summary["controllers"]["rbf"]["best"] = None  # no feasible trial: refused, not left out
+    (dirs["load_change"] / "tune_summary.json").write_text(json.dumps(summary))
+    with pytest.raises(InputError, match="rbf has no feasible trial in 7 trials"):
+        tuned.build(dirs, command="test")
 
 
 def _with_studies(tmp_path, record: str):

@@ -178,7 +178,7 @@ def build(out_dirs: dict, *, command: str) -> dict:
     Raises
     ------
     InputError
-        If a folder was tuned with another tune file.
+        If a folder was tuned with another tune file, or a controller has no feasible trial.
     """
     from armtrack import __version__
     from armtrack.studies import TuneSpec
@@ -189,6 +189,10 @@ def build(out_dirs: dict, *, command: str) -> dict:
         summary = json.loads((Path(out) / "tune_summary.json").read_text(encoding="utf-8"))
         if summary["hash"] != spec.hash:
             raise InputError(f"{out}: tuned with another tune file than the shipped {TUNE_FILES[exp]}.toml")
+        for c, e in summary["controllers"].items():
+            if e.get("best") is None:  # a file without it would silently drop the controller
+                raise InputError(f"{out}: {c} has no feasible trial in {summary['budget']} trials; every controller "
+                                 "needs a best: extend the tune (--trials) or change its box in the tune file")
         data["meta"]["seed"] = spec.seed
         data["meta"]["objectives"][exp] = {
             "tune_file": f"examples/{TUNE_FILES[exp]}.toml", "tune_hash": spec.hash,
@@ -200,13 +204,12 @@ def build(out_dirs: dict, *, command: str) -> dict:
                 if e.get("best") is not None and e["best"].get("on_edge")}
         if edge:  # a best there may lie outside its box: said, never widened
             data["meta"]["objectives"][exp]["on_edge"] = edge
-        data[exp] = {c: {k: float(v) for k, v in e["best"]["params"].items()}
-                     for c, e in summary["controllers"].items() if e.get("best") is not None}
+        data[exp] = {c: {k: float(v) for k, v in e["best"]["params"].items()} for c, e in summary["controllers"].items()}
         # the summary's convergence rows are [finished count, trial number, best so far or None]
         data["meta"]["studies"][exp] = {
             c: {"best_trial": int(e["best"]["trial"]),
                 "best_so_far": [math.inf if row[2] is None else float(row[2]) for row in e["convergence"]]}
-            for c, e in summary["controllers"].items() if e.get("best") is not None}
+            for c, e in summary["controllers"].items()}
     return data
 
 
