@@ -21,13 +21,16 @@ optuna.logging.set_verbosity(optuna.logging.WARNING)
 
 
 def spec() -> TuneSpec:
-    # 6 trials of ctc (the base gains, then batches of 2), 3 plants each, runs of 1.5 s
+    # 6 trials of ctc (the base gains, then batches of 3), 3 plants each, runs of 1.5 s. The
+    # box keeps the limits (a higher Λ exceeds a velocity limit) and a p95 is never pruned, so
+    # when the second trial ends the batch's third is half run whatever points the sampler
+    # proposes: a kill then leaves it stored draws for the resume to reuse
     return TuneSpec.from_dict({
         "name": "faults", "base": short_base(1.5), "controllers": ["ctc"], "seed": 3, "draws": 3,
         "validation_draws": 3, "monte_carlo": {"seed": 7, "payload": {"low": 1.0, "high": 3.5, "apply": "absolute"}},
-        "objective": {"metric": "band_rad", "aggregate": "mean"}, "budget": {"trials": 6, "batch_size": 2},
-        "search": {"ctc": {"gains.kd": {"low": 50.0, "high": 2000.0, "log": True},
-                           "gains.lam": {"low": 5.0, "high": 200.0, "log": True}}}})
+        "objective": {"metric": "band_rad", "aggregate": "p95"}, "budget": {"trials": 6, "batch_size": 3},
+        "search": {"ctc": {"gains.kd": {"low": 50.0, "high": 500.0, "log": True},
+                           "gains.lam": {"low": 5.0, "high": 60.0, "log": True}}}})
 
 
 def history(out) -> list:
