@@ -234,16 +234,22 @@ def test_a_convergence_record_that_is_not_one_is_refused_naming_the_key(tmp_path
         tuned.convergence(_with_studies(tmp_path, record), "friction_step", "smc")
 
 
-@pytest.mark.parametrize("exp", tuned.EXPERIMENTS)
-def test_every_controller_is_searched_over_every_shared_gain_its_law_reads(exp):
+def _shipped_tune_files():
+    from armtrack.scenario import builtin_scenario_path
+
+    return sorted(builtin_scenario_path("planar2_load_change").parent.glob("tune_*.toml"))
+
+
+@pytest.mark.parametrize("path", _shipped_tune_files(), ids=lambda p: p.name)
+def test_every_controller_is_searched_over_every_shared_gain_its_law_reads(path):
     pytest.importorskip("optuna")
     from armtrack import control
     from armtrack.studies import TuneSpec
 
-    spec = TuneSpec.from_toml(tuned.tune_file(exp))
+    spec = TuneSpec.from_toml(path)
     for c in spec.controllers:
         searched = {k.split(".", 1)[1] for k in spec.search[c] if k.startswith("gains.")}
-        assert searched == set(control.gains_used(c)), (exp, c)  # φ too, for all that read it
+        assert searched == set(control.gains_used(c)), (path.name, c)  # φ too, for all that read it
 
 
 @pytest.mark.parametrize("exp", tuned.EXPERIMENTS)
