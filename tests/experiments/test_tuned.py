@@ -3,6 +3,7 @@ the seed kept apart from the draws', a changed objective definition flagged, and
 ``reproduce --retune``'s re-derivation on tiny tunes."""
 
 import json
+import math
 import tomllib
 from types import SimpleNamespace
 
@@ -56,12 +57,24 @@ def test_the_shipped_file_holds_tuned_gains_inside_their_tune_files_boxes():
         assert (obj["metric"], obj["aggregate"]) == (spec.metric, spec.aggregate)
         assert obj["definition_sha256"] == tuned.definition_sha256(spec.metric, spec.objective_definition(), spec.aggregate)
         assert obj["tune_file"] == f"examples/{tuned.TUNE_FILES[exp]}.toml"
+        # found by this very tune file (its plants, boxes, objective and seed): re-tune when it changes
+        assert obj.get("tune_hash") == spec.hash, f"{exp}: tuned_gains.toml was tuned with another tune file"
         assert set(t.overrides[exp]) == set(spec.controllers)
         for c, params in t.overrides[exp].items():
             assert set(params) == set(spec.search[c]), (exp, c)
             for k, v in params.items():
                 r = spec.search[c][k]
                 assert r.low <= v <= r.high, (exp, c, k, v)
+
+
+def test_the_shipped_file_records_how_each_study_reached_its_best():
+    t = tuned.load()
+    for exp in tuned.EXPERIMENTS:
+        for c in t.overrides[exp]:
+            conv = tuned.convergence(t, exp, c)
+            assert conv is not None, f"[meta.studies.{exp}.{c}] is missing: re-tune"
+            assert conv.trials == t.meta["objectives"][exp]["trials"] and conv.best_trial < conv.trials
+            assert math.isfinite(conv.best_so_far[-1]), (exp, c)
 
 
 def test_every_controller_of_the_reproduction_runs_its_own_tuned_parameters():
@@ -154,10 +167,16 @@ def test_retune_re_derives_the_data_from_the_tune_files(tmp_path, monkeypatch):
         path = _retune(tmp_path / "studies", pool, SimpleNamespace(workers=1), lambda *a, **k: None)
     data = tomllib.loads(path.read_text())
     assert data["meta"]["command"] == "armtrack reproduce --retune" and data["meta"]["seed"] == 3
+    t = tuned.load(path)
     for exp in tuned.TUNE_FILES:
         s = json.loads((tmp_path / "studies" / f"tune_{exp}" / "tune_summary.json").read_text())
         assert data[exp]["ctc"] == s["controllers"]["ctc"]["best"]["params"]
         assert data["meta"]["objectives"][exp]["metric"] == "band_rad"
+        assert data["meta"]["objectives"][exp]["tune_hash"] == s["hash"]
+        conv = tuned.convergence(t, exp, "ctc")  # the best's trial number and the best after each trial
+        assert conv.best_trial == s["controllers"]["ctc"]["best"]["trial"] and conv.trials == 2
+        assert conv.best_so_far == tuple(row[2] for row in s["controllers"]["ctc"]["convergence"])
+        assert conv.best_so_far[-1] == s["controllers"]["ctc"]["best"]["in_sample"]
 
 
 def test_a_best_on_the_edge_of_its_box_is_recorded_with_the_budget(tmp_path):
@@ -167,15 +186,98 @@ def test_a_best_on_the_edge_of_its_box_is_recorded_with_the_budget(tmp_path):
     dirs = {}
     for exp in tuned.TUNE_FILES:
         spec = TuneSpec.from_toml(tuned.tune_file(exp))
-        best = {c: {"params": {"gains.kd": 100.0}, "on_edge": ["gains.kd"] if c == "smc" else []}
+        best = {c: {"params": {"gains.kd": 100.0}, "on_edge": ["gains.kd"] if c == "smc" else [], "trial": 2}
                 for c in spec.controllers}
+        conv = [[1, 0, None], [2, 1, 0.5], [3, 2, 0.25]]
         dirs[exp] = tmp_path / exp
         dirs[exp].mkdir()
         (dirs[exp] / "tune_summary.json").write_text(json.dumps(
-            {"hash": spec.hash, "budget": 7, "controllers": {c: {"best": b} for c, b in best.items()}}))
+            {"hash": spec.hash, "budget": 7, "controllers": {c: {"best": b, "convergence": conv}
+                                                             for c, b in best.items()}}))
     data = tuned.build(dirs, command="test")
     for exp in tuned.TUNE_FILES:
         o = data["meta"]["objectives"][exp]
         assert o["on_edge"] == {"smc": ["gains.kd"]} and o["trials"] == 7 and o["draws"] == 16
     tuned.write(tmp_path / "t.toml", data)
     assert tuned.load(tmp_path / "t.toml").meta["objectives"]["load_change"]["on_edge"] == {"smc": ["gains.kd"]}
+    summary = json.loads((dirs["load_change"] / "tune_summary.json").read_text())
+    summary["controllers"]["rbf"]["best"] = None  # no feasible trial: refused, not left out
+    (dirs["load_change"] / "tune_summary.json").write_text(json.dumps(summary))
+    with pytest.raises(InputError, match="rbf has no feasible trial in 7 trials"):
+        tuned.build(dirs, command="test")
+
+
+def _with_studies(tmp_path, record: str):
+    p = tmp_path / "tuned.toml"
+    p.write_text(_FILE.format(seed=0, sha="") + "[meta.studies.friction_step.smc]\n" + record, encoding="utf-8")
+    return tuned.load(p, PAPER_CONTROLLERS)
+
+
+def test_convergence_gives_the_best_trial_and_when_the_best_was_found(tmp_path):
+    t = _with_studies(tmp_path, "best_trial = 4\nbest_so_far = [inf, inf, 0.5, 0.3, 0.3, 0.3]\n")
+    c = tuned.convergence(t, "friction_step", "smc")
+    assert c == tuned.Convergence(4, (float("inf"), float("inf"), 0.5, 0.3, 0.3, 0.3))
+    assert c.trials == 6 and c.found_after == 4  # the last two trials never improved on it
+    assert tuned.convergence(t, "friction_step", "afnnc") is None  # not recorded
+    assert tuned.convergence(t, "load_change", "smc") is None
+    assert tuned.convergence(tuned.load(tmp_path / "tuned.toml"), "friction_step", "smc").best_trial == 4
+
+
+@pytest.mark.parametrize("record, message", [
+    ("best_trial = -1\nbest_so_far = [0.5]\n", r"smc\] best_trial: must be a trial number >= 0, got -1"),
+    ("best_trial = 0\nbest_so_far = []\n", r"best_so_far: must be a non-empty list of numbers"),
+    ("best_trial = 0\nbest_so_far = [0.5, nan]\n", r"best_so_far: must be a non-empty list of numbers"),
+    ("best_trial = 1\nbest_so_far = [0.3, 0.5]\n", r"best_so_far: a best so far never rises"),
+])
+def test_a_convergence_record_that_is_not_one_is_refused_naming_the_key(tmp_path, record, message):
+    with pytest.raises(InputError, match=message):
+        tuned.convergence(_with_studies(tmp_path, record), "friction_step", "smc")
+
+
+def _shipped_tune_files():
+    from armtrack.scenario import builtin_scenario_path
+
+    return sorted(builtin_scenario_path("planar2_load_change").parent.glob("tune_*.toml"))
+
+
+@pytest.mark.parametrize("path", _shipped_tune_files(), ids=lambda p: p.name)
+def test_every_controller_is_searched_over_every_shared_gain_its_law_reads(path):
+    pytest.importorskip("optuna")
+    from armtrack import control
+    from armtrack.studies import TuneSpec
+
+    spec = TuneSpec.from_toml(path)
+    for c in spec.controllers:
+        searched = {k.split(".", 1)[1] for k in spec.search[c] if k.startswith("gains.")}
+        assert searched == set(control.gains_used(c)), (path.name, c)  # φ too, for all that read it
+
+
+@pytest.mark.parametrize("exp", tuned.EXPERIMENTS)
+def test_the_tuners_plants_vary_everything_the_reports_draws_vary_over_at_least_their_range(exp):
+    """A best must have met what the report varies: each of the report's laws is drawn by
+    the tuner too, uniform over an interval that holds the report's (the start offset, the
+    disturbance phase and the waypoints exactly as the report's)."""
+    pytest.importorskip("optuna")
+    from armtrack.studies import TuneSpec
+
+    spec = TuneSpec.from_toml(tuned.tune_file(exp))
+    mc = spec.sweep.monte_carlo.model_dump(exclude_none=True)
+    payload_kg = spec.sweep.spec_at(spec.controllers[0], {}, 0).scenario_dict["plant"]["payload_mass_kg"]
+
+    def interval(law: dict, name: str):
+        lo, hi, apply = law["low"], law["high"], law.get("apply", "relative")
+        if name == "payload" and apply == "relative":  # compared in kg
+            return payload_kg * (1 + lo), payload_kg * (1 + hi), "absolute"
+        return lo, hi, apply
+
+    for name, law in R.DRAW_MODEL.items():
+        assert name in mc, f"{exp}: the tuner's plants never vary {name}"
+        ours = mc[name]
+        assert ours.get("dist", "uniform") == law.get("dist", "uniform") == "uniform", (exp, name)
+        lo, hi, apply = interval(law, name)
+        tlo, thi, tapply = interval(ours, name)
+        assert tapply == apply, (exp, name)
+        if name in ("initial_error", "disturbance_phase", "reference_waypoints"):
+            assert (tlo, thi) == (lo, hi), (exp, name)
+        else:
+            assert tlo <= lo and hi <= thi, (exp, name, (tlo, thi), (lo, hi))
