@@ -225,4 +225,4 @@ def test_an_older_schema_is_refused_with_the_reason(tmp_path):
             assert str(info.value) == (
                 f"{tmp_path / 'runs.sqlite'}: run store schema version 3, this armtrack reads version 4 (since "
                 "version 4 a store records the sha256 of the robot files its runs read and keeps no run lost to a "
-                "worker, the pool or the scheduler as a failure); re-run the sweep into another --out folder")
+                "worker, the pool or the scheduler as a failure); re-run `armtrack sweep` into another --out folder")

@@ -431,3 +431,152 @@ def test_a_tune_folder_of_another_tune_is_refused_naming_it_a_tune(one_worker):
 
     with pytest.raises(StoreError, match=r"runs.sqlite: holds another tune \(hash .*, this one .*\); results are never"):
         tune(TuneSpec.from_dict(tiny(draws=2)), one_worker[0], workers=1, validate=False)
+
+
+# ------------------------------------------------------------------------------ bookkeeping after a cut
+def _cut_at_first_pruned_tell(monkeypatch, out):
+    """Stop the coordinator between a pruned trial's tags and its tell (where a kill can
+    land: the tags are written just before the tell)."""
+    from optuna.trial import TrialState
+
+    real_tell = optuna.Study.tell
+
+    def tell(self, trial, *a, **k):
+        if k.get("state") == TrialState.PRUNED:
+            raise KeyboardInterrupt
+        return real_tell(self, trial, *a, **k)
+
+    monkeypatch.setattr(optuna.Study, "tell", tell)
+    with pytest.raises(KeyboardInterrupt):
+        tune(TuneSpec.from_dict(tiny()), out, workers=1, validate=False)
+    monkeypatch.setattr(optuna.Study, "tell", real_tell)
+
+
+def test_a_trial_cut_after_its_tags_is_failed_not_pruned_and_its_runs_name_its_successor(
+        one_worker, tmp_path, monkeypatch):
+    out = tmp_path / "o"
+    _cut_at_first_pruned_tell(monkeypatch, out)
+    running = [t for t in optuna.load_study(study_name="ctc", storage=f"sqlite:///{out / 'tune.sqlite'}").trials
+               if t.state.name == "RUNNING"]
+    tagged = [t for t in running if "outcome" in t.user_attrs]
+    assert len(tagged) == 1 and tagged[0].user_attrs["outcome"] == "pruned"  # the cut landed there
+    assert any(r.params["trial"] == tagged[0].number for r in load_results(out))
+    notices = []
+    summary = tune(TuneSpec.from_dict(tiny()), out, workers=1, validate=False,
+                   notice=lambda kind, info: notices.append((kind, info)))
+    assert notices[0][0] == "resume" and notices[0][1]["cut_short"] == len(running)
+    study = optuna.load_study(study_name="ctc", storage=f"sqlite:///{out / 'tune.sqlite'}")
+    by_number = {t.number: t for t in study.trials}
+    failed = [t for t in study.trials if t.state.name == "FAIL"]
+    assert [t.number for t in failed] == [t.number for t in running]
+    for t in failed:  # no tag of a result it never got; the trial that runs it again named
+        assert t.user_attrs.get("outcome") is None and t.user_attrs.get("run_ids") is None
+        again = by_number[int(t.user_attrs["reason"].rsplit(" ", 1)[1])]
+        assert again.user_attrs["retry_of"] == t.number and again.params == t.params
+        assert again.state.name in ("COMPLETE", "PRUNED")
+    # the counts are the trials' states: nothing counted twice
+    counts = summary["controllers"]["ctc"]["trials"]
+    assert counts["failed"] == len(failed) and counts["complete"] + counts["pruned"] + counts["infeasible"] == 6
+    assert counts["pruned"] + counts["infeasible"] == sum(1 for t in study.trials if t.state.name == "PRUNED")
+    assert json.loads((out / "tune_summary.json").read_text())["controllers"]["ctc"]["trials"] == counts
+    # no stored run names a FAIL trial
+    named = {r.params["trial"] for r in load_results(out)}
+    assert named and not named & {t.number for t in failed}
+    assert history(out, "ctc") == history(one_worker[0], "ctc")
+
+
+def test_a_store_cut_twice_names_the_last_successor(tmp_path, monkeypatch):
+    from armtrack.studies.tuning import _successors
+
+    out = tmp_path / "o"
+    _cut_at_first_pruned_tell(monkeypatch, out)
+    _cut_at_first_pruned_tell(monkeypatch, out)  # the copy is cut again at the same place
+    tune(TuneSpec.from_dict(tiny()), out, workers=1, validate=False)
+    study = optuna.load_study(study_name="ctc", storage=f"sqlite:///{out / 'tune.sqlite'}")
+    failed = {t.number for t in study.trials if t.state.name == "FAIL"}
+    chain = _successors(study)
+    assert len(failed) >= 3 and set(chain) == failed and not set(chain.values()) & failed
+    assert not {r.params["trial"] for r in load_results(out)} & failed
+
+
+def test_the_table_counts_pruned_infeasible_and_failed_apart_and_says_what_shipped_is(one_worker):
+    from armtrack.cli.tune import table_lines
+    from armtrack.studies.tuning import LEGEND
+
+    out, summary = one_worker
+    e = {**summary["controllers"]["ctc"], "trials": {"complete": 2, "pruned": 3, "infeasible": 1, "failed": 4}}
+    lines = table_lines({**summary, "controllers": {"ctc": e}}, out)
+    head = lines[1].split()
+    assert head[:9] == ["controller", "in-sample", "held-out", "nominal", "shipped", "pruned", "infeas.", "failed",
+                        "best"]
+    row = lines[2].split()
+    assert row[0] == "ctc" and row[5:8] == ["3", "1", "4"]
+    assert lines[3].strip().startswith("shipped: the base scenario's own gains on the held-out plants")
+    written = json.loads((out / "tune_summary.json").read_text())
+    assert written["legend"] == LEGEND and set(LEGEND) >= {f"trials.{k}" for k in written["controllers"]["ctc"]["trials"]}
+
+
+def test_a_resume_says_what_it_found_and_the_bests_are_told(tmp_path):
+    notices = []
+    tune(TuneSpec.from_dict(tiny()), tmp_path / "o", workers=1, trials=2, validate=False,
+         notice=lambda kind, info: notices.append((kind, info)))
+    assert [k for k, _ in notices if k == "resume"] == []  # a fresh folder: nothing resumed
+    bests = [i["value"] for k, i in notices if k == "best"]
+    assert bests and bests == sorted(bests, reverse=True) and len(set(bests)) == len(bests)
+    notices.clear()
+    s = tune(TuneSpec.from_dict(tiny()), tmp_path / "o", workers=1, validate=False,
+             notice=lambda kind, info: notices.append((kind, info)))
+    resume = [i for k, i in notices if k == "resume"]
+    assert resume == [{"stored": 2, "total": 6, "to_do": 4, "cut_short": 0, "runs": resume[0]["runs"]}]
+    assert resume[0]["runs"] >= 2  # the first trial's draws at least
+    assert notices[1][0] == "best" and notices[1][1]["value"] == bests[-1]  # the best so far, from the store
+    assert [i for k, i in notices if k == "best"][-1]["value"] == s["controllers"]["ctc"]["best"]["in_sample"]
+
+
+def test_the_progress_line_gives_an_eta_the_best_so_far_and_the_resume(monkeypatch):
+    import io
+
+    from armtrack.cli import tune as cli_tune
+
+    clock = iter([0.0, 0.0, 10.0, 20.0, 30.0])
+    monkeypatch.setattr(cli_tune.time, "perf_counter", lambda: next(clock))
+    stream = io.StringIO()
+    bar = cli_tune._Progress(stream)
+    bar.notice("resume", {"stored": 40, "total": 60, "to_do": 20, "cut_short": 2, "runs": 130})
+    bar(40, 60)
+    bar.notice("best", {"controller": "ctc", "value": 0.01234, "trial": 7})
+    bar(46, 60)  # 6 trials in 10 s: 14 left take 23 s
+    bar(60, 60)
+    lines = stream.getvalue().splitlines()
+    assert lines[0] == ("tune: resuming: 40 of 60 trials stored, 20 to do; 2 trials cut short by the stop run again "
+                        "(130 stored runs reused where a trial needs them)")
+    assert lines[1] == "tune: 40/60 trials finished (0 s)"
+    assert lines[2] == "tune: 46/60 trials finished (10 s, ETA 0:23), best ctc 0.01234"
+    assert lines[3] == "tune: 60/60 trials finished (20 s), best ctc 0.01234"
+
+
+def test_tune_wait_waits_for_the_other_tune_then_resumes(tmp_path):
+    import threading
+
+    (tmp_path / "o").mkdir()
+    held = _lock(tmp_path / "o")
+    threading.Timer(1.5, held.close).start()
+    t0 = time.monotonic()
+    s = tune(TuneSpec.from_dict(tiny()), tmp_path / "o", workers=1, trials=2, validate=False, wait=True)
+    assert time.monotonic() - t0 >= 1.4 and len(history(tmp_path / "o", "ctc")) == 2 and s["stats"]["trials"] == 2
+
+
+def test_the_tune_command_has_wait_and_its_messages_name_the_tune(tmp_path, monkeypatch):
+    from armtrack.cli import build_parser
+    from armtrack.studies import StoreError, sweep as sweep_module
+
+    args = build_parser().parse_args(["tune", "t.toml", "--out", "o", "--wait"])
+    assert args.wait is True
+    digests = iter([{"/robots/arm.urdf": "a" * 64}, {"/robots/arm.urdf": "b" * 64}])
+    monkeypatch.setattr(sweep_module, "file_digests", lambda files: next(digests))
+    tune(TuneSpec.from_dict(tiny()), tmp_path / "o", workers=1, trials=1, validate=False)
+    with pytest.raises(StoreError) as info:
+        tune(TuneSpec.from_dict(tiny()), tmp_path / "o", workers=1, trials=1, validate=False)
+    assert str(info.value).startswith("robot file /robots/arm.urdf changed since this store was created")
+    assert str(info.value).endswith(f"put it back, or re-run `armtrack tune` into another --out folder than "
+                                    f"{tmp_path / 'o'}")

@@ -7,8 +7,8 @@ import sys
 import time
 
 from armtrack.cli._output import check_folder_target
-from armtrack.cli._shared import (add_executor_options, add_force_option, check_executor_options, dask_client_of,
-                                  resume_command)
+from armtrack.cli._shared import (_clock, add_executor_options, add_force_option, check_executor_options,
+                                  dask_client_of, resume_command)
 from armtrack.errors import InputError
 
 
@@ -18,30 +18,97 @@ def add_parser(sub) -> None:
     s.add_argument("--out", required=True, help="output folder (tune.sqlite, runs.sqlite; re-running resumes)")
     add_executor_options(s)
     s.add_argument("--trials", type=int, metavar="N", help="finished trials per controller (default: the file's budget)")
+    s.add_argument("--wait", action="store_true",
+                   help="if another tune writes into --out, wait for it to end, then resume (default: exit 2)")
     s.add_argument("--no-figures", action="store_true", help="no convergence, importance and slice figures")
     add_force_option(s)
     s.set_defaults(func=run_tune)
 
 
 class _Progress:
-    """One line per 10 % of the trials on a pipe, a live line on a terminal."""
+    """One line per 10 % of a stage on a pipe, a live line on a terminal: finished / total,
+    elapsed, an ETA (from the rate of this session's trials) and each study's best so far.
+    ``notice`` prints what a resume found (one line) and keeps the bests."""
 
     def __init__(self, stream=None):
         self.stream = stream or sys.stderr
         self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
         self.t0 = time.perf_counter()
         self.last = None
+        self.start: dict = {}  # stage -> (done, time) when this session first saw it
+        self.best: dict = {}
+        self.open = False
+
+    def notice(self, kind: str, info: dict) -> None:
+        if kind == "best":
+            self.best[info["controller"]] = info["value"]
+            return
+        if kind == "resume":
+            cut = (f"; {info['cut_short']} trials cut short by the stop run again" if info["cut_short"] else "")
+            todo = f"{info['to_do']} to do" if info["to_do"] else "nothing to do but the evaluation"
+            self._line(f"tune: resuming: {info['stored']} of {info['total']} trials stored, {todo}{cut} "
+                       f"({info['runs']} stored runs reused where a trial needs them)")
+
+    def _line(self, text: str) -> None:
+        if self.open:
+            self.stream.write("\n")
+            self.open = False
+        self.stream.write(text + "\n")
+        self.stream.flush()
 
     def __call__(self, done: int, total: int, stage: str = "trials") -> None:
+        now = time.perf_counter()
+        d0, t0 = self.start.setdefault(stage, (done, now))
         decile = (stage, int(10 * done / total) if total else 10)
         if not self.tty and decile == self.last and done < total:
             return
         self.last = decile
-        text = f"tune: {done}/{total} {stage} finished ({time.perf_counter() - self.t0:.0f} s)"
-        self.stream.write(("\r" + text + "   ") if self.tty else text + "\n")
-        if self.tty and done >= total:
-            self.stream.write("\n")
+        rate = (done - d0) / (now - t0) if done > d0 and now > t0 else 0.0
+        eta = f", ETA {_clock((total - done) / rate)}" if rate and done < total else ""
+        best = (", best " + ", ".join(f"{c} {v:.4g}" for c, v in self.best.items())) if self.best else ""
+        text = f"tune: {done}/{total} {stage} finished ({now - self.t0:.0f} s{eta}){best}"
+        if self.tty:
+            self.stream.write("\r" + text + "\033[K")
+            self.open = done < total
+            if not self.open:
+                self.stream.write("\n")
+        else:
+            self.stream.write(text + "\n")
         self.stream.flush()
+
+    def end(self) -> None:
+        if self.open:
+            self.stream.write("\n")
+            self.stream.flush()
+            self.open = False
+
+
+def table_lines(summary: dict, out) -> list[str]:
+    """The command's closing table of ``summary`` (a tune's ``tune_summary.json``): each
+    controller's values, its trials by outcome (pruned, infeasible, failed apart) and a
+    line saying what ``shipped`` and the counts are."""
+    lines = []
+    g = lambda v: "-" if v is None else f"{v:.3g}"  # noqa: E731
+    st = summary["stats"]
+    lines.append(f"{summary['objective']['aggregate']} of {summary['objective']['metric']} over {summary['draws']} plants "
+                 f"(lower is better), {summary['budget']} trials per controller; held out: {summary['validation_draws']} plants")
+    lines.append(f"  {'controller':<11}{'in-sample':>11}{'held-out':>11}{'nominal':>11}{'shipped':>11}{'pruned':>8}"
+                 f"{'infeas.':>8}{'failed':>8}  best")
+    for c, e in summary["controllers"].items():
+        b = e.get("best") or {}
+        shipped = (e.get("shipped") or {}).get("held_out") or (e.get("shipped") or {}).get("nominal") or {}
+        edge = f"  ON THE EDGE of its box: {', '.join(b['on_edge'])}" if b.get("on_edge") else ""
+        params = ", ".join(f"{k} = {v:.4g}" for k, v in (b.get("params") or {}).items()) or "no feasible trial"
+        lines.append(f"  {c:<11}{g(b.get('in_sample')):>11}{g(b.get('held_out')):>11}{g(b.get('nominal')):>11}"
+                     f"{g(shipped.get('value')):>11}{e['trials']['pruned']:>8}{e['trials']['infeasible']:>8}"
+                     f"{e['trials']['failed']:>8}  {params}{edge}")
+    lines.append("  shipped: the base scenario's own gains on the held-out plants (the nominal plant if the tune draws "
+                 "none); pruned: cut by the exact bound; infeas.: broke a constraint; failed: cut short by a stopped "
+                 "coordinator and run again (not in the budget); see the legend of tune_summary.json")
+    lines.append(f"{st['runs']} runs this session ({st['reused']} reused, {st['runs_saved_by_pruning']} saved by pruning), "
+                 f"{g(st.get('trials_per_s'))} trials/s, workers busy {100 * (st.get('busy_share') or 0):.0f} %; "
+                 f"wrote {out}/tune_summary.json, best_<controller>.toml")
+    return lines
 
 
 def run_tune(args) -> int:
@@ -57,27 +124,18 @@ def run_tune(args) -> int:
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     spec = TuneSpec.from_toml(args.tune)
     check_folder_target(args.out, "tune", force=args.force)
+    bar = _Progress()
     with dask_client_of(args) as client:
-        summary = tune(spec, args.out, client, workers=args.workers, trials=args.trials, progress=_Progress(),
-                       resume=resume_command(args, "tune", args.tune,
-                                             *(["--trials", args.trials] if args.trials else [])))
+        try:
+            summary = tune(spec, args.out, client, workers=args.workers, trials=args.trials, progress=bar,
+                           notice=bar.notice, wait=args.wait,
+                           resume=resume_command(args, "tune", args.tune,
+                                                 *(["--trials", args.trials] if args.trials else [])))
+        finally:
+            bar.end()
     if not args.no_figures:
         from armtrack.report.tuning import write_figures
 
         write_figures(args.out)
-    g = lambda v: "-" if v is None else f"{v:.3g}"  # noqa: E731
-    st = summary["stats"]
-    print(f"{summary['objective']['aggregate']} of {summary['objective']['metric']} over {summary['draws']} plants "
-          f"(lower is better), {summary['budget']} trials per controller; held out: {summary['validation_draws']} plants")
-    print(f"  {'controller':<11}{'in-sample':>11}{'held-out':>11}{'nominal':>11}{'shipped':>11}{'pruned':>8}  best")
-    for c, e in summary["controllers"].items():
-        b = e.get("best") or {}
-        shipped = (e.get("shipped") or {}).get("held_out") or (e.get("shipped") or {}).get("nominal") or {}
-        edge = f"  ON THE EDGE of its box: {', '.join(b['on_edge'])}" if b.get("on_edge") else ""
-        params = ", ".join(f"{k} = {v:.4g}" for k, v in (b.get("params") or {}).items()) or "no feasible trial"
-        print(f"  {c:<11}{g(b.get('in_sample')):>11}{g(b.get('held_out')):>11}{g(b.get('nominal')):>11}"
-              f"{g(shipped.get('value')):>11}{e['trials']['pruned'] + e['trials']['infeasible']:>8}  {params}{edge}")
-    print(f"{st['runs']} runs this session ({st['reused']} reused, {st['runs_saved_by_pruning']} saved by pruning), "
-          f"{g(st.get('trials_per_s'))} trials/s, workers busy {100 * (st.get('busy_share') or 0):.0f} %; "
-          f"wrote {args.out}/tune_summary.json, best_<controller>.toml")
+    print("\n".join(table_lines(summary, args.out)))
     return 0

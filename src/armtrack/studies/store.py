@@ -108,7 +108,7 @@ def _json(obj) -> str:
 class _Lock:
     """``flock`` on ``DIR/.lock``, held until :meth:`release` or the process's death."""
 
-    def __init__(self, folder: Path, *, wait: bool):
+    def __init__(self, folder: Path, *, wait: bool, study: str = "sweep"):
         import fcntl
 
         self.path = folder / LOCK_NAME
@@ -122,7 +122,7 @@ class _Lock:
                 except BlockingIOError:
                     holder = self._holder()
                     raise StoreBusyError(
-                        f"{folder}: another sweep ({holder}) is writing there; wait for it to end "
+                        f"{folder}: another {study} ({holder}) is writing there; wait for it to end "
                         "(--wait), or use another --out folder") from None
             os.ftruncate(self.fd, 0)
             os.pwrite(self.fd, f"PID {os.getpid()} on host {socket.gethostname()}\n".encode(), 0)
@@ -145,12 +145,12 @@ class _Lock:
             self.fd = None
 
 
-def _schema_refusal(path: Path, found, version: int) -> StoreError:
+def _schema_refusal(path: Path, found, version: int, study: str = "sweep") -> StoreError:
     from armtrack.studies.sweep import SCHEMA_CHANGES
 
     why = "; ".join(SCHEMA_CHANGES[v] for v in sorted(SCHEMA_CHANGES) if found is None or int(found) < v <= version)
     return StoreError(f"{path}: run store schema version {found}, this armtrack reads version {version}"
-                      + (f" ({why})" if why else "") + "; re-run the sweep into another --out folder")
+                      + (f" ({why})" if why else "") + f"; re-run `armtrack {study}` into another --out folder")
 
 
 class RunStore:
@@ -169,6 +169,8 @@ class RunStore:
     wait : bool
         If another coordinator writes into ``out``, wait for it to end instead of raising
         :class:`StoreBusyError`.
+    study : str
+        The command that writes this store (``"sweep"`` or ``"tune"``), named in messages.
 
     Raises
     ------
@@ -181,8 +183,9 @@ class RunStore:
 
     def __init__(self, out, sweep_hash: str | None, *, sweep: dict | None = None, schema_version: int = 1,
                  base_dir: Path | None = None, files: dict | None = None, total: int | None = None,
-                 wait: bool = False):
+                 wait: bool = False, study: str = "sweep"):
         self.out = Path(out)
+        self.study = study
         self.path = self.out / DB_NAME
         self.readonly = sweep_hash is None
         self._lock = None
@@ -193,7 +196,7 @@ class RunStore:
             if self.out.exists() and not self.out.is_dir():
                 raise StoreError(f"--out {self.out}: exists and is not a folder")
             self.out.mkdir(parents=True, exist_ok=True)
-            self._lock = _Lock(self.out, wait=wait)
+            self._lock = _Lock(self.out, wait=wait, study=study)
         self.conn = None
         try:
             self._open(sweep_hash, sweep, schema_version, base_dir, files or {}, total)
@@ -222,14 +225,15 @@ class RunStore:
         except sqlite3.DatabaseError as exc:
             raise StoreError(f"{self.path}: not a usable run store ({exc}); use another --out folder") from None
         if meta.get("schema_version") != str(schema_version):
-            raise _schema_refusal(self.path, meta.get("schema_version"), schema_version)
+            raise _schema_refusal(self.path, meta.get("schema_version"), schema_version,
+                                  "tune" if meta.get("kind") == "tune" else self.study)
         if not self.readonly:
             stored = json.loads(meta.get("files", "{}"))
             for path in sorted(set(stored) & set(files)):
                 if stored[path] != files[path]:
                     raise StoreError(f"robot file {path} changed since this store was created (sha256 "
-                                     f"{stored[path][:12]}… then, {files[path][:12]}… now): put it back, or run the "
-                                     f"sweep into another --out folder than {self.out}")
+                                     f"{stored[path][:12]}… then, {files[path][:12]}… now): put it back, or re-run "
+                                     f"`armtrack {self.study}` into another --out folder than {self.out}")
             if meta.get("sweep_hash") != sweep_hash:
                 held = "tune" if meta.get("kind") == "tune" else "sweep"
                 raise StoreError(f"{self.path}: holds another {held} (hash {meta.get('sweep_hash', '?')[:12]}…, this "
@@ -279,6 +283,23 @@ class RunStore:
         except BaseException:
             self.conn.execute("ROLLBACK")
             raise
+
+    def retag(self, key: str, renamed: dict) -> int:
+        """Set ``params[key]`` to ``renamed[v]`` on every run whose ``params[key]`` is a
+        key ``v`` of ``renamed``, in one transaction; returns how many runs changed."""
+        if not renamed:
+            return 0
+        self.conn.execute("BEGIN IMMEDIATE")
+        try:
+            changed = [(_json({**p, key: renamed[p[key]]}), run_id) for run_id, p in
+                       ((r, json.loads(text)) for r, text in self.conn.execute("SELECT run_id, params FROM runs"))
+                       if p.get(key) in renamed]
+            self.conn.executemany("UPDATE runs SET params = ? WHERE run_id = ?", changed)
+            self.conn.execute("COMMIT")
+        except BaseException:
+            self.conn.execute("ROLLBACK")
+            raise
+        return len(changed)
 
     # ------------------------------------------------------------------ reads
     @property

@@ -57,8 +57,10 @@ exact bound, decided on its draws in index order: for ``mean`` (the metrics are
 non-negative) the sum of the first draws over all draws already exceeds the best value
 known when its batch was asked; for ``worst`` the largest draw does; never for ``p95``;
 or a draw breaks a constraint. Re-running the command resumes: trials left running by a
-killed coordinator are marked failed and their parameters re-queued, the budget counts
-complete + pruned trials, and a draw already in ``runs.sqlite`` is reused by its run id.
+killed coordinator are marked failed (keeping no outcome; the reason names the trial
+that runs them again) and their parameters re-queued, the runs they stored then name that
+trial, the budget counts complete + pruned trials, and a draw already in ``runs.sqlite``
+is reused by its run id. ``tune_summary.json`` says what each count is (its ``legend``).
 A lost worker never becomes a result: its run is sent again under the sweep engine's rule
 (:class:`armtrack.studies.execute.LossRule`: a run that kills its worker three times while
 others finish is stored ``failed``, which makes its trial infeasible), and when the
@@ -88,7 +90,8 @@ import math
 import os
 import socket
 import time
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor
+from concurrent.futures import wait as wait_futures
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
@@ -102,10 +105,22 @@ from armtrack.studies.store import RunStore, StoreError
 from armtrack.studies.sweep import SCHEMA_VERSION, _plain
 from armtrack.studies.tunefile import TuneSpec
 
-__all__ = ["tune", "run_points", "aggregate", "TuneBusyError", "STUDY_DB"]
+__all__ = ["tune", "run_points", "aggregate", "TuneBusyError", "STUDY_DB", "LEGEND"]
 
 STUDY_DB = "tune.sqlite"
 _LOCK = ".tune.lock"
+
+#: What each count and value of a controller in ``tune_summary.json`` (its ``legend``) and
+#: in the command's table is.
+LEGEND = {
+    "trials.complete": "trials that ran every draw within the constraints (count in the budget)",
+    "trials.pruned": "trials cut by the exact bound: already worse than the best when their batch was asked "
+                     "(count in the budget)",
+    "trials.infeasible": "trials with a draw that broke a constraint or gave no value (count in the budget)",
+    "trials.failed": "trials cut short by a stopped coordinator; each was run again as a new trial (not counted)",
+    "shipped": "the base scenario's own gains, evaluated as the best is: on the held-out plants (held_out), the "
+               "tuning plants (in_sample) and the nominal plant (nominal)",
+}
 
 
 class TuneBusyError(StoreError):
@@ -177,23 +192,67 @@ def _seed(seed: int, controller: str, finished: int) -> int:
     return int(hashlib.sha256(f"{seed}/{controller}/{finished}".encode()).hexdigest()[:8], 16)
 
 
-def _lock(out: Path):
+def _lock(out: Path, wait: bool = False):
     import fcntl
 
     f = open(out / _LOCK, "a+")
     try:
-        fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        fcntl.flock(f, fcntl.LOCK_EX | (0 if wait else fcntl.LOCK_NB))
     except BlockingIOError:
         f.seek(0)
         holder = f.read().strip() or "another process"
         f.close()
-        raise TuneBusyError(f"{out}: another tune ({holder}) is writing here; wait for it to end, or use another "
-                            "--out folder") from None
+        raise TuneBusyError(f"{out}: another tune ({holder}) is writing here; wait for it to end (--wait), or use "
+                            "another --out folder") from None
     f.seek(0)
     f.truncate()
     f.write(f"PID {os.getpid()} on {socket.gethostname()}")
     f.flush()
     return f
+
+
+def _fail_cut_trials(study, storage, asking) -> int:
+    """Mark FAIL the trials a stopped coordinator left running, and queue each again with
+    its parameters (and the pruning threshold of the batch it was first asked in), unless
+    its batch was cut while being sampled: that batch is sampled again whole, from the
+    same history and seed, as it was. Returns how many were cut short.
+
+    Optuna's heartbeat does not cover ask/tell, so a killed coordinator leaves RUNNING
+    trials, some already tagged with an ``outcome`` (the tag comes just before the tell).
+    Each step below is safe to repeat if this is killed in turn: the copy is queued first
+    (``retry_of`` names the trial it runs again, and no trial is queued twice), then the
+    trial loses the tags of a result it never got, then it is marked FAIL."""
+    from optuna.trial import TrialState
+
+    trials = study.get_trials(deepcopy=False)
+    queued = {t.user_attrs.get("retry_of"): t.number for t in trials if "retry_of" in t.user_attrs}
+    cut = [t for t in trials if t.state == TrialState.RUNNING]
+    for t in cut:
+        again = queued.get(t.number)
+        if again is None and not (asking and asking["sampled"] and t.number >= asking["first"]):
+            study.enqueue_trial(t.params, user_attrs={"threshold": t.user_attrs.get("threshold"),
+                                                      "retry_of": t.number})
+            again = study.get_trials(deepcopy=False)[-1].number
+        for key in ("outcome", "run_ids"):
+            if key in t.user_attrs:
+                storage.set_trial_user_attr(t._trial_id, key, None)
+        storage.set_trial_user_attr(t._trial_id, "reason", "cut short when its coordinator stopped; " + (
+            f"run again as trial {again}" if again is not None else "its batch is sampled again"))
+        storage.set_trial_state_values(t._trial_id, TrialState.FAIL)
+    return len(cut)
+
+
+def _successors(study) -> dict:
+    """``{FAIL trial: the trial that runs it again}`` (followed to the last of a chain of
+    cuts), to name in ``runs.sqlite`` the trial whose result a stored run now is."""
+    nxt = {t.user_attrs["retry_of"]: t.number for t in study.get_trials(deepcopy=False) if "retry_of" in t.user_attrs}
+    out = {}
+    for n in nxt:
+        m = n
+        while m in nxt:
+            m = nxt[m]
+        out[n] = m
+    return out
 
 
 def _sampler(spec: TuneSpec, c: str, finished: int):
@@ -264,7 +323,8 @@ def _best(study):
 
 def tune(spec: TuneSpec, out, executor=None, *, workers: int | None = None, trials: int | None = None,
          progress: Callable[[int, int, str], None] | None = None, validate: bool = True, prune: bool = True,
-         worker_timeout_s: float = 60.0, resume: str | None = None) -> dict:
+         worker_timeout_s: float = 60.0, resume: str | None = None, wait: bool = False,
+         notice: Callable[[str, dict], None] | None = None) -> dict:
     """Tune every controller of ``spec`` into folder ``out``; resumable.
 
     Parameters
@@ -290,6 +350,15 @@ def tune(spec: TuneSpec, out, executor=None, *, workers: int | None = None, tria
         stopping with :class:`~armtrack.errors.InfrastructureError` [s].
     resume : str, optional
         The command that resumes this tune, quoted in an ``InfrastructureError``.
+    wait : bool
+        If another tune writes into ``out``, wait until it ends (then resume what it left)
+        instead of raising :class:`TuneBusyError`.
+    notice : callable ``(kind, info)``, optional
+        Told ``("resume", {"stored", "total", "to_do", "cut_short", "runs"})`` once, when
+        ``out`` already holds trials (finished trials counted up to the budget, the trials
+        a stopped coordinator cut short and that run again, the stored runs), and
+        ``("best", {"controller", "value", "trial"})`` whenever a study's best feasible
+        value improves.
 
     Returns
     -------
@@ -320,13 +389,14 @@ def tune(spec: TuneSpec, out, executor=None, *, workers: int | None = None, tria
     if out.exists() and not out.is_dir():
         raise StoreError(f"--out {out}: exists and is not a folder")
     out.mkdir(parents=True, exist_ok=True)
-    lock = _lock(out)
+    lock = _lock(out, wait)
     t_start = time.perf_counter()
     from armtrack.studies.sweep import file_digests
 
     # the store is tied to the robot files its runs read, and has one writer (DIR/.lock)
     store = RunStore(out, spec.hash, sweep=spec.sweep.normalized(), schema_version=SCHEMA_VERSION,
-                     base_dir=spec.sweep.base_dir, files=file_digests(spec.sweep.files))
+                     base_dir=spec.sweep.base_dir, files=file_digests(spec.sweep.files), wait=wait,
+                     study="tune")
     own = executor is None
     pool = storage = None
     try:
@@ -340,13 +410,13 @@ def tune(spec: TuneSpec, out, executor=None, *, workers: int | None = None, tria
             pool = ProcessPoolExecutor(max_workers=n, mp_context=mp.get_context("spawn"), initializer=warm_worker)
             ex, client = pool, None
             # start and warm every worker before the clock of the busy share starts
-            wait([pool.submit(time.sleep, 0.2) for _ in range(n)])
+            wait_futures([pool.submit(time.sleep, 0.2) for _ in range(n)])
         else:
             ex, client = _as_executor(executor)
         n_workers = _n_workers(ex, workers, client)
         storage = _storage(out)
         k = spec.batch_size or 2 * n_workers
-        ctls = []
+        ctls, resumed = [], {}
         for c in spec.controllers:
             study = optuna.create_study(study_name=c, storage=storage, load_if_exists=True, direction="minimize")
             attrs = study.user_attrs
@@ -359,26 +429,24 @@ def tune(spec: TuneSpec, out, executor=None, *, workers: int | None = None, tria
             elif attrs["tune_hash"] != spec.hash:
                 raise StoreError(f"{out / STUDY_DB}: holds another tune's study {c!r}; use another --out folder")
             k_c = int(study.user_attrs["batch_size"])
-            # Optuna's heartbeat does not cover ask/tell: a trial left running was cut short.
-            # It is run again with its parameters (and its pruning threshold, the best known
-            # when its batch was asked), unless its batch was cut while being sampled: that
-            # batch is sampled again whole, from the same history and seed, as it was.
             asking = study.user_attrs.get("asking")
-            for t in study.get_trials(deepcopy=False, states=(TrialState.RUNNING,)):
-                storage.set_trial_state_values(t._trial_id, TrialState.FAIL)
-                if asking and asking["sampled"] and t.number >= asking["first"]:
-                    continue
-                study.enqueue_trial(t.params, user_attrs={"threshold": t.user_attrs.get("threshold")})
+            resumed[c] = _fail_cut_trials(study, storage, asking)
             if asking:
                 study.set_user_attr("asking", None)
+            store.retag("trial", _successors(study))
             dists = {key: optuna.distributions.FloatDistribution(r.low, r.high, log=r.log)
                      for key, r in spec.search[c].items()}
             ctls.append(_Ctl(c, study, dists, k=k_c))
         stats = {"trials": 0, "runs": 0, "reused": 0, "retried": 0, "busy_s": 0.0, "runs_saved_by_pruning": 0}
         t_tune = time.perf_counter()
         watch = ClusterWatch(client, own, worker_timeout_s)
+        stored = sum(min(budget, len(_finished(ctl.study))) for ctl in ctls)
+        n_runs = store.count()[0]
+        if notice and (stored or n_runs or any(resumed.values())):
+            notice("resume", {"stored": stored, "total": budget * len(ctls), "to_do": budget * len(ctls) - stored,
+                              "cut_short": sum(resumed.values()), "runs": n_runs})
         _tune_loop(spec, ctls, store, ex, n_workers, budget, stats, progress, prune, watch,
-                   resume or f"run the same tune into {out} again")
+                   resume or f"run the same tune into {out} again", notice)
         stats["wall_s"] = time.perf_counter() - t_tune
         stats["workers"] = n_workers
         summary = _summarize(spec, ctls, budget, stats)
@@ -513,8 +581,16 @@ def _tell_ready(spec, ctl: _Ctl) -> int:
     return n
 
 
-def _tune_loop(spec, ctls, store, ex, n_workers, budget, stats, progress, prune, watch, resume: str) -> None:
+def _tune_loop(spec, ctls, store, ex, n_workers, budget, stats, progress, prune, watch, resume: str,
+               notice=None) -> None:
     sweep_json = json.dumps(spec.sweep.normalized())
+    bests: dict = {}
+
+    def tell_best(ctl):
+        b = _best(ctl.study) if notice else None
+        if b is not None and (ctl.name not in bests or b.value < bests[ctl.name]):
+            bests[ctl.name] = b.value
+            notice("best", {"controller": ctl.name, "value": b.value, "trial": b.number})
     entries = spec.sweep.metrics["named"]
     base_dir = str(spec.sweep.base_dir) if spec.sweep.base_dir else None
     total = budget * len(ctls)
@@ -540,6 +616,7 @@ def _tune_loop(spec, ctls, store, ex, n_workers, budget, stats, progress, prune,
                     1 for v in in_flight.values() if v[1] is tr)
 
     for ctl in ctls:
+        tell_best(ctl)
         _start_batch(spec, ctl, budget, store, stats, prune)
     if progress:
         progress(n_finished(), total, "trials")
@@ -557,6 +634,8 @@ def _tune_loop(spec, ctls, store, ex, n_workers, budget, stats, progress, prune,
                         continue
                     told = _tell_ready(spec, ctl)
                     stats["trials"] += told
+                    if told:
+                        tell_best(ctl)
                     if told and progress:
                         progress(n_finished(), total, "trials")
                     if ctl.told == len(ctl.batch):
@@ -585,7 +664,7 @@ def _tune_loop(spec, ctls, store, ex, n_workers, budget, stats, progress, prune,
                 if all(c.done for c in ctls):
                     break
                 raise RuntimeError("tune: nothing to run and no study through (a bug in armtrack)")
-            finished, _ = wait(list(in_flight), timeout=1.0, return_when=FIRST_COMPLETED)
+            finished, _ = wait_futures(list(in_flight), timeout=1.0, return_when=FIRST_COMPLETED)
             if not finished:
                 cause = watch.idle()
                 if cause:
@@ -635,7 +714,8 @@ def _summarize(spec: TuneSpec, ctls, budget: int, stats: dict) -> dict:
 
     out = {"tune": spec.name, "hash": spec.hash, "objective": {"metric": spec.metric, "aggregate": spec.aggregate},
            "budget": budget, "draws": spec.draws, "validation_draws": spec.validation_draws,
-           "sampler": spec.sampler, "seed": spec.seed, "controllers": {}, "stats": dict(stats)}
+           "sampler": spec.sampler, "seed": spec.seed, "legend": dict(LEGEND), "controllers": {},
+           "stats": dict(stats)}
     if stats.get("wall_s"):
         out["stats"]["busy_share"] = stats["busy_s"] / (stats["wall_s"] * stats["workers"])
     for ctl in ctls:
@@ -647,8 +727,8 @@ def _summarize(spec: TuneSpec, ctls, budget: int, stats: dict) -> dict:
                 best_v = min(best_v, t.value)
             conv.append([i, t.number, best_v if math.isfinite(best_v) else None])
         best = _best(ctl.study)
-        counts = {s: sum(1 for t in trials if t.user_attrs.get("outcome") == s) for s in ("complete", "pruned", "infeasible")}
-        counts["failed"] = sum(1 for t in trials if t.state == TrialState.FAIL)
+        counts = {s: sum(1 for t in fin if t.user_attrs.get("outcome") == s) for s in ("complete", "pruned", "infeasible")}
+        counts["failed"] = sum(1 for t in trials if t.state == TrialState.FAIL)  # cut short by a stop, run again
         entry = {"trials": counts, "convergence": conv, "best": None}
         if best is not None:
             entry["best"] = {"trial": best.number, "params": dict(best.params), "in_sample": best.value,
