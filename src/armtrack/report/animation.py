@@ -39,7 +39,7 @@ import pinocchio as pin
 
 from armtrack._validate import as_array, check_scalar, fmt_value
 from armtrack.errors import InputError
-from armtrack.report.plotly_page import event_lines, log_range, typed, write_page
+from armtrack.report.plotly_page import event_lines, log_range, page_title, plot_text, typed, write_page
 from armtrack.report.series import E_FLOOR_RAD, envelope_min_max, event_labels
 from armtrack.robots.model import TOOL_FRAME_NAME
 
@@ -301,7 +301,7 @@ def animation_figure(robot, t, q, *, q_ref=None, events=(), labels=None, ideal_p
         q_ref = as_array(q_ref, "q_ref", (len(t), n), joint_axis=1)
     if ideal_path_m is not None:
         ideal_path_m = as_array(ideal_path_m, "ideal_path_m", (-1, 3))
-    extra = {str(k): as_array(v, f"extra_paths[{k!r}]", (-1, 3)) for k, v in (extra_paths or {}).items()}
+    extra = {plot_text(k): as_array(v, f"extra_paths[{k!r}]", (-1, 3)) for k, v in (extra_paths or {}).items()}
     frame_rate_hz = check_scalar(frame_rate_hz, "frame_rate_hz", gt=0.0)
     events = sorted(events, key=lambda e: e["time_s"])
     labels = list(labels) if labels is not None else event_labels(events)
@@ -358,7 +358,8 @@ def animation_figure(robot, t, q, *, q_ref=None, events=(), labels=None, ideal_p
         data.append(on_scene({"type": tr, "mode": "lines", **xyz(ref), "name": "reference path",
                               "line": {"color": "#1f77b4", "width": 3, "dash": "dash"}}))
     data.append(on_scene({"type": tr, "mode": "lines", **xyz(actual),
-                          "name": path_name or ("tool path" if ref is not None else "reference path"),
+                          "name": plot_text(path_name) if path_name else ("tool path" if ref is not None
+                                                                           else "reference path"),
                           "line": {"color": "#d62728" if ref is not None else "#1f77b4", "width": 3}}))
     if ideal_path_m is not None:
         data.append(on_scene({"type": tr, "mode": "lines", **xyz(ideal_path_m), "name": "ideal path",
@@ -403,7 +404,7 @@ def animation_figure(robot, t, q, *, q_ref=None, events=(), labels=None, ideal_p
         data.append({"type": "scatter", "mode": "lines", "x": typed(te, "f4"), "y": typed(panel_y[:, j], "f4"),
                      "xaxis": sx, "yaxis": sy, "name": label.format(j + 1),
                      "hovertemplate": f"%{{x:.4g}} s: %{{y:.4g}} {unit}<extra>{label.format(j + 1)} "
-                                      f"{names[j] if j < len(names) else ''}</extra>",
+                                      f"{plot_text(names[j]) if j < len(names) else ''}</extra>",
                      "line": {"width": 1.2}, "legend": "legend2"})
     cursor_lo, cursor_hi = (10 ** y_lo, 10 ** y_hi) if q_ref is not None else (y_lo, y_hi)
     moving.append(len(data))
@@ -440,7 +441,7 @@ def animation_figure(robot, t, q, *, q_ref=None, events=(), labels=None, ideal_p
     shapes, notes = event_lines(events, labels, sx, sy)
     rng = {a: [float(centre[a] - half), float(centre[a] + half)] for a in range(3)}
     layout = {
-        "title": {"text": title or f"{robot.name}", "x": 0.01, "font": {"size": 15}},
+        "title": {"text": plot_text(title or robot.name), "x": 0.01, "font": {"size": 15}},
         "height": 660, "margin": {"l": 10 if scene3d else 60, "r": 20, "t": 60, "b": 150},
         "legend": {"orientation": "h", "x": 0.0, "y": 1.04, "font": {"size": 10}},
         "legend2": {"orientation": "h", "x": 0.62, "y": 1.04, "font": {"size": 10}},
@@ -515,7 +516,7 @@ def animate(robot, t, q, path, *, q_ref=None, events=(), labels=None, ideal_path
     fig = animation_figure(robot, t, q, q_ref=q_ref, events=events, labels=labels,
                            ideal_path_m=ideal_path_m, extra_paths=extra_paths, path_name=path_name, title=title,
                            urdf=urdf, joint_names=joint_names, frame_rate_hz=frame_rate_hz, max_frames=max_frames)
-    return write_page(path, [fig], title=fig["layout"]["title"]["text"], heights=["680px"], heading=False)
+    return write_page(path, [fig], title=page_title(fig), heights=["680px"], heading=False)
 
 
 def animate_result(robot, result, path, *, title: str = "", ideal_path_m=None, urdf=None) -> Path:

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from armtrack.report.plotly_page import event_lines, log_range, typed, write_page
+from armtrack.report.plotly_page import event_lines, log_range, page_title, plot_text, typed, write_page
 from armtrack.report.series import (E_FLOOR_RAD, envelope_max, envelope_min_max, event_marks,
                                     tracking_series)
 
@@ -98,6 +98,7 @@ def tracking_figure(result, *, scenario: str = "") -> dict:
     data = []
     lo_hi = log_range(s["ae"])
     for j, name in enumerate(s["joint_names"]):
+        name = plot_text(name)
         e_ref, tau_ref = cells[2 * j], cells[2 * j + 1]
         data.append(_line(s["te"], s["ae"][:, j], e_ref, f"|e{j + 1}| {name}", _C[0], legend=False))
         data.append(_line(s["tt"], s["tau"][:, j], tau_ref, f"τ{j + 1} {name}", _C[1], legend=False, width=0.9))
@@ -109,9 +110,9 @@ def tracking_figure(result, *, scenario: str = "") -> dict:
     for ref in cells[-2:]:
         _axis(layout, ref[0]).update(title={"text": "time [s]"})
     _events_on(layout, cells, s["events"], s["event_labels"], label_cells=2)
-    layout.update(title=_title(s["title"] + " — |e| = |q − q_d| (left), applied τ (right)"),
+    layout.update(title=_title(plot_text(s["title"]) + " — |e| = |q − q_d| (left), applied τ (right)"),
                   height=int(200 * n + 160), margin={"l": 70, "r": 20, "t": 60, "b": 50}, showlegend=False,
-                  hovermode="x")
+                  hovermode="x", hoverlabel={"namelength": -1})  # whole names: a cut one may cut a &lt;
     return {"data": data, "layout": layout}
 
 
@@ -132,7 +133,7 @@ def comparison_figure(results: dict, *, scenario: str = "") -> dict:
     for i, (name, r) in enumerate(results.items()):
         te, ae = envelope_max(r.t, np.maximum(np.abs(r.e), E_FLOOR_RAD))
         drawn.append(ae)
-        label = name + ("" if r.status == "ok" else f" [{r.status}]")
+        label = plot_text(name) + ("" if r.status == "ok" else f" [{r.status}]")
         for j in range(n):
             data.append(_line(te, ae[:, j], cells[j], label, _C[i % len(_C)], legend=j == 0))
     lo_hi = log_range(drawn)
@@ -143,9 +144,9 @@ def comparison_figure(results: dict, *, scenario: str = "") -> dict:
     for ref in cells[-cols:]:
         _axis(layout, ref[0]).update(title={"text": "time [s]"})
     _events_on(layout, cells, *event_marks(first), label_cells=cols)
-    head = f"{scenario}: " if scenario else ""
+    head = f"{plot_text(scenario)}: " if scenario else ""
     layout.update(title=_title(f"{head}tracking error |q − q_d| per controller"), height=int(260 * rows + 170),
-                  margin={"l": 80, "r": 20, "t": 90, "b": 50},
+                  margin={"l": 80, "r": 20, "t": 90, "b": 50}, hoverlabel={"namelength": -1},
                   legend={"orientation": "h", "x": 0.0, "y": 1.0, "yanchor": "bottom"})
     return {"data": data, "layout": layout}
 
@@ -153,13 +154,13 @@ def comparison_figure(results: dict, *, scenario: str = "") -> dict:
 def tracking_page(result, path, *, scenario: str = "") -> Path:
     """Write ``tracking.html``: :func:`tracking_figure` on a page of its own."""
     fig = tracking_figure(result, scenario=scenario)
-    return write_page(path, [fig], title=fig["layout"]["title"]["text"], heading=False)
+    return write_page(path, [fig], title=page_title(fig), heading=False)
 
 
 def comparison_page(results: dict, path, *, scenario: str = "") -> Path:
     """Write ``comparison.html``: :func:`comparison_figure` on a page of its own."""
     fig = comparison_figure(results, scenario=scenario)
-    return write_page(path, [fig], title=fig["layout"]["title"]["text"], heading=False)
+    return write_page(path, [fig], title=page_title(fig), heading=False)
 
 
 # ------------------------------------------------------------------------------ the paper's
@@ -184,7 +185,7 @@ def fig9_friction(runs: dict, t_event: float, *, t_before_s: float = 1.0) -> dic
     _axis(layout, cells[-1][0]).update(title={"text": "time [s]"})
     _events_on(layout, cells, [{"time_s": t_event}], ["friction step"], label_cells=1)
     layout.update(title=_title(f"Fig. 9: friction step at {t_event:g} s (planar2; per-bin max of |e|)"), height=620,
-                  margin={"l": 80, "r": 20, "t": 90, "b": 50},
+                  margin={"l": 80, "r": 20, "t": 90, "b": 50}, hoverlabel={"namelength": -1},
                   legend={"orientation": "h", "x": 0.0, "y": 1.0, "yanchor": "bottom"})
     return {"data": data, "layout": layout}
 
@@ -276,6 +277,6 @@ def sensitivity_figure(panels: list) -> dict:
     for xr, _ in cells[-2:]:
         _axis(layout, xr).update(title={"text": "time [s]"})
     layout.update(title=_title("tracking error |e| per joint"), height=int(330 * len(panels) + 120),
-                  margin={"l": 80, "r": 20, "t": 90, "b": 50},
+                  margin={"l": 80, "r": 20, "t": 90, "b": 50}, hoverlabel={"namelength": -1},
                   legend={"orientation": "h", "x": 0.0, "y": 1.0, "yanchor": "bottom"})
     return {"data": data, "layout": layout}

@@ -22,13 +22,32 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["PLOTLY_JS_MARK", "CONFIG", "typed", "log_range", "event_lines", "fragment", "head_html", "page",
-           "write_page", "plotly_js_count"]
+__all__ = ["PLOTLY_JS_MARK", "CONFIG", "plot_text", "page_title", "typed", "log_range", "event_lines", "fragment",
+           "head_html", "page", "write_page", "plotly_js_count"]
 
 #: A string plotly.js's bundle holds once (its licence banner): counts the copies in a page.
 PLOTLY_JS_MARK = "plotly.js v"
 #: Plotly's page config: no link to the plotly cloud, the mode bar's image button kept.
 CONFIG = {"displaylogo": False, "responsive": True}
+
+
+_PLOT_REFS = str.maketrans({'"': "&#34;", "'": "&#39;", "%": "&#37;"})
+
+
+def plot_text(text) -> str:
+    """``text`` (a name from a file: a robot's, a joint's, a scenario's, a controller's) as
+    plotly shows it literally: plotly.js reads its titles, legend names, hover labels and
+    hover templates as HTML-like markup (``<b>``, ``<br>``, ``<a href>``) and templates
+    (``%{y}``), and decodes character references: ``&amp;``, ``&lt;``, ``&gt;`` and
+    numeric ones (not ``&quot;``). Every user string enters a figure through here;
+    armtrack's own markup (``<extra>``) is added around it."""
+    return _html.escape(str(text), quote=False).translate(_PLOT_REFS)
+
+
+def page_title(fig: dict) -> str:
+    """The plain text of ``fig``'s title (its :func:`plot_text` decoded), for the page's
+    ``<title>``, which :func:`page` escapes as HTML."""
+    return _html.unescape(fig["layout"]["title"]["text"])
 
 
 def typed(values, dtype: str = "f8") -> dict:
