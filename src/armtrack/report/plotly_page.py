@@ -31,17 +31,15 @@ PLOTLY_JS_MARK = "plotly.js v"
 CONFIG = {"displaylogo": False, "responsive": True}
 
 
-_PLOT_REFS = str.maketrans({'"': "&#34;", "'": "&#39;", "%": "&#37;"})
-
-
 def plot_text(text) -> str:
     """``text`` (a name from a file: a robot's, a joint's, a scenario's, a controller's) as
     plotly shows it literally: plotly.js reads its titles, legend names, hover labels and
     hover templates as HTML-like markup (``<b>``, ``<br>``, ``<a href>``) and templates
-    (``%{y}``), and decodes character references: ``&amp;``, ``&lt;``, ``&gt;`` and
-    numeric ones (not ``&quot;``). Every user string enters a figure through here;
-    armtrack's own markup (``<extra>``) is added around it."""
-    return _html.escape(str(text), quote=False).translate(_PLOT_REFS)
+    (``%{y}``), and decodes the character references ``&amp;``, ``&lt;``, ``&gt;`` and
+    numeric ones (not ``&quot;``; quotes need none once no tag can open). Every user
+    string enters a figure through here; armtrack's own markup (``<extra>``) is added
+    around it."""
+    return _html.escape(str(text), quote=False).replace("%", "&#37;")
 
 
 def page_title(fig: dict) -> str:
