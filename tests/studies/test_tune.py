@@ -580,3 +580,15 @@ def test_the_tune_command_has_wait_and_its_messages_name_the_tune(tmp_path, monk
     assert str(info.value).startswith("robot file /robots/arm.urdf changed since this store was created")
     assert str(info.value).endswith(f"put it back, or re-run `armtrack tune` into another --out folder than "
                                     f"{tmp_path / 'o'}")
+
+
+def test_machines_lost_in_the_evaluation_name_the_tune_command(tmp_path, monkeypatch):
+    from armtrack.studies import execute
+
+    def lost(sweep, out, executor=None, *, resume=None, **kw):
+        raise InfrastructureError(f"lost the Dask scheduler at tcp://x; to resume: {resume}", cause="lost")
+
+    monkeypatch.setattr(execute, "run", lost)
+    with pytest.raises(InfrastructureError) as info:
+        tune(TuneSpec.from_dict(tiny()), tmp_path / "o", workers=1, trials=1, resume="armtrack tune t.toml --out o")
+    assert str(info.value).endswith("to resume: armtrack tune t.toml --out o")

@@ -53,9 +53,11 @@ def _stats(spec, folder: Path) -> dict:
     return {"value": agg if math.isfinite(agg) else None, "n": len(recs), "statuses": statuses, "runs": runs}
 
 
-def evaluate(spec, out: Path, summary: dict, executor, n_workers: int, progress=None) -> None:
+def evaluate(spec, out: Path, summary: dict, executor, n_workers: int, progress=None, resume: str | None = None,
+             worker_timeout_s: float = 60.0) -> None:
     """Fill ``summary["controllers"][c]`` with ``nominal``, ``held_out`` and ``shipped``
-    (nominal, in-sample and held-out of the base gains), writing the re-run files."""
+    (nominal, in-sample and held-out of the base gains), writing the re-run files.
+    ``resume``: the command that resumes the tune, quoted if the machines are lost here."""
     from armtrack.studies.execute import run as run_sweep
 
     vdir = out / "validation"
@@ -73,7 +75,8 @@ def evaluate(spec, out: Path, summary: dict, executor, n_workers: int, progress=
     done = [0]
 
     def run_file(path: Path, folder: Path) -> dict:
-        run_sweep(Sweep.from_toml(path), folder, executor, workers=n_workers)
+        run_sweep(Sweep.from_toml(path), folder, executor, workers=n_workers, resume=resume,
+                  worker_timeout_s=worker_timeout_s)
         done[0] += 1
         if progress:
             progress(min(done[0], n_sweeps), n_sweeps, "evaluation sweeps")

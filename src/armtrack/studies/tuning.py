@@ -445,15 +445,15 @@ def tune(spec: TuneSpec, out, executor=None, *, workers: int | None = None, tria
         if notice and (stored or n_runs or any(resumed.values())):
             notice("resume", {"stored": stored, "total": budget * len(ctls), "to_do": budget * len(ctls) - stored,
                               "cut_short": sum(resumed.values()), "runs": n_runs})
-        _tune_loop(spec, ctls, store, ex, n_workers, budget, stats, progress, prune, watch,
-                   resume or f"run the same tune into {out} again", notice)
+        resume = resume or f"run the same tune into {out} again"
+        _tune_loop(spec, ctls, store, ex, n_workers, budget, stats, progress, prune, watch, resume, notice)
         stats["wall_s"] = time.perf_counter() - t_tune
         stats["workers"] = n_workers
         summary = _summarize(spec, ctls, budget, stats)
         if validate:
             from armtrack.studies.tune_eval import evaluate
 
-            evaluate(spec, out, summary, ex, n_workers, progress)
+            evaluate(spec, out, summary, ex, n_workers, progress, resume=resume, worker_timeout_s=worker_timeout_s)
         summary["wall_s"] = time.perf_counter() - t_start
         (out / "tune_summary.json").write_text(json.dumps(_plain(summary), indent=1, sort_keys=True) + "\n")
         return summary
