@@ -592,3 +592,29 @@ def test_machines_lost_in_the_evaluation_name_the_tune_command(tmp_path, monkeyp
     with pytest.raises(InfrastructureError) as info:
         tune(TuneSpec.from_dict(tiny()), tmp_path / "o", workers=1, trials=1, resume="armtrack tune t.toml --out o")
     assert str(info.value).endswith("to resume: armtrack tune t.toml --out o")
+
+
+def test_tune_wait_on_a_folder_being_tuned_resumes_after_it_and_says_what_it_found(tmp_path):
+    import tomli_w
+
+    from armtrack.scenario.core import toml_safe
+
+    f = tmp_path / "tiny.toml"
+    f.write_text(tomli_w.dumps(toml_safe(tiny(budget={"trials": 8, "batch_size": 2}))))
+    out = tmp_path / "o"
+    cmd = [sys.executable, "-m", "armtrack.cli", "tune", str(f), "--out", str(out), "--workers", "1", "--no-figures"]
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[2] / "src")}
+    first = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.time() + 120
+        while time.time() < deadline and f"PID {first.pid}" not in ((out / ".tune.lock").read_text()
+                                                                    if (out / ".tune.lock").exists() else ""):
+            time.sleep(0.02)
+        second = subprocess.run(cmd + ["--wait"], env=env, capture_output=True, text=True, timeout=600)
+        assert first.wait(timeout=300) == 0
+    finally:
+        if first.poll() is None:
+            first.kill()
+    assert second.returncode == 0, second.stderr
+    assert "tune: resuming: 8 of 8 trials stored, nothing to do but the evaluation" in second.stderr
+    assert "infeas." in second.stdout.splitlines()[1] and len(history(out, "ctc")) == 8
