@@ -90,8 +90,9 @@ def table_lines(summary: dict, out) -> list[str]:
     lines = []
     g = lambda v: "-" if v is None else f"{v:.3g}"  # noqa: E731
     st = summary["stats"]
-    lines.append(f"{summary['objective']['aggregate']} of {summary['objective']['metric']} over {summary['draws']} plants "
-                 f"(lower is better), {summary['budget']} trials per controller; held out: {summary['validation_draws']} plants")
+    lines.append(f"{summary['objective']['aggregate']} of {summary['objective']['metric']} over {summary['draws']} "
+                 f"plants (lower is better), {summary['budget']} trials per controller; held out: "
+                 f"{summary['validation_draws']} plants")
     lines.append(f"  {'controller':<11}{'in-sample':>11}{'held-out':>11}{'nominal':>11}{'shipped':>11}{'pruned':>8}"
                  f"{'infeas.':>8}{'failed':>8}  best")
     for c, e in summary["controllers"].items():
@@ -105,8 +106,8 @@ def table_lines(summary: dict, out) -> list[str]:
     lines.append("  shipped: the base scenario's own gains on the held-out plants (the nominal plant if the tune draws "
                  "none); pruned: cut by the exact bound; infeas.: broke a constraint; failed: cut short by a stopped "
                  "coordinator and run again (not in the budget); see the legend of tune_summary.json")
-    lines.append(f"{st['runs']} runs this session ({st['reused']} reused, {st['runs_saved_by_pruning']} saved by pruning), "
-                 f"{g(st.get('trials_per_s'))} trials/s, workers busy {100 * (st.get('busy_share') or 0):.0f} %; "
+    lines.append(f"{st['runs']} runs this session ({st['reused']} reused, {st['runs_saved_by_pruning']} saved by "
+                 f"pruning), {g(st.get('trials_per_s'))} trials/s, workers busy {100 * (st.get('busy_share') or 0):.0f} %; "
                  f"wrote {out}/tune_summary.json, best_<controller>.toml")
     return lines
 
