@@ -402,8 +402,6 @@ def tune(spec: TuneSpec, out, executor=None, *, workers: int | None = None, tria
         If the machines were lost (see the module docstring); every stored run is complete.
     """
     import optuna
-    from optuna.trial import TrialState
-
 
     if workers is not None and (not isinstance(workers, int) or workers < 1):
         raise InputError(f"workers: must be an integer >= 1, got {workers!r}")
