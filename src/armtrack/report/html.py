@@ -550,7 +550,30 @@ def _gains_section(d: dict) -> str:
     out.append(_table(["experiment", "tuner's objective", "aggregate", "budget per controller",
                        "best on the edge of its box", "definition hash"], rows, tid="objectives",
                       left_cols=(0, 1, 2, 3, 4, 5)))
+    out.append(_convergence_table(t))
     return "".join(out)
+
+
+def _convergence_table(t: dict) -> str:
+    """Each study's best trial and how its best so far fell (recorded by ``tuned.build``)."""
+    from armtrack.experiments.tuned import Convergence
+
+    studies = (t.get("meta") or {}).get("studies") or {}
+    if not studies:
+        return ("<p>The tuned-gains file records no convergence of its studies (written before it was "
+                "recorded, or placeholder gains).</p>")
+    rows = []
+    for exp, by in studies.items():
+        for c, rec in by.items():
+            conv = Convergence(int(rec["best_trial"]), tuple(float("inf") if v is None else float(v)
+                                                             for v in rec["best_so_far"]))
+            marks = sorted({k for k in (10, 20, 40, conv.trials) if k <= conv.trials})
+            rows.append([_Raw(_e(exp.replace("_", " "))), _Raw(_e(_name(c))), conv.best_trial, conv.found_after,
+                         conv.trials, _Raw(_e(", ".join(f"{k}: {fmt(conv.best_so_far[k - 1])}" for k in marks)))])
+    return ("<p>How each study reached its best: the trial that holds it, after how many trials it was "
+            "first reached, and the best so far after 10, 20, 40 and all trials (∞: no feasible trial yet).</p>"
+            + _table(["experiment", "controller", "best trial", "found after", "trials", "best so far"], rows,
+                     tid="convergence", left_cols=(0, 1, 5)))
 
 
 def _runs(d: dict) -> str:
