@@ -101,6 +101,7 @@ def _env() -> dict:
 _TEST_EXTRA_MODULES = {
     "pytest": ("pytest",), "hypothesis": ("hypothesis",), "pyyaml": ("yaml",), "dask": ("dask", "distributed"),
     "pandas": ("pandas",), "playwright": ("playwright",), "optuna": ("optuna",), "cmaes": ("cmaes",),
+    "cryptography": ("cryptography",),
 }
 
 
