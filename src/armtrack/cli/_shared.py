@@ -113,20 +113,35 @@ def dask_client_of(args):
 def add_urdf_options(s) -> None:
     s.add_argument("--tool-frame", help="URDF robots: name of the tool frame (default: the flange/hand/TCP link rule)")
     s.add_argument("--joints", help="URDF robots: comma-separated chain joints, base to tip (others are locked)")
+    s.add_argument("--package-path", action="append", metavar="PKG=DIR", help="URDF/xacro robots: folder of ROS package "
+                   "PKG for $(find PKG) and package://PKG/ (repeatable; then ROS_PACKAGE_PATH)")
+    s.add_argument("--xacro-arg", action="append", metavar="NAME=VALUE", help="xacro robots: value of a xacro argument "
+                   "(repeatable)")
 
 
-def load_robot(name_or_path: str, tool_frame: str | None = None, joints: str | None = None):
-    """A robot by name (``panda`` included) or a URDF arm (a path, ``package://armtrack/...``);
-    ``--tool-frame`` and ``--joints`` apply to URDF robots (:func:`armtrack.robots.load_any`)."""
+def load_robot(name_or_path: str, tool_frame: str | None = None, joints: str | None = None,
+               package_paths=None, xacro_args=None):
+    """A robot by name (``panda`` included) or a URDF or xacro arm (a path, ``package://armtrack/...``);
+    ``--tool-frame``, ``--joints``, ``--package-path`` and ``--xacro-arg`` apply to URDF robots
+    (:func:`armtrack.robots.load_any`)."""
     from armtrack import robots
 
     key = name_or_path.strip().lower()
     if key in robots.names() and key not in robots.SHIPPED_URDF:
-        for opt, v in (("--tool-frame", tool_frame), ("--joints", joints)):
+        for opt, v in (("--tool-frame", tool_frame), ("--joints", joints), ("--package-path", package_paths),
+                       ("--xacro-arg", xacro_args)):
             if v is not None:
                 raise InputError(f"{opt}: must be used with a URDF --robot, got {v!r} with built-in robot {name_or_path!r}")
     names = None if joints is None else [j.strip() for j in joints.split(",") if j.strip()]
-    return robots.load_any(name_or_path, tool_frame=tool_frame, joints=names, name="--robot")
+    from armtrack.robots.packages import package_table
+    from armtrack.robots.xacro import xacro_arguments
+
+    packages = package_table(package_paths, "--package-path")
+    arguments = xacro_arguments(xacro_args, "--xacro-arg")
+    if arguments and not robots.is_xacro(name_or_path):
+        raise InputError(f"--xacro-arg: applies to a .xacro --robot only, got {xacro_args[0]!r} with {name_or_path!r}")
+    return robots.load_any(name_or_path, tool_frame=tool_frame, joints=names, name="--robot",
+                           package_paths=dict(packages) or None, xacro_args=arguments or None)
 
 
 def load_scenario_file(path):
@@ -141,7 +156,8 @@ def load_scenario_file(path):
 
 
 def robot_of(args):
-    return load_robot(args.robot, getattr(args, "tool_frame", None), getattr(args, "joints", None))
+    return load_robot(args.robot, getattr(args, "tool_frame", None), getattr(args, "joints", None),
+                      getattr(args, "package_path", None), getattr(args, "xacro_arg", None))
 
 
 def float_list(text: str, name: str):

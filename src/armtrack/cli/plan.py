@@ -43,8 +43,10 @@ def add_parser(sub) -> None:
     s.add_argument("--jerk-weight", type=float, default=0.0, help="with --time-optimal: weight of ∫jerk² against the duration [s⁵/rad²]; 0 is the fastest plan")
     s.add_argument("--knots-per-segment", type=int, default=1, help="with --time-optimal: 1 puts knots at the waypoints only; 2 or more adds free knots inside each segment (shorter plans, slower planning)")
     from armtrack.cli.plan_cartesian import add_arguments
+    from armtrack.cli.plan_collision import add_arguments as add_collision_arguments
 
     add_arguments(s)
+    add_collision_arguments(s)
     s.add_argument("--ros-bag", help="also write a ROS 2 bag folder (MCAP) with one trajectory_msgs/msg/JointTrajectory, points every --dt")
     s.add_argument("--topic", default="/joint_trajectory", help="topic of the --ros-bag message")
     s.add_argument("--ros-yaml", help="also write the JointTrajectory message as YAML for `ros2 topic pub`")
@@ -199,6 +201,9 @@ def write_outputs(args, traj, robot) -> None:
     # t and four (samples, n) derivative arrays, stacked into one table: about three copies
     check_memory(3 * 8 * n_samples * (1 + 4 * robot.dof), f"sampling the {traj.duration:.6g} s plan every {args.dt!r} s "
                  f"({n_samples:.3g} samples)", arg="--dt", hint="use a larger --dt or shorter --times")
+    from armtrack.cli.plan_collision import check_collisions
+
+    collision_line = check_collisions(args, traj, robot)  # a plan through the robot itself is refused here
     write_atomic(Path(args.out), lambda p: traj.to_csv(p, dt=args.dt))
     if args.plot is not None:
         from armtrack.report.figures import plot_trajectory
@@ -221,3 +226,4 @@ def write_outputs(args, traj, robot) -> None:
         finally:
             shutil.rmtree(tmp, ignore_errors=True)
         print(f"wrote ROS 2 bag {args.ros_bag} (MCAP, topic {args.topic}, {len(traj.sample(args.dt).t)} points)")
+    print(collision_line)

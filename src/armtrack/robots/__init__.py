@@ -11,7 +11,10 @@ names() -> list[str]
 builtin_table() -> list[tuple[str, int, str]]
 from_urdf(path, tool_frame=None, joints=None, locked=None, *, limits=None) -> Robot
 urdf_path(text, base_dir=None) -> pathlib.Path   (``package://armtrack/...`` or a file path)
-load_any(name_or_path, *, tool_frame=None, joints=None, ...) -> Robot   (a name or a URDF)
+load_any(name_or_path, *, tool_frame=None, joints=None, ...) -> Robot   (a name, a URDF or a xacro file)
+from_xacro(path, *, xacro_args=None, package_paths=None, ...) -> Robot
+expand_xacro(path, *, xacro_args=None, package_paths=None) -> str
+CollisionModel(robot, *, srdf=None), check_self_collision(robot, q, t, ...)   (self-collision)
 panda_urdf_path() -> pathlib.Path   (the Franka Panda URDF shipped with armtrack)
 ik(robot, target, q0=None, *, tol=1e-9, max_iter=300) -> ndarray
 Robot
@@ -19,6 +22,7 @@ Robot
 
 from __future__ import annotations
 
+import dataclasses
 import os
 from importlib.resources import files
 from pathlib import Path
@@ -29,11 +33,13 @@ from armtrack.errors import InputError, InputTypeError
 from .builtin import BUILTINS, dh_transform
 from .ik import ik
 from .model import Robot
+from .packages import package_table
 from .urdf import PACKAGE_PREFIX, from_urdf, urdf_path
+from .xacro import expand_xacro, from_xacro, is_xacro
 
 __all__ = [
     "Robot", "load", "load_any", "names", "builtin_table", "from_urdf", "urdf_path", "ik", "dh_transform",
-    "panda_urdf_path", "PACKAGE_PREFIX", "SHIPPED_URDF",
+    "panda_urdf_path", "PACKAGE_PREFIX", "SHIPPED_URDF", "from_xacro", "expand_xacro",
 ]
 
 #: Robots shipped as URDF files, loadable by name: name -> (file under ``robots/data``, source).
@@ -104,20 +110,26 @@ def _is_urdf_reference(text: str) -> bool:
 
 
 def load_any(name_or_path, *, tool_frame=None, joints=None, locked=None, limits=None, base_dir=None,
-             name: str = "robot") -> Robot:
+             name: str = "robot", xacro_args=None, package_paths=None) -> Robot:
     """A robot by name (:func:`load`) or from a URDF (:func:`from_urdf`), as ``--robot`` takes it.
 
     Parameters
     ----------
     name_or_path : str or os.PathLike
         A name of :func:`names` (case-insensitive), or a URDF: ``package://armtrack/...``,
-        a path ending in ``.urdf``, containing a path separator, or naming an existing file.
+        a path ending in ``.urdf``, containing a path separator, or naming an existing file;
+        a path ending in ``.xacro`` is expanded first (:func:`from_xacro`).
     tool_frame, joints, locked, limits
         :func:`from_urdf`'s options; they apply to URDF robots (``panda`` included) only.
     base_dir : str or os.PathLike, optional
         Folder a relative URDF path is relative to (default the current directory).
     name : str
         Argument name used in the message for an unknown robot (``--robot`` on the CLI).
+    xacro_args : dict or sequence of "NAME=VALUE", optional
+        A xacro file's arguments (``--xacro-arg``).
+    package_paths : dict or sequence of "PKG=DIR", optional
+        ROS package folders for ``$(find PKG)`` and ``package://PKG/`` (``--package-path``;
+        then ``ROS_PACKAGE_PATH``), kept in :attr:`Robot.urdf` for the collision meshes.
 
     Raises
     ------
@@ -140,6 +152,13 @@ def load_any(name_or_path, *, tool_frame=None, joints=None, locked=None, limits=
         return load(key)
     if key in SHIPPED_URDF:
         return from_urdf(_shipped_path(key), name=key, **options)
-    if not _is_urdf_reference(name_or_path):
-        raise InputError(unknown_name(name, "robot", name_or_path, names()) + f", a .urdf file or {PACKAGE_PREFIX}...")
-    return from_urdf(urdf_path(name_or_path, base_dir), **options)
+    if not _is_urdf_reference(name_or_path) and not is_xacro(name_or_path):
+        raise InputError(unknown_name(name, "robot", name_or_path, names()) + f", a .urdf or .xacro file or {PACKAGE_PREFIX}...")
+    path = urdf_path(name_or_path, base_dir)
+    if is_xacro(path):
+        return from_xacro(path, xacro_args=xacro_args, package_paths=package_paths, **options)
+    if xacro_args:
+        raise InputError(f"xacro_args: apply to a .xacro robot only, got {xacro_args!r} with {name_or_path!r}")
+    robot = from_urdf(path, **options)
+    table = package_table(package_paths)
+    return dataclasses.replace(robot, urdf=dataclasses.replace(robot.urdf, package_paths=table)) if table else robot

@@ -16,10 +16,30 @@ from armtrack.errors import InputError, LimitError
 
 from armtrack._validate import as_array, as_float_array, as_limit_array, as_scalar, readonly
 
-__all__ = ["Robot", "TOOL_FRAME_NAME"]
+__all__ = ["Robot", "TOOL_FRAME_NAME", "UrdfText"]
 
 #: Name of the operational frame added to :attr:`Robot.model` for the tool.
 TOOL_FRAME_NAME = "armtrack_tool"
+
+
+@dataclass(frozen=True)
+class UrdfText:
+    """The URDF a robot was built from, kept for its geometry (collision, visual).
+
+    Attributes
+    ----------
+    xml : str
+        The URDF text (a xacro file's expansion for a xacro robot).
+    base_dir : str
+        Folder a relative mesh path is relative to (the file's folder).
+    package_paths : tuple of (str, str)
+        ``(package, folder)`` pairs ``package://PKG/`` and ``$(find PKG)`` resolve through
+        before ``ROS_PACKAGE_PATH`` (:mod:`armtrack.robots.packages`).
+    """
+
+    xml: str = field(repr=False)
+    base_dir: str
+    package_paths: tuple[tuple[str, str], ...] = ()
 
 
 @dataclass(frozen=True, eq=False)
@@ -67,6 +87,9 @@ class Robot:
         ``"DH frame 0"`` for the built-in arms or the URDF root link (``"base_link"``).
     tool_frame : str
         Name of the tool frame (``"DH frame n"``, or the URDF link it sits on).
+    urdf : UrdfText or None
+        The URDF the robot was built from (None for the built-in robots): its collision
+        geometry is what :mod:`armtrack.robots.collision` checks.
     model : pinocchio.Model
         ``base_model`` with the payload point mass merged into the last body's
         inertia and the tool frame added (derived; not an init argument).
@@ -90,6 +113,7 @@ class Robot:
     acceleration_limit: np.ndarray | None = field(default=None, repr=False)
     jerk_limit: np.ndarray | None = field(default=None, repr=False)
     limits_source: str = field(default="", repr=False)
+    urdf: UrdfText | None = field(default=None, repr=False, compare=False)
     model: pin.Model = field(init=False, repr=False, compare=False)
     _data: pin.Data = field(init=False, repr=False, compare=False)
     _tool_frame_id: int = field(init=False, repr=False, compare=False)
@@ -331,6 +355,7 @@ def robot_from_model(
     acceleration_limit=None,
     jerk_limit=None,
     limits_source: str = "",
+    urdf: UrdfText | None = None,
 ) -> Robot:
     """A :class:`Robot` whose limits, joint names and gravity are read from ``model``,
     the payload and tool on its last joint at placement ``tool``; the acceleration and
@@ -354,4 +379,5 @@ def robot_from_model(
         acceleration_limit=acceleration_limit,
         jerk_limit=jerk_limit,
         limits_source=limits_source,
+        urdf=urdf,
     )

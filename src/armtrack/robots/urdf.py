@@ -53,7 +53,7 @@ import pinocchio as pin
 from armtrack._files import missing_file
 from armtrack.errors import InputError, InputTypeError
 
-from .model import Robot, robot_from_model
+from .model import Robot, UrdfText, robot_from_model
 
 __all__ = ["from_urdf", "urdf_path", "default_tool_frame", "GRIPPER_WORDS", "TOOL_NAME_RANKS", "PACKAGE_PREFIX"]
 
@@ -687,4 +687,5 @@ def from_urdf(
     return robot_from_model(
         name or p.name, reduced, tool, source, payload_mass_kg, base_frame=base, tool_frame=tool_name,
         acceleration_limit=acc, jerk_limit=jerk, limits_source=limits_source,
+        urdf=UrdfText(p.read_text(encoding="utf-8"), str(p.resolve().parent)),
     )
