@@ -70,7 +70,7 @@ def test_rectangle_command(tmp_path, capsys):
 
 @pytest.mark.parametrize("argv, match", [
     (["rectangle", "--robot", "ur10", "--out", "x"],
-     "--robot: unknown robot 'ur10'; valid: panda, planar2, puma560, ur5, a .urdf file or package://armtrack/..."),
+     "--robot: unknown robot 'ur10'; valid: panda, planar2, puma560, ur5, a .urdf or .xacro file or package://armtrack/..."),
     (["plan", "--robot", "planar2", "--waypoints", "missing.csv", "--out", "t.csv"], "file 'missing.csv' does not exist"),
     (["plan", "--robot", "bad/path.urdf", "--waypoints", "w.csv", "--out", "t.csv"], "bad/path.urdf"),
     (["nonsense"], "invalid choice"),

@@ -107,11 +107,44 @@ def test_a_locked_link_rides_on_its_chain_joint():
         assert np.allclose(ours_gd.oMg[k].homogeneous, gd.oMg[ref].homogeneous, atol=1e-12)
 
 
-@pytest.mark.parametrize("name", ["panda", "ur5"])
-def test_robots_without_collision_geometry_are_not_checked(name):
-    cm = CollisionModel(robots.load(name))
+@pytest.mark.parametrize("robot", [robots.load("ur5"), robots.load("planar2"),
+                                   robots.from_urdf(FIX / "ur5" / "ur5_robot.urdf")], ids=["ur5", "planar2", "ur5.urdf"])
+def test_robots_without_collision_geometry_are_not_checked(robot):
+    cm = CollisionModel(robot)
     assert not cm.checked and cm.summary() == NOT_CHECKED == "no collision geometry: not checked"
-    assert cm.first_contact(np.zeros((3, 7 if name == "panda" else 6)), [0.0, 1.0, 2.0]) is None
+    assert cm.first_contact(np.ones((3, robot.dof)), [0.0, 1.0, 2.0]) is None  # even a folded arm
+
+
+def test_the_shipped_panda_carries_its_collision_meshes():
+    cm = CollisionModel(robots.load("panda"))
+    assert cm.checked and cm.summary() == "40 link pairs checked (6 rigid, 7 adjacent, 2 home left out)"
+    # the hand and both fingers ride on joint 7 with link7 (fingers locked): one rigid body
+    assert ("panda_hand", "panda_link7") not in cm.pairs and ("panda_hand", "panda_link1") in cm.pairs
+
+
+def test_a_panda_plan_folding_into_itself_is_refused():
+    """The elbow folded shut (joint 4 at -3.0 rad) brings the hand onto link1, within every
+    joint limit: the plan is refused at its first contact."""
+    panda = robots.load("panda")
+    home = CollisionModel(panda).home
+    folded = np.array([0.0, 0.0, 0.0, -3.0, 0.0, 0.3, 0.0])
+    Q, t = _samples(plan(None, np.array([home, folded]), "bspline5", max_velocity=panda.velocity_limit * 0.5))
+    with pytest.raises(SelfCollisionError, match=r"links panda_hand and panda_link1 touch at t = ") as info:
+        check_self_collision(panda, Q, t)
+    assert 0 < info.value.contact.time_s < t[-1]
+
+
+def test_the_shipped_example_scenarios_stay_clear_of_themselves():
+    from armtrack.scenario import load_scenario
+
+    checked = []
+    for path in sorted((Path(__file__).resolve().parents[2] / "examples").glob("*_tracking.toml")):
+        scenario = load_scenario(path)
+        cm = CollisionModel(scenario.robot)
+        s = scenario.reference.sample(1e-3)
+        assert cm.first_contact(s.q, s.t) is None, path.name
+        checked.append((path.name, cm.checked))
+    assert ("panda_tracking.toml", True) in checked
 
 
 def test_sample_shapes_are_checked():

@@ -12,8 +12,10 @@ checked except
 * the ``<disable_collisions link1= link2=/>`` pairs of an SRDF, when one is given
   (``pinocchio.removeCollisionPairsFromXML``).
 
-Paths are checked at their samples (a plan at its output rate): a contact shorter than
-one sample step can pass unseen. Static obstacles (a scene) are not modelled yet; they
+A mesh is checked as its convex hull (coal's ``buildConvexRepresentation``), which is
+faster and conservative: a concave mesh can report a contact inside its hollow (collision
+meshes are commonly convex, as the shipped Panda's are). Paths are checked at their
+samples (a plan at its output rate): a contact shorter than one sample step can pass unseen. Static obstacles (a scene) are not modelled yet; they
 would be shapes on the base (joint 0) paired with every link.
 """
 
@@ -23,6 +25,7 @@ import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from pathlib import Path
 
+import coal
 import numpy as np
 import pinocchio as pin
 
@@ -160,6 +163,9 @@ class CollisionModel:
             in_link = full.frames[go.parentFrame].placement.inverse() * go.placement
             obj = pin.GeometryObject(go)
             obj.parentJoint, obj.parentFrame, obj.placement = frame.parentJoint, fid, frame.placement * in_link
+            if isinstance(obj.geometry, coal.BVHModelBase):  # a mesh: checked as its convex hull (module doc)
+                obj.geometry.buildConvexRepresentation(False)
+                obj.geometry = obj.geometry.convex
             geom.addGeometryObject(obj)
         return geom
 
@@ -168,29 +174,33 @@ class CollisionModel:
 
     def _select_pairs(self, adjacent: set[frozenset], srdf) -> None:
         geom, objs = self._geom, self._geom.geometryObjects
-        keep = []
+        left_out = {"rigid": set(), "adjacent": set(), "home": set(), "srdf": set()}
+        geom.removeAllCollisionPairs()  # addAllCollisionPairs would pair shapes of one body too
         for a in range(len(objs)):
             for b in range(a + 1, len(objs)):
-                la, lb = self._link(a), self._link(b)
+                pair = frozenset((self._link(a), self._link(b)))
                 if objs[a].parentJoint == objs[b].parentJoint:
-                    self.excluded["rigid"] += la != lb
-                elif frozenset((la, lb)) in adjacent:
-                    self.excluded["adjacent"] += 1
+                    left_out["rigid"].add(pair)
+                elif pair in adjacent:
+                    left_out["adjacent"].add(pair)
                 else:
-                    keep.append(pin.CollisionPair(a, b))
-        geom.removeAllCollisionPairs()
-        for cp in keep:
-            geom.addCollisionPair(cp)
+                    geom.addCollisionPair(pin.CollisionPair(a, b))
         if srdf is not None:
-            before = len(geom.collisionPairs)
+            before = self._link_pairs()
             pin.removeCollisionPairsFromXML(self._model, geom, _read_srdf(srdf), False)
-            self.excluded["srdf"] = before - len(geom.collisionPairs)
-        home = self._contacts(self.home)
-        for a, b in home:
-            geom.removeCollisionPair(pin.CollisionPair(a, b))
-        self.excluded["home"] = len({frozenset((self._link(a), self._link(b))) for a, b in home})
-        self.pairs = tuple(sorted({tuple(sorted((self._link(cp.first), self._link(cp.second))))
-                                   for cp in geom.collisionPairs}))
+            left_out["srdf"] = before - self._link_pairs()
+        touching = {frozenset((self._link(a), self._link(b))) for a, b in self._contacts(self.home)}
+        pairs = [(cp.first, cp.second) for cp in geom.collisionPairs]
+        for a, b in pairs:  # a link pair touching at home is left out whole
+            if frozenset((self._link(a), self._link(b))) in touching:
+                geom.removeCollisionPair(pin.CollisionPair(a, b))
+        left_out["home"] = touching
+        left_out["rigid"] = {p for p in left_out["rigid"] if len(p) == 2}  # not a link with itself
+        self.excluded = {why: len(pairs) for why, pairs in left_out.items()}
+        self.pairs = tuple(sorted(tuple(sorted(p)) for p in self._link_pairs()))
+
+    def _link_pairs(self) -> set[frozenset]:
+        return {frozenset((self._link(cp.first), self._link(cp.second))) for cp in self._geom.collisionPairs}
 
     # ------------------------------------------------------------------ checking
     def _contacts(self, q) -> list[tuple[int, int]]:
@@ -218,12 +228,14 @@ class CollisionModel:
         if not self.checked or not len(self._geom.collisionPairs):
             return None
         model, geom = self._model, self._geom
+        # a broad phase (AABB tree) skips the pairs whose boxes are apart; at the first hit,
+        # every checked pair is tested at that sample to name the two links
         data, gdata = model.createData(), pin.GeometryData(geom)
+        broad = pin.BroadPhaseManager_DynamicAABBTreeCollisionManager(model, geom, gdata)
         for k in range(Q.shape[0]):
-            if pin.computeCollisions(model, data, geom, gdata, Q[k], True):
-                hit = next(i for i in range(len(geom.collisionPairs)) if gdata.collisionResults[i].isCollision())
-                cp = geom.collisionPairs[hit]
-                a, b = sorted((self._link(cp.first), self._link(cp.second)))
+            if pin.computeCollisions(model, data, broad, Q[k], True):
+                (a, b), *_ = self._contacts(Q[k])
+                a, b = sorted((self._link(a), self._link(b)))
                 return Contact(a, b, float(t[k]), k)
         return None
 
