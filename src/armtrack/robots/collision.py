@@ -227,17 +227,17 @@ class CollisionModel:
             raise InputError(f"times_s: must have shape ({Q.shape[0]},), got shape {t.shape}")
         if not self.checked or not len(self._geom.collisionPairs):
             return None
-        model, geom = self._model, self._geom
-        # a broad phase (AABB tree) skips the pairs whose boxes are apart; at the first hit,
-        # every checked pair is tested at that sample to name the two links
-        data, gdata = model.createData(), pin.GeometryData(geom)
-        broad = pin.BroadPhaseManager_DynamicAABBTreeCollisionManager(model, geom, gdata)
-        for k in range(Q.shape[0]):
-            if pin.computeCollisions(model, data, broad, Q[k], True):
-                (a, b), *_ = self._contacts(Q[k])
-                a, b = sorted((self._link(a), self._link(b)))
-                return Contact(a, b, float(t[k]), k)
-        return None
+        # the whole path in one call (pinocchio's batch API, one thread): a broad phase (AABB
+        # tree) skips the pairs whose boxes are apart, and the batch stops at the first hit;
+        # there every checked pair is tested again to name the two links
+        pool = pin.BroadPhaseManagerPool_DynamicAABBTreeCollisionManager(self._model, self._geom, 1)
+        hit = np.flatnonzero(pin.computeCollisionsInParallel(1, pool, np.asfortranarray(Q.T), True, True))
+        if not hit.size:
+            return None
+        k = int(hit[0])
+        (a, b), *_ = self._contacts(Q[k])
+        a, b = sorted((self._link(a), self._link(b)))
+        return Contact(a, b, float(t[k]), k)
 
     def summary(self) -> str:
         """One line: what is checked and what is left out, or :data:`NOT_CHECKED`."""
