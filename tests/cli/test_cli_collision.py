@@ -74,10 +74,21 @@ def test_an_srdf_lets_the_pairs_it_disables_touch(capsys, tmp_path):
 
 def test_a_robot_without_geometry_is_said_not_checked_once(capsys, tmp_path):
     way = tmp_path / "w.csv"
+    way.write_text("0,0,0,0,0,0\n0.3,0.2,0,-1.2,0,1.6\n")
+    code, out, err = run(capsys, "plan", "--robot", "ur5", "--waypoints", way, "--out", tmp_path / "p.csv")
+    assert code == 0 and err == ""
+    assert out.count("no collision geometry: not checked") == 1
+
+
+def test_panda_plans_are_checked_against_its_collision_meshes(capsys, tmp_path):
+    way = tmp_path / "w.csv"
     way.write_text("0,0,0,-1.5,0,1.5,0\n0.3,0.2,0,-1.2,0,1.6,0.2\n")
     code, out, err = run(capsys, "plan", "--robot", "panda", "--waypoints", way, "--out", tmp_path / "p.csv")
     assert code == 0 and err == ""
-    assert out.count("no collision geometry: not checked") == 1
+    assert "self-collision: 40 link pairs checked (6 rigid, 7 adjacent, 2 home left out)" in out and "none touch" in out
+    way.write_text("0,0,0,-1.5708,0,0,0\n0,0,0,-3.0,0,0.3,0\n")
+    code, out, err = run(capsys, "plan", "--robot", "panda", "--waypoints", way, "--out", tmp_path / "p.csv")
+    assert code == 2 and "links panda_hand and panda_link1 touch at t = " in err
 
 
 def test_plan_and_robots_read_a_xacro_robot(capsys, tmp_path):
