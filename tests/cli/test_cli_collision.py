@@ -53,7 +53,7 @@ def test_allow_collisions_writes_it_with_a_warning(capsys, tmp_path, fold):
     assert code == 0 and out_csv.is_file()
     assert err.startswith("armtrack: warning: the plan collides with itself: links base_link and link3 touch at t = ")
     assert "(allowed by --allow-collisions)" in err
-    assert "self-collision: 6 link pairs checked (1 rigid, 3 adjacent left out)" in out
+    assert out.splitlines()[0].endswith("; links base_link and link3 collide (written by --allow-collisions)")
 
 
 def test_an_srdf_lets_the_pairs_it_disables_touch(capsys, tmp_path):
@@ -66,7 +66,8 @@ def test_an_srdf_lets_the_pairs_it_disables_touch(capsys, tmp_path):
     code, out, err = run(capsys, "plan", "--robot", FOLDING, "--waypoints", way, "--out", tmp_path / "p.csv",
                          "--srdf", srdf)
     assert code == 0, err
-    assert "self-collision: 3 link pairs checked (1 rigid, 3 adjacent, 3 srdf left out)" in out and "none touch" in out
+    assert out.splitlines()[0].endswith("; no self-collision in 2251 samples "
+                                        "(3 link pairs checked (1 rigid, 3 adjacent, 3 srdf left out))")
     code, _, err = run(capsys, "plan", "--robot", FOLDING, "--waypoints", way, "--out", tmp_path / "p.csv",
                        "--srdf", tmp_path / "none.srdf")
     assert code == 2 and err.startswith("armtrack: error: --srdf: SRDF ") and "none.srdf" in err
@@ -78,6 +79,7 @@ def test_a_robot_without_geometry_is_said_not_checked_once(capsys, tmp_path):
     code, out, err = run(capsys, "plan", "--robot", "ur5", "--waypoints", way, "--out", tmp_path / "p.csv")
     assert code == 0 and err == ""
     assert out.count("no collision geometry: not checked") == 1
+    assert out.splitlines()[0].endswith(" 6 joints -> " + str(tmp_path / "p.csv") + "; no collision geometry: not checked")
 
 
 def test_panda_plans_are_checked_against_its_collision_meshes(capsys, tmp_path):
@@ -85,7 +87,8 @@ def test_panda_plans_are_checked_against_its_collision_meshes(capsys, tmp_path):
     way.write_text("0,0,0,-1.5,0,1.5,0\n0.3,0.2,0,-1.2,0,1.6,0.2\n")
     code, out, err = run(capsys, "plan", "--robot", "panda", "--waypoints", way, "--out", tmp_path / "p.csv")
     assert code == 0 and err == ""
-    assert "self-collision: 40 link pairs checked (6 rigid, 7 adjacent, 2 home left out)" in out and "none touch" in out
+    assert out.splitlines()[0].endswith(" samples (40 link pairs checked (6 rigid, 7 adjacent, 2 home left out))")
+    assert "; no self-collision in " in out.splitlines()[0]
     way.write_text("0,0,0,-1.5708,0,0,0\n0,0,0,-3.0,0,0.3,0\n")
     code, out, err = run(capsys, "plan", "--robot", "panda", "--waypoints", way, "--out", tmp_path / "p.csv")
     assert code == 2 and "links panda_hand and panda_link1 touch at t = " in err

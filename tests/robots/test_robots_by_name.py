@@ -60,7 +60,7 @@ def test_load_any_resolves_what_robot_accepts():
     assert six.dof == 6 and six.tool_frame == "panda_link6" and six.name == "panda"
     with pytest.raises(InputError, match=r"^tool_frame: applies to URDF robots only \(panda or a \.urdf file\), got 'tool0' with built-in robot 'ur5'$"):
         robots.load_any("ur5", tool_frame="tool0")
-    with pytest.raises(InputError, match=r"^robot: unknown robot 'ur10'; valid: panda, planar2, puma560, ur5, a \.urdf file or package://armtrack/\.\.\.$"):
+    with pytest.raises(InputError, match=r"^robot: unknown robot 'ur10'; valid: panda, planar2, puma560, ur5, a \.urdf or \.xacro file or package://armtrack/\.\.\.$"):
         robots.load_any("ur10")
 
 

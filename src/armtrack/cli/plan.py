@@ -159,9 +159,9 @@ def run(args) -> int:
         if not args.allow_limit_violation:
             raise
         over_limits.append(exc.fact)
-    write_outputs(args, traj, robot)
+    collision = write_outputs(args, traj, robot)
     m = traj.measures()
-    print(f"{args.method}: {len(traj.times)} waypoints, {traj.duration:.6g} s, {robot.dof} joints -> {args.out}")
+    print(f"{args.method}: {len(traj.times)} waypoints, {traj.duration:.6g} s, {robot.dof} joints -> {args.out}; {collision}")
     print("joint  max|v| [rad/s]  max|a| [rad/s²]  max|jerk| [rad/s³]  ∫jerk² [rad²/s⁵]")
     for j in range(robot.dof):
         print(f"{j + 1:>5}  {m.max_velocity[j]:14.6g}  {m.max_acceleration[j]:15.6g}  {m.max_jerk[j]:18.6g}  {m.jerk_squared_integral[j]:16.6g}")
@@ -179,8 +179,9 @@ def position_hint(robot) -> str:
             "or pass --allow-limit-violation to write it anyway")
 
 
-def write_outputs(args, traj, robot) -> None:
-    """The CSV, figure, JSON and ROS outputs of a checked plan, each written whole.
+def write_outputs(args, traj, robot) -> str:
+    """The CSV, figure, JSON and ROS outputs of a checked plan, each written whole; returns
+    what the self-collision check found, for the summary line.
 
     The JSON and ROS outputs are given the robot's position limits (unless
     ``--allow-limit-violation``), so they refuse a curve that leaves them, whatever path
@@ -226,4 +227,4 @@ def write_outputs(args, traj, robot) -> None:
         finally:
             shutil.rmtree(tmp, ignore_errors=True)
         print(f"wrote ROS 2 bag {args.ros_bag} (MCAP, topic {args.topic}, {len(traj.sample(args.dt).t)} points)")
-    print(collision_line)
+    return collision_line

@@ -76,10 +76,10 @@ def run_cartesian_line(args, robot) -> int:
         raise InputError(f"--waypoints: {args.waypoints!r} {rows}: {stop.message}; nothing written "
                          "(change the waypoints or the tool orientation, or raise --jump-threshold)")
     robot.check_joint_positions(traj.waypoints, name="--waypoints")
-    write_outputs(args, traj, robot)
+    collision = write_outputs(args, traj, robot)
     m = traj.measures()
     print(f"cartesian line: {len(tool.lines)} waypoints, {len(traj.times)} IK samples (max step {args.max_step:g}), "
-          f"{traj.duration:.6g} s, {robot.dof} joints -> {args.out}")
+          f"{traj.duration:.6g} s, {robot.dof} joints -> {args.out}; {collision}")
     print("segment durations [s]: " + ", ".join(f"{t:.6g}" for t in info.segment_durations_s))
     print("joint  max|v| / cap [rad/s]  max|a| [rad/s²]  ∫jerk² [rad²/s⁵]")
     for j in range(robot.dof):

@@ -18,8 +18,8 @@ def add_arguments(s) -> None:
 def check_collisions(args, traj, robot) -> str:
     """Check the plan at its output samples (every ``--dt``) before anything is written.
 
-    Returns the line the command prints (what was checked); raises the one-line refusal
-    of a colliding plan unless ``--allow-collisions``, which prints a warning instead."""
+    Returns what the command's summary line says of it; raises the one-line refusal of a
+    colliding plan unless ``--allow-collisions``, which prints a warning instead."""
     from armtrack.robots.collision import CollisionModel, SelfCollisionError, check_self_collision
 
     if args.srdf is not None and not Path(args.srdf).is_file():
@@ -32,7 +32,7 @@ def check_collisions(args, traj, robot) -> str:
         text = str(exc)
         raise InputError("--srdf" + text[len("srdf"):] if text.startswith("srdf:") else text) from None
     if not model.checked:
-        return f"self-collision: {model.summary()}"
+        return model.summary()
     sample = traj.sample(args.dt)
     hint = ("change the waypoints, give the pairs that may touch in an SRDF (--srdf), "
             "or pass --allow-collisions to write it anyway")
@@ -42,6 +42,5 @@ def check_collisions(args, traj, robot) -> str:
         if not args.allow_collisions:
             raise
         print(f"armtrack: warning: {exc.fact} (allowed by --allow-collisions)", file=sys.stderr)
-        return f"self-collision: {model.summary()}, {len(sample.t)} samples: links {exc.contact.link_a} and " \
-               f"{exc.contact.link_b} touch (written anyway)"
-    return f"self-collision: {model.summary()}, {len(sample.t)} samples: none touch"
+        return f"links {exc.contact.link_a} and {exc.contact.link_b} collide (written by --allow-collisions)"
+    return f"no self-collision in {len(sample.t)} samples ({model.summary()})"

@@ -55,11 +55,12 @@ def run_time_optimal(args, robot, Q) -> int:
         Q, vmax, amax, jmax, jerk_weight=args.jerk_weight, knots_per_segment=args.knots_per_segment,
         position_lower=robot.position_lower, position_upper=robot.position_upper, return_info=True,
     )
-    write_outputs(args, traj, robot)
+    collision = write_outputs(args, traj, robot)
     m = traj.measures()
     print(
         f"time-optimal bspline5: {len(traj.times)} waypoints, {traj.duration:.6g} s "
-        f"(start {info.initial_duration_s:.6g} s, {info.iterations} SLSQP iterations), {robot.dof} joints -> {args.out}"
+        f"(start {info.initial_duration_s:.6g} s, {info.iterations} SLSQP iterations), {robot.dof} joints -> {args.out}; "
+        f"{collision}"
     )
     print("joint  max|v| / cap [rad/s]  max|a| / cap [rad/s²]  max|jerk| / cap [rad/s³]")
     for j in range(robot.dof):
