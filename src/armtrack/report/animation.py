@@ -5,8 +5,10 @@ What a page shows
 - the arm in 3-D, drawn from the robot model's own frames by Pinocchio's forward
   kinematics: the base frame's axes, a segment from the base through the origin of every
   joint and of the fixed links between the last joint and the tool, the joints as balls,
-  the tool point as a marker; where a URDF gives ``<visual>`` boxes, cylinders or spheres,
-  they are drawn as solids on their links (meshes are never read);
+  the tool point as a marker; where a URDF gives ``<visual>`` boxes, cylinders, spheres or
+  meshes (STL, DAE, OBJ, with their ``scale``; decimated together to at most
+  :data:`armtrack.report.meshes.MESH_TRIANGLES` triangles), they are drawn as solids on
+  their links;
 - the tool's reference path and its actual path as curves (and an ideal path if given);
 - play / pause at 0.5×, 1× and 2× the speed of the motion, and a time slider;
 - beside it, |e_i|(t) of every joint on a log axis (a plan: q_i(t)), with a cursor at the
@@ -22,12 +24,14 @@ is the model's forward kinematics at ``q(t)`` bit for bit. Frames carry only wha
 (the arm, its solids, the tool marker and the time cursor), so the page's size grows with
 the frame count, not with the length of the log; the frames of a page take at most about
 :data:`FRAME_BYTES` (an arm with many points or solids, or a long motion, gets fewer frames
-per second), and the error curves are min/max envelopes of at most :data:`MAX_ERROR_BINS`
-bins per joint. With plotly.js inlined (4.8 MB) a page stays under 6 MB.
+per second; :data:`MESH_FRAME_BYTES` when meshes are drawn), and the error curves are
+min/max envelopes of at most :data:`MAX_ERROR_BINS` bins per joint. With plotly.js inlined
+(4.8 MB) a page stays under 6 MB, under 10 MB with meshes.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import re
 import xml.etree.ElementTree as ET
@@ -44,7 +48,7 @@ from armtrack.report.series import E_FLOOR_RAD, envelope_min_max, event_labels
 from armtrack.robots.model import TOOL_FRAME_NAME
 
 __all__ = [
-    "FRAME_RATE_HZ", "MAX_FRAMES", "MAX_ERROR_BINS", "FRAME_BYTES", "MAX_PATH_POINTS", "Visual", "urdf_visuals",
+    "FRAME_RATE_HZ", "MAX_FRAMES", "MAX_ERROR_BINS", "FRAME_BYTES", "MESH_FRAME_BYTES", "MAX_PATH_POINTS", "Visual", "urdf_visuals",
     "frame_indices", "animation_figure", "animate", "animate_result", "animate_plan", "rectangle_figure",
 ]
 
@@ -56,6 +60,9 @@ MAX_FRAMES = 3000
 MAX_ERROR_BINS = 2000
 #: Bytes the frames of a page may take: an arm with many points or solids gets fewer frames.
 FRAME_BYTES = 600_000
+#: The same for an arm drawn with mesh visuals (every frame carries every vertex): with
+#: plotly.js inlined such a page stays under 10 MB.
+MESH_FRAME_BYTES = 4_000_000
 #: Most samples of a drawn tool path.
 MAX_PATH_POINTS = 2000
 #: A drawn coordinate within this of a constant over the whole motion [m] makes the arm planar.
@@ -75,11 +82,13 @@ class Visual:
     Attributes
     ----------
     link : name of the URDF link (a frame of ``robot.model``)
-    shape : ``"box"``, ``"cylinder"`` or ``"sphere"``
+    shape : ``"box"``, ``"cylinder"``, ``"sphere"`` or ``"mesh"``
     dims : box ``(x, y, z)`` edge lengths; cylinder ``(radius, length)`` (axis z);
-        sphere ``(radius,)`` [m]
+        sphere ``(radius,)`` [m]; mesh ``(sx, sy, sz)``, its scale
     origin : ``(4, 4)`` placement of the primitive in the link frame (the ``<origin>``)
     frame_id : index of the link's frame in ``robot.model.frames``
+    vertices, triangles : a mesh's ``(m, 3)`` vertices [m, scaled, in the mesh frame] and
+        ``(f, 3)`` triangles (decimated); None for a primitive
     """
 
     link: str
@@ -87,6 +96,8 @@ class Visual:
     dims: tuple[float, ...]
     origin: np.ndarray
     frame_id: int
+    vertices: np.ndarray | None = None
+    triangles: np.ndarray | None = None
 
 
 def _floats(text: str | None, n: int, where: str) -> list[float]:
@@ -101,8 +112,12 @@ def _floats(text: str | None, n: int, where: str) -> list[float]:
 
 
 def urdf_visuals(robot, urdf) -> tuple[Visual, ...]:
-    """The box, cylinder and sphere ``<visual>`` elements of ``urdf``, on the frames of
-    ``robot.model`` that carry their links (meshes and links the model lacks are skipped).
+    """The box, cylinder, sphere and mesh ``<visual>`` elements of ``urdf``, on the frames
+    of ``robot.model`` that carry their links (links the model lacks, and mesh files that
+    cannot be found or read, are skipped). Mesh paths may be ``package://PKG/...``
+    (through the robot's package paths, then ``ROS_PACKAGE_PATH``), ``file://`` or
+    relative to the URDF's folder; all meshes together are decimated to
+    :data:`armtrack.report.meshes.MESH_TRIANGLES` triangles.
 
     Parameters
     ----------
@@ -143,14 +158,46 @@ def urdf_visuals(robot, urdf) -> tuple[Visual, ...]:
                         _floats(el.get("length"), 1, f"{where} cylinder length")[0])
             elif (el := geom.find("sphere")) is not None:
                 shape, dims = "sphere", tuple(_floats(el.get("radius"), 1, f"{where} sphere radius"))
+            elif (el := geom.find("mesh")) is not None:
+                shape, dims = "mesh", tuple(_floats(el.get("scale", "1 1 1"), 3, f"{where} mesh scale"))
+                mesh = _read_mesh(robot, p, el.get("filename", ""), dims)
+                if mesh is None:
+                    continue
             else:
-                continue  # a mesh: never needed
+                continue
             o = vis.find("origin")
             xyz = _floats(o.get("xyz", "0 0 0"), 3, f"{where} origin xyz") if o is not None else [0.0] * 3
             rpy = _floats(o.get("rpy", "0 0 0"), 3, f"{where} origin rpy") if o is not None else [0.0] * 3
             origin = pin.SE3(pin.rpy.rpyToMatrix(*rpy), np.array(xyz)).homogeneous
-            out.append(Visual(name, shape, dims, origin, fid))
+            out.append(Visual(name, shape, dims, origin, fid, *(mesh if shape == "mesh" else (None, None))))
+    meshes = [k for k, v in enumerate(out) if v.shape == "mesh"]
+    if meshes:
+        from armtrack.report.meshes import decimate_to_budget
+
+        small = decimate_to_budget([(out[k].vertices, out[k].triangles) for k in meshes])
+        for k, (verts, tris) in zip(meshes, small):
+            out[k] = dataclasses.replace(out[k], vertices=verts, triangles=tris)
     return tuple(out)
+
+
+def _read_mesh(robot, urdf: Path, uri: str, scale):
+    """A mesh visual's ``(vertices, triangles)``, or None when its file cannot be had."""
+    from armtrack.errors import ArmtrackError
+    from armtrack.report.meshes import load_mesh
+    from armtrack.robots.packages import resolve_uri
+
+    packages = robot.urdf.package_paths if getattr(robot, "urdf", None) is not None else ()
+    try:
+        path = resolve_uri(uri, urdf.resolve().parent, packages)
+    except ArmtrackError:  # a package nobody named: the page is drawn without this mesh
+        return None
+    if not path.is_file():
+        return None
+    try:
+        verts, tris = load_mesh(path, scale)
+    except (RuntimeError, ValueError):  # a file coal's loader cannot read
+        return None
+    return (verts, tris) if len(tris) else None
 
 
 def _robot_urdf(robot) -> Path | None:
@@ -161,8 +208,10 @@ def _robot_urdf(robot) -> Path | None:
 
 
 def _unit_solid(v: Visual):
-    """Vertices ``(m, 3)`` in the link frame and triangles ``(f, 3)`` of a primitive."""
-    if v.shape == "box":
+    """Vertices ``(m, 3)`` in the link frame and triangles ``(f, 3)`` of a primitive or mesh."""
+    if v.shape == "mesh":
+        verts, tris = v.vertices, v.triangles
+    elif v.shape == "box":
         sx, sy, sz = (d / 2 for d in v.dims)
         verts = np.array([[x, y, z] for x in (-sx, sx) for y in (-sy, sy) for z in (-sz, sz)])
         tris = np.array([[0, 1, 3], [0, 3, 2], [4, 6, 7], [4, 7, 5], [0, 4, 5], [0, 5, 1],
@@ -317,7 +366,8 @@ def animation_figure(robot, t, q, *, q_ref=None, events=(), labels=None, ideal_p
     n_pts = robot.model.njoints + len(_skeleton_frames(robot)) + 1
     solids = [_unit_solid(v) for v in visuals]
     per_frame = 10.7 * (3 * n_pts + 5) + 5.4 * 3 * sum(len(vv) for vv, _ in solids) + 450
-    idx = frame_indices(t, frame_rate_hz=frame_rate_hz, max_frames=min(max_frames, int(FRAME_BYTES // per_frame)))
+    frame_bytes = MESH_FRAME_BYTES if any(v.shape == "mesh" for v in visuals) else FRAME_BYTES
+    idx = frame_indices(t, frame_rate_hz=frame_rate_hz, max_frames=min(max_frames, int(frame_bytes // per_frame)))
     tf = t[idx]
     pts, tool, verts, nj = _arm_kinematics(robot, q[idx], visuals)
     step = max(1, math.ceil(len(t) / MAX_PATH_POINTS))
