@@ -62,11 +62,14 @@ def test_frames_draw_the_model_fk_and_the_error_plot_is_decimated():
 
 
 def test_a_22_s_7_dof_page_is_small_and_holds_plotly_js_once(tmp_path):
+    """The Panda is drawn with its meshes: its page may take 10 MB (without meshes, 6 MB)."""
     robot = robots.from_urdf(robots.panda_urdf_path())
     t, q, q_ref = _motion(robot)
     out = animation.animate(robot, t, q, tmp_path / "panda.html", q_ref=q_ref,
                             events=[{"time_s": 4.0, "kind": "payload_mass_kg", "value": 0.5}])
-    assert out.stat().st_size <= 6e6
+    assert out.stat().st_size <= 10e6
+    six = animation.animate(robots.load("ur5"), *_motion(robots.load("ur5"))[:2], tmp_path / "ur5.html")
+    assert six.stat().st_size <= 6e6
     assert plotly_js_count(out.read_text(encoding="utf-8")) == 1
 
 

@@ -233,3 +233,29 @@ def test_a_page_of_interactive_figures_draws_each_offline(browser, tmp_path):
         assert not blocked, blocked
     finally:
         page.close()
+
+
+def _mesh_pixels(img):
+    """Pixels of the grey-blue URDF solids (#9aa7b8 at 0.55 opacity, shaded) on white."""
+    r, g, b = img[..., 0], img[..., 1], img[..., 2]
+    return int(((b > r + 8) & (np.abs(r - g) < 30) & (r > 60) & (r < 225)).sum())
+
+
+def test_panda_page_shows_its_meshes(browser, tmp_path):
+    """The shipped Panda's visual meshes (links, hand and fingers) are drawn: the scene
+    holds thousands of solid pixels that the same page without visuals does not."""
+    robot = robots.load("panda")
+    t, q, _ = _motion(robot, duration_s=4.0)
+    counts = {}
+    for urdf in (None, False):
+        out = animation.animate(robot, t, q, tmp_path / f"panda-{urdf}.html", urdf=urdf)
+        page, errors, blocked = _open(browser, out)
+        try:
+            types = page.evaluate("document.querySelector('.plotly-graph-div')._fullData.map(d => d.type)")
+            assert ("mesh3d" in types) == (urdf is None)
+            counts[urdf] = _mesh_pixels(_png(page))
+            assert not errors, errors
+            assert not blocked, blocked
+        finally:
+            page.close()
+    assert counts[None] > counts[False] + 3000, counts

@@ -117,3 +117,12 @@ def test_a_22_s_page_with_meshes_at_the_budget_stays_under_10_mb(meshy, tmp_path
     mesh = [d for d in fig["data"] if d["type"] == "mesh3d"]
     assert len(mesh) == 1 and len(fig["frames"]) >= 200  # about 10 frames per second of motion
     assert page.stat().st_size <= 10_000_000
+
+
+def test_the_shipped_panda_is_drawn_with_its_meshes():
+    panda = robots.load("panda")
+    vis = animation.urdf_visuals(panda, robots.panda_urdf_path())
+    assert {v.link for v in vis} == {f"panda_link{k}" for k in range(8)} | {"panda_hand", "panda_leftfinger",
+                                                                          "panda_rightfinger"}
+    assert all(v.shape == "mesh" for v in vis)
+    assert 1500 <= sum(len(v.triangles) for v in vis) <= MESH_TRIANGLES

@@ -62,7 +62,7 @@ MAX_ERROR_BINS = 2000
 FRAME_BYTES = 600_000
 #: The same for an arm drawn with mesh visuals (every frame carries every vertex): with
 #: plotly.js inlined such a page stays under 10 MB.
-MESH_FRAME_BYTES = 4_000_000
+MESH_FRAME_BYTES = 3_500_000
 #: Most samples of a drawn tool path.
 MAX_PATH_POINTS = 2000
 #: A drawn coordinate within this of a constant over the whole motion [m] makes the arm planar.

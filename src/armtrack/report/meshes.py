@@ -34,28 +34,42 @@ def load_mesh(path: Path, scale) -> tuple[np.ndarray, np.ndarray]:
     return verts, tris
 
 
+def _cap(sizes, budget: int) -> int:
+    """The largest ``cap`` with ``sum(min(n, cap) for n in sizes) <= budget``."""
+    left = budget
+    ordered = sorted(sizes)
+    for k, n in enumerate(ordered):
+        cap = left // (len(ordered) - k)
+        if n > cap:
+            return max(_MIN_TRIANGLES, cap)
+        left -= n
+    return max(ordered, default=0)
+
+
 def decimate_to_budget(meshes, budget: int = MESH_TRIANGLES) -> list[tuple[np.ndarray, np.ndarray]]:
     """``meshes`` (a list of ``(vertices, triangles)``) with at most ``budget`` triangles in
-    all (module doc: one cap for every mesh; meshes within it unchanged)."""
-    sizes = sorted(len(t) for _, t in meshes)
-    if sum(sizes) <= budget:
+    all (module doc: one cap for every mesh; meshes within it unchanged). A mesh the
+    decimator cannot bring down to the cap (many separate parts) keeps what it reached, and
+    the others share what is left, once; only then can the total exceed the budget."""
+    if sum(len(t) for _, t in meshes) <= budget:
         return list(meshes)
     import fast_simplification
 
-    left, cap = budget, budget
-    for k, n in enumerate(sizes):  # the largest cap with sum(min(n_i, cap)) <= budget
-        cap = left // (len(sizes) - k)
-        if n > cap:
-            break
-        left -= n
-    cap = max(_MIN_TRIANGLES, cap)
-    out = []
-    for verts, tris in meshes:
-        target = cap
+    def reduce(k, target):
+        verts, tris = meshes[k]
         if len(tris) <= target:
-            out.append((verts, tris))
-            continue
+            return verts, tris
         v, t = fast_simplification.simplify(verts.astype(np.float64), tris.astype(np.int64),
                                             target_reduction=1.0 - target / len(tris))
-        out.append((np.asarray(v, dtype=float), np.asarray(t, dtype=np.int64)))
+        return np.asarray(v, dtype=float), np.asarray(t, dtype=np.int64)
+
+    cap = _cap([len(t) for _, t in meshes], budget)
+    out = [reduce(k, cap) for k in range(len(meshes))]
+    stuck = [k for k, (_, t) in enumerate(out) if len(t) > cap]
+    rest = [k for k in range(len(meshes)) if k not in stuck]
+    if stuck and rest and sum(len(t) for _, t in out) > budget:
+        left = budget - sum(len(out[k][1]) for k in stuck)
+        cap = _cap([len(meshes[k][1]) for k in rest], max(left, _MIN_TRIANGLES * len(rest)))
+        for k in rest:
+            out[k] = reduce(k, cap)
     return out
