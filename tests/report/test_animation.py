@@ -228,3 +228,24 @@ def test_a_diverged_run_is_shown_up_to_its_last_finite_sample(tmp_path):
     for single in (t[:1], t[:2]):  # the shortest logs still make a page
         fig = animation.animation_figure(robot, single, q_ref[:len(single)], q_ref=q_ref[:len(single)])
         assert len(fig["frames"]) == 1  # 1 ms apart: one frame at 30 per second
+
+
+def test_the_tool_frame_axes_ride_on_the_tool():
+    robot = robots.load("panda")
+    t, q, _ = _motion(robot, duration_s=1.0)
+    fig = animation.animation_figure(robot, t, q)
+    names = [d.get("name") for d in fig["data"]]
+    axes = [names.index(f"tool {a}") for a in "xyz"]
+    frame = fig["frames"][3]
+    k = int(np.searchsorted(t, float(frame["name"])))
+    data = robot.model.createData()
+    import pinocchio as pin
+
+    pin.framesForwardKinematics(robot.model, data, q[k])
+    M = data.oMf[robot.model.getFrameId("armtrack_tool")]
+    for a, trace in enumerate(axes):
+        seg = frame["data"][frame["traces"].index(trace)]
+        p = np.column_stack([_decode(seg[c]) for c in "xyz"])
+        assert np.allclose(p[0], M.translation, atol=1e-12)
+        d = p[1] - p[0]
+        assert np.allclose(d / np.linalg.norm(d), M.rotation[:, a], atol=1e-12)

@@ -5,7 +5,7 @@ What a page shows
 - the arm in 3-D, drawn from the robot model's own frames by Pinocchio's forward
   kinematics: the base frame's axes, a segment from the base through the origin of every
   joint and of the fixed links between the last joint and the tool, the joints as balls,
-  the tool point as a marker; where a URDF gives ``<visual>`` boxes, cylinders, spheres or
+  the tool point as a marker with the tool frame's axes (in 3-D); where a URDF gives ``<visual>`` boxes, cylinders, spheres or
   meshes (STL, DAE, OBJ, with their ``scale``; decimated together to at most
   :data:`armtrack.report.meshes.MESH_TRIANGLES` triangles), they are drawn as solids on
   their links;
@@ -302,6 +302,21 @@ def _arm_kinematics(robot, Q, visuals=()):
     return pts, tool, verts, nj
 
 
+def _tool_axes(robot, Q, length: float) -> np.ndarray:
+    """Segments ``(k, 3, 2, 3)`` from the tool point along the tool frame's x, y, z axes
+    (``length`` [m] each) at every row of ``Q``."""
+    model = robot.model
+    data = model.createData()
+    tool_id = int(model.getFrameId(TOOL_FRAME_NAME))
+    out = np.empty((len(Q), 3, 2, 3))
+    for r in range(len(Q)):
+        pin.forwardKinematics(model, data, Q[r])
+        M = pin.updateFramePlacement(model, data, tool_id)
+        out[r, :, 0] = M.translation
+        out[r, :, 1] = M.translation + length * np.asarray(M.rotation).T
+    return out
+
+
 def _tool_path(robot, Q) -> np.ndarray:
     model = robot.model
     data = model.createData()
@@ -365,7 +380,7 @@ def animation_figure(robot, t, q, *, q_ref=None, events=(), labels=None, ideal_p
     # per frame: float64 points (10.7 characters each in base64), float32 solids, the JSON around
     n_pts = robot.model.njoints + len(_skeleton_frames(robot)) + 1
     solids = [_unit_solid(v) for v in visuals]
-    per_frame = 10.7 * (3 * n_pts + 5) + 5.4 * 3 * sum(len(vv) for vv, _ in solids) + 450
+    per_frame = 10.7 * (3 * n_pts + 5 + 18) + 5.4 * 3 * sum(len(vv) for vv, _ in solids) + 600  # 18: the tool axes
     frame_bytes = MESH_FRAME_BYTES if any(v.shape == "mesh" for v in visuals) else FRAME_BYTES
     idx = frame_indices(t, frame_rate_hz=frame_rate_hz, max_frames=min(max_frames, int(frame_bytes // per_frame)))
     tf = t[idx]
@@ -433,6 +448,12 @@ def animation_figure(robot, t, q, *, q_ref=None, events=(), labels=None, ideal_p
     moving.append(len(data))
     data.append(on_scene({"type": tr, "mode": "markers", **xyz(tool[:1]), "name": "tool point",
                           "marker": {"size": 7 if scene3d else 11, "color": "#d62728", "symbol": "diamond"}}))
+    tool_axes = _tool_axes(robot, q[idx], axis_len) if scene3d else None
+    for a in range(3) if scene3d else ():  # the tool frame's axes, in the base frame's colours
+        moving.append(len(data))
+        data.append({"type": tr, "mode": "lines", **xyz(tool_axes[0, a]), "name": f"tool {_AXES[a]}",
+                     "line": {"color": ("#d62728", "#2ca02c", "#1f77b4")[a], "width": 4},
+                     "showlegend": False, "hoverinfo": "name"})
 
     # the joint-space panel: |e_i| (log axis), or a plan's q_i
     sx, sy = ("x2", "y2") if not scene3d else ("x", "y")
@@ -468,6 +489,8 @@ def animation_figure(robot, t, q, *, q_ref=None, events=(), labels=None, ideal_p
             fd.append(xyz(verts[r], "f4"))
         fd.append(xyz(pts[r]))
         fd.append(xyz(tool[r:r + 1]))
+        if tool_axes is not None:
+            fd.extend(xyz(tool_axes[r, a]) for a in range(3))
         fd.append({"x": typed([tk, tk])})
         frames.append({"name": repr(float(tk)), "data": fd, "traces": moving})
 
