@@ -68,7 +68,7 @@ def test_srdf_disable_collisions_leaves_the_pair_out(tmp_path):
     assert (later.link_a, later.link_b) == ("base_link", "link2") and later.time_s > first.time_s
     bad = tmp_path / "bad.srdf"
     bad.write_text('<!DOCTYPE robot [<!ENTITY a "b">]><robot name="x">&a;</robot>')
-    with pytest.raises(InputError, match="srdf: SRDF .* must not declare a DOCTYPE"):
+    with pytest.raises(InputError, match="srdf: SRDF .* has <!DOCTYPE robot> declaring the entity a; armtrack reads no DTD"):
         CollisionModel(robot, srdf=bad)
     with pytest.raises(InputError, match="srdf: SRDF .*missing.srdf"):
         CollisionModel(robot, srdf=tmp_path / "missing.srdf")

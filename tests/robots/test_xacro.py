@@ -81,3 +81,11 @@ def test_the_expansion_goes_through_the_urdf_loader(tmp_path):
     p.write_text('<robot xmlns:xacro="http://www.ros.org/wiki/xacro" name="still"><link name="a"/></robot>')
     with pytest.raises(InputError, match=rf"path: URDF '{p} \(expanded\)' has no movable joints"):
         robots.from_xacro(p)
+
+
+def test_a_doctype_is_refused_before_xacro_reads_the_file(tmp_path):
+    p = tmp_path / "bomb.urdf.xacro"
+    p.write_text('<?xml version="1.0"?><!DOCTYPE robot [<!ENTITY a "aaaaaaaa"><!ENTITY b "&a;&a;&a;&a;">]>'
+                 '<robot xmlns:xacro="http://www.ros.org/wiki/xacro" name="b"><link name="&b;"/></robot>')
+    with pytest.raises(InputError, match=r"path: xacro file .* has <!DOCTYPE robot> declaring the entities a, b"):
+        robots.from_xacro(p)

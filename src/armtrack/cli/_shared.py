@@ -111,25 +111,28 @@ def dask_client_of(args):
 
 
 def add_urdf_options(s) -> None:
-    s.add_argument("--tool-frame", help="URDF robots: name of the tool frame (default: the flange/hand/TCP link rule)")
+    s.add_argument("--tool-frame", help="URDF robots: name of the tool frame (a link, or a fixed joint); the arm is then the "
+                   "joints from the base to it (default: the longest chain, tool by the flange/hand/TCP link rule)")
     s.add_argument("--joints", help="URDF robots: comma-separated chain joints, base to tip (others are locked)")
+    s.add_argument("--limits", metavar="FILE", help="URDF robots: MoveIt's joint_limits.yaml; its velocity, acceleration, "
+                   "jerk and position limits replace the URDF's")
     s.add_argument("--package-path", action="append", metavar="PKG=DIR", help="URDF/xacro robots: folder of ROS package "
                    "PKG for $(find PKG) and package://PKG/ (repeatable; then ROS_PACKAGE_PATH)")
     s.add_argument("--xacro-arg", action="append", metavar="NAME=VALUE", help="xacro robots: value of a xacro argument "
                    "(repeatable)")
 
 
-def load_robot(name_or_path: str, tool_frame: str | None = None, joints: str | None = None,
+def load_robot(name_or_path: str, tool_frame: str | None = None, joints: str | None = None, limits: str | None = None,
                package_paths=None, xacro_args=None):
     """A robot by name (``panda`` included) or a URDF or xacro arm (a path, ``package://armtrack/...``);
-    ``--tool-frame``, ``--joints``, ``--package-path`` and ``--xacro-arg`` apply to URDF robots
-    (:func:`armtrack.robots.load_any`)."""
+    ``--tool-frame``, ``--joints``, ``--limits``, ``--package-path`` and ``--xacro-arg`` apply to
+    URDF robots (:func:`armtrack.robots.load_any`)."""
     from armtrack import robots
 
     key = name_or_path.strip().lower()
     if key in robots.names() and key not in robots.SHIPPED_URDF:
-        for opt, v in (("--tool-frame", tool_frame), ("--joints", joints), ("--package-path", package_paths),
-                       ("--xacro-arg", xacro_args)):
+        for opt, v in (("--tool-frame", tool_frame), ("--joints", joints), ("--limits", limits),
+                       ("--package-path", package_paths), ("--xacro-arg", xacro_args)):
             if v is not None:
                 raise InputError(f"{opt}: must be used with a URDF --robot, got {v!r} with built-in robot {name_or_path!r}")
     names = None if joints is None else [j.strip() for j in joints.split(",") if j.strip()]
@@ -140,8 +143,13 @@ def load_robot(name_or_path: str, tool_frame: str | None = None, joints: str | N
     arguments = xacro_arguments(xacro_args, "--xacro-arg")
     if arguments and not robots.is_xacro(name_or_path):
         raise InputError(f"--xacro-arg: applies to a .xacro --robot only, got {xacro_args[0]!r} with {name_or_path!r}")
-    return robots.load_any(name_or_path, tool_frame=tool_frame, joints=names, name="--robot",
-                           package_paths=dict(packages) or None, xacro_args=arguments or None)
+    try:
+        return robots.load_any(name_or_path, tool_frame=tool_frame, joints=names, limits_file=limits, name="--robot",
+                               package_paths=dict(packages) or None, xacro_args=arguments or None)
+    except InputError as exc:  # the option's name, not the function's argument
+        if str(exc).startswith("limits_file:"):
+            raise InputError("--limits:" + str(exc)[len("limits_file:"):]) from None
+        raise
 
 
 def load_scenario_file(path):
@@ -157,7 +165,7 @@ def load_scenario_file(path):
 
 def robot_of(args):
     return load_robot(args.robot, getattr(args, "tool_frame", None), getattr(args, "joints", None),
-                      getattr(args, "package_path", None), getattr(args, "xacro_arg", None))
+                      getattr(args, "limits", None), getattr(args, "package_path", None), getattr(args, "xacro_arg", None))
 
 
 def float_list(text: str, name: str):

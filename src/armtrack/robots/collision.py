@@ -248,22 +248,19 @@ class CollisionModel:
 
 
 def _read_srdf(srdf) -> str:
-    """The SRDF's text, checked to be XML without a document type (no entities)."""
+    """The SRDF's text, read as any XML armtrack reads (no DOCTYPE, no entities)."""
+    from armtrack._files import missing_file, read_xml
+
     p = Path(srdf)
     if not p.is_file():
-        from armtrack._files import missing_file
-
         raise InputError(f"srdf: SRDF {missing_file(p)}")
-    text = p.read_text(encoding="utf-8")
     try:
-        root = ET.fromstring(text)
+        root = read_xml(p, "srdf", "SRDF")
     except ET.ParseError as exc:
         raise InputError(f"srdf: cannot parse SRDF '{p}': {exc}") from None
-    if "<!DOCTYPE" in text or "<!ENTITY" in text:
-        raise InputError(f"srdf: SRDF '{p}' must not declare a DOCTYPE or entities")
     if root.tag != "robot":
         raise InputError(f"srdf: SRDF '{p}' must have a <robot> root element, got <{root.tag}>")
-    return text
+    return p.read_text(encoding="utf-8")
 
 
 def check_self_collision(robot: Robot, q_samples, times_s, *, srdf=None, hint: str = "",

@@ -8,7 +8,9 @@
 a ROS 2 installation; for the time of one expansion, armtrack answers that import with its
 own package look-up (falling back to ROS 2's index where it is installed), so no private
 part of ``xacro`` is touched. :func:`from_xacro` then loads the expanded text through the
-same loader as any URDF (:func:`armtrack.robots.from_urdf`).
+same loader as any URDF (:func:`armtrack.robots.from_urdf`), which refuses a DOCTYPE or
+entity declarations; the xacro file itself is checked the same way before xacro parses it
+(the files it includes are read by xacro alone).
 
 A xacro file is a program (xacro evaluates its ``${...}`` expressions with a restricted
 Python ``eval``): load descriptions you trust, as with ROS.
@@ -22,10 +24,11 @@ import sys
 import tempfile
 import threading
 import types
+import xml.etree.ElementTree as ET
 from contextlib import contextmanager
 from pathlib import Path
 
-from armtrack._files import missing_file
+from armtrack._files import missing_file, read_xml
 from armtrack.errors import InputError, InputTypeError
 
 from .model import Robot, UrdfText
@@ -123,6 +126,10 @@ def expand_xacro(path, *, xacro_args=None, package_paths=None) -> str:
         raise InputError(f"path: xacro {missing_file(p)}")
     mappings = xacro_arguments(xacro_args)
     table = package_table(package_paths)
+    try:  # refused before xacro's parser sees it, as any XML armtrack reads
+        read_xml(p, "path", "xacro file")
+    except ET.ParseError as exc:
+        raise InputError(f"path: cannot expand xacro '{p}': not well-formed XML ({exc})") from None
     with _LOCK, _find_packages_through(table):
         try:
             doc = xacro.process_file(str(p), mappings=dict(mappings))
