@@ -381,7 +381,11 @@ def animation_figure(robot, t, q, *, q_ref=None, events=(), labels=None, ideal_p
     # per frame: float64 points (10.7 characters each in base64), float32 solids, the JSON around
     n_pts = robot.model.njoints + len(_skeleton_frames(robot)) + 1
     solids = [_unit_solid(v) for v in visuals]
-    per_frame = 10.7 * (3 * n_pts + 5 + 18) + 5.4 * 3 * sum(len(vv) for vv, _ in solids) + 600  # 18: the tool axes
+    # the tool axes (3-D only) add 18 numbers; a planar arm is told from 50 samples here
+    probe = _arm_kinematics(robot, q[np.linspace(0, len(t) - 1, min(len(t), 50)).astype(int)])[0]
+    axes_numbers = 0 if not visuals and _planar_axis(np.vstack([probe.reshape(-1, 3), np.zeros((1, 3))])) is not None else 18
+    per_frame = (10.7 * (3 * n_pts + 5 + axes_numbers) + 5.4 * 3 * sum(len(vv) for vv, _ in solids) + 450
+                 + 150 * (axes_numbers > 0))
     frame_bytes = MESH_FRAME_BYTES if any(v.shape == "mesh" for v in visuals) else FRAME_BYTES
     idx = frame_indices(t, frame_rate_hz=frame_rate_hz, max_frames=min(max_frames, int(frame_bytes // per_frame)))
     tf = t[idx]
