@@ -5,10 +5,10 @@ What a page shows
 - the arm in 3-D, drawn from the robot model's own frames by Pinocchio's forward
   kinematics: the base frame's axes, a segment from the base through the origin of every
   joint and of the fixed links between the last joint and the tool, the joints as balls,
-  the tool point as a marker with the tool frame's axes (in 3-D); where a URDF gives ``<visual>`` boxes, cylinders, spheres or
-  meshes (STL, DAE, OBJ, with their ``scale``; decimated together to at most
+  the tool point as a marker; where a URDF gives ``<visual>`` boxes, cylinders, spheres
+  or meshes (STL, DAE, OBJ, with their ``scale``; decimated together to at most
   :data:`armtrack.report.meshes.MESH_TRIANGLES` triangles), they are drawn as solids on
-  their links;
+  their links, with the tool frame's axes at the tool (the solids hide the skeleton);
 - the tool's reference path and its actual path as curves (and an ideal path if given);
 - play / pause at 0.5×, 1× and 2× the speed of the motion, and a time slider;
 - beside it, |e_i|(t) of every joint on a log axis (a plan: q_i(t)), with a cursor at the
@@ -381,9 +381,8 @@ def animation_figure(robot, t, q, *, q_ref=None, events=(), labels=None, ideal_p
     # per frame: float64 points (10.7 characters each in base64), float32 solids, the JSON around
     n_pts = robot.model.njoints + len(_skeleton_frames(robot)) + 1
     solids = [_unit_solid(v) for v in visuals]
-    # the tool axes (3-D only) add 18 numbers; a planar arm is told from 50 samples here
-    probe = _arm_kinematics(robot, q[np.linspace(0, len(t) - 1, min(len(t), 50)).astype(int)])[0]
-    axes_numbers = 0 if not visuals and _planar_axis(np.vstack([probe.reshape(-1, 3), np.zeros((1, 3))])) is not None else 18
+    # the tool axes (drawn with a URDF's solids, which hide the skeleton) add 18 numbers
+    axes_numbers = 18 if visuals else 0
     per_frame = (10.7 * (3 * n_pts + 5 + axes_numbers) + 5.4 * 3 * sum(len(vv) for vv, _ in solids) + 450
                  + 150 * (axes_numbers > 0))
     frame_bytes = MESH_FRAME_BYTES if any(v.shape == "mesh" for v in visuals) else FRAME_BYTES
@@ -453,8 +452,8 @@ def animation_figure(robot, t, q, *, q_ref=None, events=(), labels=None, ideal_p
     moving.append(len(data))
     data.append(on_scene({"type": tr, "mode": "markers", **xyz(tool[:1]), "name": "tool point",
                           "marker": {"size": 7 if scene3d else 11, "color": "#d62728", "symbol": "diamond"}}))
-    tool_axes = _tool_axes(robot, q[idx], axis_len) if scene3d else None
-    for a in range(3) if scene3d else ():  # the tool frame's axes, in the base frame's colours
+    tool_axes = _tool_axes(robot, q[idx], axis_len) if scene3d and visuals else None
+    for a in range(3) if tool_axes is not None else ():  # the tool frame's axes, in the base frame's colours
         moving.append(len(data))
         data.append({"type": tr, "mode": "lines", **xyz(tool_axes[0, a]), "name": f"tool {_AXES[a]}",
                      "line": {"color": ("#d62728", "#2ca02c", "#1f77b4")[a], "width": 4},
