@@ -46,8 +46,10 @@ def add_parser(sub) -> None:
     s.add_argument("--jerk-weight", type=float, default=0.0, help="with --time-optimal: weight of ∫jerk² against the duration [s⁵/rad²]; 0 is the fastest plan")
     s.add_argument("--knots-per-segment", type=int, default=1, help="with --time-optimal: 1 puts knots at the waypoints only; 2 or more adds free knots inside each segment (shorter plans, slower planning)")
     from armtrack.cli.plan_cartesian import add_arguments
+    from armtrack.cli.plan_collision import add_arguments as add_collision_arguments
 
     add_arguments(s)
+    add_collision_arguments(s)
     s.add_argument("--ros-bag", help="also write a ROS 2 bag folder (MCAP) with one trajectory_msgs/msg/JointTrajectory, points every --dt")
     s.add_argument("--topic", default="/joint_trajectory", help="topic of the --ros-bag message")
     s.add_argument("--ros-yaml", help="also write the JointTrajectory message as YAML for `ros2 topic pub`")
@@ -166,9 +168,9 @@ def run(args) -> int:
         if not args.allow_limit_violation:
             raise
         over_limits.append(exc.fact)
-    write_outputs(args, traj, robot)
+    collision = write_outputs(args, traj, robot)
     m = traj.measures()
-    print(f"{args.method}: {len(traj.times)} waypoints, {traj.duration:.6g} s, {robot.dof} joints -> {args.out}")
+    print(f"{args.method}: {len(traj.times)} waypoints, {traj.duration:.6g} s, {robot.dof} joints -> {args.out}; {collision}")
     print("joint  max|v| [rad/s]  max|a| [rad/s²]  max|jerk| [rad/s³]  ∫jerk² [rad²/s⁵]")
     for j in range(robot.dof):
         print(f"{j + 1:>5}  {m.max_velocity[j]:14.6g}  {m.max_acceleration[j]:15.6g}  {m.max_jerk[j]:18.6g}  {m.jerk_squared_integral[j]:16.6g}")
@@ -186,8 +188,9 @@ def position_hint(robot) -> str:
             "or pass --allow-limit-violation to write it anyway")
 
 
-def write_outputs(args, traj, robot) -> None:
-    """The CSV, figure, JSON and ROS outputs of a checked plan, each written whole.
+def write_outputs(args, traj, robot) -> str:
+    """The CSV, figure, JSON and ROS outputs of a checked plan, each written whole; returns
+    what the self-collision check found, for the summary line.
 
     The JSON and ROS outputs are given the robot's position limits (unless
     ``--allow-limit-violation``), so they refuse a curve that leaves them, whatever path
@@ -208,6 +211,9 @@ def write_outputs(args, traj, robot) -> None:
     # t and four (samples, n) derivative arrays, stacked into one table: about three copies
     check_memory(3 * 8 * n_samples * (1 + 4 * robot.dof), f"sampling the {traj.duration:.6g} s plan every {args.dt!r} s "
                  f"({n_samples:.3g} samples)", arg="--dt", hint="use a larger --dt or shorter --times")
+    from armtrack.cli.plan_collision import check_collisions
+
+    collision_line = check_collisions(args, traj, robot)  # a plan through the robot itself is refused here
     write_atomic(Path(args.out), lambda p: traj.to_csv(p, dt=args.dt))
     if args.plot is not None:
         from armtrack.report.figures import plot_trajectory
@@ -230,3 +236,4 @@ def write_outputs(args, traj, robot) -> None:
         finally:
             shutil.rmtree(tmp, ignore_errors=True)
         print(f"wrote ROS 2 bag {args.ros_bag} (MCAP, topic {args.topic}, {len(traj.sample(args.dt).t)} points)")
+    return collision_line

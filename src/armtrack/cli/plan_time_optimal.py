@@ -56,11 +56,12 @@ def run_time_optimal(args, robot, Q) -> int:
         position_lower=robot.position_lower, position_upper=robot.position_upper, return_info=True,
         continuous=args.continuous,
     )
-    write_outputs(args, traj, robot)
+    collision = write_outputs(args, traj, robot)
     m = traj.measures()
     print(
         f"time-optimal bspline5: {len(traj.times)} waypoints, {traj.duration:.6g} s "
-        f"(start {info.initial_duration_s:.6g} s, {info.iterations} SLSQP iterations), {robot.dof} joints -> {args.out}"
+        f"(start {info.initial_duration_s:.6g} s, {info.iterations} SLSQP iterations), {robot.dof} joints -> {args.out}; "
+        f"{collision}"
     )
     print("joint  max|v| / cap [rad/s]  max|a| / cap [rad/s²]  max|jerk| / cap [rad/s³]")
     for j in range(robot.dof):

@@ -61,7 +61,7 @@ import pinocchio as pin
 from armtrack._files import missing_file, read_xml
 from armtrack.errors import InputError, InputTypeError
 
-from .model import Robot, robot_from_model
+from .model import Robot, UrdfText, robot_from_model
 
 __all__ = ["from_urdf", "urdf_path", "default_tool_frame", "GRIPPER_WORDS", "TOOL_NAME_RANKS", "PACKAGE_PREFIX"]
 
@@ -822,4 +822,5 @@ def from_urdf(
         name or p.name, reduced, tool, source, payload_mass_kg, base_frame=base, tool_frame=tool_name,
         acceleration_limit=acc, jerk_limit=jerk, limits_source=limits_source, notes=tuple(notes),
         limit_origins={key: tuple(v) for key, v in origins.items()},
+        urdf=UrdfText(p.read_text(encoding="utf-8"), str(p.resolve().parent)),
     )
