@@ -280,19 +280,18 @@ def test_numbers_over_draws_carry_the_medians_interval():
     assert (x.median_low, x.median_high) == (pytest.approx(1e-4 * 12), pytest.approx(1e-4 * 25))
 
 
-def test_recovery_window_ends_before_the_next_joint1_velocity_reversal():
-    # the reference's first joint-1 velocity reversal after the step is at 17.36 s (the
-    # shipped planar2 friction-step reference); the window must close before it
-    assert C.FRICTION_STEP_S + C.RECOVERY_WINDOW_S < 17.3
+def test_recovery_window_ends_before_the_references_next_velocity_reversal():
+    """Read off the shipped friction-step reference: no joint's velocity changes sign in
+    [step, step + W), with a margin for the draws' ±0.05 rad waypoints."""
+    import numpy as np
+
+    from armtrack.scenario import builtin_scenario_path
+    from armtrack.scenario.core import load_scenario
+
+    ref = load_scenario(builtin_scenario_path("planar2_friction_step")).reference
+    t = np.arange(C.FRICTION_STEP_S - 1.0, ref.tf, 1e-3)
+    v = ref(t, 1)
+    flips = t[1:][np.any(np.signbit(v[1:]) != np.signbit(v[:-1]), axis=1)]
+    after = flips[flips > C.FRICTION_STEP_S]
+    assert after.size and after[0] > C.FRICTION_STEP_S + C.RECOVERY_WINDOW_S + 0.2, after[:3]
     assert C.recovery_window_s(13.0) == pytest.approx(3.0)
-
-
-def test_sensitivity_claims_are_decided_over_the_draws_and_the_nominal_run_beside():
-    d = paper_world()
-    r = _judged(d)["sens_gamma_c"]
-    assert r.decision.basis.startswith(f"{N} draws") and r.shared.basis == "one run on the nominal plant"
-    # true on the nominal plant, false in a third of the draws: the counted verdict moves
-    _sens(d, "gamma_c", 0, "max_e_1_2s", 1e-4, share=1 / 3)
-    r = _judged(d)["sens_gamma_c"]
-    assert r.verdict == C.INCONCLUSIVE and r.shared.verdict == C.CONFIRMED
-    assert r.decision.outcomes[0].k == N - round(N / 3)

@@ -63,9 +63,10 @@ CONVERGENCE_THRESHOLDS_RAD = (5e-4, 1e-3, 2e-3)
 #: 2e-6, and 5e-6, 1e-5).
 RECOVERY_THRESHOLDS_RAD = (2e-6, 5e-6, 1e-5)
 #: Recovery after the friction step is timed over [step, step + this) [s]: it ends before
-#: the reference's next joint-1 velocity reversal (17.36 s), whose error spike is no part
-#: of the recovery (:func:`recovery_window_s`; reproduce records the reversal times).
-RECOVERY_WINDOW_S = 5.0
+#: the reference's next joint velocity reversal (joint 2 at 13.46 s, joint 1 at 13.81 s),
+#: whose error spike is no part of the recovery (:func:`recovery_window_s`; reproduce
+#: records the reversal times, a test reads them off the shipped reference).
+RECOVERY_WINDOW_S = 3.0
 #: How a bound the paper states ("within ±x", "not more than x") is read: ours at most
 #: this factor times it (the magnitude rule's slack, the default) or strictly.
 BOUND_READINGS = {"2× the bound": MAGNITUDE_FACTOR, "strict": 1.0}
