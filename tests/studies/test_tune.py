@@ -460,7 +460,9 @@ def test_a_trial_cut_after_its_tags_is_failed_not_pruned_and_its_runs_name_its_s
     running = [t for t in optuna.load_study(study_name="ctc", storage=f"sqlite:///{out / 'tune.sqlite'}").trials
                if t.state.name == "RUNNING"]
     tagged = [t for t in running if "outcome" in t.user_attrs]
-    assert len(tagged) == 1 and tagged[0].user_attrs["outcome"] == "pruned"  # the cut landed there
+    # the cut landed there: the first trial told PRUNED, tagged "pruned" or "infeasible"
+    # (both are told so; which comes first is the sampler's proposal)
+    assert len(tagged) == 1 and tagged[0].user_attrs["outcome"] in ("pruned", "infeasible")
     assert any(r.params["trial"] == tagged[0].number for r in load_results(out))
     notices = []
     summary = tune(TuneSpec.from_dict(tiny()), out, workers=1, validate=False,
