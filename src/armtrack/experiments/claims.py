@@ -1180,7 +1180,7 @@ def _evidence(claim: Claim, res: Decision, d: dict) -> tuple:
         runs = d.get("draws", {}).get("friction_step", {}).get("runs", {})
         parts = []
         for c in ("afnnc", "rbf"):
-            rs = [r for r in runs.get(c, []) if r["status"] in ("ok", "limits_exceeded")]
+            rs = [r for r in runs.get(c, []) if _ok(r)]
             if rs:
                 never = {thr: sum(r["metrics"].get(f"recovery_s@{tag(thr)}.j1") is None for r in rs)
                          for thr in RECOVERY_THRESHOLDS_RAD}

@@ -815,7 +815,7 @@ def _assemble(settings, defs, sweeps, results, rect, studies_dir, wall, tuned) -
     specs = _specs_by_run_id(sens_sw)
     by_params = {}
     for r in sens_res:
-        p = {k.split(".", 1)[1]: v for k, v in r.params.items() if k.startswith("controller.")}
+        p = _controller_params(r)
         by_params[_key(p)] = r
     rows: dict = {}
     for row, k, p in sensitivity_points(settings):
@@ -839,7 +839,7 @@ def _assemble(settings, defs, sweeps, results, rect, studies_dir, wall, tuned) -
     # the same cells over the draws: rows.<row>[k] is the list of draws of setting k + 1
     by_draw: dict = {}
     for r in results["draws_sensitivity"]:
-        p = {k.split(".", 1)[1]: v for k, v in r.params.items() if k.startswith("controller.")}
+        p = _controller_params(r)
         by_draw.setdefault(_key(p), []).append(r)
     drawn_rows: dict = {}
     for row, k, p in sensitivity_points(settings):
@@ -870,14 +870,13 @@ def _assemble(settings, defs, sweeps, results, rect, studies_dir, wall, tuned) -
                 series[(name, c)] = s
                 runs[c]["csv"] = f"runs/{stem}.csv"
         base = defs[name]["base"]
-        if name == "friction_step":
-            data[name] = {"band_peaks": {c: _band_peaks(series[(name, c)], C.FRICTION_BAND_FROM_S)
-                                         for c in CONTROLLERS if (name, c) in series}}
-        data.setdefault(name, {})
-        data[name].update({"runs": runs, "primary": sw.primary, "gains": _clean(base["gains"]),
+        data[name] = {"runs": runs, "primary": sw.primary, "gains": _clean(base["gains"]),
                       "afnnc": _clean({k: v for k, v in base["controller"].items() if k != "name"}),
                       "control_dt_s": base["control_dt_s"], "duration_s": base["duration_s"],
-                      "events": _clean(base["events"])})
+                      "events": _clean(base["events"])}
+        if name == "friction_step":
+            data[name]["band_peaks"] = {c: _band_peaks(series[(name, c)], C.FRICTION_BAND_FROM_S)
+                                        for c in CONTROLLERS if (name, c) in series}
 
     # -- draws at the tuned gains
     data["tuned"] = {"source": tuned.source, "placeholder": tuned.placeholder, "seed": tuned.seed,
@@ -906,6 +905,11 @@ def _assemble(settings, defs, sweeps, results, rect, studies_dir, wall, tuned) -
     data["count"] = C.count(results_)
     data = _clean(data)
     return Reproduction(data=data, series=series, scenarios=scenarios, rectangle_curves=curves, wall_s=wall)
+
+
+def _controller_params(r) -> dict:
+    """A sensitivity run's controller parameters (its ``controller.*`` grid values)."""
+    return {k.split(".", 1)[1]: v for k, v in r.params.items() if k.startswith("controller.")}
 
 
 def _band_peaks(res, t_from: float) -> dict:
