@@ -12,6 +12,7 @@ import pytest
 from armtrack import control
 from armtrack.experiments import claims as C
 from armtrack.experiments import published
+from armtrack.experiments import results as R
 
 
 @pytest.fixture(scope="module")
@@ -24,7 +25,7 @@ def _by_id(claims):
 
 
 def _rejudge(d):
-    return _by_id(C.as_dicts(C.judge(d)))
+    return _by_id(C.as_dicts(C.judge(R.load(d))))
 
 
 def test_each_paper_claim_once_extensions_apart_and_the_count(d):
@@ -48,11 +49,12 @@ def test_each_paper_claim_once_extensions_apart_and_the_count(d):
 
 def test_results_json_is_the_serialisation_of_the_typed_results(d):
     from armtrack.report.reproduction import results_json
-    from armtrack.experiments.reproduce import _clean
 
-    again = json.loads(results_json(_clean(C.as_dicts(C.judge(d)))))
+    typed = R.load(d)
+    again = json.loads(results_json(R.clean(C.as_dicts(C.judge(typed)))))
     assert _by_id(again) == _by_id(d["claims"])
-    assert all(isinstance(r, C.ClaimResult) and isinstance(r.decision, C.Decision) for r in C.judge(d))
+    assert all(isinstance(r, C.ClaimResult) and isinstance(r.decision, C.Decision) for r in typed.claims)
+    assert all(isinstance(o, C.Outcome) for r in typed.claims for o in r.decision.outcomes)
 
 
 def test_verdicts_follow_the_stated_share_rule(d):
@@ -193,7 +195,9 @@ def test_cannot_fail_reason_of_the_c_init_claim_holds():
         assert (spread < 1e-12) == same, (w_init, spread)
     # the reason is evidence, not a "cannot fail": over draws of the plant the adaptation
     # that follows does separate the settings
-    d = {"sensitivity": {"rows": {}}, "spacing_study": {}}
+    from test_claims_known_answers import paper_world
+
+    d = R.load(paper_world())
     claim = next(c for c in C.CLAIMS if c.id == "sens_c_init")
     assert not claim.cannot_fail
     assert any("uniform" in e for e in C._evidence(claim, C.Decision(

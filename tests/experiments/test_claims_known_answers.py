@@ -12,6 +12,7 @@ import pytest
 
 from armtrack.experiments import claims as C
 from armtrack.experiments import published
+from armtrack.experiments import results as R
 
 PLANNERS = published.PLANNERS
 FOUR = published.PAPER_CONTROLLERS
@@ -33,11 +34,15 @@ def _rect_metrics() -> dict:
         "max_cartesian_error_cm": pr["max_cartesian_error_cm"][m],
         "mean_position_error_rad": [{"cubic": 0.09, "quintic": 0.08, "bspline5": 0.05}[m], 0.01],
         "mean_velocity_error_rad_s": [{"cubic": 0.09, "quintic": 0.08, "bspline5": 0.04}[m], 0.01],
+        # read by no claim: any values
+        "max_abs_position_error_rad": [0.1, 0.1], "max_abs_velocity_error_rad_s": [0.1, 0.1],
+        "max_jerk_rad_s3": [5.0, 5.0], "jerk_squared_integral": [5.0, 5.0], "max_path_error_cm": 0.01,
+        "jerk_squared_integral_rectangle_total": 10.0,
     } for m in PLANNERS}
 
 
 def _cell(**m) -> dict:
-    return {"status": "ok", "metrics": m}
+    return {"setting": 1, "label": "", "params": {}, "status": "ok", "error": "", "metrics": m}
 
 
 def _sens_rows() -> dict:
@@ -80,30 +85,57 @@ def _load(c) -> dict:
 def paper_world() -> dict:
     """Results in which every claim of the paper holds, in every draw."""
     rect = _rect_metrics()
-    draws = {"n": N, "seed": C.MIN_DRAWS, "indices": [0, N], "tuner_seed": 0}
+    draws = {"n": N, "seed": C.MIN_DRAWS, "indices": [0, N], "tuner_seed": 0, "model": {}, "status": {}}
     sens = _sens_rows()
-    draws["sensitivity"] = {"rows": {row: [[{"draw": i, **copy.deepcopy(c)} for i in range(N)] for c in cells]
-                                     for row, cells in sens.items()}}
+    draws["sensitivity"] = {"rows": {row: [[{"draw": i, "status": "ok", "error": "",
+                                             "metrics": copy.deepcopy(c["metrics"])} for i in range(N)]
+                                           for c in cells] for row, cells in sens.items()}}
     for exp, f in (("friction_step", _fric), ("load_change", _load)):
-        draws[exp] = {"runs": {c: [{"draw": i, "status": "ok", "metrics": f(c)} for i in range(N)] for c in FOUR}}
+        draws[exp] = {"runs": {c: [{"draw": i, "status": "ok", "error": "", "metrics": f(c)} for i in range(N)]
+                               for c in FOUR}}
+    return _document(rect, sens, draws)
+
+
+def _document(rect, sens, draws) -> dict:
+    """A complete results.json document around the numbers the claims read (the rest is
+    filler no claim reads)."""
+    line = {"fraction": 1.0, "stop": None, "tool_rpy_rad": [0.0] * 3, "duration_s": 1.0, "segment_durations_s": [],
+            "max_path_error_cm": 0.0, "max_sample_error_m": 0.0, "max_orientation_error_rad": 0.0, "max_jerk": [],
+            "jerk_squared_integral": [], "n_samples": 1, "jerk_squared_integral_total": 0.0}
+    settings = {"quick": False, "seed": 0, "spacings_cm": SPACINGS, "rectangle_spacing_cm": 5.0, "ik_grid_cm": 0.1,
+                "sensitivity_duration_s": 20.0, "friction_duration_s": 20.0, "load_events_s": [5.0, 17.0],
+                "load_duration_s": 22.0, "load_steady_window_s": [13.0, 17.0], "draws": N, "draw_seed": 1000,
+                "tuned_gains": "package:tuned_gains.toml", "base_overrides": {}}
+
+    def shared(f):
+        return {"runs": {c: {"status": "ok", "error": "", "metrics": f(c)} for c in FOUR}, "primary": "band",
+                "gains": {}, "afnnc": {}, "control_dt_s": 1e-3, "duration_s": 20.0, "events": []}
+
     return {
+        "schema": R.SCHEMA, "armtrack_version": "0", "quick": False, "seed": 0, "settings": settings, "paper": {},
+        "failures": [], "limits_exceeded": [],
+        "rectangle": {"robot": "ur5", "spacing_cm": 5.0, "n_waypoints": 2, "max_waypoint_step_rad": 0.1,
+                      "n_samples": 200, "t_window_s": [2.0, 10.0], "joint1_window_s": [2.0, 3.0], "ik_grid_cm": 0.1,
+                      "methods": copy.deepcopy(rect), "cartesian_line": line},
         "spacing_study": {"spacings_cm": SPACINGS, "ranking": [["bspline5", "quintic", "cubic"]] * 3,
-                          "max_cartesian_error_cm": {m: [rect[m]["max_cartesian_error_cm"]] * 3 for m in PLANNERS}},
+                          "max_cartesian_error_cm": {m: [rect[m]["max_cartesian_error_cm"]] * 3 for m in PLANNERS},
+                          "max_abs_mean_position_error_rad": {}, "max_abs_mean_velocity_error_rad_s": {},
+                          "n_waypoints": [2] * 3, "paper_magnitude_spacing_cm": {}},
         "rectangle_branches": {b: {f"{sp:g}": copy.deepcopy(rect) for sp in SPACINGS} for b in C.IK_BRANCHES},
-        "rectangle": {"methods": copy.deepcopy(rect)},
+        "ik_branches": {},
         "table1_consistency": {"implied_max_cartesian_error_cm": {m: 3.0 for m in PLANNERS},
                                "implied_if_degrees_cm": {m: 0.05 for m in PLANNERS},
-                               "paper_max_cartesian_error_cm": {m: 0.03 for m in PLANNERS}},
-        "sensitivity": {"rows": sens},
-        "friction_step": {"runs": {c: {"status": "ok", "metrics": _fric(c)} for c in FOUR}},
-        "load_change": {"runs": {c: {"status": "ok", "metrics": _load(c)} for c in FOUR}},
+                               "paper_max_cartesian_error_cm": {m: 0.03 for m in PLANNERS}, "ratio": {}, "rule": ""},
+        "sensitivity": {"base": {}, "rows": sens, "base_note": ""},
+        "friction_step": shared(_fric),
+        "load_change": shared(_load),
+        "tuned": {"source": "", "placeholder": False, "seed": 0, "meta": {}, "gains": {}, "definition_check": {}},
         "draws": draws,
-        "tuned": {"placeholder": False},
     }
 
 
 def _judged(d) -> dict:
-    return {r.id: r for r in C.judge(d)}
+    return {r.id: r for r in C.judge(R.load(d))}
 
 
 # ----------------------------------------------------------------------------- mutations

@@ -27,11 +27,14 @@ import functools
 import itertools
 import math
 from dataclasses import asdict, dataclass, field
-from typing import Callable
+from typing import TYPE_CHECKING, Any, Callable
 
 import numpy as np
 
 from armtrack.experiments import published
+
+if TYPE_CHECKING:  # the typed results import ClaimResult from here
+    from armtrack.experiments.results import Results
 
 __all__ = [
     "MAGNITUDE_FACTOR", "ORDER_TOLERANCE_REL", "ACC_JUMP_TOL", "BAND_STATS", "CONVERGENCE_THRESHOLDS_RAD",
@@ -282,9 +285,9 @@ AXES = {
 }
 
 
-def _axis_values(axis: str, d: dict) -> tuple:
+def _axis_values(axis: str, d: Results) -> tuple:
     if axis == "spacing_cm":
-        return tuple(d["spacing_study"]["spacings_cm"])
+        return tuple(d.spacing_study.spacings_cm)
     return AXES[axis][1]
 
 
@@ -380,7 +383,7 @@ class Claim:
 
 def _pm(v, m, key):
     x = v.values.get(m)
-    return None if x is None else x.get(key)
+    return None if x is None else getattr(x, key)
 
 
 def _mean_max(v, m, key):
@@ -392,7 +395,7 @@ def _jerk_max(v, m):
     x = v.values.get(m)
     if x is None:
         return None
-    return math.inf if x.get("max_acceleration_jump_rad_s2", 0.0) > ACC_JUMP_TOL else x["max_jerk_max"]
+    return math.inf if (x.max_acceleration_jump_rad_s2 or 0.0) > ACC_JUMP_TOL else x.max_jerk_max
 
 
 def _smallest(vals: dict, who) -> bool | None:
@@ -900,7 +903,7 @@ class Outcome:
     :data:`CONFIDENCE_LEVEL` interval [``low``, ``high``] over draws (None for one run), and
     ``reading``: :data:`HOLDS`, :data:`FAILS` or :data:`UNDECIDED` (None: not computed)."""
 
-    alternative: dict
+    alternative: dict[str, Any]
     label: str
     share: float | None
     n: int
@@ -932,10 +935,10 @@ class Decision:
     """A verdict and how it was reached: every alternative's outcome, and the flip."""
 
     verdict: str
-    outcomes: tuple
+    outcomes: tuple[Outcome, ...]
     flips: str
     basis: str  # "36 draws at tuned gains", "one run at the shared gains", "its alternatives"
-    numbers: tuple
+    numbers: tuple[Number, ...]
     numbers_under: str  # the alternative the numbers are shown under
 
 
@@ -947,14 +950,14 @@ class ClaimResult:
     reading: str
     kind: str
     experiment: str
-    metrics: tuple
+    metrics: tuple[str, ...]
     rule: str
-    alternatives: dict
+    alternatives: dict[str, list[Any]]
     cannot_fail: str
     verdict: str
     decision: Decision
     shared: Decision | None
-    evidence: tuple
+    evidence: tuple[str, ...]
 
 
 def _outcome(alt: dict, results: list, over_draws: bool) -> Outcome:
@@ -1003,12 +1006,12 @@ def _decide(outcomes: list[Outcome]) -> tuple[str, str]:
     return v, flips
 
 
-def _alternatives(claim: Claim, d: dict) -> list[dict]:
+def _alternatives(claim: Claim, d: Results) -> list[dict]:
     axes = [(a, _axis_values(a, d)) for a in claim.alternatives]
     return [dict(zip([a for a, _ in axes], combo)) for combo in itertools.product(*[v for _, v in axes])]
 
 
-def _default_alt(claim: Claim, d: dict) -> dict:
+def _default_alt(claim: Claim, d: Results) -> dict:
     out = {}
     for a in claim.alternatives:
         vals = _axis_values(a, d)
@@ -1017,36 +1020,34 @@ def _default_alt(claim: Claim, d: dict) -> dict:
 
 
 def _ok(rec) -> bool:
-    return rec.get("status") in ("ok", "limits_exceeded")
+    return rec.status in ("ok", "limits_exceeded")
 
 
-def _experiment_views(claim: Claim, d: dict, alt: dict, variant: str) -> list[dict] | None:
+def _experiment_views(claim: Claim, d: Results, alt: dict, variant: str) -> list[dict] | None:
     """The values one rule reads under ``alt``: a list (one per draw; one for a single run).
     ``variant`` "tuned" reads the draws, "shared" the single run beside them (the shared
     gains; for the sensitivity, the nominal plant)."""
     exp = claim.experiment
     if exp == "rectangle":
-        r = d["rectangle_branches"].get(alt["ik_branch"], {}).get(_g(alt["spacing_cm"]))
+        r = d.rectangle_branches.get(alt["ik_branch"], {}).get(_g(alt["spacing_cm"]))
         return [r] if r is not None else [{}]
+    n = d.draws.n
     if exp == "sensitivity":
         if variant == "shared":
-            return [{row: [c.get("metrics", {}) if _ok(c) else {} for c in cells]
-                     for row, cells in d["sensitivity"]["rows"].items()}]
-        rows = d.get("draws", {}).get("sensitivity", {}).get("rows")
+            return [{row: [c.metrics if _ok(c) else {} for c in cells]
+                     for row, cells in d.sensitivity.rows.items()}]
+        rows = d.draws.sensitivity.rows
         if not rows:
             return None
-        n = d["draws"]["n"]
-        return [{row: [(ds[i]["metrics"] if i < len(ds) and _ok(ds[i]) else {}) for ds in cells]
+        return [{row: [(ds[i].metrics if i < len(ds) and _ok(ds[i]) else {}) for ds in cells]
                  for row, cells in rows.items()} for i in range(n)]
     if variant == "shared":
-        runs = d[exp]["runs"]
-        return [{c: (r["metrics"] if _ok(r) else None) for c, r in runs.items()}]
-    draws = d.get("draws", {}).get(exp)
-    if not draws:
+        return [{c: (r.metrics if _ok(r) else None) for c, r in getattr(d, exp).runs.items()}]
+    runs = getattr(d.draws, exp).runs
+    if not runs:
         return None
-    n = d["draws"]["n"]
-    return [{c: (rs[i]["metrics"] if i < len(rs) and _ok(rs[i]) else None)
-             for c, rs in draws["runs"].items()} for i in range(n)]
+    return [{c: (rs[i].metrics if i < len(rs) and _ok(rs[i]) else None) for c, rs in runs.items()}
+            for i in range(n)]
 
 
 def _numbers(claim: Claim, views: list[dict], alt: dict) -> tuple:
@@ -1071,7 +1072,7 @@ def _numbers(claim: Claim, views: list[dict], alt: dict) -> tuple:
     return tuple(out)
 
 
-def _decision(claim: Claim, d: dict, variant: str, cache: dict) -> Decision | None:
+def _decision(claim: Claim, d: Results, variant: str, cache: dict) -> Decision | None:
     over_draws = claim.experiment in DRAWN and variant == "tuned"
 
     def views_of(alt):
@@ -1095,43 +1096,43 @@ def _decision(claim: Claim, d: dict, variant: str, cache: dict) -> Decision | No
         basis = {"rectangle": "its alternatives", "sensitivity": "one run on the nominal plant"}.get(
             claim.experiment, "one run at the shared gains")
     elif claim.experiment == "sensitivity":
-        basis = f"{d['draws']['n']} draws of the plant at Table 2's settings"
+        basis = f"{d.draws.n} draws of the plant at Table 2's settings"
     else:
-        basis = f"{d['draws']['n']} draws at {'placeholder' if d['tuned']['placeholder'] else 'tuned'} gains"
+        basis = f"{d.draws.n} draws at {'placeholder' if d.tuned.placeholder else 'tuned'} gains"
     return Decision(verdict=verdict, outcomes=tuple(outcomes), flips=flips, basis=basis,
                     numbers=_numbers(claim, views, alt), numbers_under=_alt_label(alt))
 
 
 # ----------------------------------------------------------------------------- evidence
-def _evidence(claim: Claim, res: Decision, d: dict) -> tuple:
+def _evidence(claim: Claim, res: Decision, d: Results) -> tuple:
     """What our runs say about a claim that is not confirmed, once, for this claim."""
     if res.verdict == CONFIRMED:
         return ()
     ev = []
     cid = claim.id
     if cid == "plan_joint1_change":
-        ch = {m: d["rectangle"]["methods"][m]["joint1_displacement_change_rad"] for m in PLANNERS}
+        ch = {m: d.rectangle.methods[m].joint1_displacement_change_rad for m in PLANNERS}
         if max(ch.values()) - min(ch.values()) <= ORDER_TOLERANCE_REL * max(ch.values()):
             ev.append(f"All three planners give the same change ({fmt(ch['cubic'], 4)} rad): over the first second "
                       "joint 1 reaches its extremes at waypoints, which every planner passes through.")
-    st = d["spacing_study"]
+    st = d.spacing_study
     if cid == "plan_min_cartesian":
-        by = ", ".join(f"{sp:g} cm: {st['ranking'][i][0]}" for i, sp in enumerate(st["spacings_cm"]))
+        by = ", ".join(f"{sp:g} cm: {st.ranking[i][0]}" for i, sp in enumerate(st.spacings_cm))
         ev.append(f"Smallest max Cartesian error by spacing (elbow-up): {by}. The paper gives no spacing, and the "
                   "ranking depends on it and on the IK branch.")
     if cid == "plan_degree":
-        cart = st["max_cartesian_error_cm"]
-        by = ", ".join(f"{sp:g} cm: {cart['quintic'][i] / cart['cubic'][i]:.2f}" for i, sp in enumerate(st["spacings_cm"]))
+        cart = st.max_cartesian_error_cm
+        by = ", ".join(f"{sp:g} cm: {cart['quintic'][i] / cart['cubic'][i]:.2f}" for i, sp in enumerate(st.spacings_cm))
         ev.append(f"Quintic over cubic max Cartesian error by spacing (elbow-up): {by}. Both interpolate the same "
                   "waypoints with the same heuristic via velocities; the quintic's heuristic via accelerations "
                   "add curvature between them that the cubic does not have.")
     if cid == "plan_cartesian_values":
-        c = d["table1_consistency"]
-        imp, deg = c["implied_max_cartesian_error_cm"], c["implied_if_degrees_cm"]
+        c = d.table1_consistency
+        imp, deg = c.implied_max_cartesian_error_cm, c.implied_if_degrees_cm
         ev.append("Table 1 consistency: the paper's own mean joint errors (read as rad), put on the ideal UR5 path, "
                   f"move the tool by {fmt(min(imp.values()))}–{fmt(max(imp.values()))} cm, against its published "
-                  f"{min(c['paper_max_cartesian_error_cm'].values()):g}–"
-                  f"{max(c['paper_max_cartesian_error_cm'].values()):g} cm; read as degrees they would move it by "
+                  f"{min(c.paper_max_cartesian_error_cm.values()):g}–"
+                  f"{max(c.paper_max_cartesian_error_cm.values()):g} cm; read as degrees they would move it by "
                   f"{fmt(min(deg.values()), 2)}–{fmt(max(deg.values()), 2)} cm, still not the published numbers. Table 1 and "
                   "Fig. 5 cannot both describe one arm and path.")
     if cid == "sens_c_init":
@@ -1140,19 +1141,19 @@ def _evidence(claim: Claim, res: Decision, d: dict) -> tuple:
                   "the same estimate and differ only through the adaptation that follows.")
     if cid in ("sens_w_init", "sens_c_init"):
         row = "w_init" if cid == "sens_w_init" else "c_init"
-        cells = d["sensitivity"]["rows"].get(row, [])
-        band = [c.get("metrics", {}).get("band") for c in cells]
-        p95 = [c.get("metrics", {}).get("band_p95") for c in cells]
-        e1 = [c.get("metrics", {}).get("e1_mean_3s") for c in cells]
+        cells = d.sensitivity.rows.get(row, [])
+        band = [c.metrics.get("band") for c in cells]
+        p95 = [c.metrics.get("band_p95") for c in cells]
+        e1 = [c.metrics.get("e1_mean_3s") for c in cells]
         if cells and None not in band + p95 + e1:
             ev.append(f"Over the whole run from {SENSITIVITY_BAND_FROM_S:g} s the three settings' bands (max over "
                       "joints) are " + ", ".join(fmt(x, 2) for x in band) + " rad and their 95th percentiles "
                       + ", ".join(fmt(x, 2) for x in p95) + f" rad (largest over smallest {max(band) / min(band):.1f} "
                       f"and {max(p95) / min(p95):.1f}); the windows' mean |e1| ratio is {max(e1) / min(e1):.1f}.")
     if cid == "sens_gamma_w":
-        cells = d["sensitivity"]["rows"].get("gamma_w", [])
+        cells = d.sensitivity.rows.get("gamma_w", [])
         if len(cells) == 3:
-            m1, m3 = cells[0].get("metrics", {}), cells[2].get("metrics", {})
+            m1, m3 = cells[0].metrics, cells[2].metrics
             parts = []
             for thr in CONVERGENCE_THRESHOLDS_RAD:
                 a, b = m1.get(f"convergence_time_s@{tag(thr)}"), m3.get(f"convergence_time_s@{tag(thr)}")
@@ -1160,29 +1161,29 @@ def _evidence(claim: Claim, res: Decision, d: dict) -> tuple:
                              f"{'never' if b is None else fmt(b) + ' s'}")
             ev.append("Convergence time of Γ_w setting 1 against setting 3, by threshold: " + "; ".join(parts)
                       + ". Which of the two converges first depends on the threshold; the paper names none.")
-            sat = [c.get("metrics", {}).get("saturated_0_05s") for c in cells]
+            sat = [c.metrics.get("saturated_0_05s") for c in cells]
             if None not in sat and min(sat) > 0.05:
                 ev.append("Share of control steps with a torque at its limit over the first 0.5 s, settings 1–3: "
                           + ", ".join(f"{100 * x:.0f} %" for x in sat) + ": the start offset is taken up at the "
                           "torque limit whatever Γ_w is.")
     if cid == "fric_afnnc_band":
-        peaks = (d.get("friction_step") or {}).get("band_peaks", {}).get("afnnc")
+        peaks = (d.friction_step.band_peaks or {}).get("afnnc")
         if peaks:
-            rev = peaks["reversals_s"]
+            rev = peaks.reversals_s
             rev_txt = (f"the reference's joint velocities reverse at {', '.join(f'{t:.2f}' for t in rev)} s"
                        if rev else "no joint velocity of the reference reverses in the window")
             where = "; ".join(f"joint {j + 1}: {fmt(m)} rad at {t:.2f} s" for j, (m, t) in
-                              enumerate(zip(peaks["max_rad"], peaks["at_s"])))
+                              enumerate(zip(peaks.max_rad, peaks.at_s)))
             ev.append(f"At the shared gains AFNNC's largest |e| after {FRICTION_BAND_FROM_S:g} s is {where}; "
-                      f"{rev_txt}; |e| rises above half the band in {peaks['excursions']} separate excursion(s). The "
+                      f"{rev_txt}; |e| rises above half the band in {peaks.excursions} separate excursion(s). The "
                       "p95 alternative reads the band without its largest samples.")
     if cid == "fric_afnnc_faster_than_rbf":
-        runs = d.get("draws", {}).get("friction_step", {}).get("runs", {})
+        runs = d.draws.friction_step.runs
         parts = []
         for c in ("afnnc", "rbf"):
             rs = [r for r in runs.get(c, []) if _ok(r)]
             if rs:
-                never = {thr: sum(r["metrics"].get(f"recovery_s@{tag(thr)}.j1") is None for r in rs)
+                never = {thr: sum(r.metrics.get(f"recovery_s@{tag(thr)}.j1") is None for r in rs)
                          for thr in RECOVERY_THRESHOLDS_RAD}
                 parts.append(f"{published.paper_name(c)} not recovered within {RECOVERY_WINDOW_S:g} s in "
                              + ", ".join(f"{never[t]} of {len(rs)} draws at {tag(t)} rad" for t in never))
@@ -1196,8 +1197,10 @@ def _evidence(claim: Claim, res: Decision, d: dict) -> tuple:
 
 
 # ----------------------------------------------------------------------------- judge
-def judge(d: dict) -> list[ClaimResult]:
-    """Every claim of :data:`CLAIMS` decided on the assembled results ``d``."""
+def judge(d: Results) -> list[ClaimResult]:
+    """Every claim of :data:`CLAIMS` decided on the typed results ``d`` (its ``claims``
+    and ``count`` are not read; :func:`armtrack.experiments.results.load` reads a
+    ``results.json`` into them)."""
     out, cache = [], {}
     for c in CLAIMS:
         main = _decision(c, d, "tuned", cache)
@@ -1225,25 +1228,6 @@ def count(results) -> dict:
 
 def _get(r, key):
     return r[key] if isinstance(r, dict) else getattr(r, key)
-
-
-def schema_text() -> str:
-    """results.json's ``claims[]`` and ``count`` layout, generated from the dataclasses."""
-    import dataclasses
-
-    def of(cls) -> str:
-        parts = []
-        for f in dataclasses.fields(cls):
-            sub = {"decision": Decision, "shared": Decision, "outcomes": Outcome, "numbers": Number}.get(f.name)
-            if sub is None:
-                parts.append(f.name)
-            else:
-                many = "[]" if f.name in ("outcomes", "numbers") else ""
-                parts.append(f"{f.name}{many}.{{{of(sub)}}}" + (" (or null)" if f.name == "shared" else ""))
-        return ", ".join(parts)
-
-    return (f"claims[]: {of(ClaimResult)}\n    (verdict: {' | '.join(VERDICTS)}; outcomes[].reading: "
-            f"{HOLDS} | {FAILS} | {UNDECIDED} | null)\ncount: {', '.join(VERDICTS)}, n (paper claims only)")
 
 
 def as_dicts(results) -> list[dict]:

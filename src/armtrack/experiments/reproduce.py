@@ -27,6 +27,7 @@ every run a table or figure shows. The paper's claims are judged in
 from __future__ import annotations
 
 import copy
+import dataclasses
 import math
 import multiprocessing as mp
 import threading
@@ -42,7 +43,9 @@ from armtrack import __version__
 from armtrack.errors import InputError
 from armtrack.experiments import claims as C
 from armtrack.experiments import published
+from armtrack.experiments import results as R
 from armtrack.planning import Trajectory
+from armtrack.sim.result import RunStatus
 
 __all__ = [
     "Settings",
@@ -71,7 +74,7 @@ DRAWN = ("friction_step", "load_change")
 STUDY_NAMES = ("sensitivity", "friction_step", "load_change", "draws_sensitivity") + tuple(
     f"draws_{exp}_{c}" for exp in DRAWN for c in COMPARED)
 #: Version of the results.json layout.
-RESULTS_SCHEMA = "armtrack.reproduce/3"
+RESULTS_SCHEMA = R.SCHEMA
 #: Monte Carlo seed of the draws: disjoint from the tuner's seeds (its ``meta.seed`` must
 #: differ; :func:`run` refuses a file whose seed is this one).
 DRAW_SEED = 1000
@@ -105,57 +108,8 @@ SENSITIVITY_ROWS = (
     ("c_init", "c(0) with κ(0)", ("2b−8, κ = 2", "b−4, κ = 1", "0.5b−2, κ = 0.5")),
 )
 
-_SCHEMA_HEAD = """\
-results.json (schema "armtrack.reproduce/3"); every length in the unit its key names,
-per-joint lists in joint order 1..n; null = not computed (a run that failed or never
-reached the window).
-
-schema, armtrack_version, quick (bool), seed (int), settings (the pipeline's parameters)
-rectangle: robot, spacing_cm, n_samples, t_window_s, methods.<planner>.{
-    max_cartesian_error_cm, mean_position_error_rad[6], max_abs_position_error_rad[6],
-    mean_velocity_error_rad_s[6], max_abs_velocity_error_rad_s[6],
-    joint1_displacement_change_rad, joint1_velocity_band_rad_s, max_jerk_rad_s3[6],
-    jerk_squared_integral[6], jerk_squared_integral_total, max_jerk_max, max_path_error_cm,
-    jerk_squared_integral_rectangle_total, max_acceleration_jump_rad_s2}  (the elbow-up
-    branch at the default spacing),
-    cartesian_line.{fraction, stop, tool_rpy_rad[3], duration_s, segment_durations_s[4],
-    max_path_error_cm, max_sample_error_m, max_orientation_error_rad, max_jerk[6],
-    jerk_squared_integral[6], jerk_squared_integral_total, n_samples} (the Cartesian
-    straight-line plan: not one of the paper's planners, in no claim or ordering;
-    path error = distance of the tool from the rectangle)
-rectangle_branches.<branch>.<spacing "5">.<planner>: the same per planner, for both IK
-    branches ("elbow-up", "elbow-down") at every spacing
-ik_branches.<branch>: seed (how it is seeded), first_solution_rad[6]
-spacing_study: spacings_cm[k], max_cartesian_error_cm.<planner>[k],
-    max_abs_mean_position_error_rad.<planner>[k], max_abs_mean_velocity_error_rad_s.<planner>[k],
-    ranking[k] (planners, smallest max Cartesian error first),
-    paper_magnitude_spacing_cm.<planner> (largest spacing at which the planner's max
-    Cartesian error is at the paper's magnitude; null: none)
-table1_consistency: implied_max_cartesian_error_cm.<planner>, implied_if_degrees_cm.<planner>,
-    paper_max_cartesian_error_cm.<planner>, ratio.<planner> (implied / published), rule
-sensitivity: base (the setting-2 parameters), rows.<row>[3].{setting, label, params,
-    status, error, metrics.{e1_mean_3s, e2_mean_5s, convergence_time_s@<5e-4|1e-3|2e-3>,
-    band, band_p95, max_e_1_2s, saturated_0_05s}} (each the max over its joints, plus
-    per joint "<name>.j<k>")
-friction_step, load_change: the shared-gain runs: runs.<controller>.{status, error,
-    metrics, scenario, csv}, gains, afnnc, control_dt_s, duration_s, events;
-    friction_step.band_peaks.<controller>.{max_rad[n], at_s[n], reversals_s[], excursions}
-    (where each joint's band after the step comes from, and the reference's velocity reversals)
-tuned: source, placeholder (bool: the shipped gains, not tuned ones), seed (the tuner's),
-    meta, gains.<experiment>.<controller> (dotted overrides), definition_check.<experiment>
-    .{metric, aggregate, file_sha256, ours_sha256, spec, match (null: not recorded)}
-draws: seed, n, indices [first, end), tuner_seed, model (what each draw varies),
-    status.<experiment>.<controller>.{ok, limits_exceeded, diverged, failed},
-    <experiment>.runs.<controller>[n].{draw, status, error, metrics},
-    sensitivity.rows.<row>[3][n].{draw, status, error, metrics} (Table 2's settings over the draws)
-paper: the published values (armtrack.experiments.published.load())
-"""
-_SCHEMA_TAIL = """\
-limits_exceeded[]: study, controller, params, draw, status, error (counted, shown)
-failures[]: study, controller, params, status, error (every run that diverged or failed)
-"""
-#: The layout of results.json, its claims part generated from the claim dataclasses.
-RESULTS_SCHEMA_DOC = _SCHEMA_HEAD + C.schema_text() + "\n" + _SCHEMA_TAIL
+#: The layout of results.json, generated from the types of :mod:`armtrack.experiments.results`.
+RESULTS_SCHEMA_DOC = R.schema_text()
 
 
 
@@ -498,19 +452,22 @@ class Reproduction:
 
     Attributes
     ----------
-    data : dict, JSON-ready; every number of the report (see :data:`RESULTS_SCHEMA_DOC`)
+    data : dict, :attr:`results` serialised: the document of ``results.json``
     series : dict ``{(study, controller or sensitivity key): SimResult}`` for the figures
     scenarios : dict ``{file stem: TOML text}`` of every run a table or figure shows
     rectangle_curves : dict, the default-spacing rectangle's curves (Fig. 4, Fig. 5) and its
         paper planners' trajectories (``"plans"``: ``{planner: Trajectory}``, the animation's)
     wall_s : dict, wall time per part [s] (goes to timings.json, never to results.json)
+    results : :class:`armtrack.experiments.results.Results`, every number of the report,
+        typed (None only for a reproduction put together by hand to draw its figures)
     """
 
-    data: dict
+    data: dict = field(repr=False)
     series: dict = field(repr=False)
     scenarios: dict = field(repr=False)
     rectangle_curves: dict = field(repr=False)
     wall_s: dict = field(default_factory=dict)
+    results: R.Results | None = field(default=None, repr=False)
 
 
 class _Progress:
@@ -542,20 +499,6 @@ class _Progress:
                 self.done += done - prev
                 self._emit(name.replace("_", " "))
         return cb
-
-
-def _clean(v):
-    """JSON-ready: numpy scalars to floats, non-finite to None."""
-    if isinstance(v, dict):
-        return {str(k): _clean(x) for k, x in v.items()}
-    if isinstance(v, (list, tuple)):
-        return [_clean(x) for x in v]
-    if isinstance(v, (np.floating, float)):
-        f = float(v)
-        return f if math.isfinite(f) else None
-    if isinstance(v, np.integer):
-        return int(v)
-    return v
 
 
 def make_executor(workers: int | None = None) -> ProcessPoolExecutor:
@@ -703,14 +646,6 @@ def run(
 
 
 # ----------------------------------------------------------------------------- assembly
-def _record_map(results, key=lambda r: r.controller) -> dict:
-    return {key(r): r for r in results}
-
-
-def _rec_dict(r) -> dict:
-    return {"status": r.status, "error": r.error or "", "params": _clean(r.params), "metrics": _clean(r.metrics)}
-
-
 def _load_series(study_dir: Path, run_id: str):
     from armtrack.sim.result import SimResult
 
@@ -733,178 +668,181 @@ def _grid_params(r) -> dict:
 
 
 def _assemble(settings, defs, sweeps, results, rect, studies_dir, wall, tuned) -> Reproduction:
-    paper = published.load()
-    data: dict = {
-        "schema": RESULTS_SCHEMA,
-        "armtrack_version": __version__,
-        "quick": settings.quick,
-        "seed": settings.seed,
-        "settings": settings.as_dict(),
-        "paper": paper,
-    }
+    """The typed results of one reproduction, its claims judged, and what the figures draw."""
+    series: dict = {}
+    scenarios: dict = {}
+    failures, limited = _failed_and_limited(results)
+    rectangle, curves = _rectangle_section(settings, rect)
+    sensitivity = _sensitivity_section(settings, sweeps, results, studies_dir, series, scenarios)
+    shared = {name: _shared_section(name, defs, sweeps, results, studies_dir, series, scenarios)
+              for name in ("friction_step", "load_change")}
+    res = R.Results(
+        schema=RESULTS_SCHEMA, armtrack_version=__version__, quick=settings.quick, seed=settings.seed,
+        settings=R.ReproductionSettings(**R.clean(settings.as_dict())), paper=published.load(),
+        failures=failures, limits_exceeded=limited, **rectangle, sensitivity=sensitivity, **shared,
+        tuned=R.Tuned(source=tuned.source, placeholder=tuned.placeholder, seed=tuned.seed,
+                      meta=R.clean(tuned.meta), gains=R.clean(tuned.overrides),
+                      definition_check={k: R.DefinitionCheck(**v) for k, v in definition_check(defs, tuned).items()}),
+        draws=_draws_section(settings, tuned, sweeps, results, scenarios))
+    judged = C.judge(res)
+    res = dataclasses.replace(res, claims=judged, count=C.count(judged))
+    return Reproduction(data=R.dump(res), series=series, scenarios=scenarios, rectangle_curves=curves, wall_s=wall,
+                        results=res)
+
+
+def _failed_and_limited(results) -> tuple[list, list]:
     failures, limited = [], []
     for name, res in results.items():
         for r in res:
-            if r.status == "limits_exceeded":
-                limited.append({"study": name, "controller": r.controller, "params": _clean(_grid_params(r)),
-                                "draw": r.params.get("draw"), "status": r.status, "error": r.error or ""})
-            if r.status in ("diverged", "failed"):
-                failures.append({"study": name, "controller": r.controller, "params": _clean(_grid_params(r)),
-                                 "status": r.status, "error": r.error or ""})
-    failures.sort(key=lambda f: (f["study"], f["controller"], str(f["params"])))
-    data["failures"] = failures
-    data["limits_exceeded"] = sorted(limited, key=lambda f: (f["study"], f["controller"], str(f["draw"])))
+            common = dict(study=name, controller=r.controller, params=R.clean(_grid_params(r)), status=r.status,
+                          error=r.error or "")
+            if r.status == RunStatus.LIMITS_EXCEEDED:
+                limited.append(R.LimitedRun(draw=r.params.get("draw"), **common))
+            if r.status in (RunStatus.DIVERGED, RunStatus.FAILED):
+                failures.append(R.FailedRun(**common))
+    failures.sort(key=lambda f: (f.study, f.controller, str(f.params)))
+    limited.sort(key=lambda f: (f.study, f.controller, str(f.draw)))
+    return failures, limited
 
-    # -- rectangle and spacing study
+
+def _planner_metrics(methods: dict) -> dict:
+    return {m: R.PlannerMetrics(**R.clean(v)) for m, v in methods.items()}
+
+
+def _rectangle_section(settings, rect) -> tuple[dict, dict]:
+    """The rectangle, the spacing study, both IK branches and Table 1's consistency (the
+    fields of :class:`~armtrack.experiments.results.Results` they fill), and the default
+    spacing's curves for the figures."""
     main = rect[("elbow-up", settings.rectangle_spacing_cm)]
     curves = {m: d.pop("curves") for m, d in main["methods"].items()}
     curves["sample_times_s"] = main["sample_times_s"]
     curves["figure_result"] = main.pop("figure_result")
     curves["plans"] = {m: Trajectory.from_dict(p, source=f"rectangle plan {m}") for m, p in main.pop("plans").items()}
-    data["rectangle"] = {
-        "robot": "ur5",
-        "spacing_cm": main["spacing_cm"],
-        "n_waypoints": main["n_waypoints"],
-        "max_waypoint_step_rad": main["max_waypoint_step_rad"],
-        "n_samples": len(main["sample_times_s"]),
-        "t_window_s": [main["t_start_s"], main["t_start_s"] + 4 * main["edge_s"]],
-        "joint1_window_s": [main["t_start_s"], main["t_start_s"] + 1.0],
-        "ik_grid_cm": settings.ik_grid_cm,
-        "methods": main["methods"],
-        "cartesian_line": main["cartesian_line"],
-    }
+    rectangle = R.Rectangle(
+        robot="ur5", spacing_cm=main["spacing_cm"], n_waypoints=main["n_waypoints"],
+        max_waypoint_step_rad=main["max_waypoint_step_rad"], n_samples=len(main["sample_times_s"]),
+        t_window_s=[main["t_start_s"], main["t_start_s"] + 4 * main["edge_s"]],
+        joint1_window_s=[main["t_start_s"], main["t_start_s"] + 1.0], ik_grid_cm=settings.ik_grid_cm,
+        methods=_planner_metrics(main["methods"]), cartesian_line=R.CartesianLine(**R.clean(main["cartesian_line"])))
     paper_cart = published.rectangle()["max_cartesian_error_cm"]
     sp_list = list(settings.spacings_cm)
-    up = {sp: rect[("elbow-up", sp)] for sp in sp_list}
-    study = {"spacings_cm": sp_list, "max_cartesian_error_cm": {}, "max_abs_mean_position_error_rad": {},
-             "max_abs_mean_velocity_error_rad_s": {}, "n_waypoints": [up[s]["n_waypoints"] for s in sp_list]}
-    for m in published.PLANNERS:
-        study["max_cartesian_error_cm"][m] = [up[s]["methods"][m]["max_cartesian_error_cm"] for s in sp_list]
-        study["max_abs_mean_position_error_rad"][m] = [
-            float(np.max(np.abs(up[s]["methods"][m]["mean_position_error_rad"]))) for s in sp_list]
-        study["max_abs_mean_velocity_error_rad_s"][m] = [
-            float(np.max(np.abs(up[s]["methods"][m]["mean_velocity_error_rad_s"]))) for s in sp_list]
-    study["ranking"] = [
-        sorted(published.PLANNERS, key=lambda m: study["max_cartesian_error_cm"][m][i]) for i in range(len(sp_list))
-    ]
+    up = {sp: rect[("elbow-up", sp)]["methods"] for sp in sp_list}
+    cart = {m: [up[s][m]["max_cartesian_error_cm"] for s in sp_list] for m in published.PLANNERS}
+
+    def max_abs_mean(key):
+        return {m: [float(np.max(np.abs(up[s][m][key]))) for s in sp_list] for m in published.PLANNERS}
+
     reach = {}
     for m in published.PLANNERS:
-        ok = [s for s, v in zip(sp_list, study["max_cartesian_error_cm"][m]) if C.at_magnitude(v, paper_cart[m])]
+        ok = [s for s, v in zip(sp_list, cart[m]) if C.at_magnitude(v, paper_cart[m])]
         reach[m] = max(ok) if ok else None
-    study["paper_magnitude_spacing_cm"] = reach
-    data["spacing_study"] = study
-    data["rectangle_branches"] = {
-        b: {f"{sp:g}": rect[(b, sp)]["methods"] for sp in sp_list} for b in C.IK_BRANCHES}
-    data["ik_branches"] = {b: {"seed": C.IK_BRANCHES[b], "first_solution_rad": rect[(b, sp_list[0])]["first_solution_rad"]}
-                           for b in C.IK_BRANCHES}
+    study = R.SpacingStudy(
+        spacings_cm=sp_list, max_cartesian_error_cm=cart,
+        max_abs_mean_position_error_rad=max_abs_mean("mean_position_error_rad"),
+        max_abs_mean_velocity_error_rad_s=max_abs_mean("mean_velocity_error_rad_s"),
+        n_waypoints=[rect[("elbow-up", s)]["n_waypoints"] for s in sp_list],
+        ranking=[sorted(published.PLANNERS, key=lambda m: cart[m][i]) for i in range(len(sp_list))],
+        paper_magnitude_spacing_cm=reach)
     cons = main["consistency"]
-    data["table1_consistency"] = {
-        "implied_max_cartesian_error_cm": cons["rad"],
-        "implied_if_degrees_cm": cons["deg"],
-        "paper_max_cartesian_error_cm": paper_cart,
-        "ratio": {m: cons["rad"][m] / paper_cart[m] for m in cons["rad"]},
-        "rule": "max over the 200 sample instants of |FK(q_ideal + dq_paper) - FK(q_ideal)|, "
-                "dq_paper = the paper's Table 1 mean position error of each joint",
-    }
+    table1 = R.Table1Consistency(
+        implied_max_cartesian_error_cm=cons["rad"], implied_if_degrees_cm=cons["deg"],
+        paper_max_cartesian_error_cm=paper_cart, ratio={m: cons["rad"][m] / paper_cart[m] for m in cons["rad"]},
+        rule="max over the 200 sample instants of |FK(q_ideal + dq_paper) - FK(q_ideal)|, "
+             "dq_paper = the paper's Table 1 mean position error of each joint")
+    return {
+        "rectangle": rectangle,
+        "spacing_study": study,
+        "rectangle_branches": {b: {f"{sp:g}": _planner_metrics(rect[(b, sp)]["methods"]) for sp in sp_list}
+                               for b in C.IK_BRANCHES},
+        "ik_branches": {b: R.IKBranch(seed=C.IK_BRANCHES[b], first_solution_rad=rect[(b, sp_list[0])]["first_solution_rad"])
+                        for b in C.IK_BRANCHES},
+        "table1_consistency": table1,
+    }, curves
 
-    series: dict = {}
-    scenarios: dict = {}
 
-    # -- sensitivity
-    sens_sw, sens_res = sweeps["sensitivity"], results["sensitivity"]
-    specs = _specs_by_run_id(sens_sw)
-    by_params = {}
-    for r in sens_res:
-        p = _controller_params(r)
-        by_params[_key(p)] = r
+def _draw_runs(recs) -> list:
+    return [R.DrawRun(draw=r.params.get("draw"), status=r.status, error=r.error or "", metrics=R.clean(r.metrics))
+            for r in sorted(recs, key=lambda r: r.params.get("draw", 0))]
+
+
+def _sensitivity_section(settings, sweeps, results, studies_dir, series, scenarios) -> R.Sensitivity:
+    """Table 2 on the nominal plant; its runs' series and scenarios go to ``series`` and
+    ``scenarios``."""
+    specs = _specs_by_run_id(sweeps["sensitivity"])
+    by_params = {_key(_controller_params(r)): r for r in results["sensitivity"]}
+    labels = {row: lab for row, _, lab in SENSITIVITY_ROWS}
     rows: dict = {}
     for row, k, p in sensitivity_points(settings):
         r = by_params.get(_key(p))
-        label = dict((rw, labels) for rw, _, labels in SENSITIVITY_ROWS)[row][k - 1]
-        cell = {"setting": k, "label": label, "params": _clean(p)}
+        cell = dict(setting=k, label=labels[row][k - 1], params=R.clean(p))
         if r is None:
-            cell.update(status="failed", error="run missing from the store", metrics={})
-        else:
-            cell.update(_rec_dict(r))
-            cell.pop("params", None)
-            cell["params"] = _clean(p)
-            stem = f"sensitivity_{row}_{k}"
-            cell["scenario"] = f"scenarios/{stem}.toml"
-            if stem not in scenarios and r.run_id in specs:
-                scenarios[stem] = _resolved_toml(specs[r.run_id])
-            s = _load_series(studies_dir / "sensitivity", r.run_id)
-            if s is not None:
-                series[("sensitivity", row, k)] = s
-        rows.setdefault(row, []).append(cell)
-    # the same cells over the draws: rows.<row>[k] is the list of draws of setting k + 1
-    by_draw: dict = {}
-    for r in results["draws_sensitivity"]:
-        p = _controller_params(r)
-        by_draw.setdefault(_key(p), []).append(r)
-    drawn_rows: dict = {}
-    for row, k, p in sensitivity_points(settings):
-        recs = sorted(by_draw.get(_key(p), []), key=lambda r: r.params.get("draw", 0))
-        drawn_rows.setdefault(row, []).append([{"draw": r.params.get("draw"), "status": r.status,
-                                                "error": r.error or "", "metrics": _clean(r.metrics)} for r in recs])
-    data["sensitivity"] = {"base": _clean(defs_base_params(settings)), "rows": rows,
-                           "base_note": "setting 2 of every Table 2 row (docs/method.md §7), not the shipped "
-                                        "scenarios' AFNNC gains (gamma_w = 1e5, W(0) = 0)"}
-
-    # -- friction step and load change at shared gains
-    for name in ("friction_step", "load_change"):
-        sw, res = sweeps[name], results[name]
-        specs = _specs_by_run_id(sw)
-        runs = {}
-        for c in CONTROLLERS:
-            r = next((x for x in res if x.controller == c), None)
-            if r is None:
-                runs[c] = {"status": "failed", "error": "run missing from the store", "metrics": {}}
-                continue
-            runs[c] = _rec_dict(r)
-            runs[c].pop("params", None)
-            stem = f"{name}_{c}"
-            runs[c]["scenario"] = f"scenarios/{stem}.toml"
+            rows.setdefault(row, []).append(R.SensitivityCell(status=RunStatus.FAILED, error="run missing from the store",
+                                                              metrics={}, **cell))
+            continue
+        stem = f"sensitivity_{row}_{k}"
+        if stem not in scenarios and r.run_id in specs:
             scenarios[stem] = _resolved_toml(specs[r.run_id])
-            s = _load_series(studies_dir / name, r.run_id)
-            if s is not None:
-                series[(name, c)] = s
-                runs[c]["csv"] = f"runs/{stem}.csv"
-        base = defs[name]["base"]
-        data[name] = {"runs": runs, "primary": sw.primary, "gains": _clean(base["gains"]),
-                      "afnnc": _clean({k: v for k, v in base["controller"].items() if k != "name"}),
-                      "control_dt_s": base["control_dt_s"], "duration_s": base["duration_s"],
-                      "events": _clean(base["events"])}
-        if name == "friction_step":
-            data[name]["band_peaks"] = {c: _band_peaks(series[(name, c)], C.FRICTION_BAND_FROM_S)
-                                        for c in CONTROLLERS if (name, c) in series}
+        s = _load_series(studies_dir / "sensitivity", r.run_id)
+        if s is not None:
+            series[("sensitivity", row, k)] = s
+        rows.setdefault(row, []).append(R.SensitivityCell(status=r.status, error=r.error or "",
+                                                          metrics=R.clean(r.metrics), scenario=f"scenarios/{stem}.toml",
+                                                          **cell))
+    return R.Sensitivity(base=R.clean(defs_base_params(settings)), rows=rows,
+                         base_note="setting 2 of every Table 2 row (docs/method.md §7), not the shipped "
+                                   "scenarios' AFNNC gains (gamma_w = 1e5, W(0) = 0)")
 
-    # -- draws at the tuned gains
-    data["tuned"] = {"source": tuned.source, "placeholder": tuned.placeholder, "seed": tuned.seed,
-                     "meta": _clean(tuned.meta), "gains": _clean(tuned.overrides),
-                     "definition_check": definition_check(defs, tuned)}
-    draws = {"seed": DRAW_SEED, "n": settings.draws, "indices": [0, settings.draws], "tuner_seed": tuned.seed,
-             "model": DRAW_MODEL, "status": {}}
+
+def _shared_section(name, defs, sweeps, results, studies_dir, series, scenarios) -> R.SharedGainExperiment:
+    """One experiment at the shared gains, every controller once."""
+    sw, res = sweeps[name], results[name]
+    specs = _specs_by_run_id(sw)
+    runs = {}
+    for c in CONTROLLERS:
+        r = next((x for x in res if x.controller == c), None)
+        if r is None:
+            runs[c] = R.SharedRun(status=RunStatus.FAILED, error="run missing from the store", metrics={})
+            continue
+        stem = f"{name}_{c}"
+        scenarios[stem] = _resolved_toml(specs[r.run_id])
+        s = _load_series(studies_dir / name, r.run_id)
+        if s is not None:
+            series[(name, c)] = s
+        runs[c] = R.SharedRun(status=r.status, error=r.error or "", metrics=R.clean(r.metrics),
+                              scenario=f"scenarios/{stem}.toml", csv=f"runs/{stem}.csv" if s is not None else None)
+    base = defs[name]["base"]
+    peaks = None
+    if name == "friction_step":
+        peaks = {c: _band_peaks(series[(name, c)], C.FRICTION_BAND_FROM_S) for c in CONTROLLERS if (name, c) in series}
+    return R.SharedGainExperiment(
+        runs=runs, primary=sw.primary, gains=R.clean(base["gains"]),
+        afnnc=R.clean({k: v for k, v in base["controller"].items() if k != "name"}),
+        control_dt_s=base["control_dt_s"], duration_s=base["duration_s"], events=R.clean(base["events"]),
+        band_peaks=peaks)
+
+
+def _draws_section(settings, tuned, sweeps, results, scenarios) -> R.Draws:
+    """The drawn plants: the paper's four at their tuned gains, and Table 2's settings."""
+    experiments, status = {}, {}
     for exp in DRAWN:
-        runs, status = {}, {}
+        runs, status[exp] = {}, {}
         for c in COMPARED:
             name = f"draws_{exp}_{c}"
-            recs = sorted(results[name], key=lambda r: r.params.get("draw", 0))
-            runs[c] = [{"draw": r.params.get("draw"), "status": r.status, "error": r.error or "",
-                        "metrics": _clean(r.metrics)} for r in recs]
-            status[c] = {k: sum(r.status == k for r in recs) for k in ("ok", "limits_exceeded", "diverged", "failed")}
+            runs[c] = _draw_runs(results[name])
+            status[exp][c] = {k.value: sum(r.status == k for r in runs[c]) for k in RunStatus}
             specs = _specs_by_run_id(sweeps[name])
-            if recs and recs[0].run_id in specs:
-                scenarios[f"{exp}_{c}_tuned_draw0"] = _resolved_toml(specs[recs[0].run_id])
-        draws[exp] = {"runs": runs}
-        draws["status"][exp] = status
-    draws["sensitivity"] = {"rows": drawn_rows}
-    data["draws"] = draws
-
-    results_ = C.judge(data)
-    data["claims"] = C.as_dicts(results_)
-    data["count"] = C.count(results_)
-    data = _clean(data)
-    return Reproduction(data=data, series=series, scenarios=scenarios, rectangle_curves=curves, wall_s=wall)
+            first = sorted(results[name], key=lambda r: r.params.get("draw", 0))[:1]
+            if first and first[0].run_id in specs:
+                scenarios[f"{exp}_{c}_tuned_draw0"] = _resolved_toml(specs[first[0].run_id])
+        experiments[exp] = R.DrawnExperiment(runs=runs)
+    by_draw: dict = {}
+    for r in results["draws_sensitivity"]:
+        by_draw.setdefault(_key(_controller_params(r)), []).append(r)
+    rows: dict = {}
+    for row, _, p in sensitivity_points(settings):
+        rows.setdefault(row, []).append(_draw_runs(by_draw.get(_key(p), [])))
+    return R.Draws(seed=DRAW_SEED, n=settings.draws, indices=[0, settings.draws], tuner_seed=tuned.seed,
+                   model=DRAW_MODEL, status=status, **experiments, sensitivity=R.DrawnSensitivity(rows=rows))
 
 
 def _controller_params(r) -> dict:
