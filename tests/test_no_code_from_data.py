@@ -24,6 +24,9 @@ ALLOWED = {
         "imports armtrack's own modules named by the package's constant table of exports, never by a file",
     ("control/registry.py", "import_module("):
         "imports armtrack.control.<module> for the constant BUILTIN_CONTROLLERS table, never a name from a file",
+    ("_user_modules.py", "import_module("):
+        "imports the modules the user names on the command line (--import) of this run, and in a study's "
+        "workers those same names sent by their coordinator; never a name read from a file or a study folder",
     ("cli/_shared.py", "__import__("):
         "help-text placeholders import fixed armtrack packages (string literals) when help is printed",
 }

@@ -63,6 +63,10 @@ def parse_blocks(markdown: str) -> list[Block]:
     return blocks
 
 
+#: ``$ armtrack …``, optionally after environment assignments (``$ PYTHONPATH=examples armtrack …``)
+_COMMAND = re.compile(r"^\$ (\w+=\S* )*armtrack( |$)")
+
+
 def console_commands(text: str) -> list[str]:
     """The ``$ armtrack …`` lines of a console block (``\\`` continues a line)."""
     out, current = [], None
@@ -74,7 +78,7 @@ def console_commands(text: str) -> list[str]:
                 out.append(current)
                 current = None
             continue
-        if line.startswith("$ armtrack ") or line == "$ armtrack":
+        if _COMMAND.match(line):
             cmd = line[2:]
             if cmd.endswith("\\"):
                 current = cmd.rstrip("\\").strip()
@@ -148,9 +152,23 @@ def test_readme_block_runs_as_written(block: Block, tmp_path, monkeypatch, capsy
 
     monkeypatch.chdir(cwd)
     for cmd in commands:
+        words = shlex.split(cmd)
+        assignments = dict(w.split("=", 1) for w in words[:words.index("armtrack")])
+        argv = words[words.index("armtrack") + 1:]
+        if assignments or "--import" in argv:
+            # the user's environment, or a module whose registrations must not leak into other
+            # tests: a new interpreter, started as the console script is (-P: the current
+            # folder is not on its path)
+            env = _env()
+            for key, value in assignments.items():
+                env[key] = os.pathsep.join([value, env[key]]) if key == "PYTHONPATH" else value
+            proc = subprocess.run([sys.executable, "-P", "-m", "armtrack.cli", *argv], cwd=cwd, env=env,
+                                  capture_output=True, text=True, timeout=TIMEOUT_S)
+            _check(proc, f"line {block.line}: `{cmd}`")
+            continue
         # `armtrack` is the console script of armtrack.cli:main: call it in this process
         # (a new interpreter per command would only add its start-up time)
-        code = main(shlex.split(cmd)[1:])
+        code = main(argv)
         out, err = capsys.readouterr()
         assert code == 0, f"README line {block.line}: `{cmd}` exited {code}\n--- stdout\n{out[-3000:]}\n--- stderr\n{err[-3000:]}"
 
@@ -185,5 +203,7 @@ def test_parser_on_a_sample():
     assert [(b.lang, b.line, b.not_tested) for b in blocks] == [
         ("console", 4, "needs a robot"), ("console", 8, None), ("python", 14, None), ("toml", 17, None)]
     assert console_commands(blocks[1].text) == ["armtrack robots", "armtrack simulate a.toml --out b"]
+    assert console_commands("$ PYTHONPATH=x armtrack simulate a.toml\n$ echo armtrack\n") == [
+        "PYTHONPATH=x armtrack simulate a.toml"]
     with pytest.raises(ValueError, match="never closed"):
         parse_blocks("```python\nx = 1\n")

@@ -72,6 +72,10 @@ def main(argv=None) -> int:
     args = None
     try:
         args = build_parser().parse_args(argv)
+        if getattr(args, "imports", None):  # --import: the user's modules, before any name is resolved
+            from armtrack._user_modules import import_modules
+
+            import_modules(args.imports, folder=os.getcwd())
         code = args.func(args)
         sys.stdout.flush()  # a closed pipe shows here, inside the handlers below
         return code

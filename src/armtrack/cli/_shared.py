@@ -15,7 +15,8 @@ from pathlib import Path
 
 from armtrack.errors import InputError
 
-__all__ = ["EXIT_USAGE", "HelpFormatter", "Parser", "Progress", "add_force_option", "add_urdf_options",
+__all__ = ["CONTROLLER_HINT", "EXIT_USAGE", "HelpFormatter", "Parser", "Progress", "add_force_option",
+           "add_import_option", "add_urdf_options",
            "closest", "float_list", "fmt_vec", "load_robot", "robot_of", "status_lines"]
 
 #: Exit status of a user mistake (bad arguments, bad files, unreachable targets).
@@ -57,6 +58,19 @@ class Parser(argparse.ArgumentParser):
         raise InputError(f"{prog}: {message}" if prog else message)
 
 
+def add_import_option(s) -> None:
+    """``--import MODULE`` (repeatable): the user's modules, imported before any name is
+    resolved (:mod:`armtrack._user_modules`; :func:`armtrack.cli.main` imports them)."""
+    s.add_argument("--import", dest="imports", action="append", metavar="MODULE",
+                   help="import this Python module first (a module name, not a file: found on PYTHONPATH, then in "
+                        "the current folder), so that the controllers it registers can be named; a study's workers "
+                        "import it too (repeatable)")
+
+
+#: What an unknown controller's message adds: a controller of one's own is registered by a module
+CONTROLLER_HINT = "(a controller of your own: --import the module that registers it)"
+
+
 def add_force_option(s) -> None:
     s.add_argument("--force", action="store_true",
                    help="write into an existing --out folder that does not hold armtrack output")
@@ -92,6 +106,8 @@ def resume_command(args, command: str, file: str, *extra) -> str:
     import shlex
 
     words = ["armtrack", command, file, "--out", args.out, *extra]
+    for module in getattr(args, "imports", None) or ():  # the user's modules, given again on every run
+        words += ["--import", module]
     for flag, key in _EXECUTOR_OPTIONS:
         v = getattr(args, key, None)
         words += [flag] if v is True else [flag, str(v)] if v not in (None, False) else []

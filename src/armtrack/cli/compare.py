@@ -9,6 +9,7 @@ from pathlib import Path
 
 from armtrack.cli._output import OutputDir
 from armtrack.cli._shared import Progress, add_force_option, closest, fmt_vec, load_scenario_file, status_lines
+from armtrack.cli._shared import CONTROLLER_HINT, add_import_option  # the user's modules (--import)
 from armtrack.cli.simulate import check_run_outputs
 from armtrack.errors import InputError
 
@@ -21,6 +22,7 @@ def add_parser(sub) -> None:
     s.add_argument("--out", required=True, help="output folder: comparison.csv, comparison.json, comparison.png")
     s.add_argument("--timeseries", action="store_true", help="also write DIR/<controller>/timeseries.csv for every run")
     s.add_argument("--html", action="store_true", help="also write comparison.html: the comparison figure, zoomable (offline)")
+    add_import_option(s)
     add_force_option(s)
     s.set_defaults(func=run)
 
@@ -42,7 +44,7 @@ def parse_controllers(text: str) -> list[str]:
         raise InputError("--controllers: give at least one controller name")
     for c in names:
         if c not in control.names():
-            closest(c, control.names(), "controller", "--controllers")
+            closest(c, control.names(), "controller", "--controllers", CONTROLLER_HINT)
     if len(set(names)) != len(names):
         raise InputError(f"--controllers: a controller is named twice in {text!r}")
     return names

@@ -8,6 +8,7 @@ from pathlib import Path
 
 from armtrack.cli._output import OutputDir, check_disk, check_memory
 from armtrack.cli._shared import Progress, add_force_option, closest, fmt_vec, load_scenario_file, status_lines
+from armtrack.cli._shared import CONTROLLER_HINT, add_import_option  # the user's modules (--import)
 
 
 def add_parser(sub) -> None:
@@ -19,6 +20,7 @@ def add_parser(sub) -> None:
     s.add_argument("--html", action="store_true", help="also write tracking.html: the tracking figure, zoomable (offline)")
     s.add_argument("--animate", action="store_true",
                    help="also write animation.html (the arm moving in 3-D, offline) and tracking.html")
+    add_import_option(s)
     add_force_option(s)
     s.set_defaults(func=run)
 
@@ -66,7 +68,7 @@ def run(args) -> int:
     from armtrack import control
 
     if args.controller is not None and args.controller not in control.names():
-        closest(args.controller, control.names(), "controller", "--controller")
+        closest(args.controller, control.names(), "controller", "--controller", CONTROLLER_HINT)
     sc = load_scenario_file(args.scenario)
     from armtrack.report.figures import plot_tracking
     from armtrack.scenario.metrics import run_metrics

@@ -10,6 +10,7 @@ from pathlib import Path
 from armtrack.cli._output import check_folder_target
 from armtrack.cli._shared import (add_executor_options, add_force_option, check_executor_options, dask_client_of,
                                   resume_command)
+from armtrack.cli._shared import add_import_option  # the user's modules (--import)
 from armtrack.errors import InputError
 
 
@@ -20,6 +21,7 @@ def add_parsers(sub) -> None:
     add_executor_options(s)
     s.add_argument("--wait", action="store_true",
                    help="if another sweep writes into --out, wait for it to end, then resume (default: exit 2)")
+    add_import_option(s)
     add_force_option(s)
     s.set_defaults(func=run_sweep)
 

@@ -9,6 +9,7 @@ import time
 from armtrack.cli._output import check_folder_target
 from armtrack.cli._shared import (_clock, add_executor_options, add_force_option, check_executor_options,
                                   dask_client_of, resume_command)
+from armtrack.cli._shared import add_import_option  # the user's modules (--import)
 from armtrack.errors import InputError
 
 
@@ -21,6 +22,7 @@ def add_parser(sub) -> None:
     s.add_argument("--wait", action="store_true",
                    help="if another tune writes into --out, wait for it to end, then resume (default: exit 2)")
     s.add_argument("--no-figures", action="store_true", help="no convergence, importance and slice figures")
+    add_import_option(s)
     add_force_option(s)
     s.set_defaults(func=run_tune)
 

@@ -76,7 +76,8 @@ def process_pool(workers: int, *, start_method: str = "spawn", initializer: Call
     import multiprocessing as mp
 
     pool = ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context(start_method),
-                               initializer=_pool_worker_start, initargs=(os.getpid(), initializer, initargs))
+                               initializer=_pool_worker_start,
+                               initargs=(os.getpid(), initializer, initargs, user_modules()))
     # back-to-back submissions find no idle worker, so each starts one (a process takes far
     # longer to start than this loop); their results are not waited for
     for _ in range(workers):
@@ -84,7 +85,7 @@ def process_pool(workers: int, *, start_method: str = "spawn", initializer: Call
     return pool
 
 
-def _pool_worker_start(parent_pid: int, initializer, initargs) -> None:
+def _pool_worker_start(parent_pid: int, initializer, initargs, modules: tuple[str, ...] = ()) -> None:
     import sys
 
     if sys.platform.startswith("linux"):
@@ -95,8 +96,34 @@ def _pool_worker_start(parent_pid: int, initializer, initargs) -> None:
         ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0)
         if os.getppid() != parent_pid:  # the parent died before the request was made
             os._exit(1)
+    import_user_modules(modules)  # before the initializer: it may make the user's controller
     if initializer is not None:
         initializer(*initargs)
+
+
+# ------------------------------------------------------------------------------ the user's modules
+# Kept apart from the coordinator: the modules given with --import (armtrack._user_modules)
+# reach every worker, the pool's through its initializer, Dask's with every task.
+def user_modules() -> tuple[str, ...]:
+    """The user's modules this process imported (``--import``): what every worker imports."""
+    from armtrack._user_modules import imported
+
+    return imported()
+
+
+def import_user_modules(modules: tuple[str, ...], where: str = "") -> None:
+    """Import the user's ``modules`` in a worker (nothing to do when there are none)."""
+    if modules:
+        from armtrack._user_modules import import_modules
+
+        import_modules(modules, where=where)
+
+
+def with_user_modules(modules: tuple[str, ...], fn, *args):
+    """``fn(*args)`` once the user's ``modules`` are imported here (a Dask task: a worker
+    that joins late, or replaces a lost one, imports them with its first task)."""
+    import_user_modules(modules, where=f"on the Dask worker at {os.uname().nodename}")
+    return fn(*args)
 
 
 # ------------------------------------------------------------------------------ worker
@@ -223,6 +250,9 @@ class DaskTasks:
         self.client = client
 
     def submit(self, fn, *args):
+        modules = user_modules()  # the user's modules (--import) go with every task
+        if modules:
+            fn, args = with_user_modules, (modules, fn, *args)
         dask_future = self.client.submit(fn, *args, pure=False)
         future = Future()
         future.add_done_callback(lambda f: dask_future.cancel() if f.cancelled() else None)
