@@ -15,6 +15,7 @@ The checker itself is tested by planting each kind of violation in a copy of the
 from __future__ import annotations
 
 import ast
+import functools
 import re
 import shutil
 from dataclasses import dataclass
@@ -79,9 +80,6 @@ class Tree:
         parts = path.relative_to(self.src).with_suffix("").parts
         return ".".join(("armtrack",) + parts).removesuffix(".__init__")
 
-    def is_module(self, name: str) -> bool:
-        return name in self.modules
-
     def package(self, module: str) -> str:
         """``armtrack.sim.result`` -> ``sim``; ``armtrack``, its top-level modules and ``docs`` -> ``base``."""
         parts = module.split(".")
@@ -118,14 +116,21 @@ def uses(tree: Tree, path: Path):
     attribute reads off names bound to armtrack modules (one namespace per file: a name
     once bound to a module is taken as that module everywhere in the file)."""
     module = tree.module_of(path)
-    package = module if path.name == "__init__.py" else module.rpartition(".")[0]
-    syntax = ast.parse(path.read_text(encoding="utf-8"))
+    found = _uses(module, path.name == "__init__.py", path.read_text(encoding="utf-8"), frozenset(tree.modules))
+    return [Use(path, line, module, target, name) for line, target, name in found]
+
+
+@functools.lru_cache(maxsize=None)  # each planted copy differs from the tree in one file
+def _uses(module: str, is_package: bool, text: str, modules: frozenset) -> tuple:
+    """``(line, target, name)`` of every use in the source ``text`` of ``module``."""
+    package = module if is_package else module.rpartition(".")[0]
+    syntax = ast.parse(text)
     bound: dict[str, str] = {}  # local name -> armtrack module it names
     imported: dict[str, tuple[str, str]] = {}  # local name -> (module, name) of a class or function
-    found: list[Use] = []
+    found: list[tuple] = []
 
     def use(node, target, name=None):
-        found.append(Use(path, node.lineno, module, target, name))
+        found.append((node.lineno, target, name))
 
     def resolve(node: ast.expr) -> str | None:
         """The armtrack module an expression denotes, if any."""
@@ -133,7 +138,7 @@ def uses(tree: Tree, path: Path):
             return bound.get(node.id)
         if isinstance(node, ast.Attribute):
             owner = resolve(node.value)
-            if owner and tree.is_module(f"{owner}.{node.attr}"):
+            if owner and _is_module(modules, f"{owner}.{node.attr}"):
                 return f"{owner}.{node.attr}"
             return None
         if isinstance(node, ast.Call) and _is_dynamic_import(node):
@@ -163,7 +168,7 @@ def uses(tree: Tree, path: Path):
             if target.split(".")[0] != "armtrack":
                 continue
             for a in node.names:
-                if tree.is_module(f"{target}.{a.name}"):  # from armtrack import cli: the subpackage
+                if _is_module(modules, f"{target}.{a.name}"):  # from armtrack import cli: the subpackage
                     use(node, f"{target}.{a.name}")
                     bound[a.asname or a.name] = f"{target}.{a.name}"
                 else:
@@ -184,7 +189,7 @@ def uses(tree: Tree, path: Path):
                 use(node, target)
         elif isinstance(node, ast.Attribute):
             owner = resolve(node.value)
-            if owner and not tree.is_module(f"{owner}.{node.attr}"):
+            if owner and not _is_module(modules, f"{owner}.{node.attr}"):
                 use(node, owner, node.attr)
             elif isinstance(node.value, ast.Name) and node.value.id in imported and _private(node.attr):
                 # SimResult._from_arrays: a class's underscore names are its package's too
@@ -195,7 +200,11 @@ def uses(tree: Tree, path: Path):
             owner = resolve(node.args[0])
             if owner:
                 use(node, owner, str(node.args[1].value))
-    return found
+    return tuple(found)
+
+
+def _is_module(modules, name: str) -> bool:
+    return name in modules
 
 
 def check(src: Path, text: str) -> dict[str, list[str]]:
@@ -251,6 +260,31 @@ def test_the_layer_list_is_read():
 @pytest.mark.parametrize("kind", ["order", "private", "unlisted", "edges"])
 def test_the_tree_keeps_the_layering(kind):
     assert RESULT[kind] == []
+
+
+def test_the_package_docstring_names_the_layers_in_order():
+    import armtrack
+
+    layers, _ = read_layers(TEXT)
+    at = [armtrack.__doc__.find(f"``{name}``") for name in layers[1:]]
+    assert -1 not in at and at == sorted(at), dict(zip(layers[1:], at))
+
+
+def test_the_readme_layout_names_every_subpackage_and_base_module():
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    layout = readme.split("## Layout", 1)[1].split("\n## ", 1)[0]
+    tree = Tree(SRC, read_layers(TEXT)[0])
+    missing = [name for name in sorted(tree.top_level())
+               if f"`{name}/`" not in layout and f"`{name}.py`" not in layout]
+    assert missing == [], f"README's Layout does not name {missing}"
+
+
+def test_where_to_add_names_files_that_exist():
+    section = TEXT.split("## Where to add X", 1)[1]
+    named = set(re.findall(r"`((?:[\w.]+/)+[\w.]+\.(?:py|toml|md))`", section))
+    assert len(named) > 20
+    gone = [p for p in sorted(named) if not any((base / p).exists() for base in (ROOT, SRC, ROOT / "src"))]
+    assert gone == [], f"docs/architecture.md's Where to add X names files that do not exist: {gone}"
 
 
 # ---------------------------------------------------------------------------

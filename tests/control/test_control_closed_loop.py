@@ -22,6 +22,9 @@ def test_every_controller_tracks(name):
     E, ok = closed_loop(control.make(name, 2))
     assert ok, f"{name} diverged"
     final = np.abs(E[-1000:]).max()
+    # a new built-in controller needs its own bound: said, with its value, not a KeyError
+    assert name in BOUND, (f"BOUND in {__name__}.py has no entry for controller {name!r}: add one (its max |e| over "
+                           f"the last second here is {final:.3g}; the others allow about 3x what they do)")
     assert final < BOUND[name], f"{name}: max |e| over the last second = {final:.3g}"
     assert final < 0.2 * np.abs(E[0]).max()
 
