@@ -109,6 +109,19 @@ def test_the_pool_workers_of_a_sweep_import_the_module(folder):
     assert b"mymod" not in (folder / "out" / "runs.sqlite").read_bytes()
 
 
+def test_the_dask_workers_of_a_sweep_import_the_module(folder):
+    pytest.importorskip("distributed")
+    sweep = {"base": "sc.toml", "controllers": ["mine"], "grid": {"gains.lam": [30.0, 50.0]}}
+    (folder / "sweep.toml").write_text(tomli_w.dumps(sweep))
+    # the module found in the current folder: the local cluster's workers import it by name
+    (folder / "mymod.py").write_text(MODULE)
+    proc = armtrack(folder, "sweep", "sweep.toml", "--import", "mymod", "--out", "out", "--dask-local", "1")
+    assert proc.returncode == 0, proc.stderr
+    from armtrack.studies import load_results
+
+    assert [(r.controller, r.status) for r in load_results(folder / "out")] == [("mine", "ok")] * 2
+
+
 def test_without_the_import_the_name_is_unknown_and_the_message_says_how(folder, capsys):
     assert main(["simulate", str(folder / "sc.toml"), "--controller", "mine", "--out", str(folder / "r")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
