@@ -122,6 +122,21 @@ def test_the_dask_workers_of_a_sweep_import_the_module(folder):
     assert [(r.controller, r.status) for r in load_results(folder / "out")] == [("mine", "ok")] * 2
 
 
+def test_tune_searches_the_users_controller_and_stores_no_module_name(folder):
+    pytest.importorskip("optuna")
+    tune = {"name": "tiny", "base": "sc.toml", "controllers": ["mine"], "seed": 3, "draws": 2, "validation_draws": 2,
+            "monte_carlo": {"seed": 7, "payload": {"low": 1.0, "high": 3.5, "apply": "absolute"}},
+            "objective": {"metric": "band_rad", "aggregate": "mean"}, "budget": {"trials": 2, "batch_size": 2},
+            "search": {"mine": {"controller.kp": {"low": 500.0, "high": 5000.0, "log": True}}}}
+    (folder / "tune.toml").write_text(tomli_w.dumps(tune))
+    proc = armtrack(folder, "tune", "tune.toml", "--import", "mymod", "--out", "out", "--workers", "1", "--no-figures",
+                    pythonpath=folder / "mods")
+    assert proc.returncode == 0, proc.stderr
+    assert (folder / "out" / "best_mine.toml").is_file()
+    # nothing in the tune folder names the module: it is imported from the command line only
+    assert [p.name for p in (folder / "out").rglob("*") if p.is_file() and b"mymod" in p.read_bytes()] == []
+
+
 def test_without_the_import_the_name_is_unknown_and_the_message_says_how(folder, capsys):
     assert main(["simulate", str(folder / "sc.toml"), "--controller", "mine", "--out", str(folder / "r")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
