@@ -756,7 +756,12 @@ def _rect(**kw) -> Claim:
     return Claim(experiment="rectangle", alternatives=_RECT_ALTS + kw.pop("extra_alternatives", ()), **kw)
 
 
-def _rect_claims() -> list[Claim]:
+def _per_planner(key: str, label: str) -> Callable:
+    return lambda v: {f"{m}: {label}": _pm(v, m, key) for m in PLANNERS}
+
+
+def _rect_joint1_claims() -> list[Claim]:
+    """Fig. 4: joint 1 over the rectangle's first second."""
     def change(v):
         c = {m: _pm(v, m, "joint1_displacement_change_rad") for m in PLANNERS}
         if None in c.values():
@@ -771,45 +776,6 @@ def _rect_claims() -> list[Claim]:
         return _all(_largest(b, "cubic"), lt(b["bspline5"], b["cubic"]),
                     *(v.bound(b[m], _PR["joint1_velocity_band_rad_s"][m]) for m in ("cubic", "bspline5")))
 
-    def smooth(v):
-        j2 = {m: _pm(v, m, "jerk_squared_integral_total") for m in PLANNERS}
-        jm = {m: _jerk_max(v, m) for m in PLANNERS}
-        return _all(_smallest(j2, "bspline5"), _smallest(jm, "bspline5"))
-
-    def cart(v):
-        return _smallest({m: _pm(v, m, "max_cartesian_error_cm") for m in PLANNERS}, "bspline5")
-
-    def cart_values(v):
-        return _all(*(at_magnitude(_pm(v, m, "max_cartesian_error_cm"), _PR["max_cartesian_error_cm"][m])
-                      for m in PLANNERS))
-
-    def degree(v):
-        a, b = _pm(v, "quintic", "max_cartesian_error_cm"), _pm(v, "cubic", "max_cartesian_error_cm")
-        return None if None in (a, b) else lt(a, b)
-
-    def mean_err(v):
-        p = {m: _mean_max(v, m, "mean_position_error_rad") for m in PLANNERS}
-        q = {m: _mean_max(v, m, "mean_velocity_error_rad_s") for m in PLANNERS}
-        return _all(_smallest(p, "bspline5"), _smallest(q, "bspline5"))
-
-    def bounds(v):
-        return _all(v.bound(_mean_max(v, "bspline5", "mean_position_error_rad"),
-                            _T1["bspline5_position_error_bound_rad"]),
-                    v.bound(_mean_max(v, "bspline5", "mean_velocity_error_rad_s"),
-                            _T1["bspline5_velocity_error_bound_rad_s"]))
-
-    per = lambda key, lab: (lambda v: {f"{m}: {lab}": _pm(v, m, key) for m in PLANNERS})  # noqa: E731
-    cart_n = per("max_cartesian_error_cm", "max Cartesian error [cm]")
-    cart_p = {f"{m}: max Cartesian error [cm]": _PR["max_cartesian_error_cm"][m] for m in PLANNERS}
-    mean_n = lambda v: {**{f"{m}: max |mean position error| [rad]": _mean_max(v, m, "mean_position_error_rad")  # noqa: E731
-                           for m in PLANNERS},
-                        **{f"{m}: max |mean velocity error| [rad/s]": _mean_max(v, m, "mean_velocity_error_rad_s")
-                           for m in PLANNERS}}
-    t1 = published.table1()
-    mean_p = {**{f"{m}: max |mean position error| [rad]": max(abs(x) for x in t1["mean_position_error_rad"][m])
-                 for m in PLANNERS},
-              **{f"{m}: max |mean velocity error| [rad/s]": max(abs(x) for x in t1["mean_velocity_error_rad_s"][m])
-                 for m in PLANNERS}}
     return [
         _rect(id="plan_joint1_change",
               words="When the cubic polynomial is used for trajectory planning, the angular displacement change of "
@@ -819,7 +785,7 @@ def _rect_claims() -> list[Claim]:
               rule=change, rule_text=lambda: f"Joint 1's displacement change over the first second is smallest for "
                                              f"5-B and largest for the cubic, each within {_g(MAGNITUDE_FACTOR)}× of "
                                              "the paper's.",
-              numbers=per("joint1_displacement_change_rad", "joint-1 change [rad]"),
+              numbers=_per_planner("joint1_displacement_change_rad", "joint-1 change [rad]"),
               paper={f"{m}: joint-1 change [rad]": _PR["joint1_displacement_change_rad"][m] for m in PLANNERS},
               metrics=("joint1_displacement_change_rad",)),
         _rect(id="plan_joint1_velocity",
@@ -830,9 +796,20 @@ def _rect_claims() -> list[Claim]:
               rule=vel, rule_text=lambda: "Joint 1's max |dq1| over the first second is largest for the cubic (above "
                                           "the quintic's and 5-B's), and the cubic's and 5-B's are within the paper's "
                                           f"bounds; {_bound_text()}.",
-              numbers=per("joint1_velocity_band_rad_s", "joint-1 max |dq1| [rad/s]"),
+              numbers=_per_planner("joint1_velocity_band_rad_s", "joint-1 max |dq1| [rad/s]"),
               paper={f"{m}: joint-1 max |dq1| [rad/s]": v for m, v in _PR["joint1_velocity_band_rad_s"].items()},
               metrics=("joint1_velocity_band_rad_s",), extra_alternatives=("bound_reading",)),
+    ]
+
+
+def _rect_smoothness_claim() -> Claim:
+    """Fig. 4: 5-B's curve the smoothest."""
+    def smooth(v):
+        j2 = {m: _pm(v, m, "jerk_squared_integral_total") for m in PLANNERS}
+        jm = {m: _jerk_max(v, m) for m in PLANNERS}
+        return _all(_smallest(j2, "bspline5"), _smallest(jm, "bspline5"))
+
+    return (
         _rect(id="plan_smoothest",
               words="From the change amount and curve smoothness, the curve obtained by 5-B interpolation method is "
                     "smoother and the number of mutation points is the least.", section="3.1 / Fig. 4",
@@ -847,7 +824,26 @@ def _rect_claims() -> list[Claim]:
                                  **{f"{m}: max |jerk| [rad/s³]": _jerk_max(v, m) for m in PLANNERS},
                                  **{f"{m}: largest acceleration jump [rad/s²]":
                                     _pm(v, m, "max_acceleration_jump_rad_s2") for m in PLANNERS}},
-              metrics=("jerk_squared_integral_total", "max_jerk_max", "max_acceleration_jump_rad_s2")),
+              metrics=("jerk_squared_integral_total", "max_jerk_max", "max_acceleration_jump_rad_s2"))
+    )
+
+
+def _rect_cartesian_claims() -> list[Claim]:
+    """Fig. 5 and Sec. 3.1: the planners' max Cartesian errors."""
+    def cart(v):
+        return _smallest({m: _pm(v, m, "max_cartesian_error_cm") for m in PLANNERS}, "bspline5")
+
+    def cart_values(v):
+        return _all(*(at_magnitude(_pm(v, m, "max_cartesian_error_cm"), _PR["max_cartesian_error_cm"][m])
+                      for m in PLANNERS))
+
+    def degree(v):
+        a, b = _pm(v, "quintic", "max_cartesian_error_cm"), _pm(v, "cubic", "max_cartesian_error_cm")
+        return None if None in (a, b) else lt(a, b)
+
+    cart_n = _per_planner("max_cartesian_error_cm", "max Cartesian error [cm]")
+    cart_p = {f"{m}: max Cartesian error [cm]": _PR["max_cartesian_error_cm"][m] for m in PLANNERS}
+    return [
         _rect(id="plan_min_cartesian",
               words="The trajectory error of the research method planning is the smallest, and its maximum value is "
                     "0.026 cm.", section="3.1 / Fig. 5; Sec. 4, conclusion 1", rule=cart,
@@ -866,8 +862,34 @@ def _rect_claims() -> list[Claim]:
         _rect(id="plan_degree",
               words="In the polynomial programming method, the higher the degree, the smaller the planning path error.",
               section="3.1", rule=degree, rule_text=lambda: "The quintic's max Cartesian error is below the cubic's.",
-              numbers=per("max_cartesian_error_cm", "max Cartesian error [cm]"), paper=cart_p,
+              numbers=_per_planner("max_cartesian_error_cm", "max Cartesian error [cm]"), paper=cart_p,
               metrics=("max_cartesian_error_cm",)),
+    ]
+
+
+def _rect_table1_claims() -> list[Claim]:
+    """Table 1: the mean joint errors against the ideal trajectory."""
+    def mean_err(v):
+        p = {m: _mean_max(v, m, "mean_position_error_rad") for m in PLANNERS}
+        q = {m: _mean_max(v, m, "mean_velocity_error_rad_s") for m in PLANNERS}
+        return _all(_smallest(p, "bspline5"), _smallest(q, "bspline5"))
+
+    def bounds(v):
+        return _all(v.bound(_mean_max(v, "bspline5", "mean_position_error_rad"),
+                            _T1["bspline5_position_error_bound_rad"]),
+                    v.bound(_mean_max(v, "bspline5", "mean_velocity_error_rad_s"),
+                            _T1["bspline5_velocity_error_bound_rad_s"]))
+
+    mean_n = lambda v: {**{f"{m}: max |mean position error| [rad]": _mean_max(v, m, "mean_position_error_rad")  # noqa: E731
+                           for m in PLANNERS},
+                        **{f"{m}: max |mean velocity error| [rad/s]": _mean_max(v, m, "mean_velocity_error_rad_s")
+                           for m in PLANNERS}}
+    t1 = published.table1()
+    mean_p = {**{f"{m}: max |mean position error| [rad]": max(abs(x) for x in t1["mean_position_error_rad"][m])
+                 for m in PLANNERS},
+              **{f"{m}: max |mean velocity error| [rad/s]": max(abs(x) for x in t1["mean_velocity_error_rad_s"][m])
+                 for m in PLANNERS}}
+    return [
         _rect(id="plan_mean_errors",
               words="The average error of the research method is the smallest, …", section="3.1 / Table 1",
               rule=mean_err,
@@ -889,6 +911,11 @@ def _rect_claims() -> list[Claim]:
                      "bspline5: max |mean velocity error| [rad/s]": _T1["bspline5_velocity_error_bound_rad_s"]},
               metrics=("mean_position_error_rad", "mean_velocity_error_rad_s"), extra_alternatives=("bound_reading",)),
     ]
+
+
+def _rect_claims() -> list[Claim]:
+    """Sec. 3.1, in the paper's order."""
+    return _rect_joint1_claims() + [_rect_smoothness_claim()] + _rect_cartesian_claims() + _rect_table1_claims()
 
 
 #: Every claim, the paper's first in the paper's order, then our extensions.
