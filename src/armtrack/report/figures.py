@@ -34,7 +34,8 @@ __all__ = [
     "event_labels",
 ]
 
-# Fixed metadata so the same figure gives the same bytes.
+#: How every PNG of armtrack is written (the command's figures, the studies' and the
+#: paper's alike): one resolution, fixed metadata so the same figure gives the same bytes.
 _SAVE = dict(dpi=110, metadata={"Software": None})
 
 
@@ -47,8 +48,16 @@ def _figure(**kwargs) -> Figure:
 
 
 def _save(fig, path) -> Path:
+    """Write ``fig`` to ``path`` as PNG (:data:`_SAVE`): the one way every figure of
+    armtrack is saved (report.studies, report.tuning and report.paper call it). A pyplot
+    figure (one with a window manager) is closed after it; an Agg :class:`Figure` made
+    outside pyplot needs no closing, and pyplot is not imported for it."""
     path = Path(path)
     fig.savefig(path, **_SAVE)
+    if getattr(fig.canvas, "manager", None) is not None:
+        import matplotlib.pyplot as plt
+
+        plt.close(fig)
     return path
 
 

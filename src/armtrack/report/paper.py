@@ -21,6 +21,7 @@ import numpy as np  # noqa: E402
 
 from armtrack.report.palette import (controller_color, controller_label, cycle_color, planner_color,  # noqa: E402
                                      planner_label)
+from armtrack.report.figures import _save  # noqa: E402
 from armtrack.report.series import envelope_max, envelope_min_max, event_marks  # noqa: E402
 
 __all__ = [
@@ -51,11 +52,12 @@ _RC = {"svg.hashsalt": "armtrack", "svg.fonttype": "path", "font.size": 9}
 
 
 def save(fig, folder, stem: str) -> str:
-    """Write ``stem.png`` and ``stem.svg`` into ``folder`` (byte-stable) and close ``fig``."""
+    """Write ``stem.svg`` and ``stem.png`` (:func:`armtrack.report.figures._save`) into
+    ``folder`` (byte-stable) and close ``fig``."""
     folder = Path(folder)
     with plt.rc_context(_RC):
-        fig.savefig(folder / f"{stem}.png", dpi=100, metadata={"Software": None})
         fig.savefig(folder / f"{stem}.svg", metadata={"Date": None, "Creator": None})
+        _save(fig, folder / f"{stem}.png")
     plt.close(fig)
     return stem
 

@@ -11,16 +11,10 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from armtrack.report.figures import _save  # noqa: E402  (one way to save a figure)
+
 __all__ = ["plot_boxes", "plot_heatmap", "write_figures"]
 
-_SAVE = dict(dpi=110, metadata={"Software": None})
-
-
-def _save(fig, path) -> Path:
-    path = Path(path)
-    fig.savefig(path, **_SAVE)
-    plt.close(fig)
-    return path
 
 
 def plot_boxes(res, metric: str, path) -> Path:

@@ -12,7 +12,7 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 from matplotlib.ticker import FuncFormatter, MaxNLocator, NullFormatter
 
-from armtrack.report.studies import _save  # one way to save a study's figure (Agg, no timestamp)
+from armtrack.report.figures import _save  # one way to save a figure (Agg, no timestamp)
 
 __all__ = ["plot_convergence", "plot_importances", "write_figures"]
 
