@@ -18,9 +18,10 @@ from __future__ import annotations
 
 import copy
 import functools
-import math
 import tomllib
 from importlib import resources
+
+from armtrack._json import json_ready
 
 __all__ = [
     "DATA_FILE",
@@ -60,15 +61,7 @@ def _parsed() -> dict:
     return tomllib.loads(text)
 
 
-def _clean(v):
-    """nan (no published number) -> None, recursively; lists stay lists."""
-    if isinstance(v, float) and math.isnan(v):
-        return None
-    if isinstance(v, list):
-        return [_clean(x) for x in v]
-    if isinstance(v, dict):
-        return {k: _clean(x) for k, x in v.items()}
-    return v
+_clean = json_ready  # nan (no published number) -> None, recursively (the one rule, armtrack._json)
 
 
 def load() -> dict:

@@ -38,6 +38,7 @@ from typing import Callable
 
 import numpy as np
 
+from armtrack._json import json_ready
 from armtrack import __version__
 from armtrack.errors import InputError
 from armtrack.experiments import claims as C
@@ -544,18 +545,7 @@ class _Progress:
         return cb
 
 
-def _clean(v):
-    """JSON-ready: numpy scalars to floats, non-finite to None."""
-    if isinstance(v, dict):
-        return {str(k): _clean(x) for k, x in v.items()}
-    if isinstance(v, (list, tuple)):
-        return [_clean(x) for x in v]
-    if isinstance(v, (np.floating, float)):
-        f = float(v)
-        return f if math.isfinite(f) else None
-    if isinstance(v, np.integer):
-        return int(v)
-    return v
+_clean = json_ready  # JSON-ready: numpy to Python, non-finite to None (the one rule, armtrack._json)
 
 
 def make_executor(workers: int | None = None) -> ProcessPoolExecutor:

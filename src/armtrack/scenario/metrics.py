@@ -45,12 +45,12 @@ Omitted ``span_s``, ``threshold_rad`` and ``band_nm`` come from the scenario's
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
 
+from armtrack._json import finite_or_none
 from armtrack.errors import ArmtrackError, InputError
 from armtrack.sim import metrics as M
 
@@ -213,9 +213,7 @@ def _check_inside_run(s: MetricSpec, duration_s: float) -> None:
             raise InputError(f"metrics.{s.name}.{key}: {v:g} s is {end}; must be before it")
 
 
-def _finite(x) -> float | None:
-    x = float(x)
-    return x if math.isfinite(x) else None
+_finite = finite_or_none  # a metric that is not finite is None (the one JSON rule, armtrack._json)
 
 
 def _evaluate(result, s: MetricSpec):

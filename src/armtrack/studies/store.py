@@ -17,7 +17,6 @@ read-only (``mode=ro``) and leave no file beside it.
 from __future__ import annotations
 
 import json
-import math
 import os
 import socket
 import sqlite3
@@ -26,6 +25,7 @@ from dataclasses import dataclass
 from datetime import datetime, timezone
 from pathlib import Path
 
+from armtrack._json import json_ready
 from armtrack.errors import InputError
 from armtrack.sim.result import RunStatus
 
@@ -93,16 +93,7 @@ class RunRecord:
 
 
 def _json(obj) -> str:
-    def clean(v):
-        if isinstance(v, float) and not math.isfinite(v):
-            return None
-        if isinstance(v, dict):
-            return {k: clean(x) for k, x in v.items()}
-        if isinstance(v, (list, tuple)):
-            return [clean(x) for x in v]
-        return v
-
-    return json.dumps(clean(obj), sort_keys=True, separators=(",", ":"), allow_nan=False)
+    return json.dumps(json_ready(obj), sort_keys=True, separators=(",", ":"), allow_nan=False)
 
 
 class _Lock:

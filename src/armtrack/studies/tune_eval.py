@@ -4,10 +4,10 @@ the files that re-run them (``best_<c>.toml``, ``best_<c>_validation.toml``)."""
 
 from __future__ import annotations
 
-import math
 import os
 from pathlib import Path
 
+from armtrack._json import finite_or_none
 from armtrack.studies.sweep import Sweep
 
 __all__ = ["evaluate", "metric_table"]
@@ -50,7 +50,7 @@ def _stats(spec, folder: Path) -> dict:
     runs = [{"draw": int(r.params.get("draw", 0)), "status": r.status, "value": r.metrics.get(spec.metric),
              "payload_kg": r.params.get("mc.payload_mass_kg")} for r in recs]
     agg = aggregate(values, spec.aggregate)
-    return {"value": agg if math.isfinite(agg) else None, "n": len(recs), "statuses": statuses, "runs": runs}
+    return {"value": finite_or_none(agg), "n": len(recs), "statuses": statuses, "runs": runs}
 
 
 def evaluate(spec, out: Path, summary: dict, executor, n_workers: int, progress=None, resume: str | None = None,

@@ -107,7 +107,8 @@ from armtrack.errors import ArmtrackError, InfrastructureError, InputError
 from armtrack.studies.execute import (ClusterWatch, LossRule, _as_executor, _n_workers, _worker_sweep, lost_record,
                                       process_pool, run_one, warm_worker)
 from armtrack.studies.store import RunStore, StoreError
-from armtrack.studies.sweep import SCHEMA_VERSION, _plain
+from armtrack._json import json_ready
+from armtrack.studies.sweep import SCHEMA_VERSION
 from armtrack.studies.tunefile import TuneSpec
 
 __all__ = ["tune", "run_points", "aggregate", "TuneBusyError", "STUDY_DB", "TUNE_FORMAT", "LEGEND"]
@@ -481,7 +482,7 @@ def tune(spec: TuneSpec, out, executor=None, *, workers: int | None = None, tria
 
             evaluate(spec, out, summary, ex, n_workers, progress, resume=resume, worker_timeout_s=worker_timeout_s)
         summary["wall_s"] = time.perf_counter() - t_start
-        (out / "tune_summary.json").write_text(json.dumps(_plain(summary), indent=1, sort_keys=True) + "\n")
+        (out / "tune_summary.json").write_text(json.dumps(json_ready(summary), indent=1, sort_keys=True, allow_nan=False) + "\n")
         return summary
     finally:
         if pool is not None:
