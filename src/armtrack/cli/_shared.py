@@ -339,13 +339,15 @@ def _clock(seconds: float) -> str:
 def status_lines(name: str, result, out_dir) -> tuple[list[str], int]:
     """stderr lines and exit status for one run's status (and a warning when its
     reference itself left the robot's position limits, as the scenario allowed)."""
+    from armtrack.sim.result import RunStatus  # after a run: armtrack.sim is loaded
+
     lines = []
     if result.info.get("reference_outside_limits"):
         lines.append(f"armtrack: warning: {name}: the reference leaves the robot's position limits "
                      "(allowed by allow_limit_violation = true in the scenario)")
-    if result.status == "diverged":
+    if result.status == RunStatus.DIVERGED:
         return lines + [f"armtrack: error: {name}: {result.message} (partial run kept in {out_dir})"], 1
-    if result.status == "limits_exceeded":
+    if result.status == RunStatus.LIMITS_EXCEEDED:
         return lines + [f"armtrack: warning: {name}: {result.message}"], 0
     return lines, 0
 

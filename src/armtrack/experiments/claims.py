@@ -32,6 +32,7 @@ from typing import Callable
 import numpy as np
 
 from armtrack.experiments import published
+from armtrack.sim.result import RunStatus
 
 __all__ = [
     "MAGNITUDE_FACTOR", "ORDER_TOLERANCE_REL", "ACC_JUMP_TOL", "BAND_STATS", "CONVERGENCE_THRESHOLDS_RAD",
@@ -1017,7 +1018,7 @@ def _default_alt(claim: Claim, d: dict) -> dict:
 
 
 def _ok(rec) -> bool:
-    return rec.get("status") in ("ok", "limits_exceeded")
+    return rec.get("status") in (RunStatus.OK, RunStatus.LIMITS_EXCEEDED)
 
 
 def _experiment_views(claim: Claim, d: dict, alt: dict, variant: str) -> list[dict] | None:

@@ -47,6 +47,7 @@ from armtrack.errors import InputError
 from armtrack.report.palette import planner_color
 from armtrack.report.plotly_page import event_lines, log_range, page_title, plot_text, typed, write_page
 from armtrack.report.series import E_FLOOR_RAD, envelope_min_max, event_labels
+from armtrack.sim.result import RunStatus
 from armtrack.robots.model import TOOL_FRAME_NAME
 
 __all__ = [
@@ -610,7 +611,7 @@ def animate_result(robot, result, path, *, title: str = "", ideal_path_m=None, u
 
     events, labels = event_marks(result)
     head = title or robot.name
-    status = "" if result.status == "ok" else f" [{result.status}]"
+    status = "" if result.status == RunStatus.OK else f" [{result.status}]"
     # a diverged run's last logged state may be non-finite: it is shown up to there
     bad = np.flatnonzero(~(np.isfinite(result.q).all(axis=1) & np.isfinite(result.q_ref).all(axis=1)))
     k = int(bad[0]) if bad.size else len(result.t)

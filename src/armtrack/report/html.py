@@ -19,6 +19,7 @@ from pathlib import Path
 
 from armtrack.experiments import claims as C
 from armtrack.experiments.claims import fmt
+from armtrack.sim.result import RunStatus
 from armtrack.experiments import published
 
 __all__ = ["render", "write", "headline_markdown", "fmt"]
@@ -79,9 +80,9 @@ def _table(header: list[str], rows: list[list], paper_cols=(), tid: str = "", le
 
 
 def _status(s: str, err: str = "") -> _Raw:
-    if s in ("ok", "", None):
-        return _Raw("ok")
-    cls = "limited" if s == "limits_exceeded" else "failed"
+    if s in (RunStatus.OK, "", None):
+        return _Raw(RunStatus.OK.value)
+    cls = "limited" if s == RunStatus.LIMITS_EXCEEDED else "failed"
     return _Raw(f'<span class="{cls}" title="{_e(err)}">{_e(s.replace("_", " "))}</span>')
 
 
@@ -450,7 +451,7 @@ def _draw_status(d: dict, exp: str) -> str:
     rows = []
     for c, n in st.items():
         g = ", ".join(f"{k.split('.', 1)[1]} = {fmt(v)}" for k, v in gains.get(c, {}).items())
-        rows.append([_Raw(_e(_name(c))), _Raw(_e(g)), n["ok"], n["limits_exceeded"], n["diverged"], n["failed"]])
+        rows.append([_Raw(_e(_name(c))), _Raw(_e(g)), *(n[s.value] for s in RunStatus)])
     kind = "placeholder (shipped) gains" if d["tuned"]["placeholder"] else "tuned gains"
     return (f"<h3>The {d['draws']['n']} draws at the {kind}: each run's status</h3>"
             + _table(["controller", "gains", "ok", "limits exceeded", "diverged", "failed"], rows,

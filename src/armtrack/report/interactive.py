@@ -26,6 +26,7 @@ from armtrack.report.palette import controller_color, controller_label, cycle_co
 from armtrack.report.plotly_page import event_lines, log_range, page_title, plot_text, typed, write_page
 from armtrack.report.series import (E_FLOOR_RAD, envelope_max, envelope_min_max, event_marks,
                                     tracking_series)
+from armtrack.sim.result import RunStatus
 
 __all__ = ["tracking_figure", "comparison_figure", "fig9_friction", "fig10_load", "sensitivity_figure",
            "tracking_page", "comparison_page"]
@@ -142,7 +143,7 @@ def comparison_figure(results: dict, *, scenario: str = "") -> dict:
     for name, r in results.items():
         te, ae = envelope_max(r.t, np.maximum(np.abs(r.e), E_FLOOR_RAD))
         drawn.append(ae)
-        label = plot_text(name) + ("" if r.status == "ok" else f" [{r.status}]")
+        label = plot_text(name) + ("" if r.status == RunStatus.OK else f" [{r.status}]")
         for j in range(n):
             data.append(_line(te, ae[:, j], cells[j], label, controller_color(name), legend=j == 0))
     lo_hi = log_range(drawn)

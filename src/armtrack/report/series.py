@@ -10,6 +10,8 @@ import math
 
 import numpy as np
 
+from armtrack.sim.result import RunStatus
+
 __all__ = ["MAX_POINTS", "E_FLOOR_RAD", "envelope_max", "envelope_min_max", "event_labels", "event_marks",
            "tracking_series"]
 
@@ -95,7 +97,7 @@ def _abs_e(result):
 
 
 def _status_note(result) -> str:
-    return "" if result.status == "ok" else f" [{result.status}]"
+    return "" if result.status == RunStatus.OK else f" [{result.status}]"
 
 
 def event_marks(result) -> tuple[list[dict], list[str]]:
