@@ -86,3 +86,37 @@ def test_one_did_you_mean_rule_for_every_enumerated_name():
     assert did_you_mean("fuzzy", ["pd", "afnnc"]) == ""
     assert unknown_name("controller.name", "controller", "afnc", ["afnnc", "smc"]) == \
         "controller.name: unknown controller 'afnc' (did you mean 'afnnc'?); valid: afnnc, smc"
+
+
+@pytest.mark.parametrize("bad", [0, -2, 2.0, True, np.bool_(True), "2"])
+def test_workers_is_checked_once_and_refuses_bool(bad):
+    from armtrack._validate import check_workers, fmt_value
+
+    with pytest.raises(InputError) as info:
+        check_workers(bad)
+    assert str(info.value) == f"workers: must be an integer >= 1, got {fmt_value(bad)}"
+    assert GRAMMAR.match(str(info.value))
+    assert check_workers(None) is None and check_workers(np.int64(3)) == 3
+
+
+def test_every_library_entry_taking_workers_uses_the_one_check():
+    import inspect
+
+    from armtrack.experiments import reproduce
+    from armtrack.studies import execute, tuning
+
+    for fn in (execute.run, tuning.tune, reproduce.run):
+        src = inspect.getsource(fn)
+        assert "check_workers(workers)" in src and "workers < 1" not in src, fn
+
+
+@pytest.mark.parametrize("kw, message", [
+    (dict(max_saturated_fraction=1.5), "max_saturated_fraction: must be in [0, 1], got 1.5"),
+    (dict(position_margin_rad=-0.1), "position_margin_rad: must be >= 0, got -0.1"),
+    (dict(substeps=True), "substeps: must be an integer >= 1, got True"),
+    (dict(log_every=2.5), "log_every: must be an integer >= 1, got 2.5"),
+])
+def test_sim_options_use_the_validate_helpers(kw, message):
+    with pytest.raises(InputError) as info:
+        SimOptions(duration_s=1.0, **kw)
+    assert str(info.value) == message

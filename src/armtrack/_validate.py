@@ -27,8 +27,8 @@ import numpy as np
 from armtrack.errors import InputError, InputTypeError
 
 __all__ = [
-    "as_array", "as_float_array", "as_limit_array", "as_scalar", "check_choice", "check_int",
-    "check_limit", "check_scalar", "check_vector", "did_you_mean", "fmt_value", "increasing_times",
+    "as_array", "as_float_array", "as_limit_array", "as_scalar", "check_choice", "check_count", "check_int",
+    "check_limit", "check_scalar", "check_vector", "check_workers", "did_you_mean", "fmt_value", "increasing_times",
     "joint_vector", "readonly", "unknown_name", "where", "waypoint_array",
 ]
 
@@ -216,21 +216,28 @@ def _is_real(x: Any) -> bool:
 
 
 def check_scalar(value: Any, name: str, *, gt: float | None = None, ge: float | None = None,
-                 lt: float | None = None) -> float:
-    """Validate a finite real scalar (not bool) and return it as float."""
+                 lt: float | None = None, le: float | None = None, what: str = "a real number",
+                 type_error: type[Exception] = InputTypeError) -> float:
+    """Validate a finite real scalar (not bool) and return it as float. ``what`` names the
+    type in the message of a wrong one, raised as ``type_error``; ``ge`` with ``le`` reads
+    ``in [ge, le]``."""
     if isinstance(value, np.ndarray) and value.ndim == 0:
         value = value.item()
     if not _is_real(value):
-        raise InputTypeError(f"{name}: must be a real number, got {value!r}")
+        raise type_error(f"{name}: must be {what}, got {value!r}")
     v = float(value)
     if not np.isfinite(v):
         _fail(name, "finite", value)
+    if ge is not None and le is not None and not ge <= v <= le:
+        _fail(name, f"in [{ge:g}, {le:g}]", value)
     if gt is not None and not v > gt:
         _fail(name, f"> {gt:g}", value)
     if ge is not None and not v >= ge:
         _fail(name, f">= {ge:g}", value)
     if lt is not None and not v < lt:
         _fail(name, f"< {lt:g}", value)
+    if le is not None and not v <= le:
+        _fail(name, f"<= {le:g}", value)
     return v
 
 
@@ -242,6 +249,20 @@ def check_int(value: Any, name: str, *, ge: int | None = None) -> int:
     if ge is not None and v < ge:
         _fail(name, f">= {ge}", value)
     return v
+
+
+def check_count(value: Any, name: str, *, ge: int = 1) -> int:
+    """Validate a count: an integer (not bool) ``>= ge``, one message for a wrong type and a
+    wrong value (``workers: must be an integer >= 1, got True``)."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Integral) or value < ge:
+        _fail(name, f"an integer >= {ge}", value)
+    return int(value)
+
+
+def check_workers(value: Any, name: str = "workers") -> int | None:
+    """``None`` (the default: the caller picks) or a number of worker processes, an
+    integer >= 1 (``True`` is refused): the one check of ``workers`` and ``--workers``."""
+    return None if value is None else check_count(value, name)
 
 
 def check_vector(value: Any, name: str, n: int, *, gt: float | None = None,

@@ -9,6 +9,7 @@ import sys
 import time
 from pathlib import Path
 
+from armtrack._validate import check_workers
 from armtrack.cli._output import OutputDir, marker_command
 from armtrack.cli._shared import Progress
 from armtrack.errors import InfrastructureError, InputError
@@ -35,8 +36,7 @@ def add_parser(sub) -> None:
 
 def run(args) -> int:
     t0 = time.perf_counter()
-    if args.workers is not None and args.workers < 1:
-        raise InputError(f"--workers: must be an integer >= 1, got {args.workers}")
+    check_workers(args.workers, "--workers")
     out = Path(args.out or (DEFAULT_OUT_QUICK if args.quick else DEFAULT_OUT))
     command = "reproduce --quick" if args.quick else "reproduce"
     held = marker_command(out) if out.is_dir() else None

@@ -38,12 +38,14 @@ from typing import Callable
 
 import numpy as np
 
-from armtrack._json import json_ready
 from armtrack import __version__
+from armtrack._json import json_ready
+from armtrack._validate import check_workers
 from armtrack.errors import InputError
 from armtrack.experiments import claims as C
 from armtrack.experiments import published
 from armtrack.planning import Trajectory
+from armtrack.sim.result import RunStatus
 
 __all__ = [
     "Settings",
@@ -607,8 +609,7 @@ def run(
     from armtrack.studies import StoreBusyError, StoreError, Sweep, load_results
     from armtrack.studies import run as run_sweep
 
-    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
-        raise InputError(f"workers: must be an integer >= 1, got {workers!r}")
+    check_workers(workers)
     studies_dir = Path(studies_dir)
     studies_dir.mkdir(parents=True, exist_ok=True)
     from armtrack.experiments import tuned as tuned_mod
@@ -735,10 +736,10 @@ def _assemble(settings, defs, sweeps, results, rect, studies_dir, wall, tuned) -
     failures, limited = [], []
     for name, res in results.items():
         for r in res:
-            if r.status == "limits_exceeded":
+            if r.status == RunStatus.LIMITS_EXCEEDED:
                 limited.append({"study": name, "controller": r.controller, "params": _clean(_grid_params(r)),
                                 "draw": r.params.get("draw"), "status": r.status, "error": r.error or ""})
-            if r.status in ("diverged", "failed"):
+            if r.status in (RunStatus.DIVERGED, RunStatus.FAILED):
                 failures.append({"study": name, "controller": r.controller, "params": _clean(_grid_params(r)),
                                  "status": r.status, "error": r.error or ""})
     failures.sort(key=lambda f: (f["study"], f["controller"], str(f["params"])))
@@ -813,7 +814,7 @@ def _assemble(settings, defs, sweeps, results, rect, studies_dir, wall, tuned) -
         label = dict((rw, labels) for rw, _, labels in SENSITIVITY_ROWS)[row][k - 1]
         cell = {"setting": k, "label": label, "params": _clean(p)}
         if r is None:
-            cell.update(status="failed", error="run missing from the store", metrics={})
+            cell.update(status=RunStatus.FAILED.value, error="run missing from the store", metrics={})
         else:
             cell.update(_rec_dict(r))
             cell.pop("params", None)
@@ -848,7 +849,7 @@ def _assemble(settings, defs, sweeps, results, rect, studies_dir, wall, tuned) -
         for c in CONTROLLERS:
             r = next((x for x in res if x.controller == c), None)
             if r is None:
-                runs[c] = {"status": "failed", "error": "run missing from the store", "metrics": {}}
+                runs[c] = {"status": RunStatus.FAILED.value, "error": "run missing from the store", "metrics": {}}
                 continue
             runs[c] = _rec_dict(r)
             runs[c].pop("params", None)
@@ -881,7 +882,7 @@ def _assemble(settings, defs, sweeps, results, rect, studies_dir, wall, tuned) -
             recs = sorted(results[name], key=lambda r: r.params.get("draw", 0))
             runs[c] = [{"draw": r.params.get("draw"), "status": r.status, "error": r.error or "",
                         "metrics": _clean(r.metrics)} for r in recs]
-            status[c] = {k: sum(r.status == k for r in recs) for k in ("ok", "limits_exceeded", "diverged", "failed")}
+            status[c] = {k: sum(r.status == k for r in recs) for k in (s.value for s in RunStatus)}
             specs = _specs_by_run_id(sweeps[name])
             if recs and recs[0].run_id in specs:
                 scenarios[f"{exp}_{c}_tuned_draw0"] = _resolved_toml(specs[recs[0].run_id])

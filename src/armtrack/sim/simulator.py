@@ -28,7 +28,7 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from armtrack._validate import joint_vector
+from armtrack._validate import check_count, check_scalar, joint_vector
 from armtrack.errors import InputError, SimulationError
 from armtrack.sim.plant import VECTOR_EVENT_KINDS, Event, PlantSpec, disturbance_torque, friction_torque, true_robot
 from armtrack.sim.result import RunStatus, SimResult
@@ -74,23 +74,13 @@ class SimOptions:
     log_every: int = 1
 
     def __post_init__(self):
+        number = dict(what="a number", type_error=InputError)  # SimOptions' mistakes are InputErrors
         for name in ("duration_s", "control_dt_s"):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, (int, float)):
-                raise InputError(f"{name}: must be a number, got {v!r}")
-            if not math.isfinite(v):
-                raise InputError(f"{name}: must be finite, got {v!r}")
-            if not v > 0:
-                raise InputError(f"{name}: must be > 0, got {v!r}")
-        if isinstance(self.log_every, bool) or not isinstance(self.log_every, int) or self.log_every < 1:
-            raise InputError(f"log_every: must be an integer >= 1, got {self.log_every!r}")
-        if not (isinstance(self.substeps, int) and self.substeps >= 1):
-            raise InputError(f"substeps: must be an integer >= 1, got {self.substeps!r}")
-        if not (math.isfinite(self.position_margin_rad) and self.position_margin_rad >= 0):
-            raise InputError(f"position_margin_rad: must be >= 0, got {self.position_margin_rad!r}")
-        f = self.max_saturated_fraction
-        if not (isinstance(f, (int, float)) and 0.0 <= f <= 1.0):
-            raise InputError(f"max_saturated_fraction: must be in [0, 1], got {f!r}")
+            check_scalar(getattr(self, name), name, gt=0.0, **number)
+        check_count(self.log_every, "log_every")
+        check_count(self.substeps, "substeps")
+        check_scalar(self.position_margin_rad, "position_margin_rad", ge=0.0, **number)
+        check_scalar(self.max_saturated_fraction, "max_saturated_fraction", ge=0.0, le=1.0, **number)
         # The run logs whole control periods: a duration that is not one would silently be
         # rounded (0.2005 s at 1 ms ran 0.2 s; anything below one period ran 0 s).
         periods = self.duration_s / self.control_dt_s

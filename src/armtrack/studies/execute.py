@@ -41,6 +41,7 @@ from concurrent.futures import wait as wait_futures
 from pathlib import Path
 from typing import Callable
 
+from armtrack._validate import check_workers
 from armtrack.errors import ArmtrackError, InfrastructureError, InputError
 from armtrack.sim.result import RunStatus
 from armtrack.studies.store import RunStore, StoreError
@@ -393,8 +394,7 @@ def run(sweep: Sweep, out, executor: Executor | None = None, *, workers: int | N
     InfrastructureError
         If the machines failed (see the module's docstring); every stored run is complete.
     """
-    if workers is not None and (not isinstance(workers, int) or workers < 1):
-        raise InputError(f"workers: must be an integer >= 1, got {workers!r}")
+    check_workers(workers)
     if batch_size is not None and (not isinstance(batch_size, int) or batch_size < 1):
         raise InputError(f"batch_size: must be an integer >= 1, got {batch_size!r}")
     if not isinstance(worker_timeout_s, (int, float)) or not worker_timeout_s > 0:

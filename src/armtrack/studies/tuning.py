@@ -103,11 +103,13 @@ from typing import Callable
 
 import numpy as np
 
+from armtrack._json import json_ready
+from armtrack._validate import check_workers
 from armtrack.errors import ArmtrackError, InfrastructureError, InputError
 from armtrack.studies.execute import (ClusterWatch, LossRule, _as_executor, _n_workers, _worker_sweep, lost_record,
                                       process_pool, run_one, warm_worker)
+from armtrack.sim.result import RunStatus
 from armtrack.studies.store import RunStore, StoreError
-from armtrack._json import json_ready
 from armtrack.studies.sweep import SCHEMA_VERSION
 from armtrack.studies.tunefile import TuneSpec
 
@@ -162,7 +164,7 @@ def run_points(sweep_json: str, items: list, metric_entries: dict, base_dir: str
         spec = sweep.spec_at(c, point, di)
         if spec.run_id != run_id:
             out.append({"run_id": run_id, "controller": c, "params": {"draw": di, **point}, "metrics": {},
-                        "status": "failed", "wall_s": 0.0,
+                        "status": RunStatus.FAILED.value, "wall_s": 0.0,
                         "error": f"the worker rebuilt run {spec.run_id}, not {run_id}: the tune did not survive its "
                                  "round trip"})
             continue
@@ -404,8 +406,7 @@ def tune(spec: TuneSpec, out, executor=None, *, workers: int | None = None, tria
     """
     import optuna
 
-    if workers is not None and (not isinstance(workers, int) or workers < 1):
-        raise InputError(f"workers: must be an integer >= 1, got {workers!r}")
+    check_workers(workers)
     if trials is not None and (not isinstance(trials, int) or trials < 1):
         raise InputError(f"trials: must be an integer >= 1, got {trials!r}")
     if not isinstance(worker_timeout_s, (int, float)) or not worker_timeout_s > 0:
@@ -547,7 +548,7 @@ def _fill(spec, tr: _Trial, d: int, metrics: dict, status: str, error: str) -> N
         if v is None or v > cap:
             tr.errors[d] = "; ".join(x for x in (tr.errors[d], f"{name} = {v:.4g} above its cap {cap:g}"
                                                  if v is not None else f"no value of {name}") if x)
-            tr.statuses[d] = tr.statuses[d] if tr.statuses[d] != "ok" else "cap"
+            tr.statuses[d] = tr.statuses[d] if tr.statuses[d] != RunStatus.OK else "cap"
     tr.runs_done += 1
 
 
@@ -560,7 +561,7 @@ def _advance(spec, ctl: _Ctl, tr: _Trial, prune: bool = True) -> None:
     while tr.decided is None and tr.prefix < D and tr.statuses[tr.prefix] is not None:
         m = tr.prefix
         st, v = tr.statuses[m], tr.values[m]
-        bad = st == "cap" or (spec.status_ok and st != "ok") or v is None or st in ("diverged", "failed")
+        bad = st == "cap" or (spec.status_ok and st != RunStatus.OK) or v is None or st in (RunStatus.DIVERGED, RunStatus.FAILED)
         tr.prefix += 1
         if bad:
             tr.decided, tr.step = "infeasible", m
