@@ -28,7 +28,7 @@ from armtrack.errors import InputError, InputTypeError
 
 __all__ = [
     "as_array", "as_float_array", "as_limit_array", "as_scalar", "check_choice", "check_count", "check_int",
-    "check_limit", "check_scalar", "check_vector", "check_workers", "did_you_mean", "fmt_value", "increasing_times",
+    "check_limit", "check_scalar", "check_vector", "check_workers", "renamed_keywords", "did_you_mean", "fmt_value", "increasing_times",
     "joint_vector", "readonly", "unknown_name", "where", "waypoint_array",
 ]
 
@@ -312,6 +312,25 @@ def check_limit(value: Any, name: str, n: int) -> np.ndarray:
             _fail(name, "> 0", arr[j], j, 0)
     arr.flags.writeable = False
     return arr
+
+
+def renamed_keywords(**renames: str):
+    """Decorate a function whose keywords were renamed (``old="new"``): calling it with an
+    old name raises one line naming the new one (a :class:`TypeError`, as any unknown
+    keyword does), instead of Python's bare "unexpected keyword argument"."""
+    import functools
+
+    def decorate(fn):
+        @functools.wraps(fn)
+        def wrapper(*args, **kwargs):
+            for old, new in renames.items():
+                if old in kwargs:
+                    raise InputTypeError(f"{fn.__qualname__}(): the keyword {old!r} is now {new!r}")
+            return fn(*args, **kwargs)
+
+        return wrapper
+
+    return decorate
 
 
 def check_choice(value: Any, name: str, choices: tuple[str, ...]) -> str:

@@ -118,7 +118,7 @@ def test_the_timing_keeps_the_limits_and_reaches_one(rectangle):
 
 def test_acceleration_tool_speed_and_segment_floor_are_kept():
     poses = read_tool_waypoints(EXAMPLE).poses
-    traj, fraction = plan_cartesian(UR5, poses, acceleration_limit=2.0, tool_speed=0.1)
+    traj, fraction = plan_cartesian(UR5, poses, max_acceleration=2.0, tool_speed=0.1)
     assert fraction == 1.0
     traj.check_limits(UR5.velocity_limit, np.full(6, 2.0))
     t = np.linspace(traj.t0, traj.tf, 4001)

@@ -346,9 +346,9 @@ def test_bad_evaluation_times_and_sampling_steps():
 
 
 @pytest.mark.parametrize("limits, match", [
-    ([np.nan, 1.0], r"velocity_limit\[0\] \(joint 1\): must be >= 0 \(inf for none\), got nan"),
-    ([1.0, -0.5], r"velocity_limit\[1\] \(joint 2\): must be >= 0"),
-    ("fast", r"velocity_limit: must be numbers"),
+    ([np.nan, 1.0], r"max_velocity\[0\] \(joint 1\): must be >= 0 \(inf for none\), got nan"),
+    ([1.0, -0.5], r"max_velocity\[1\] \(joint 2\): must be >= 0"),
+    ("fast", r"max_velocity: must be numbers"),
 ])
 def test_check_limits_rejects_bad_limits(limits, match):
     tr = plan(T, Q, "bspline5")
@@ -392,3 +392,27 @@ def test_planners_acceleration_jump_at_their_breakpoints(method, c2):
     q = np.array([[0.0, 0.0], [0.5, 0.3], [0.2, 0.9], [1.0, 0.1], [0.3, 0.3]])
     jump = plan(None, q, method, max_velocity=np.array([1.0, 1.0])).max_derivative_jump(2)
     assert np.all(jump < 1e-9) if c2 else np.all(jump > 1.0)
+
+
+def test_old_limit_keywords_get_a_one_line_pointer_to_the_new_ones():
+    from armtrack.planning import plan_cartesian, plan_time_optimal, plan_within_velocity
+    from armtrack.planning.trapezoidal import plan_trapezoidal
+
+    tr = plan(T, Q, "bspline5")
+    calls = [
+        (lambda: tr.check_limits(velocity_limit=[1.0, 1.0]), "Trajectory.check_limits", "velocity_limit", "max_velocity"),
+        (lambda: tr.check_limits([1.0, 1.0], acceleration_limit=[1.0, 1.0]), "Trajectory.check_limits",
+         "acceleration_limit", "max_acceleration"),
+        (lambda: plan_cartesian(None, None, velocity_limit=1.0), "plan_cartesian", "velocity_limit", "max_velocity"),
+        (lambda: plan_cartesian(None, None, acceleration_limit=1.0), "plan_cartesian", "acceleration_limit",
+         "max_acceleration"),
+        (lambda: plan(None, Q, velocity_limit=1.0), "plan", "velocity_limit", "max_velocity"),
+        (lambda: plan_time_optimal(Q, jerk_limit=1.0), "plan_time_optimal", "jerk_limit", "max_jerk"),
+        (lambda: plan_trapezoidal(None, Q, acceleration_limit=1.0), "plan_trapezoidal", "acceleration_limit",
+         "max_acceleration"),
+        (lambda: plan_within_velocity(Q, velocity_limit=1.0), "plan_within_velocity", "velocity_limit", "max_velocity"),
+    ]
+    for call, fn, old, new in calls:
+        with pytest.raises(TypeError) as info:
+            call()
+        assert str(info.value) == f"{fn}(): the keyword {old!r} is now {new!r}"

@@ -215,7 +215,7 @@ def test_cartesian_line_stays_on_the_branch_of_its_seed(kinova):
     qa = np.array([3.0 + 2 * np.pi, 2.6, 1.8, 0.4, 2.0, -2.9])  # joint 1 on its second turn
     qb = qa + np.array([0.3, 0.05, -0.05, 0.1, 0.05, 0.3])  # joint 1 crosses 3π
     traj, fraction = plan_cartesian(kinova, np.array([kinova.fk(qa), kinova.fk(qb)]), q0=qa,
-                                    velocity_limit=0.5, acceleration_limit=2.0)
+                                    max_velocity=0.5, max_acceleration=2.0)
     assert fraction == 1.0
     q = traj.waypoints
     assert np.allclose(kinova.fk(q[-1]), kinova.fk(qb), atol=1e-6)

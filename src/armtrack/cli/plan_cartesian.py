@@ -65,7 +65,7 @@ def run_cartesian_line(args, robot) -> int:
     try:
         traj, fraction, info = plan_cartesian(
             robot, tool.poses, q0=seed_of(args, robot), max_step=args.max_step, jump_threshold=args.jump_threshold,
-            velocity_limit=vmax, acceleration_limit=amax, tool_speed=args.tool_speed,
+            max_velocity=vmax, max_acceleration=amax, tool_speed=args.tool_speed,
             tool_angular_speed=args.tool_angular_speed, return_info=True,
         )
     except IKError as exc:  # only the first waypoint raises: the path's own failures stop it

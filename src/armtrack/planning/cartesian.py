@@ -41,7 +41,7 @@ import pinocchio as pin
 from armtrack._validate import as_float_array, check_limit, check_scalar
 from armtrack.errors import IKError, InputError
 from armtrack.planning.planners import _quintic_hermite
-from armtrack.planning.trajectory import Trajectory
+from armtrack.planning.trajectory import Trajectory, one_limit_spelling
 
 __all__ = [
     "plan_cartesian",
@@ -235,7 +235,7 @@ def _segment_duration(seg: _Segment, vmax, amax, tool_speed, tool_angular_speed,
         T = max(T, _SIGMA_PEAK * seg.angle_rad / tool_angular_speed)
     if not T > 0.0:
         raise InputError(
-            "velocity_limit: no finite joint velocity or acceleration limit, tool_speed, tool_angular_speed "
+            "max_velocity: no finite joint velocity or acceleration limit, tool_speed, tool_angular_speed "
             "or min_segment_s bounds the segment duration; give one of them"
         )
     # The samples bound the peaks only where they fall; the polynomials between them are
@@ -252,6 +252,7 @@ def _segment_duration(seg: _Segment, vmax, amax, tool_speed, tool_angular_speed,
 
 
 # ------------------------------------------------------------------------- planner
+@one_limit_spelling
 def plan_cartesian(
     robot,
     poses,
@@ -259,8 +260,8 @@ def plan_cartesian(
     q0=None,
     max_step: float = DEFAULT_MAX_STEP,
     jump_threshold: float = DEFAULT_JUMP_THRESHOLD,
-    velocity_limit=None,
-    acceleration_limit=None,
+    max_velocity=None,
+    max_acceleration=None,
     tool_speed: float | None = None,
     tool_angular_speed: float | None = None,
     min_segment_s=0.0,
@@ -285,9 +286,10 @@ def plan_cartesian(
     jump_threshold : float
         Largest change of any joint between two samples [rad], > 0; a larger one stops
         the path (branch change or singularity).
-    velocity_limit, acceleration_limit : float or array_like, shape (n,), optional
+    max_velocity, max_acceleration : float or array_like, shape (n,), optional
         Joint limits [rad/s], [rad/s²] (``inf``: none). Defaults: the robot's
-        ``velocity_limit`` and ``acceleration_limit`` (none where it has none).
+        ``velocity_limit`` and ``acceleration_limit`` (none where it has none). The old
+        keywords ``velocity_limit=`` and ``acceleration_limit=`` are refused with a pointer.
     tool_speed : float, optional
         Largest tool speed [m/s], > 0.
     tool_angular_speed : float, optional
@@ -329,9 +331,9 @@ def plan_cartesian(
     m = len(P) - 1
     max_step = check_scalar(max_step, "max_step", gt=0.0)
     jump_threshold = check_scalar(jump_threshold, "jump_threshold", gt=0.0)
-    vmax = check_limit(robot.velocity_limit if velocity_limit is None else velocity_limit, "velocity_limit", n)
+    vmax = check_limit(robot.velocity_limit if max_velocity is None else max_velocity, "max_velocity", n)
     acc_default = getattr(robot, "acceleration_limit", None)
-    amax = check_limit(acc_default if acceleration_limit is None else acceleration_limit, "acceleration_limit", n)
+    amax = check_limit(acc_default if max_acceleration is None else max_acceleration, "max_acceleration", n)
     if tool_speed is not None:
         tool_speed = check_scalar(tool_speed, "tool_speed", gt=0.0)
     if tool_angular_speed is not None:

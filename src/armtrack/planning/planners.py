@@ -13,7 +13,7 @@ from scipy.interpolate import BPoly, CubicHermiteSpline, make_interp_spline
 
 from armtrack._validate import as_array, as_float_array, increasing_times, joint_vector, unknown_name, waypoint_array
 from armtrack.errors import InputError
-from armtrack.planning.trajectory import Trajectory
+from armtrack.planning.trajectory import Trajectory, one_limit_spelling
 
 __all__ = ["plan", "allocate_times", "heuristic_via_slopes", "METHODS", "PROFILES"]
 
@@ -65,6 +65,7 @@ def heuristic_via_slopes(t: np.ndarray, y: np.ndarray, start, end) -> np.ndarray
     return d
 
 
+@one_limit_spelling
 def allocate_times(waypoints, max_velocity, *, min_segment_s: float = 0.1, t0: float = 0.0) -> np.ndarray:
     """Waypoint times from a maximum joint speed.
 
@@ -129,6 +130,7 @@ def unwrap_continuous(Q: np.ndarray, position_lower, position_upper, continuous:
     return unwrap_waypoints(Q, continuous_mask(np.broadcast_to(lo, (n,)), np.broadcast_to(hi, (n,))), mode)
 
 
+@one_limit_spelling
 def plan(
     times,
     waypoints,

@@ -39,7 +39,7 @@ from armtrack._validate import (
 )
 from armtrack.errors import InputError, LimitError
 from armtrack.planning.planners import plan, unwrap_continuous
-from armtrack.planning.trajectory import POSITION_ATOL, Trajectory  # one tolerance for every position check
+from armtrack.planning.trajectory import POSITION_ATOL, Trajectory, one_limit_spelling  # one tolerance for every position check
 
 __all__ = ["plan_time_optimal", "TimeOptimalInfo", "LIMIT_RTOL", "POSITION_ATOL", "missing_limit_message"]
 
@@ -476,6 +476,7 @@ def missing_limit_message(name: str, kind: str, robot=None) -> str:
     return f"{name}: not given, and robot {robot.name!r} carries no {kind} limits{why}; give {name}"
 
 
+@one_limit_spelling
 def plan_time_optimal(
     waypoints,
     max_velocity=None,

@@ -21,6 +21,7 @@ import numpy as np
 
 from armtrack._validate import joint_vector, waypoint_array
 from armtrack.errors import InputError
+from armtrack.planning.trajectory import one_limit_spelling
 
 __all__ = ["plan_within_velocity", "MAX_RESCALES"]
 
@@ -35,6 +36,7 @@ _MARGIN = 1e-12
 _LONGEST_S = 1e9
 
 
+@one_limit_spelling
 def plan_within_velocity(waypoints, max_velocity, method: str = "bspline5", *, v0=None, vf=None,
                          a0=None, af=None, min_segment_s: float = 0.1, t0: float = 0.0,
                          position_lower=None, position_upper=None, joint_names=None):

@@ -18,13 +18,19 @@ import numpy as np
 from scipy.interpolate import BPoly, BSpline, PPoly
 
 from armtrack._files import missing_file
-from armtrack._validate import as_float_array
+from armtrack._validate import as_float_array, renamed_keywords
 from armtrack.errors import InputError, InputTypeError, LimitError, PositionLimitError
 
 __all__ = [
     "Trajectory", "TrajectorySample", "TrajectoryMeasures", "PositionExtrema", "duration_sec_nanosec",
     "TRAJECTORY_FORMAT", "POSITION_ATOL", "POSITION_HINT",
 ]
+
+#: One spelling of the limit arguments across ``armtrack.planning``: ``max_velocity``,
+#: ``max_acceleration``, ``max_jerk``. A function taking them is decorated with this, so
+#: an old name (``velocity_limit=`` …) gets a one-line TypeError naming the new keyword.
+one_limit_spelling = renamed_keywords(velocity_limit="max_velocity", acceleration_limit="max_acceleration",
+                                      jerk_limit="max_jerk")
 
 # Points per knot interval of Gauss-Legendre quadrature: exact for polynomials of
 # degree <= 9, so exact for jerk**2 of every planner here (jerk degree <= 2).
@@ -366,16 +372,18 @@ class Trajectory:
         integral = np.einsum("k,ikj,i->j", _GAUSS_WEIGHTS, jerk**2, half)
         return TrajectoryMeasures(vmax, amax, jmax, integral)
 
-    def check_limits(self, velocity_limit, acceleration_limit=None, *, position_lower=None,
+    @one_limit_spelling
+    def check_limits(self, max_velocity, max_acceleration=None, *, position_lower=None,
                      position_upper=None, joint_names=None) -> None:
         """Raise :class:`LimitError` at the first time a joint exceeds a limit.
 
         Parameters
         ----------
-        velocity_limit : array_like, shape (n,)
+        max_velocity : array_like, shape (n,)
             Max |dq| per joint [rad/s] (``inf`` for none).
-        acceleration_limit : array_like, shape (n,), optional
-            Max |ddq| per joint [rad/s²].
+        max_acceleration : array_like, shape (n,), optional
+            Max |ddq| per joint [rad/s²]. (The old keywords ``velocity_limit=`` and
+            ``acceleration_limit=`` are refused with a pointer to these.)
         position_lower, position_upper : array_like, shape (n,), optional
             Position limits [rad], checked after the others by
             :meth:`check_position_limits` (exactly, with its default hint).
@@ -388,12 +396,12 @@ class Trajectory:
             Names the quantity, the joint (1-based), the time of the first violation and
             the value there.
         """
-        checks = [("velocity", 1, velocity_limit, "rad/s")]
-        if acceleration_limit is not None:
-            checks.append(("acceleration", 2, acceleration_limit, "rad/s²"))
+        checks = [("velocity", 1, max_velocity, "rad/s")]
+        if max_acceleration is not None:
+            checks.append(("acceleration", 2, max_acceleration, "rad/s²"))
         first = None
         for label, nu, lim, unit in checks:
-            lim = self._limit_vector(lim, f"{label}_limit")
+            lim = self._limit_vector(lim, f"max_{label}")
             for j in range(self.n_dof):
                 if not np.isfinite(lim[j]):
                     continue

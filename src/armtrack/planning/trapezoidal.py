@@ -28,6 +28,7 @@ from scipy.interpolate import PPoly
 
 from armtrack._validate import check_limit
 from armtrack.errors import InputError
+from armtrack.planning.trajectory import one_limit_spelling
 
 __all__ = ["trapezoidal_curve", "minimum_time_segments", "BLEND_FRACTION"]
 
@@ -121,6 +122,7 @@ def trapezoidal_curve(times: np.ndarray, Q: np.ndarray, blends: np.ndarray) -> P
     return PPoly(np.transpose(np.array(c), (1, 0, 2)), np.array(x))
 
 
+@one_limit_spelling
 def plan_trapezoidal(times, Q: np.ndarray, *, max_velocity=None, max_acceleration=None, min_segment_s: float = 0.1,
                      ends=()):
     """A synchronised trapezoidal :class:`~armtrack.planning.Trajectory` through ``Q`` (validated).
