@@ -44,7 +44,7 @@ import pinocchio as pin
 from armtrack._files import read_xml
 from armtrack._validate import as_array, check_scalar, fmt_value
 from armtrack.errors import InputError
-from armtrack.report.palette import planner_color
+from armtrack.report.palette import CYCLE, planner_color
 from armtrack.report.plotly_page import event_lines, log_range, page_title, plot_text, typed, write_page
 from armtrack.report.series import E_FLOOR_RAD, envelope_min_max, event_labels
 from armtrack.sim.result import RunStatus
@@ -75,7 +75,7 @@ _PLANAR_TOL_M = 1e-9
 _AXES = "xyz"
 _JOINT_COLOR = "#444"
 _ARM_COLOR = "#e07b00"
-_EXTRA_COLORS = ("#2ca02c", "#9467bd", "#8c564b", "#17becf", "#bcbd22")
+_EXTRA_COLORS = tuple(CYCLE[i] for i in (2, 4, 5, 9, 8))  # paths of no planner: the palette's cycle
 
 
 # --------------------------------------------------------------------------- URDF solids
