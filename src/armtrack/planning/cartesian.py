@@ -322,22 +322,63 @@ def plan_cartesian(
     InputError
         For malformed inputs.
     """
-    from armtrack.robots.ik import default_seed
+    a = _Inputs.checked(robot, poses, max_step, jump_threshold, max_velocity, max_acceleration, tool_speed,
+                        tool_angular_speed, min_segment_s, ik_tol, t0)
+    q, T_first = _first_pose(robot, a, q0)
+    segments, stop, fraction = _walk(robot, a, q)
+    traj, t_all, poses_all, durations = _timed(robot, a, segments, T_first)
+    if not return_info:
+        return traj, fraction
+    return traj, fraction, CartesianInfo(fraction, t_all, poses_all, np.array(durations), stop)
 
-    n = robot.dof
-    if n < 6:
-        raise InputError(f"robot: a Cartesian line needs full-pose IK, so at least 6 joints; {robot.name!r} has {n}")
-    P, R = _as_poses(poses)
-    m = len(P) - 1
-    max_step = check_scalar(max_step, "max_step", gt=0.0)
-    jump_threshold = check_scalar(jump_threshold, "jump_threshold", gt=0.0)
-    vmax = check_limit(robot.velocity_limit if max_velocity is None else max_velocity, "max_velocity", n)
-    acc_default = getattr(robot, "acceleration_limit", None)
-    amax = check_limit(acc_default if max_acceleration is None else max_acceleration, "max_acceleration", n)
-    if tool_speed is not None:
-        tool_speed = check_scalar(tool_speed, "tool_speed", gt=0.0)
-    if tool_angular_speed is not None:
-        tool_angular_speed = check_scalar(tool_angular_speed, "tool_angular_speed", gt=0.0)
+
+# ------------------------------------------------------------------- plan_cartesian's steps
+@dataclass
+class _Inputs:
+    """plan_cartesian's arguments, checked: the waypoints as positions ``P`` (m+1, 3) and
+    rotations ``R`` (m+1, 3, 3) (``None`` until the first pose fixes them), the limits."""
+
+    P: np.ndarray
+    R: np.ndarray | None
+    max_step: float
+    jump_threshold: float
+    vmax: np.ndarray
+    amax: np.ndarray
+    tool_speed: float | None
+    tool_angular_speed: float | None
+    t_min: np.ndarray
+    ik_tol: float
+    t0: float
+
+    @property
+    def m(self) -> int:
+        return len(self.P) - 1
+
+    @classmethod
+    def checked(cls, robot, poses, max_step, jump_threshold, max_velocity, max_acceleration, tool_speed,
+                tool_angular_speed, min_segment_s, ik_tol, t0) -> "_Inputs":
+        n = robot.dof
+        if n < 6:
+            raise InputError(f"robot: a Cartesian line needs full-pose IK, so at least 6 joints; {robot.name!r} has {n}")
+        P, R = _as_poses(poses)
+        m = len(P) - 1
+        max_step = check_scalar(max_step, "max_step", gt=0.0)
+        jump_threshold = check_scalar(jump_threshold, "jump_threshold", gt=0.0)
+        vmax = check_limit(robot.velocity_limit if max_velocity is None else max_velocity, "max_velocity", n)
+        acc_default = getattr(robot, "acceleration_limit", None)
+        amax = check_limit(acc_default if max_acceleration is None else max_acceleration, "max_acceleration", n)
+        if tool_speed is not None:
+            tool_speed = check_scalar(tool_speed, "tool_speed", gt=0.0)
+        if tool_angular_speed is not None:
+            tool_angular_speed = check_scalar(tool_angular_speed, "tool_angular_speed", gt=0.0)
+        t_min = _segment_floors(min_segment_s, m)
+        ik_tol = check_scalar(ik_tol, "ik_tol", gt=0.0)
+        t0 = check_scalar(t0, "t0")
+        return cls(P, R, max_step, jump_threshold, vmax, amax, tool_speed, tool_angular_speed, t_min, ik_tol, t0)
+
+
+def _segment_floors(min_segment_s, m: int) -> np.ndarray:
+    """``min_segment_s`` as one finite floor >= 0 per segment, shape (m,)."""
     t_min = np.broadcast_to(as_float_array(min_segment_s, "min_segment_s"), (m,)) if np.ndim(min_segment_s) == 0 \
         else as_float_array(min_segment_s, "min_segment_s")
     if t_min.shape != (m,):
@@ -346,21 +387,30 @@ def plan_cartesian(
     if bad.size:
         i = int(bad[0])
         raise InputError(f"min_segment_s[{i}]: must be finite and >= 0, got {float(t_min[i])!r}")
-    ik_tol = check_scalar(ik_tol, "ik_tol", gt=0.0)
-    t0 = check_scalar(t0, "t0")
+    return t_min
+
+
+def _first_pose(robot, a: _Inputs, q0):
+    """The joints at the first waypoint (full-pose IK, with restarts) and its pose; for
+    positions alone, fixes ``a.R`` to the orientation the arm has at the first one."""
+    from armtrack.robots.ik import default_seed
 
     seed = default_seed(robot) if q0 is None else q0
-    if R is None:  # positions only: hold the orientation the arm has at the first one
-        q_first = robot.ik(P[0], q0=seed, tol=ik_tol)
-        R = np.repeat(robot.fk(q_first)[None, :3, :3], m + 1, axis=0)
+    if a.R is None:  # positions only: hold the orientation the arm has at the first one
+        q_first = robot.ik(a.P[0], q0=seed, tol=a.ik_tol)
+        a.R = np.repeat(robot.fk(q_first)[None, :3, :3], a.m + 1, axis=0)
         seed = q_first
     T_first = np.eye(4)
-    T_first[:3, :3], T_first[:3, 3] = R[0], P[0]
-    q = robot.ik(T_first, q0=seed, tol=ik_tol)
+    T_first[:3, :3], T_first[:3, 3] = a.R[0], a.P[0]
+    return robot.ik(T_first, q0=seed, tol=a.ik_tol), T_first
 
+
+def _derivatives(robot):
+    """``f(q, twist) -> (dq/ds, d²q/ds²)`` of the joints along a segment of constant tool twist."""
     model = robot.model
     data = model.createData()
     fid = model.getFrameId(_tool_frame_name())
+    n = robot.dof
 
     def derivatives(qk, twist):
         J = robot.jacobian(qk)
@@ -371,84 +421,108 @@ def plan_cartesian(
         jdot_dq = pin.getFrameClassicalAcceleration(model, data, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED).vector
         return dq, -Jp @ jdot_dq
 
+    return derivatives
+
+
+def _step_counts(a: _Inputs) -> list[int]:
+    """IK steps of each segment: enough that none is longer than ``max_step`` (m and rad)."""
+    P, R = a.P, a.R
     steps = []
-    for i in range(m):
+    for i in range(a.m):
         L = float(np.linalg.norm(P[i + 1] - P[i]))
         theta = float(np.linalg.norm(pin.log3(R[i].T @ R[i + 1])))
-        steps.append(max(1, math.ceil(max(L, theta) / max_step - 1e-9)))
-    total = sum(steps)
+        steps.append(max(1, math.ceil(max(L, theta) / a.max_step - 1e-9)))
+    return steps
 
+
+def _walk(robot, a: _Inputs, q):
+    """Follow the segments by IK from ``q``, each sample seeded by the last, until the end
+    or the first failure or jump: ``(segments reached, CartesianStop or None, fraction)``."""
+    steps = _step_counts(a)
+    total = sum(steps)
+    derivatives = _derivatives(robot)
     segments: list[_Segment] = []
     stop = None
     done = 0  # samples reached after the start pose
-    for i in range(m):
-        s = np.arange(steps[i] + 1) / steps[i]
-        targets = segment_pose(P[i], R[i], P[i + 1], R[i + 1], s)
-        twist = np.concatenate([P[i + 1] - P[i], R[i] @ pin.log3(R[i].T @ R[i + 1])])
-        qs = [q]
-        for k in range(1, len(s)):
-            sample = done + 1
-            where = (f"sample {sample} of {total} (segment {i + 1}, s = {s[k]:.4g}, tool at "
-                     f"({', '.join(f'{x:.6g}' for x in targets[k, :3, 3])}) m)")
-            try:
-                qk = robot.ik(targets[k], q0=qs[-1], tol=ik_tol, restarts=0)
-            except IKError as exc:
-                stop = CartesianStop(sample, i, None, None, f"{where}: IK from the previous sample failed: {exc}")
-                break
-            jump = np.abs(qk - qs[-1])
-            j = int(np.argmax(jump))
-            if jump[j] > jump_threshold:
-                stop = CartesianStop(
-                    sample, i, j, float(jump[j]),
-                    f"{where}: joint {j + 1} would jump {jump[j]:.4g} rad from the previous sample "
-                    f"(jump_threshold {jump_threshold:g} rad): a branch change or a singularity",
-                )
-                break
-            qs.append(qk)
-            done += 1
-        Q = np.array(qs)
-        derivs = [derivatives(qk, twist) for qk in Q]
-        seg = _Segment(s, Q, np.array([d[0] for d in derivs]), np.array([d[1] for d in derivs]), targets,
-                       float(np.linalg.norm(P[i + 1] - P[i])), float(np.linalg.norm(twist[3:])))
+    for i in range(a.m):
+        seg, stop, done = _walk_segment(robot, a, i, q, steps[i], done, total, derivatives)
         if stop is not None:
-            if len(Q) >= 2:
-                segments.append(seg.truncated(len(Q)))
+            if len(seg.q) >= 2:
+                segments.append(seg.truncated(len(seg.q)))
             break
         segments.append(seg)
-        q = Q[-1]
+        q = seg.q[-1]
     fraction = done / total
     if stop is not None:
         stop = CartesianStop(stop.sample, stop.segment, stop.joint, stop.jump_rad,
                              stop.message + f"; path achieved to fraction {fraction:.4g}")
+    return segments, stop, fraction
 
-    traj, t_all, poses_all, durations = None, np.array([t0]), np.array([T_first]), []
-    if segments:
-        ts, Qs, Vs, As, Ps = [], [], [], [], []
-        t_start = t0
-        for k, seg in enumerate(segments):
-            T = _segment_duration(seg, vmax, amax, tool_speed, tool_angular_speed, float(t_min[k]))
-            t, V, A = seg.hermite(t_start, T)
-            first = 0 if k == 0 else 1  # a corner is the end of one segment and the start of the next
-            ts.append(t[first:])
-            Qs.append(seg.q[first:])
-            Vs.append(V[first:])
-            As.append(A[first:])
-            Ps.append(seg.poses[first:])
-            durations.append(T)
-            t_start += T
-        t_all, Q_all = np.concatenate(ts), np.concatenate(Qs)
-        t_all[-1] = t_start
-        poses_all = np.concatenate(Ps)
-        traj = Trajectory(method=METHOD, times=t_all, waypoints=Q_all,
-                          curve=_quintic_hermite(t_all, Q_all, np.concatenate(Vs), np.concatenate(As)))
-        # the IK samples are inside the limits; the curve between them must be too
-        traj.check_position_limits(robot.position_lower, robot.position_upper, joint_names=robot.joint_names,
-                                   hint="a smaller max_step puts the IK samples closer together, or move the "
-                                        "waypoints away from the limit")
-    if not return_info:
-        return traj, fraction
-    info = CartesianInfo(fraction, t_all, poses_all, np.array(durations), stop)
-    return traj, fraction, info
+
+def _walk_segment(robot, a: _Inputs, i: int, q, steps: int, done: int, total: int, derivatives):
+    """Segment ``i`` by IK from ``q``: ``(its samples reached as a _Segment, CartesianStop or
+    None, samples reached so far)``."""
+    P, R = a.P, a.R
+    s = np.arange(steps + 1) / steps
+    targets = segment_pose(P[i], R[i], P[i + 1], R[i + 1], s)
+    twist = np.concatenate([P[i + 1] - P[i], R[i] @ pin.log3(R[i].T @ R[i + 1])])
+    qs = [q]
+    stop = None
+    for k in range(1, len(s)):
+        sample = done + 1
+        where = (f"sample {sample} of {total} (segment {i + 1}, s = {s[k]:.4g}, tool at "
+                 f"({', '.join(f'{x:.6g}' for x in targets[k, :3, 3])}) m)")
+        try:
+            qk = robot.ik(targets[k], q0=qs[-1], tol=a.ik_tol, restarts=0)
+        except IKError as exc:
+            stop = CartesianStop(sample, i, None, None, f"{where}: IK from the previous sample failed: {exc}")
+            break
+        jump = np.abs(qk - qs[-1])
+        j = int(np.argmax(jump))
+        if jump[j] > a.jump_threshold:
+            stop = CartesianStop(
+                sample, i, j, float(jump[j]),
+                f"{where}: joint {j + 1} would jump {jump[j]:.4g} rad from the previous sample "
+                f"(jump_threshold {a.jump_threshold:g} rad): a branch change or a singularity",
+            )
+            break
+        qs.append(qk)
+        done += 1
+    Q = np.array(qs)
+    derivs = [derivatives(qk, twist) for qk in Q]
+    seg = _Segment(s, Q, np.array([d[0] for d in derivs]), np.array([d[1] for d in derivs]), targets,
+                   float(np.linalg.norm(P[i + 1] - P[i])), float(np.linalg.norm(twist[3:])))
+    return seg, stop, done
+
+
+def _timed(robot, a: _Inputs, segments: list[_Segment], T_first):
+    """Time the segments reached one after the other (each as short as its limits allow)
+    and join them into one trajectory checked against the position limits:
+    ``(trajectory or None, sample times, sample poses, segment durations)``."""
+    if not segments:
+        return None, np.array([a.t0]), np.array([T_first]), []
+    ts, Qs, Vs, As, Ps, durations = [], [], [], [], [], []
+    t_start = a.t0
+    for k, seg in enumerate(segments):
+        T = _segment_duration(seg, a.vmax, a.amax, a.tool_speed, a.tool_angular_speed, float(a.t_min[k]))
+        t, V, A = seg.hermite(t_start, T)
+        first = 0 if k == 0 else 1  # a corner is the end of one segment and the start of the next
+        ts.append(t[first:])
+        Qs.append(seg.q[first:])
+        Vs.append(V[first:])
+        As.append(A[first:])
+        Ps.append(seg.poses[first:])
+        durations.append(T)
+        t_start += T
+    t_all, Q_all = np.concatenate(ts), np.concatenate(Qs)
+    t_all[-1] = t_start
+    traj = Trajectory(method=METHOD, times=t_all, waypoints=Q_all,
+                      curve=_quintic_hermite(t_all, Q_all, np.concatenate(Vs), np.concatenate(As)))
+    # the IK samples are inside the limits; the curve between them must be too
+    traj.check_position_limits(robot.position_lower, robot.position_upper, joint_names=robot.joint_names,
+                               hint="a smaller max_step puts the IK samples closer together, or move the "
+                                    "waypoints away from the limit")
+    return traj, t_all, np.concatenate(Ps), durations
 
 
 def _tool_frame_name() -> str:
