@@ -47,8 +47,8 @@ from armtrack.errors import InputError
 from armtrack.report.palette import CYCLE, planner_color
 from armtrack.report.plotly_page import event_lines, log_range, page_title, plot_text, typed, write_page
 from armtrack.report.series import E_FLOOR_RAD, envelope_min_max, event_labels
-from armtrack.sim.result import RunStatus
 from armtrack.robots.model import TOOL_FRAME_NAME
+from armtrack.sim.result import RunStatus
 
 __all__ = [
     "FRAME_RATE_HZ", "MAX_FRAMES", "MAX_ERROR_BINS", "FRAME_BYTES", "MESH_FRAME_BYTES", "MAX_PATH_POINTS", "Visual", "urdf_visuals",
@@ -358,6 +358,26 @@ def animation_figure(robot, t, q, *, q_ref=None, events=(), labels=None, ideal_p
     """The plotly figure (a dict) of :func:`animate`; same parameters, no file, and
     ``path_colors``: ``{path name: colour}`` of the tool path and the extra paths (a plan's
     from :func:`armtrack.report.palette.planner_color`), the others' default where absent."""
+    t, q, q_ref, ideal_path_m, extra, frame_rate_hz, events, labels = _checked(
+        robot, t, q, q_ref, ideal_path_m, extra_paths, frame_rate_hz, events, labels)
+    names = list(joint_names) if joint_names is not None else list(robot.joint_names)
+    if urdf is None:
+        urdf = _robot_urdf(robot)
+    visuals = urdf_visuals(robot, urdf) if urdf else ()
+    c = _Canvas.fit(robot, t, q, q_ref, ideal_path_m, extra, visuals, frame_rate_hz, max_frames)
+    data = c.path_traces(ideal_path_m, extra, path_name, dict(path_colors or {}))
+    moving, tool_axes = c.moving_traces(robot, q, data)
+    sx, sy = ("x2", "y2") if not c.scene3d else ("x", "y")
+    yaxis = _joint_panel(data, moving, t, q, q_ref, names, c.tf, sx, sy)
+    frames = c.frames(tool_axes, moving)
+    layout = _layout(robot, c, t, frame_rate_hz, frames, events, labels, title, yaxis, sx, sy)
+    return {"data": data, "layout": layout, "frames": frames}
+
+
+# -------------------------------------------------------------- animation_figure's steps
+def _checked(robot, t, q, q_ref, ideal_path_m, extra_paths, frame_rate_hz, events, labels):
+    """animation_figure's inputs checked: the arrays shaped, the times increasing, the
+    events sorted with one label each."""
     n = robot.dof
     t = as_array(t, "t", ndim=1)
     q = as_array(q, "q", (len(t), n), joint_axis=1)
@@ -377,99 +397,158 @@ def animation_figure(robot, t, q, *, q_ref=None, events=(), labels=None, ideal_p
     labels = list(labels) if labels is not None else event_labels(events)
     if len(labels) != len(events):
         raise InputError(f"labels: must hold one label per event ({len(events)}), got {len(labels)}")
-    names = list(joint_names) if joint_names is not None else list(robot.joint_names)
-    path_colors = dict(path_colors or {})
+    return t, q, q_ref, ideal_path_m, extra, frame_rate_hz, events, labels
 
-    if urdf is None:
-        urdf = _robot_urdf(robot)
-    visuals = urdf_visuals(robot, urdf) if urdf else ()
 
-    # per frame: float64 points (10.7 characters each in base64), float32 solids, the JSON around
-    n_pts = robot.model.njoints + len(_skeleton_frames(robot)) + 1
-    solids = [_unit_solid(v) for v in visuals]
-    # the tool axes (drawn with a URDF's solids, which hide the skeleton) add 18 numbers
-    axes_numbers = 18 if visuals else 0
-    per_frame = (10.7 * (3 * n_pts + 5 + axes_numbers) + 5.4 * 3 * sum(len(vv) for vv, _ in solids) + 450
-                 + 150 * (axes_numbers > 0))
-    frame_bytes = MESH_FRAME_BYTES if any(v.shape == "mesh" for v in visuals) else FRAME_BYTES
-    idx = frame_indices(t, frame_rate_hz=frame_rate_hz, max_frames=min(max_frames, int(frame_bytes // per_frame)))
-    tf = t[idx]
-    pts, tool, verts, nj = _arm_kinematics(robot, q[idx], visuals)
-    step = max(1, math.ceil(len(t) / MAX_PATH_POINTS))
-    path_idx = np.unique(np.append(np.arange(0, len(t), step), len(t) - 1))
-    actual = _tool_path(robot, q[path_idx])
-    ref = _tool_path(robot, q_ref[path_idx]) if q_ref is not None else None
+_AXIS_COLORS = ("#d62728", "#2ca02c", "#1f77b4")  # x, y, z of the base and tool frames
 
-    clouds = [pts.reshape(-1, 3), actual, tool] + ([ref] if ref is not None else []) + \
-             ([ideal_path_m] if ideal_path_m is not None else []) + list(extra.values()) + \
-             ([verts.reshape(-1, 3)] if len(visuals) else [])
-    every = np.vstack(clouds + [np.zeros((1, 3))])
-    flat = None if visuals else _planar_axis(every)
-    ax = [a for a in range(3) if a != flat]  # drawn coordinates
-    lo, hi = every.min(axis=0), every.max(axis=0)
-    centre, half = (lo + hi) / 2, max(float((hi - lo).max()) / 2, 1e-3) * 1.1
-    axis_len = 0.15 * half
 
-    scene3d = flat is None
-    tr = "scatter3d" if scene3d else "scatter"
+@dataclass
+class _Canvas:
+    """What the arm's panel draws and where: the frames' samples, the arm's points, the
+    tool paths, the drawn coordinates (all three, or the two of the arm's plane)."""
 
-    def xyz(P, dtype="f8", **kw):
-        d = {_AXES[i]: typed(P[..., a], dtype) for i, a in enumerate(ax if not scene3d else range(3))}
+    visuals: tuple
+    solids: list
+    idx: np.ndarray  # the samples drawn as frames
+    tf: np.ndarray
+    pts: np.ndarray
+    tool: np.ndarray
+    verts: np.ndarray
+    nj: int
+    actual: np.ndarray
+    ref: np.ndarray | None
+    flat: int | None  # the coordinate constant over the motion (a planar arm), else None
+    centre: np.ndarray
+    half: float
+
+    @property
+    def scene3d(self) -> bool:
+        return self.flat is None
+
+    @property
+    def ax(self) -> list[int]:
+        return [a for a in range(3) if a != self.flat]  # drawn coordinates
+
+    @property
+    def tr(self) -> str:
+        return "scatter3d" if self.scene3d else "scatter"
+
+    @property
+    def axis_len(self) -> float:
+        return 0.15 * self.half
+
+    @classmethod
+    def fit(cls, robot, t, q, q_ref, ideal_path_m, extra, visuals, frame_rate_hz, max_frames) -> "_Canvas":
+        # per frame: float64 points (10.7 characters each in base64), float32 solids, the JSON around
+        n_pts = robot.model.njoints + len(_skeleton_frames(robot)) + 1
+        solids = [_unit_solid(v) for v in visuals]
+        # the tool axes (drawn with a URDF's solids, which hide the skeleton) add 18 numbers
+        axes_numbers = 18 if visuals else 0
+        per_frame = (10.7 * (3 * n_pts + 5 + axes_numbers) + 5.4 * 3 * sum(len(vv) for vv, _ in solids) + 450
+                     + 150 * (axes_numbers > 0))
+        frame_bytes = MESH_FRAME_BYTES if any(v.shape == "mesh" for v in visuals) else FRAME_BYTES
+        idx = frame_indices(t, frame_rate_hz=frame_rate_hz, max_frames=min(max_frames, int(frame_bytes // per_frame)))
+        pts, tool, verts, nj = _arm_kinematics(robot, q[idx], visuals)
+        step = max(1, math.ceil(len(t) / MAX_PATH_POINTS))
+        path_idx = np.unique(np.append(np.arange(0, len(t), step), len(t) - 1))
+        actual = _tool_path(robot, q[path_idx])
+        ref = _tool_path(robot, q_ref[path_idx]) if q_ref is not None else None
+        clouds = [pts.reshape(-1, 3), actual, tool] + ([ref] if ref is not None else []) + \
+                 ([ideal_path_m] if ideal_path_m is not None else []) + list(extra.values()) + \
+                 ([verts.reshape(-1, 3)] if len(visuals) else [])
+        every = np.vstack(clouds + [np.zeros((1, 3))])
+        flat = None if visuals else _planar_axis(every)
+        lo, hi = every.min(axis=0), every.max(axis=0)
+        centre, half = (lo + hi) / 2, max(float((hi - lo).max()) / 2, 1e-3) * 1.1
+        return cls(visuals, solids, idx, t[idx], pts, tool, verts, nj, actual, ref, flat, centre, half)
+
+    def xyz(self, P, dtype="f8", **kw):
+        d = {_AXES[i]: typed(P[..., a], dtype) for i, a in enumerate(self.ax if not self.scene3d else range(3))}
         return {**d, **kw}
 
-    def on_scene(d):
-        if not scene3d:
+    def on_scene(self, d):
+        if not self.scene3d:
             d.update(xaxis="x", yaxis="y")
         return d
 
-    data = []
-    for a in ax if not scene3d else range(3):  # the base frame
-        P = np.zeros((2, 3))
-        P[1, a] = axis_len
-        data.append(on_scene({"type": tr, "mode": "lines", **xyz(P), "name": f"base {_AXES[a]}",
-                              "line": {"color": ("#d62728", "#2ca02c", "#1f77b4")[a], "width": 5},
-                              "showlegend": False, "hoverinfo": "name"}))
-    if ref is not None:
-        data.append(on_scene({"type": tr, "mode": "lines", **xyz(ref), "name": "reference path",
-                              "line": {"color": "#1f77b4", "width": 3, "dash": "dash"}}))
-    data.append(on_scene({"type": tr, "mode": "lines", **xyz(actual),
-                          "name": plot_text(path_name) if path_name else ("tool path" if ref is not None
-                                                                           else "reference path"),
-                          "line": {"color": path_colors.get(path_name) or ("#d62728" if ref is not None else "#1f77b4"),
-                                   "width": 3}}))
-    if ideal_path_m is not None:
-        data.append(on_scene({"type": tr, "mode": "lines", **xyz(ideal_path_m), "name": "ideal path",
-                              "line": {"color": "#000", "width": 2, "dash": "dot"}}))
-    for i, (name, P) in enumerate(extra.items()):
-        data.append(on_scene({"type": tr, "mode": "lines", **xyz(P), "name": name,
-                              "line": {"color": path_colors.get(name) or _EXTRA_COLORS[i % len(_EXTRA_COLORS)],
-                                       "width": 2}}))
-    moving = []
-    if visuals:
-        offs = np.cumsum([0] + [len(vv) for vv, _ in solids])[:-1]
-        tris = np.vstack([tt + o for (_, tt), o in zip(solids, offs)]).astype(np.int32)
-        moving.append(len(data))
-        data.append({"type": "mesh3d", **xyz(verts[0], "f4"), "i": typed(tris[:, 0], "i4"),
-                     "j": typed(tris[:, 1], "i4"), "k": typed(tris[:, 2], "i4"), "color": "#9aa7b8", "opacity": 0.55,
-                     "flatshading": True, "name": "URDF visuals", "hoverinfo": "skip", "showlegend": True})
-    sizes = [7] + [9] * (nj - 1) + [4] * (pts.shape[1] - nj - 1) + [3]
-    moving.append(len(data))
-    data.append(on_scene({"type": tr, "mode": "lines+markers", **xyz(pts[0]), "name": "arm",
-                          "line": {"color": _ARM_COLOR, "width": 9},
-                          "marker": {"size": sizes, "color": _JOINT_COLOR, **({"symbol": "circle"} if scene3d else {})},
-                          "hoverinfo": "name"}))
-    moving.append(len(data))
-    data.append(on_scene({"type": tr, "mode": "markers", **xyz(tool[:1]), "name": "tool point",
-                          "marker": {"size": 7 if scene3d else 11, "color": "#d62728", "symbol": "diamond"}}))
-    tool_axes = _tool_axes(robot, q[idx], axis_len) if scene3d and visuals else None
-    for a in range(3) if tool_axes is not None else ():  # the tool frame's axes, in the base frame's colours
-        moving.append(len(data))
-        data.append({"type": tr, "mode": "lines", **xyz(tool_axes[0, a]), "name": f"tool {_AXES[a]}",
-                     "line": {"color": ("#d62728", "#2ca02c", "#1f77b4")[a], "width": 4},
-                     "showlegend": False, "hoverinfo": "name"})
+    def path_traces(self, ideal_path_m, extra, path_name, path_colors) -> list:
+        """The fixed traces: the base frame's axes, the reference, tool, ideal and extra paths."""
+        tr, xyz, on_scene, ref = self.tr, self.xyz, self.on_scene, self.ref
+        data = []
+        for a in self.ax if not self.scene3d else range(3):  # the base frame
+            P = np.zeros((2, 3))
+            P[1, a] = self.axis_len
+            data.append(on_scene({"type": tr, "mode": "lines", **xyz(P), "name": f"base {_AXES[a]}",
+                                  "line": {"color": _AXIS_COLORS[a], "width": 5},
+                                  "showlegend": False, "hoverinfo": "name"}))
+        if ref is not None:
+            data.append(on_scene({"type": tr, "mode": "lines", **xyz(ref), "name": "reference path",
+                                  "line": {"color": "#1f77b4", "width": 3, "dash": "dash"}}))
+        data.append(on_scene({"type": tr, "mode": "lines", **xyz(self.actual),
+                              "name": plot_text(path_name) if path_name else ("tool path" if ref is not None
+                                                                               else "reference path"),
+                              "line": {"color": path_colors.get(path_name) or ("#d62728" if ref is not None
+                                                                               else "#1f77b4"), "width": 3}}))
+        if ideal_path_m is not None:
+            data.append(on_scene({"type": tr, "mode": "lines", **xyz(ideal_path_m), "name": "ideal path",
+                                  "line": {"color": "#000", "width": 2, "dash": "dot"}}))
+        for i, (name, P) in enumerate(extra.items()):
+            data.append(on_scene({"type": tr, "mode": "lines", **xyz(P), "name": name,
+                                  "line": {"color": path_colors.get(name) or _EXTRA_COLORS[i % len(_EXTRA_COLORS)],
+                                           "width": 2}}))
+        return data
 
-    # the joint-space panel: |e_i| (log axis), or a plan's q_i
-    sx, sy = ("x2", "y2") if not scene3d else ("x", "y")
+    def moving_traces(self, robot, q, data: list):
+        """Append the traces each frame moves (the URDF's solids, the arm, the tool point and
+        axes): ``(their indices in data, the tool axes per frame or None)``."""
+        tr, xyz, on_scene, pts, scene3d = self.tr, self.xyz, self.on_scene, self.pts, self.scene3d
+        moving = []
+        if self.visuals:
+            offs = np.cumsum([0] + [len(vv) for vv, _ in self.solids])[:-1]
+            tris = np.vstack([tt + o for (_, tt), o in zip(self.solids, offs)]).astype(np.int32)
+            moving.append(len(data))
+            data.append({"type": "mesh3d", **xyz(self.verts[0], "f4"), "i": typed(tris[:, 0], "i4"),
+                         "j": typed(tris[:, 1], "i4"), "k": typed(tris[:, 2], "i4"), "color": "#9aa7b8",
+                         "opacity": 0.55, "flatshading": True, "name": "URDF visuals", "hoverinfo": "skip",
+                         "showlegend": True})
+        sizes = [7] + [9] * (self.nj - 1) + [4] * (pts.shape[1] - self.nj - 1) + [3]
+        moving.append(len(data))
+        data.append(on_scene({"type": tr, "mode": "lines+markers", **xyz(pts[0]), "name": "arm",
+                              "line": {"color": _ARM_COLOR, "width": 9},
+                              "marker": {"size": sizes, "color": _JOINT_COLOR,
+                                         **({"symbol": "circle"} if scene3d else {})},
+                              "hoverinfo": "name"}))
+        moving.append(len(data))
+        data.append(on_scene({"type": tr, "mode": "markers", **xyz(self.tool[:1]), "name": "tool point",
+                              "marker": {"size": 7 if scene3d else 11, "color": "#d62728", "symbol": "diamond"}}))
+        tool_axes = _tool_axes(robot, q[self.idx], self.axis_len) if scene3d and self.visuals else None
+        for a in range(3) if tool_axes is not None else ():  # the tool frame's axes, in the base frame's colours
+            moving.append(len(data))
+            data.append({"type": tr, "mode": "lines", **xyz(tool_axes[0, a]), "name": f"tool {_AXES[a]}",
+                         "line": {"color": _AXIS_COLORS[a], "width": 4},
+                         "showlegend": False, "hoverinfo": "name"})
+        return moving, tool_axes
+
+    def frames(self, tool_axes, moving) -> list:
+        """One frame per drawn sample: the new positions of the moving traces and the cursor."""
+        xyz, frames = self.xyz, []
+        for r, tk in enumerate(self.tf):
+            fd = []
+            if self.visuals:
+                fd.append(xyz(self.verts[r], "f4"))
+            fd.append(xyz(self.pts[r]))
+            fd.append(xyz(self.tool[r:r + 1]))
+            if tool_axes is not None:
+                fd.extend(xyz(tool_axes[r, a]) for a in range(3))
+            fd.append({"x": typed([tk, tk])})
+            frames.append({"name": repr(float(tk)), "data": fd, "traces": moving})
+        return frames
+
+
+def _joint_panel(data: list, moving: list, t, q, q_ref, names, tf, sx, sy) -> dict:
+    """Append the joint-space panel's traces: |e_i| (log axis), or a plan's q_i, and the
+    moving time cursor; return the panel's y axis."""
     if q_ref is not None:
         te, ae = envelope_min_max(t, np.maximum(np.abs(q - q_ref), E_FLOOR_RAD), max_bins=MAX_ERROR_BINS)
         y_lo, y_hi = log_range(ae)
@@ -483,7 +562,7 @@ def animation_figure(robot, t, q, *, q_ref=None, events=(), labels=None, ideal_p
         y_lo, y_hi = float(panel_y.min()) - 0.05 * span, float(panel_y.max()) + 0.05 * span
         yaxis = {"range": [y_lo, y_hi], "title": {"text": "q_i [rad]"}}
         label, unit = "q{}", "rad"
-    for j in range(n):
+    for j in range(q.shape[1]):
         data.append({"type": "scatter", "mode": "lines", "x": typed(te, "f4"), "y": typed(panel_y[:, j], "f4"),
                      "xaxis": sx, "yaxis": sy, "name": label.format(j + 1),
                      "hovertemplate": f"%{{x:.4g}} s: %{{y:.4g}} {unit}<extra>{label.format(j + 1)} "
@@ -494,19 +573,11 @@ def animation_figure(robot, t, q, *, q_ref=None, events=(), labels=None, ideal_p
     data.append({"type": "scatter", "mode": "lines", "x": typed([tf[0], tf[0]]), "y": typed([cursor_lo, cursor_hi]),
                  "xaxis": sx, "yaxis": sy, "name": "now", "line": {"color": "#000", "width": 1.5},
                  "showlegend": False, "hoverinfo": "skip"})
+    return yaxis
 
-    frames = []
-    for r, tk in enumerate(tf):
-        fd = []
-        if visuals:
-            fd.append(xyz(verts[r], "f4"))
-        fd.append(xyz(pts[r]))
-        fd.append(xyz(tool[r:r + 1]))
-        if tool_axes is not None:
-            fd.extend(xyz(tool_axes[r, a]) for a in range(3))
-        fd.append({"x": typed([tk, tk])})
-        frames.append({"name": repr(float(tk)), "data": fd, "traces": moving})
 
+def _controls(tf, frames, frame_rate_hz: float, scene3d: bool):
+    """The play/pause buttons and the time slider."""
     frame_dt = float(tf[1] - tf[0]) if len(tf) > 1 else 1.0 / frame_rate_hz
     still = {"mode": "immediate", "frame": {"duration": 0, "redraw": True}, "transition": {"duration": 0}}
     buttons = [{"label": f"▶ {s:g}×", "method": "animate",
@@ -523,6 +594,13 @@ def animation_figure(robot, t, q, *, q_ref=None, events=(), labels=None, ideal_p
               "tickcolor": "#bbb", "font": {"size": 9}, "transition": {"duration": 0},
               "steps": [{"method": "animate", "label": f"{tk:.2f}", "args": [[fr["name"]], still]}
                         for tk, fr in zip(tf, frames)]}
+    return buttons, slider
+
+
+def _layout(robot, c: _Canvas, t, frame_rate_hz, frames, events, labels, title, yaxis, sx, sy) -> dict:
+    """The figure's layout: controls, events, the joint panel's axes and the arm's scene."""
+    scene3d, ax, flat, centre, half = c.scene3d, c.ax, c.flat, c.centre, c.half
+    buttons, slider = _controls(c.tf, frames, frame_rate_hz, scene3d)
     shapes, notes = event_lines(events, labels, sx, sy)
     rng = {a: [float(centre[a] - half), float(centre[a] + half)] for a in range(3)}
     layout = {
@@ -550,7 +628,7 @@ def animation_figure(robot, t, q, *, q_ref=None, events=(), labels=None, ideal_p
         layout["yaxis"] = {"range": rng[ax[1]], "title": {"text": f"{_AXES[ax[1]]} [m]"}, "scaleanchor": "x",
                            "anchor": "x", "domain": [0.0, 1.0]}
         layout["title"]["text"] += f" (drawn in its plane {_AXES[flat]} = {float(centre[flat]):.3g} m)"
-    return {"data": data, "layout": layout, "frames": frames}
+    return layout
 
 
 def animate(robot, t, q, path, *, q_ref=None, events=(), labels=None, ideal_path_m=None,
