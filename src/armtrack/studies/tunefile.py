@@ -151,155 +151,18 @@ class TuneSpec:
     @classmethod
     def from_dict(cls, data: dict, base_dir: Path | None = None) -> "TuneSpec":
         """Validate a tune file given as a dict."""
-        from armtrack._files import read_toml
-
-        if not isinstance(data, dict):
-            raise TuneError(f"tune: expected a table, got {type(data).__name__}")
-        for key in data:
-            if key not in _TOP_KEYS:
-                raise TuneError(f"{key}: unknown key{_did_you_mean(key, _TOP_KEYS)}")
+        name = _checked_top(data)
         base_dir = Path(base_dir) if base_dir is not None else None
-        name = data.get("name", "")
-        if not isinstance(name, str):
-            raise TuneError(f"name: must be a string, got {name!r}")
-        for key in ("seed", "draws", "validation_draws", "validation_seed"):
-            v = data.get(key)
-            if v is not None and (not isinstance(v, int) or isinstance(v, bool) or v < (1 if "draws" in key else 0)):
-                raise TuneError(f"{key}: must be an integer >= {1 if 'draws' in key else 0}, got {v!r}")
-        draws = data.get("draws", 16)
-        vdraws = data.get("validation_draws", 64)
-
-        # -- plants: a sweep file's base / Monte Carlo / metrics, the tune file's own keys winning
-        sw: dict = {}
-        if "sweep" in data:
-            if "base" in data:
-                raise TuneError("sweep: give either base (a scenario) or sweep (a sweep file), not both")
-            sp = data["sweep"]
-            if not isinstance(sp, str):
-                raise TuneError(f"sweep: must be a sweep file path, got {sp!r}")
-            path = Path(sp) if Path(sp).is_absolute() or base_dir is None else base_dir / sp
-            if not path.is_file():
-                from armtrack._files import missing_file
-
-                raise TuneError(f"sweep: sweep {missing_file(path)}")
-            sw = read_toml(path, "sweep", TuneError)
-            if isinstance(sw.get("base"), str) and not Path(sw["base"]).is_absolute():
-                sw["base"] = str((path.parent / sw["base"]).resolve())
-            sw = {k: sw[k] for k in ("base", "controllers", "overrides", "monte_carlo", "metrics") if k in sw}
-        elif "base" not in data:
-            raise TuneError("base: required key is missing (a scenario file path or an inline scenario table; "
-                            "or sweep = a sweep file, for its base and Monte Carlo plants)")
-        else:
-            sw["base"] = data["base"]
-            if isinstance(sw["base"], str) and base_dir is not None and not Path(sw["base"]).is_absolute():
-                sw["base"] = str((base_dir / sw["base"]).resolve())
-        for key in ("controllers", "overrides", "monte_carlo", "metrics"):
-            if key in data:
-                sw[key] = copy.deepcopy(data[key])
-        mc = sw.get("monte_carlo")
-        if mc is not None:
-            if not isinstance(mc, dict):
-                raise TuneError(f"monte_carlo: must be a table, got {mc!r}")
-            mc = dict(mc)
-            if "samples" in mc and "monte_carlo" in data and "samples" in data["monte_carlo"]:
-                raise TuneError("monte_carlo.samples: a tune file sets its plants with draws (per trial) and "
-                                "validation_draws (held out); remove samples")
-            mc.pop("samples", None)
-            mc_seed = mc.get("seed", 0)
-            vseed = data.get("validation_seed", (mc_seed + 1) if isinstance(mc_seed, int) else 1)
-            if vseed == mc_seed:
-                raise TuneError(f"validation_seed: must differ from monte_carlo.seed ({mc_seed}): the held-out "
-                                "plants must not be the tuning plants")
-            sw["monte_carlo"] = {**mc, "samples": draws}
-            vmc = {**mc, "seed": vseed, "samples": vdraws}
-        else:
-            vseed, vmc = None, None
-            draws = 1
-        sw["name"] = name or "tune"
-        objective = data.get("objective")
-        if isinstance(objective, dict) and isinstance(objective.get("metric"), str):
-            # the store ranks its runs by the objective, so that sweep-report shows it
-            sw["metrics"] = {**(sw.get("metrics") or {}), "primary": objective["metric"].split(".j")[0]}
-        try:
-            sweep = Sweep.from_dict(sw, base_dir=base_dir)
-        except SweepError as exc:
-            msg = str(exc)
-            if msg.startswith("metrics.primary:"):
-                msg = "objective.metric:" + msg.split(":", 1)[1]
-            raise TuneError(msg) from None
+        sweep, draws, vdraws, vseed, vmc = _plants(data, base_dir, name)
         ctrls = sweep.controllers
-
-        # -- metrics the objective and the caps may name
-        from armtrack.scenario import parse_scenario, resolve
-        from armtrack.scenario.metrics import SCALAR_METRICS, default_metric_specs
-
-        base_sc = resolve(parse_scenario(copy.deepcopy(sweep.base)), base_dir=sweep.base_dir)
-        specs = sweep.metric_specs() or default_metric_specs(base_sc)
-        n = base_sc.robot.dof
-        names = set()
-        for s in specs:
-            names.add(s.name)
-            if s.kind not in ("control_effort", "saturated_fraction") and s.name not in SCALAR_METRICS:
-                names.update(f"{s.name}.j{j}" for j in range(1, n + 1))
-
-        def metric_name(where, m):
-            if m not in names:
-                top = sorted(x for x in names if ".j" not in x)
-                hint = difflib.get_close_matches(m, top, n=1)
-                raise TuneError(f"{where}: {m!r} is not a metric of this tune"
-                                + (f" (did you mean '{hint[0]}'?)" if hint else "") + f"; valid: {', '.join(top)}")
-            return m
-
+        names = _metric_names(sweep)
         if "objective" not in data:
             raise TuneError("objective: required table is missing (metric = a metric name, aggregate = mean|p95|worst)")
         obj = _model(Objective, data["objective"], "objective")
-        metric_name("objective.metric", obj.metric)
-
-        cons = data.get("constraints", {})
-        if not isinstance(cons, dict):
-            raise TuneError(f"constraints: must be a table, got {cons!r}")
-        status_ok = cons.get("status_ok", True)
-        if not isinstance(status_ok, bool):
-            raise TuneError(f"constraints.status_ok: must be true or false, got {status_ok!r}")
-        caps = {}
-        for key, v in cons.items():
-            if key == "status_ok":
-                continue
-            if key not in names:
-                raise TuneError(f"constraints.{key}: unknown key; a cap is a metric name"
-                                + _did_you_mean(key, ["status_ok", *(x for x in names if '.j' not in x)]))
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
-                raise TuneError(f"constraints.{key}: a cap must be a finite number >= 0, got {v!r}")
-            caps[key] = float(v)
-
-        budget = _model(Budget, data.get("budget", {}), "budget")
-        sampler = _model(SamplerModel, data.get("sampler", {}), "sampler")
-        if sampler.name == "cmaes" and sampler.penalty is None:
-            raise TuneError("sampler.penalty: CMA-ES has no constraints; an infeasible trial is told to it as this "
-                            f"value of {obj.metric}, which must be worse than any feasible one (e.g. 1.0 for an "
-                            "error in rad)")
-        if sampler.name == "tpe" and sampler.penalty is not None:
-            raise TuneError("sampler.penalty: only for name = \"cmaes\" (TPE ranks an infeasible trial below every "
-                            "feasible one: it is pruned)")
-
-        # -- search spaces
-        raw = data.get("search")
-        if not isinstance(raw, dict) or not raw:
-            raise TuneError("search: required; one table per controller, e.g. [search.afnnc] "
-                            "\"gains.kd\" = { low = 100.0, high = 2000.0, log = true }")
-        for c in raw:
-            if c not in ctrls:
-                raise TuneError(f"search.{c}: {c!r} is not one of the controllers {list(ctrls)}")
-        search = {}
-        for c in ctrls:
-            if c not in raw:
-                raise TuneError(f"search.{c}: missing; give the parameters to tune for {c} "
-                                f"(its gains: {', '.join('gains.' + g for g in control.gains_used(c))})")
-            table = raw[c]
-            if not isinstance(table, dict) or not table:
-                raise TuneError(f"search.{c}: must be a non-empty table of dot-path keys")
-            search[c] = {key: _param(c, key, v, sweep) for key, v in table.items()}
-
+        _metric_name(names, "objective.metric", obj.metric)
+        status_ok, caps = _constraints(data, names)
+        budget, sampler = _budget_and_sampler(data, obj)
+        search = _search(data, ctrls, sweep)
         seed = data.get("seed", 0)
         norm = {
             "name": name, "plants": sweep.normalized(), "objective": obj.model_dump(),
@@ -375,3 +238,177 @@ def _param(c: str, key: str, v, sweep: Sweep) -> ParamRange:
         except ScenarioError as exc:
             raise TuneError(f"{where}.{end}: {exc}") from None
     return r
+
+
+
+# ------------------------------------------------------------------ TuneSpec.from_dict's steps
+def _checked_top(data) -> str:
+    """The tune file's top level: a table of known keys, its name, its integer counts."""
+    if not isinstance(data, dict):
+        raise TuneError(f"tune: expected a table, got {type(data).__name__}")
+    for key in data:
+        if key not in _TOP_KEYS:
+            raise TuneError(f"{key}: unknown key{_did_you_mean(key, _TOP_KEYS)}")
+    name = data.get("name", "")
+    if not isinstance(name, str):
+        raise TuneError(f"name: must be a string, got {name!r}")
+    for key in ("seed", "draws", "validation_draws", "validation_seed"):
+        v = data.get(key)
+        if v is not None and (not isinstance(v, int) or isinstance(v, bool) or v < (1 if "draws" in key else 0)):
+            raise TuneError(f"{key}: must be an integer >= {1 if 'draws' in key else 0}, got {v!r}")
+    return name
+
+
+def _plants_table(data: dict, base_dir: Path | None) -> dict:
+    """The sweep table of the tuning plants: a sweep file's base / Monte Carlo / metrics, or
+    the tune file's base, the tune file's own keys winning."""
+    from armtrack._files import read_toml
+
+    sw: dict = {}
+    if "sweep" in data:
+        if "base" in data:
+            raise TuneError("sweep: give either base (a scenario) or sweep (a sweep file), not both")
+        sp = data["sweep"]
+        if not isinstance(sp, str):
+            raise TuneError(f"sweep: must be a sweep file path, got {sp!r}")
+        path = Path(sp) if Path(sp).is_absolute() or base_dir is None else base_dir / sp
+        if not path.is_file():
+            from armtrack._files import missing_file
+
+            raise TuneError(f"sweep: sweep {missing_file(path)}")
+        sw = read_toml(path, "sweep", TuneError)
+        if isinstance(sw.get("base"), str) and not Path(sw["base"]).is_absolute():
+            sw["base"] = str((path.parent / sw["base"]).resolve())
+        sw = {k: sw[k] for k in ("base", "controllers", "overrides", "monte_carlo", "metrics") if k in sw}
+    elif "base" not in data:
+        raise TuneError("base: required key is missing (a scenario file path or an inline scenario table; "
+                        "or sweep = a sweep file, for its base and Monte Carlo plants)")
+    else:
+        sw["base"] = data["base"]
+        if isinstance(sw["base"], str) and base_dir is not None and not Path(sw["base"]).is_absolute():
+            sw["base"] = str((base_dir / sw["base"]).resolve())
+    for key in ("controllers", "overrides", "monte_carlo", "metrics"):
+        if key in data:
+            sw[key] = copy.deepcopy(data[key])
+    return sw
+
+
+def _plants(data: dict, base_dir: Path | None, name: str):
+    """The tuning plants as a Sweep and the held-out ones: ``(sweep, draws, validation
+    draws, validation seed or None, held-out [monte_carlo] table or None)``."""
+    draws = data.get("draws", 16)
+    vdraws = data.get("validation_draws", 64)
+    sw = _plants_table(data, base_dir)
+    mc = sw.get("monte_carlo")
+    if mc is not None:
+        if not isinstance(mc, dict):
+            raise TuneError(f"monte_carlo: must be a table, got {mc!r}")
+        mc = dict(mc)
+        if "samples" in mc and "monte_carlo" in data and "samples" in data["monte_carlo"]:
+            raise TuneError("monte_carlo.samples: a tune file sets its plants with draws (per trial) and "
+                            "validation_draws (held out); remove samples")
+        mc.pop("samples", None)
+        mc_seed = mc.get("seed", 0)
+        vseed = data.get("validation_seed", (mc_seed + 1) if isinstance(mc_seed, int) else 1)
+        if vseed == mc_seed:
+            raise TuneError(f"validation_seed: must differ from monte_carlo.seed ({mc_seed}): the held-out "
+                            "plants must not be the tuning plants")
+        sw["monte_carlo"] = {**mc, "samples": draws}
+        vmc = {**mc, "seed": vseed, "samples": vdraws}
+    else:
+        vseed, vmc = None, None
+        draws = 1
+    sw["name"] = name or "tune"
+    objective = data.get("objective")
+    if isinstance(objective, dict) and isinstance(objective.get("metric"), str):
+        # the store ranks its runs by the objective, so that sweep-report shows it
+        sw["metrics"] = {**(sw.get("metrics") or {}), "primary": objective["metric"].split(".j")[0]}
+    try:
+        sweep = Sweep.from_dict(sw, base_dir=base_dir)
+    except SweepError as exc:
+        msg = str(exc)
+        if msg.startswith("metrics.primary:"):
+            msg = "objective.metric:" + msg.split(":", 1)[1]
+        raise TuneError(msg) from None
+    return sweep, draws, vdraws, vseed, vmc
+
+
+def _metric_names(sweep: Sweep) -> set:
+    """The metrics the objective and the caps may name (``name`` and ``name.jK``)."""
+    from armtrack.scenario import parse_scenario, resolve
+    from armtrack.scenario.metrics import SCALAR_METRICS, default_metric_specs
+
+    base_sc = resolve(parse_scenario(copy.deepcopy(sweep.base)), base_dir=sweep.base_dir)
+    specs = sweep.metric_specs() or default_metric_specs(base_sc)
+    n = base_sc.robot.dof
+    names = set()
+    for s in specs:
+        names.add(s.name)
+        if s.kind not in ("control_effort", "saturated_fraction") and s.name not in SCALAR_METRICS:
+            names.update(f"{s.name}.j{j}" for j in range(1, n + 1))
+    return names
+
+
+def _metric_name(names: set, where: str, m: str) -> str:
+    if m not in names:
+        top = sorted(x for x in names if ".j" not in x)
+        hint = difflib.get_close_matches(m, top, n=1)
+        raise TuneError(f"{where}: {m!r} is not a metric of this tune"
+                        + (f" (did you mean '{hint[0]}'?)" if hint else "") + f"; valid: {', '.join(top)}")
+    return m
+
+
+def _constraints(data: dict, names: set):
+    """``[constraints]``: ``(status_ok, {metric: cap})``."""
+    cons = data.get("constraints", {})
+    if not isinstance(cons, dict):
+        raise TuneError(f"constraints: must be a table, got {cons!r}")
+    status_ok = cons.get("status_ok", True)
+    if not isinstance(status_ok, bool):
+        raise TuneError(f"constraints.status_ok: must be true or false, got {status_ok!r}")
+    caps = {}
+    for key, v in cons.items():
+        if key == "status_ok":
+            continue
+        if key not in names:
+            raise TuneError(f"constraints.{key}: unknown key; a cap is a metric name"
+                            + _did_you_mean(key, ["status_ok", *(x for x in names if '.j' not in x)]))
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
+            raise TuneError(f"constraints.{key}: a cap must be a finite number >= 0, got {v!r}")
+        caps[key] = float(v)
+    return status_ok, caps
+
+
+def _budget_and_sampler(data: dict, obj):
+    """``[budget]`` and ``[sampler]`` (a penalty for CMA-ES, none for TPE)."""
+    budget = _model(Budget, data.get("budget", {}), "budget")
+    sampler = _model(SamplerModel, data.get("sampler", {}), "sampler")
+    if sampler.name == "cmaes" and sampler.penalty is None:
+        raise TuneError("sampler.penalty: CMA-ES has no constraints; an infeasible trial is told to it as this "
+                        f"value of {obj.metric}, which must be worse than any feasible one (e.g. 1.0 for an "
+                        "error in rad)")
+    if sampler.name == "tpe" and sampler.penalty is not None:
+        raise TuneError("sampler.penalty: only for name = \"cmaes\" (TPE ranks an infeasible trial below every "
+                        "feasible one: it is pruned)")
+    return budget, sampler
+
+
+def _search(data: dict, ctrls, sweep: Sweep) -> dict:
+    """``[search.<controller>]``: one table of dot-path keys per controller of the sweep."""
+    raw = data.get("search")
+    if not isinstance(raw, dict) or not raw:
+        raise TuneError("search: required; one table per controller, e.g. [search.afnnc] "
+                        "\"gains.kd\" = { low = 100.0, high = 2000.0, log = true }")
+    for c in raw:
+        if c not in ctrls:
+            raise TuneError(f"search.{c}: {c!r} is not one of the controllers {list(ctrls)}")
+    search = {}
+    for c in ctrls:
+        if c not in raw:
+            raise TuneError(f"search.{c}: missing; give the parameters to tune for {c} "
+                            f"(its gains: {', '.join('gains.' + g for g in control.gains_used(c))})")
+        table = raw[c]
+        if not isinstance(table, dict) or not table:
+            raise TuneError(f"search.{c}: must be a non-empty table of dot-path keys")
+        search[c] = {key: _param(c, key, v, sweep) for key, v in table.items()}
+    return search
