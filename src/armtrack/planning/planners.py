@@ -8,6 +8,9 @@ Eq. 4–8).
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+from typing import Callable
+
 import numpy as np
 from scipy.interpolate import BPoly, CubicHermiteSpline, make_interp_spline
 
@@ -15,7 +18,7 @@ from armtrack._validate import as_array, as_float_array, increasing_times, joint
 from armtrack.errors import InputError
 from armtrack.planning.trajectory import Trajectory, one_limit_spelling
 
-__all__ = ["plan", "allocate_times", "heuristic_via_slopes", "METHODS", "PROFILES"]
+__all__ = ["plan", "allocate_times", "heuristic_via_slopes", "METHODS", "PROFILES", "PLANNERS", "Planner"]
 
 #: Longest plan :func:`allocate_times` gives [s] (about 30 years): a speed cap that needs
 #: longer is a mistake (a unit, an exponent), refused by name before the times overflow.
@@ -131,25 +134,9 @@ def unwrap_continuous(Q: np.ndarray, position_lower, position_upper, continuous:
 
 
 @one_limit_spelling
-def plan(
-    times,
-    waypoints,
-    method: str = DEFAULT_METHOD,
-    *,
-    v0=None,
-    vf=None,
-    a0=None,
-    af=None,
-    via_velocities=None,
-    via_accelerations=None,
-    max_velocity=None,
-    min_segment_s: float = 0.1,
-    max_acceleration=None,
-    position_lower=None,
-    position_upper=None,
-    joint_names=None,
-    continuous: str = "shortest",
-) -> Trajectory:
+def plan(times, waypoints, method: str = DEFAULT_METHOD, *, v0=None, vf=None, a0=None, af=None, via_velocities=None,
+         via_accelerations=None, max_velocity=None, min_segment_s: float = 0.1, max_acceleration=None,
+         position_lower=None, position_upper=None, joint_names=None, continuous: str = "shortest") -> Trajectory:
     """Plan a smooth joint trajectory through waypoints.
 
     Parameters
@@ -205,50 +192,61 @@ def plan(
         When the curve leaves the given position limits (a :class:`LimitError` naming the
         joint, time, value and limit; ``plan_time_optimal`` keeps positions inside).
     """
-    if not isinstance(method, str) or method not in METHODS + PROFILES:
-        raise InputError(unknown_name("method", "planner", method, METHODS + PROFILES))
+    if not isinstance(method, str) or method not in PLANNERS:
+        raise InputError(unknown_name("method", "planner", method, tuple(PLANNERS)))
     Q = unwrap_continuous(waypoint_array(waypoints), position_lower, position_upper, continuous)
-    if method in PROFILES:
-        from armtrack.planning.trapezoidal import plan_trapezoidal
+    ends = dict(v0=v0, vf=vf, a0=a0, af=af, via_velocities=via_velocities, via_accelerations=via_accelerations)
+    traj = PLANNERS[method].plan(method, times, Q, ends, max_velocity=max_velocity, min_segment_s=min_segment_s,
+                                 max_acceleration=max_acceleration, position_lower=position_lower,
+                                 position_upper=position_upper, joint_names=joint_names)
+    return traj
 
-        ends = (("v0", v0), ("vf", vf), ("a0", a0), ("af", af), ("via_velocities", via_velocities),
-                ("via_accelerations", via_accelerations))
-        traj = plan_trapezoidal(times, Q, max_velocity=max_velocity, max_acceleration=max_acceleration,
-                                min_segment_s=min_segment_s, ends=ends)
-        if position_lower is not None or position_upper is not None:
-            traj.check_position_limits(position_lower, position_upper, joint_names=joint_names)
-        return traj
+
+# ---------------------------------------------------------------------- the planner table
+def _plan_profile(method, times, Q, ends, *, max_velocity, min_segment_s, max_acceleration, position_lower,
+                  position_upper, joint_names) -> Trajectory:
+    """A velocity profile (``trapezoidal``): :func:`armtrack.planning.trapezoidal.plan_trapezoidal`."""
+    from armtrack.planning.trapezoidal import plan_trapezoidal
+
+    traj = plan_trapezoidal(times, Q, max_velocity=max_velocity, max_acceleration=max_acceleration,
+                            min_segment_s=min_segment_s, ends=tuple(ends.items()))
+    if position_lower is not None or position_upper is not None:
+        traj.check_position_limits(position_lower, position_upper, joint_names=joint_names)
+    return traj
+
+
+def _plan_interpolating(method, times, Q, ends, *, max_velocity, min_segment_s, max_acceleration, position_lower,
+                        position_upper, joint_names) -> Trajectory:
+    """An interpolating planner of :data:`PLANNERS`: its curve through ``Q`` at ``times``
+    (allocated from ``max_velocity`` when None), checked against the position limits."""
     if max_acceleration is not None:
         raise InputError(f"max_acceleration: used only by method 'trapezoidal', not {method!r}")
     m1, n = Q.shape
     if times is None:
         if max_velocity is None:
             raise InputError("times: not given, so max_velocity is required to allocate them")
-        if via_velocities is not None or via_accelerations is not None:
+        if ends["via_velocities"] is not None or ends["via_accelerations"] is not None:
             raise InputError("via_velocities/via_accelerations: need explicit times (they do not scale with them)")
         from armtrack.planning.timing import plan_within_velocity
 
-        return plan_within_velocity(Q, max_velocity, method, v0=v0, vf=vf, a0=a0, af=af, min_segment_s=min_segment_s,
-                                    position_lower=position_lower, position_upper=position_upper,
-                                    joint_names=joint_names)
+        return plan_within_velocity(Q, max_velocity, method, v0=ends["v0"], vf=ends["vf"], a0=ends["a0"],
+                                    af=ends["af"], min_segment_s=min_segment_s, position_lower=position_lower,
+                                    position_upper=position_upper, joint_names=joint_names)
     t = increasing_times(times, "times", m1)
-    a0_given, af_given = a0 is not None, af is not None
-    v0, vf = _as_vector(v0, "v0", n), _as_vector(vf, "vf", n)
-    a0, af = _as_vector(a0, "a0", n), _as_vector(af, "af", n)
-    V = _as_via(via_velocities, "via_velocities", m1, n)
-    A = _as_via(via_accelerations, "via_accelerations", m1, n)
-    if method == "bspline5" and (V is not None or A is not None):
-        raise InputError("via_velocities/via_accelerations: not supported by method 'bspline5' (C⁴ fixes them)")
-    if method == "cubic" and A is not None:
-        raise InputError("via_accelerations: not supported by method 'cubic' (C¹ only)")
-    if method == "cubic" and (a0_given or af_given):
-        # A cubic cannot also meet end accelerations; ignoring them silently would hand
-        # back a trajectory that does not satisfy what was asked for.
-        raise InputError("a0/af: not supported by method 'cubic' (it fixes only positions and velocities)")
-
+    given = {"via": ends["via_velocities"] is not None or ends["via_accelerations"] is not None,
+             "via_accelerations": ends["via_accelerations"] is not None,
+             "end_accelerations": ends["a0"] is not None or ends["af"] is not None}
+    v0, vf = _as_vector(ends["v0"], "v0", n), _as_vector(ends["vf"], "vf", n)
+    a0, af = _as_vector(ends["a0"], "a0", n), _as_vector(ends["af"], "af", n)
+    V = _as_via(ends["via_velocities"], "via_velocities", m1, n)
+    A = _as_via(ends["via_accelerations"], "via_accelerations", m1, n)
+    planner = PLANNERS[method]
+    for what, message in planner.refuses:
+        if given[what]:
+            raise InputError(message)
     try:
         with np.errstate(over="ignore", divide="ignore", invalid="ignore"):
-            traj = Trajectory(method=method, times=t, waypoints=Q, curve=_build_curve(method, t, Q, v0, vf, a0, af, V, A))
+            traj = Trajectory(method=method, times=t, waypoints=Q, curve=planner.curve(t, Q, v0, vf, a0, af, V, A))
     except ValueError as exc:
         if "infs or NaNs" not in str(exc):
             raise InputError(f"times/waypoints: scipy cannot build the {method!r} curve: {exc}") from None
@@ -264,18 +262,53 @@ def plan(
     return traj
 
 
-def _build_curve(method, t, Q, v0, vf, a0, af, V, A):
-    if method == "bspline5":
-        # Eq. 6 knots (ends repeated k+1 = 6 times, interior knots at the waypoint times)
-        # are make_interp_spline's default for k = 5; Eq. 8 is the bc_type.
-        return make_interp_spline(t, Q, k=5, bc_type=([(1, v0), (2, a0)], [(1, vf), (2, af)]))
+def _bspline5_curve(t, Q, v0, vf, a0, af, V, A):
+    # Eq. 6 knots (ends repeated k+1 = 6 times, interior knots at the waypoint times)
+    # are make_interp_spline's default for k = 5; Eq. 8 is the bc_type.
+    return make_interp_spline(t, Q, k=5, bc_type=([(1, v0), (2, a0)], [(1, vf), (2, af)]))
+
+
+def _cubic_curve(t, Q, v0, vf, a0, af, V, A):
     if V is None:
         V = heuristic_via_slopes(t, Q, v0, vf)
-    if method == "cubic":
-        return CubicHermiteSpline(t, Q, V, axis=0)
+    return CubicHermiteSpline(t, Q, V, axis=0)
+
+
+def _quintic_curve(t, Q, v0, vf, a0, af, V, A):
+    if V is None:
+        V = heuristic_via_slopes(t, Q, v0, vf)
     if A is None:
         A = heuristic_via_slopes(t, V, a0, af)
     return _quintic_hermite(t, Q, V, A)
+
+
+@dataclass(frozen=True)
+class Planner:
+    """One row of :data:`PLANNERS`: how :func:`plan` plans with a method.
+
+    ``plan(method, times, Q, ends, **limits)`` plans; ``curve(t, Q, v0, vf, a0, af, V, A)``
+    builds an interpolating planner's curve; ``refuses``: ``(what, message)`` pairs, what
+    the method cannot meet (``"via"``: via velocities or accelerations,
+    ``"via_accelerations"``, ``"end_accelerations"``: ``a0``/``af``), checked in order."""
+
+    plan: Callable
+    curve: Callable | None = None
+    refuses: tuple[tuple[str, str], ...] = ()
+
+
+#: The planners :func:`plan` dispatches to, by name (:data:`METHODS` then :data:`PROFILES`).
+PLANNERS: dict[str, Planner] = {
+    "cubic": Planner(_plan_interpolating, _cubic_curve, (
+        ("via_accelerations", "via_accelerations: not supported by method 'cubic' (C¹ only)"),
+        # A cubic cannot also meet end accelerations; ignoring them silently would hand
+        # back a trajectory that does not satisfy what was asked for.
+        ("end_accelerations", "a0/af: not supported by method 'cubic' (it fixes only positions and velocities)"))),
+    "quintic": Planner(_plan_interpolating, _quintic_curve),
+    "bspline5": Planner(_plan_interpolating, _bspline5_curve, (
+        ("via", "via_velocities/via_accelerations: not supported by method 'bspline5' (C⁴ fixes them)"),)),
+    "trapezoidal": Planner(_plan_profile),
+}
+assert tuple(PLANNERS) == METHODS + PROFILES
 
 
 def _quintic_hermite(t: np.ndarray, Q: np.ndarray, V: np.ndarray, A: np.ndarray) -> BPoly:
