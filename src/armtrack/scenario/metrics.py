@@ -45,8 +45,8 @@ Omitted ``span_s``, ``threshold_rad`` and ``band_nm`` come from the scenario's
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
-from typing import Any
+from dataclasses import dataclass, field, replace
+from typing import Any, Callable
 
 import numpy as np
 
@@ -54,22 +54,62 @@ from armtrack._json import finite_or_none
 from armtrack.errors import ArmtrackError, InputError
 from armtrack.sim import metrics as M
 
-__all__ = ["DEFAULT_METRICS", "METRIC_KINDS", "SCALAR_METRICS", "MetricSpec", "default_windows", "default_metric_specs", "measure",
+__all__ = ["DEFAULT_METRICS", "KINDS", "METRIC_KINDS", "MetricKind", "SCALAR_KINDS", "SCALAR_METRICS", "MetricSpec", "default_windows", "default_metric_specs", "measure",
            "resolve_specs", "run_metrics", "settling_time"]
 
-METRIC_KINDS = (
-    "initial_abs_error", "max_abs_error", "mean_abs_error", "rms_error", "band", "band_p95", "steady_state", "jump_error",
-    "convergence_time", "recovery_time", "approx_response_time", "approx_error_max", "control_effort", "chattering",
-    "saturated_fraction",
-)
-#: Keys each kind accepts besides ``kind`` and ``joints``.
-KIND_KEYS = {
-    "jump_error": ("event_s", "span_s"),
-    "convergence_time": ("threshold_rad", "after_s"),
-    "recovery_time": ("event_s", "span_s", "threshold_rad"),
-    "approx_response_time": ("event_s", "band_nm", "hold_s"),
+@dataclass(frozen=True)
+class MetricKind:
+    """One row of :data:`KINDS`: how a metric kind is evaluated and resolved.
+
+    ``evaluate(result, spec)`` gives a per-joint array (n,) or a float; ``keys`` are the
+    keys the kind accepts besides ``kind``, ``joints`` and ``window_s``; ``window`` is its
+    default window (``"band"``, ``"steady_state"`` or ``None``: the whole run);
+    ``defaults`` maps a key left out to the ``[metrics]`` setting filling it; ``scalar``:
+    one value per run (no ``name.j<k>`` entries)."""
+
+    evaluate: Callable
+    keys: tuple[str, ...] = ()
+    window: str | None = None
+    defaults: dict = field(default_factory=dict)
+    scalar: bool = False
+
+
+def _approx_response_time(result, s):
+    if not result.has_estimate:
+        return np.full(result.n_dof, np.nan)
+    return M.response_time(result, s.event_s, s.band_nm, s.hold_s)
+
+
+#: Every metric kind, in one table: kind -> :class:`MetricKind` (function, keys, default window).
+KINDS: dict[str, MetricKind] = {
+    "initial_abs_error": MetricKind(lambda r, s: M.initial_abs_error(r)),
+    "max_abs_error": MetricKind(lambda r, s: M.max_abs_error(r, s.window_s)),
+    "mean_abs_error": MetricKind(lambda r, s: M.mean_abs_error(r, s.window_s)),
+    "rms_error": MetricKind(lambda r, s: M.rms_error(r, s.window_s), window="band"),
+    "band": MetricKind(lambda r, s: M.band(r, s.window_s), window="band"),
+    "band_p95": MetricKind(lambda r, s: M.band_p95(r, s.window_s), window="band"),
+    "steady_state": MetricKind(lambda r, s: M.steady_state_error(r, s.window_s), window="steady_state"),
+    "jump_error": MetricKind(lambda r, s: M.jump_error(r, s.event_s, s.span_s), keys=("event_s", "span_s"),
+                             defaults={"span_s": "jump_span_s"}),
+    "convergence_time": MetricKind(lambda r, s: M.convergence_time(r, s.threshold_rad, s.after_s),
+                                   keys=("threshold_rad", "after_s"),
+                                   defaults={"threshold_rad": "convergence_threshold_rad"}),
+    "recovery_time": MetricKind(lambda r, s: M.recovery_time(r, s.event_s, s.threshold_rad, s.span_s),
+                                keys=("event_s", "span_s", "threshold_rad"),
+                                defaults={"threshold_rad": "convergence_threshold_rad"}),
+    "approx_response_time": MetricKind(_approx_response_time, keys=("event_s", "band_nm", "hold_s"),
+                                       defaults={"band_nm": "approximation_band_nm"}),
+    "approx_error_max": MetricKind(lambda r, s: M.approximation_error_max(r, s.window_s), window="band"),
+    "control_effort": MetricKind(lambda r, s: M.control_effort(r, s.window_s), scalar=True),
+    "chattering": MetricKind(lambda r, s: M.chattering(r, s.window_s)),
+    "saturated_fraction": MetricKind(lambda r, s: M.saturated_fraction(r, s.window_s), scalar=True),
 }
-_WINDOWED = ("window_s",)
+#: The metric kinds' names (:data:`KINDS`' keys).
+METRIC_KINDS = tuple(KINDS)
+#: Keys each kind accepts besides ``kind`` and ``joints`` (the kinds with any; from :data:`KINDS`).
+KIND_KEYS = {k: row.keys for k, row in KINDS.items() if row.keys}
+#: The kinds with one value per run.
+SCALAR_KINDS = tuple(k for k, row in KINDS.items() if row.scalar)
 
 
 @dataclass(frozen=True)
@@ -181,18 +221,13 @@ def resolve_specs(specs, scenario) -> tuple[MetricSpec, ...]:
     n = scenario.robot.dof
     out = []
     for s in specs:
+        row = KINDS.get(s.kind) or MetricKind(None)  # an unknown kind measures None (measure)
         ch: dict[str, Any] = {}
-        if s.window_s is None:
-            if s.kind in ("band", "band_p95", "rms_error", "approx_error_max"):
-                ch["window_s"] = band_w
-            elif s.kind == "steady_state":
-                ch["window_s"] = ss_w
-        if s.kind == "jump_error" and s.span_s is None:
-            ch["span_s"] = m.jump_span_s
-        if s.kind in ("convergence_time", "recovery_time") and s.threshold_rad is None:
-            ch["threshold_rad"] = m.convergence_threshold_rad
-        if s.kind == "approx_response_time" and s.band_nm is None:
-            ch["band_nm"] = m.approximation_band_nm
+        if s.window_s is None and row.window is not None:
+            ch["window_s"] = {"band": band_w, "steady_state": ss_w}[row.window]
+        for key, setting in row.defaults.items():
+            if getattr(s, key) is None:
+                ch[key] = getattr(m, setting)
         _check_inside_run(s, scenario.options.duration_s)
         if s.joints is not None and any(not 1 <= j <= n for j in s.joints):
             bad = next(j for j in s.joints if not 1 <= j <= n)
@@ -217,42 +252,11 @@ _finite = finite_or_none  # a metric that is not finite is None (the one JSON ru
 
 
 def _evaluate(result, s: MetricSpec):
-    """Per-joint array (n,) or a float."""
-    w = s.window_s
-    k = s.kind
-    if k == "initial_abs_error":
-        return M.initial_abs_error(result)
-    if k == "max_abs_error":
-        return M.max_abs_error(result, w)
-    if k == "mean_abs_error":
-        return M.mean_abs_error(result, w)
-    if k == "rms_error":
-        return M.rms_error(result, w)
-    if k == "band":
-        return M.band(result, w)
-    if k == "band_p95":
-        return M.band_p95(result, w)
-    if k == "steady_state":
-        return M.steady_state_error(result, w)
-    if k == "jump_error":
-        return M.jump_error(result, s.event_s, s.span_s)
-    if k == "convergence_time":
-        return M.convergence_time(result, s.threshold_rad, s.after_s)
-    if k == "recovery_time":
-        return M.recovery_time(result, s.event_s, s.threshold_rad, s.span_s)
-    if k == "approx_response_time":
-        if not result.has_estimate:
-            return np.full(result.n_dof, np.nan)
-        return M.response_time(result, s.event_s, s.band_nm, s.hold_s)
-    if k == "approx_error_max":
-        return M.approximation_error_max(result, w)
-    if k == "control_effort":
-        return M.control_effort(result, w)
-    if k == "chattering":
-        return M.chattering(result, w)
-    if k == "saturated_fraction":
-        return M.saturated_fraction(result, w)
-    raise InputError(f"metric kind {k!r} unknown; valid: {', '.join(METRIC_KINDS)}")
+    """Per-joint array (n,) or a float (the kind's function in :data:`KINDS`)."""
+    row = KINDS.get(s.kind)
+    if row is None:
+        raise InputError(f"metric kind {s.kind!r} unknown; valid: {', '.join(METRIC_KINDS)}")
+    return row.evaluate(result, s)
 
 
 def measure(result, specs) -> dict[str, float | None]:

@@ -336,7 +336,7 @@ def _plants(data: dict, base_dir: Path | None, name: str):
 def _metric_names(sweep: Sweep) -> set:
     """The metrics the objective and the caps may name (``name`` and ``name.jK``)."""
     from armtrack.scenario import parse_scenario, resolve
-    from armtrack.scenario.metrics import SCALAR_METRICS, default_metric_specs
+    from armtrack.scenario.metrics import SCALAR_KINDS, SCALAR_METRICS, default_metric_specs
 
     base_sc = resolve(parse_scenario(copy.deepcopy(sweep.base)), base_dir=sweep.base_dir)
     specs = sweep.metric_specs() or default_metric_specs(base_sc)
@@ -344,7 +344,7 @@ def _metric_names(sweep: Sweep) -> set:
     names = set()
     for s in specs:
         names.add(s.name)
-        if s.kind not in ("control_effort", "saturated_fraction") and s.name not in SCALAR_METRICS:
+        if s.kind not in SCALAR_KINDS and s.name not in SCALAR_METRICS:
             names.update(f"{s.name}.j{j}" for j in range(1, n + 1))
     return names
 
