@@ -61,6 +61,7 @@ import pinocchio as pin
 from armtrack._files import missing_file, read_xml
 from armtrack.errors import InputError, InputTypeError
 
+from ._urdf_limits import _apply_limits, _merge_limits, _rate_limits, _check_limits
 from .model import Robot, UrdfText, robot_from_model
 
 __all__ = ["from_urdf", "urdf_path", "default_tool_frame", "GRIPPER_WORDS", "TOOL_NAME_RANKS", "PACKAGE_PREFIX"]
@@ -502,137 +503,9 @@ def _base_frame(model: pin.Model) -> str:
         fid = body[0]
 
 
-# --------------------------------------------------------------------------- limits
-_LIMIT_KEYS = ("lower", "upper", "velocity", "effort", "acceleration", "jerk")
-_RATE_KEYS = ("acceleration", "jerk")  # not in a Pinocchio model: Robot.acceleration_limit, jerk_limit
-
-
-def _apply_limits(model: pin.Model, limits, chain_names: list[str]):
-    """Limit arrays of the reduced ``model``, with the overrides in ``limits`` applied."""
-    lo = np.array(model.lowerPositionLimit, dtype=float)
-    hi = np.array(model.upperPositionLimit, dtype=float)
-    vel = np.array(model.upperVelocityLimit, dtype=float)
-    eff = np.array(model.upperEffortLimit, dtype=float)
-    if limits is None:
-        return lo, hi, vel, eff
-    if not isinstance(limits, dict):
-        raise InputTypeError(f"limits: must be a table joint name -> {{lower, upper, velocity, effort}}, got {limits!r}")
-    for jname, spec in limits.items():
-        if jname not in chain_names:
-            raise InputError(f"limits: must name chain joints ({', '.join(chain_names)}), got {jname!r}")
-        if not isinstance(spec, dict) or not spec:
-            raise InputTypeError(f"limits[{jname!r}]: must be a table with keys {', '.join(_LIMIT_KEYS)}, got {spec!r}")
-        k = chain_names.index(jname)
-        for key, value in spec.items():
-            if key not in _LIMIT_KEYS:
-                raise InputError(f"limits[{jname!r}]: keys must be among {', '.join(_LIMIT_KEYS)}, got {key!r}")
-            if isinstance(value, (bool, str)) or not isinstance(value, (int, float, np.floating, np.integer)):
-                raise InputTypeError(f"limits[{jname!r}].{key}: must be a number, got {value!r}")
-            if key not in _RATE_KEYS:
-                {"lower": lo, "upper": hi, "velocity": vel, "effort": eff}[key][k] = float(value)
-    return lo, hi, vel, eff
-
-
-def _merge_limits(model: pin.Model, chain_names: list[str], continuous, limits, limits_file, p: Path):
-    """``limits=`` over the ``limits_file`` values of the chain joints, and each limit's
-    origin: ``key -> [origin per chain joint]`` (``URDF``, ``limits file``, ``limits=``,
-    ``none``; ``published`` is set later for the shipped Panda's rates)."""
-    n = len(chain_names)
-    origins = {key: ["URDF"] * n for key in ("lower", "upper", "velocity", "effort")}
-    origins.update({key: ["none"] * n for key in _RATE_KEYS})
-    for k, jname in enumerate(chain_names):
-        if jname in continuous:
-            origins["lower"][k] = origins["upper"][k] = "none (continuous)"
-    merged: dict = {}
-    if limits_file is not None:
-        from .limits_file import read_joint_limits
-
-        table = read_joint_limits(limits_file)
-        for jname, spec in table.items():
-            if not model.existJointName(jname) and not model.existFrame(jname, pin.FrameType.FIXED_JOINT):
-                raise InputError(f"limits_file: {str(limits_file)!r}: joint_limits.{jname}: no such joint in URDF '{p}'; "
-                                 f"joints: {', '.join(model.names[1:])}")
-            if jname in chain_names:
-                merged[jname] = dict(spec)
-                for key in spec:
-                    origins[key][chain_names.index(jname)] = "limits file"
-    if limits is None:
-        return (merged or None), origins
-    if not isinstance(limits, dict):
-        return limits, origins  # _apply_limits names the mistake
-    for jname, spec in limits.items():
-        if isinstance(spec, dict) and jname in chain_names:
-            merged[jname] = {**merged.get(jname, {}), **spec}
-            for key in spec:
-                if key in origins:
-                    origins[key][chain_names.index(jname)] = "limits="
-        else:
-            merged[jname] = spec  # _apply_limits names the mistake
-    return merged, origins
-
-
-def _rate_limits(p: Path, limits, chain_names: list[str], by: str = "limits="):
-    """``(acceleration, jerk, source)``: each ``(n,)`` with inf where none, or None when no
-    joint has one; the shipped Panda's published values, then ``limits=`` overrides."""
-    n = len(chain_names)
-    rates = {key: np.full(n, np.inf) for key in _RATE_KEYS}
-    source = "URDF: velocity only (a URDF holds no acceleration or jerk limits)"
-    from . import panda_urdf_path  # the package's own file, so resolved paths compare
-
-    if p.resolve() == panda_urdf_path().resolve():
-        from armtrack._files import read_toml
-
-        data = read_toml(panda_urdf_path().parent / "limits.toml", "limits.toml")
-        for key, table in (("acceleration", "acceleration_rad_s2"), ("jerk", "jerk_rad_s3")):
-            for k, jname in enumerate(chain_names):
-                if jname in data[table]:
-                    rates[key][k] = float(data[table][jname])
-        source = data["source"]
-    given = []
-    for jname, spec in (limits or {}).items():
-        for key in _RATE_KEYS:
-            if key in spec:
-                value = float(spec[key])
-                if not value > 0:
-                    raise InputError(f"limits[{jname!r}].{key}: must be > 0 (inf for none), got {value!r}")
-                rates[key][chain_names.index(jname)] = value
-                given.append(key)
-    if given:
-        source += "; " + " and ".join(sorted(set(given))) + f" limits overridden by {by}"
-    acc, jerk = (rates[key] if np.isfinite(rates[key]).any() else None for key in _RATE_KEYS)
-    return acc, jerk, source
-
-
-def _check_limits(p: Path, chain_names, kinds, lo, hi, vel, eff, continuous=()) -> None:
-    for k, name in enumerate(chain_names):
-        unit = "m" if kinds[k] == "prismatic" else "rad"
-        fix = f"; give it with limits={{{name!r}: {{...}}}}"
-        bounded = name in continuous or (np.isfinite(lo[k]) and np.isfinite(hi[k]))
-        if not (bounded and lo[k] < hi[k]):
-            raise InputError(
-                f"limits[{name!r}] (joint {k + 1}): position range must be finite with lower < upper, "
-                f"got [{lo[k]:.6g}, {hi[k]:.6g}] {unit} in URDF '{p}'{fix}"
-            )
-        for what, arr, u in (("velocity", vel, f"{unit}/s"), ("effort", eff, "N" if unit == "m" else "N·m")):
-            if not (np.isfinite(arr[k]) and arr[k] > 0.0):
-                raise InputError(
-                    f"limits[{name!r}] (joint {k + 1}): {what} limit must be > 0 {u}, got {arr[k]:.6g} "
-                    f"(missing or zero in URDF '{p}'){fix}"
-                )
-
-
 # ----------------------------------------------------------------------------- loader
-def from_urdf(
-    path,
-    tool_frame: str | None = None,
-    joints=None,
-    locked=None,
-    *,
-    limits=None,
-    limits_file=None,
-    name: str | None = None,
-    payload_mass_kg: float = 0.0,
-) -> Robot:
+def from_urdf(path, tool_frame: str | None = None, joints=None, locked=None, *, limits=None, limits_file=None,
+              name: str | None = None, payload_mass_kg: float = 0.0) -> Robot:
     """Build a :class:`Robot` from a URDF file (module doc: chain, locking, limits, tool).
 
     Parameters
@@ -681,6 +554,34 @@ def from_urdf(
         joint in the chain, or outside it with its leader in the chain and no ``locked=``
         value; zero or missing limits (naming the joint).
     """
+    p, mimics, continuous, full = _read_model(path)
+    notes: list[str] = []
+    chain, why, tool_fid = _choose_chain(full, joints, tool_frame, p, mimics, notes)
+    chain_names = [full.names[j] for j in chain]
+    locked, lock_ids, q_ref, reduced = _reduce(full, chain, chain_names, locked, mimics, p)
+    limits, origins = _set_limits(full, reduced, chain_names, continuous, limits, limits_file, p)
+    tool_name, tool = _tool(full, reduced, chain, chain_names, tool_frame, tool_fid, p)
+    reduced.gravity = pin.Motion(np.array([0.0, 0.0, -9.81]), np.zeros(3))
+    reduced.name = full.name
+    base = _base_frame(full)
+    lock_text = _lock_notes(full, lock_ids, q_ref, why, mimics, locked, notes)
+    source = (
+        f"URDF {p.resolve()} (robot {full.name!r}; chain {chain_names[0]}..{chain_names[-1]}; tool {tool_name}; "
+        f"base frame {base}" + (f"; locked {lock_text}" if lock_text else "") + ")"
+    )
+    acc, jerk, limits_source = _rates(p, limits, chain_names, limits_file, origins)
+    return robot_from_model(
+        name or p.name, reduced, tool, source, payload_mass_kg, base_frame=base, tool_frame=tool_name,
+        acceleration_limit=acc, jerk_limit=jerk, limits_source=limits_source, notes=tuple(notes),
+        limit_origins={key: tuple(v) for key, v in origins.items()},
+        urdf=UrdfText(p.read_text(encoding="utf-8"), str(p.resolve().parent)),
+    )
+
+
+# ------------------------------------------------------------------------ from_urdf's steps
+def _read_model(path):
+    """The URDF's path, mimic joints, continuous joints and its full Pinocchio model (the
+    continuous joints unbounded)."""
     if not isinstance(path, (str, os.PathLike)):
         raise InputTypeError(f"path: must be a file path, got {type(path).__name__}")
     p = urdf_path(path, name="path") if isinstance(path, str) and path.startswith("package://") else Path(path)
@@ -700,8 +601,13 @@ def from_urdf(
                 model.lowerPositionLimit[k], model.upperPositionLimit[k] = -np.inf, np.inf
     if model.nv == 0:
         raise InputError(f"path: URDF '{p}' has no movable joints")
+    return p, mimics, continuous, model
+
+
+def _choose_chain(model, joints, tool_frame, p: Path, mimics, notes: list):
+    """The actuated chain (``joints=``, the path to ``tool_frame``, or the one serial chain):
+    ``(joint ids, {other joint id: why it is locked}, tool frame id or None)``."""
     floating = [j for j in range(1, model.njoints) if model.joints[j].shortname() in _FLOATING]
-    notes: list[str] = []
     tool_fid = None
     if tool_frame is not None:
         if not isinstance(tool_frame, str):
@@ -731,16 +637,20 @@ def from_urdf(
                 f"joints[{k}]: must be a revolute, continuous or prismatic joint, got {model.names[j]!r}, "
                 f"{_kind_words(model.joints[j])}; leave it out of joints=[...] (it is then locked at its neutral pose)"
             )
-    chain_names = [model.names[j] for j in chain]
-    for k, jname in enumerate(chain_names):
+    for k, j in enumerate(chain):
+        jname = model.names[j]
         if jname in mimics:
             leader, mult, off = mimics[jname]
             raise InputError(
                 f"joints[{k}]: {jname!r} mimics {leader!r} (q = {mult:g}·q_{leader} + {off:g}); armtrack does not "
                 f"model coupled joints, so it cannot be in the chain: choose joints=[...] without it, and it is locked"
             )
+    return chain, why, tool_fid
 
-    # -- lock the rest (reduced model)
+
+def _reduce(model, chain, chain_names, locked, mimics, p: Path):
+    """Lock every joint off the chain (``locked=``, mimic rules, else neutral): ``(locked,
+    locked joint ids, the full model's configuration, the reduced model)``."""
     locked = {} if locked is None else locked
     if not isinstance(locked, dict):
         raise InputTypeError(f"locked: must be a table joint name -> position, got {locked!r}")
@@ -755,20 +665,27 @@ def from_urdf(
         jm = model.joints[j]
         q_ref[jm.idx_q : jm.idx_q + jm.nq] = _lock_value(model, j, locked.get(model.names[j]), p)
     _lock_mimics(model, mimics, chain_names, locked, q_ref, p)
-    full = model
-    reduced = pin.buildReducedModel(full, lock_ids, q_ref) if lock_ids else pin.Model(full)
+    reduced = pin.buildReducedModel(model, lock_ids, q_ref) if lock_ids else pin.Model(model)
     for k in range(1, reduced.njoints):  # serial by construction; guard Pinocchio's ordering
         if reduced.parents[k] != k - 1:
             raise InputError(f"joints: must form one serial chain, got {reduced.names[k]!r} branching off")
+    return locked, lock_ids, q_ref, reduced
 
+
+def _set_limits(full, reduced, chain_names, continuous, limits, limits_file, p: Path):
+    """The chain's limits (URDF, limits file, ``limits=``) checked and set on ``reduced``:
+    ``(the merged limits=, {key: origin per joint})``."""
     kinds = ["prismatic" if reduced.joints[k].shortname().startswith("JointModelP") else "revolute" for k in range(1, reduced.njoints)]
     limits, origins = _merge_limits(full, chain_names, continuous, limits, limits_file, p)
     lo, hi, vel, eff = _apply_limits(reduced, limits, chain_names)
     _check_limits(p, chain_names, kinds, lo, hi, vel, eff, continuous)
     reduced.lowerPositionLimit, reduced.upperPositionLimit = lo, hi
     reduced.upperVelocityLimit, reduced.upperEffortLimit = vel, eff
+    return limits, origins
 
-    # -- tool frame
+
+def _tool(full, reduced, chain, chain_names, tool_frame, tool_fid, p: Path):
+    """The tool frame's name and its placement on the last chain joint."""
     tip = reduced.njoints - 1
     if tool_frame is None:
         tool_name = default_tool_frame(full, chain[-1])
@@ -788,11 +705,12 @@ def from_urdf(
         raise InputError(
             f"tool_frame: must be carried by the last chain joint {chain_names[-1]!r}, got {tool_name!r} (on {on})"
         )
-    tool = pin.SE3(frame.placement)
+    return tool_name, pin.SE3(frame.placement)
 
-    reduced.gravity = pin.Motion(np.array([0.0, 0.0, -9.81]), np.zeros(3))
-    reduced.name = full.name
-    base = _base_frame(full)
+
+def _lock_notes(full, lock_ids, q_ref, why, mimics, locked, notes: list) -> str:
+    """Append one note per locked joint (where and why) to ``notes``; return the locked
+    joints as the source text lists them."""
     lock_text = ", ".join(
         f"{full.names[j]}={q_ref[full.joints[j].idx_q]:.6g}" if full.joints[j].nq == 1 else f"{full.names[j]}=neutral"
         for j in lock_ids
@@ -806,10 +724,12 @@ def from_urdf(
         if name_j in locked:
             reason += "; value from locked="
         notes.append(f"joint {name_j!r} locked at {value}: {reason}")
-    source = (
-        f"URDF {p.resolve()} (robot {full.name!r}; chain {chain_names[0]}..{chain_names[-1]}; tool {tool_name}; "
-        f"base frame {base}" + (f"; locked {lock_text}" if lock_text else "") + ")"
-    )
+    return lock_text
+
+
+def _rates(p: Path, limits, chain_names, limits_file, origins):
+    """The acceleration and jerk limits (a URDF holds none) and the limits' source text;
+    marks the published ones in ``origins``."""
     acc, jerk, limits_source = _rate_limits(p, limits, chain_names,
                                             "limits=" if limits_file is None else f"limits file {Path(limits_file).name}")
     for key, values in (("acceleration", acc), ("jerk", jerk)):
@@ -818,9 +738,4 @@ def from_urdf(
                 origins[key][k] = "published"
     if limits_file is not None and "limits file" not in limits_source:
         limits_source += f"; velocity or position limits from limits file {Path(limits_file).name}"
-    return robot_from_model(
-        name or p.name, reduced, tool, source, payload_mass_kg, base_frame=base, tool_frame=tool_name,
-        acceleration_limit=acc, jerk_limit=jerk, limits_source=limits_source, notes=tuple(notes),
-        limit_origins={key: tuple(v) for key, v in origins.items()},
-        urdf=UrdfText(p.read_text(encoding="utf-8"), str(p.resolve().parent)),
-    )
+    return acc, jerk, limits_source
