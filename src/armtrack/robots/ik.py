@@ -160,13 +160,35 @@ def ik(
     seed = q.copy()
     wrap = robot.continuous
 
-    model, data, fid = robot.model, robot._data, robot._tool_frame_id
+    solver = _Solver(robot, p_target, pose, tol, max_iter, lo, hi)
+    best = solver.solve_from(q)
+    if not solver.done(best[2]) and restarts:
+        best = _restart(solver, best, restarts, rng, wrap)
+    q, cost, errs, it = best
+    if not solver.done(errs):
+        orient = f" (orientation {np.degrees(errs[1]):.2g}°)" if pose is not None else ""
+        raise IKError(
+            f"target: {_fmt_target(p_target, pose)} unreachable by robot {robot.name!r}: the closest point found "
+            f"is {_sci(errs[0])} m away{orient}, after {1 + restarts} starts (tolerance {tol:g})"
+        )
+    return nearest_equivalent(q, seed, wrap)  # a continuous joint on the branch nearest the seed
 
-    def residual(qv):
+
+class _Solver:
+    """Levenberg–Marquardt on the tool frame's error (position, or the pose's log6), with
+    joints pinned at a limit left out of each step; one solve per seed (:meth:`solve_from`)."""
+
+    def __init__(self, robot, p_target, pose, tol: float, max_iter: int, lo, hi):
+        self.model, self.data, self.fid = robot.model, robot._data, robot._tool_frame_id
+        self.p_target, self.pose, self.tol, self.max_iter, self.lo, self.hi = p_target, pose, tol, max_iter, lo, hi
+        self.n = robot.dof
+
+    def residual(self, qv):
+        model, data, pose = self.model, self.data, self.pose
         pin.forwardKinematics(model, data, qv)
-        T = pin.updateFramePlacement(model, data, fid)
+        T = pin.updateFramePlacement(model, data, self.fid)
         if pose is None:
-            r = T.translation - p_target
+            r = T.translation - self.p_target
             return r, T, (float(np.linalg.norm(r)), 0.0)
         iMd = T.actInv(pose)
         r = pin.log6(iMd).vector
@@ -174,19 +196,20 @@ def ik(
         rot_err = float(np.linalg.norm(pin.log3(T.rotation.T @ pose.rotation)))
         return r, iMd, (pos_err, rot_err)
 
-    def jac(qv, aux):
-        if pose is None:
-            J = pin.computeFrameJacobian(model, data, qv, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+    def jac(self, qv, aux):
+        if self.pose is None:
+            J = pin.computeFrameJacobian(self.model, self.data, qv, self.fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
             return J[:3]
-        J = pin.computeFrameJacobian(model, data, qv, fid, pin.ReferenceFrame.LOCAL)
+        J = pin.computeFrameJacobian(self.model, self.data, qv, self.fid, pin.ReferenceFrame.LOCAL)
         return -pin.Jlog6(aux.inverse()) @ J
 
-    def done(errs):
-        return errs[0] <= tol and errs[1] <= tol
+    def done(self, errs) -> bool:
+        return errs[0] <= self.tol and errs[1] <= self.tol
 
-    def dls(J, r, lam, qv):
+    def dls(self, J, r, lam, qv):
         """Minimum-norm damped step, with joints pinned at a limit (and pushed
         outward) removed from the Jacobian (active-set projection)."""
+        n, lo, hi = self.n, self.lo, self.hi
         free = np.ones(n, dtype=bool)
         for _ in range(n):
             Jf = J[:, free]
@@ -205,15 +228,17 @@ def ik(
                 return np.zeros(n)
         return dq
 
-    def solve_from(qstart):
+    def solve_from(self, qstart):
+        """``(q, cost, (position error, rotation error), iterations)`` from ``qstart``."""
+        lo, hi, residual, dls = self.lo, self.hi, self.residual, self.dls
         q = qstart.copy()
         r, aux, errs = residual(q)
         cost = float(r @ r)
         lam = _LAMBDA0
         it = 0
-        while not done(errs) and it < max_iter:
+        while not self.done(errs) and it < self.max_iter:
             it += 1
-            J = jac(q, aux)
+            J = self.jac(q, aux)
             accepted = False
             # undamped Gauss–Newton (minimum-norm) steps once close to the solution
             if np.sqrt(cost) < _POLISH_BELOW:
@@ -237,29 +262,25 @@ def ik(
                 break  # stalled: no damping gives a decrease
         return q, cost, errs, it
 
-    q, cost, errs, it = solve_from(q)
-    best = (q, cost, errs, it)
-    if not done(errs) and restarts:
-        gen = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
-        lo_s = np.where(np.isfinite(lo), lo, -np.pi)
-        hi_s = np.where(np.isfinite(hi), hi, np.pi)
-        q_ref = q.copy()
-        found = []
-        for _ in range(restarts):
-            res = solve_from(gen.uniform(lo_s, hi_s))
-            if done(res[2]):
-                found.append(res)
-                if len(found) >= SOLUTIONS_WANTED:
-                    break
-            elif res[1] < best[1]:
-                best = res
-        if found:  # continuous joints compared on their nearest branch
-            best = min(found, key=lambda r: float(np.linalg.norm(nearest_equivalent(r[0], q_ref, wrap) - q_ref)))
-    q, cost, errs, it = best
-    if not done(errs):
-        orient = f" (orientation {np.degrees(errs[1]):.2g}°)" if pose is not None else ""
-        raise IKError(
-            f"target: {_fmt_target(p_target, pose)} unreachable by robot {robot.name!r}: the closest point found "
-            f"is {_sci(errs[0])} m away{orient}, after {1 + restarts} starts (tolerance {tol:g})"
-        )
-    return nearest_equivalent(q, seed, wrap)  # a continuous joint on the branch nearest the seed
+
+def _restart(solver: _Solver, best, restarts: int, rng, wrap):
+    """Solve again from up to ``restarts`` random seeds within the limits, stopping at
+    :data:`SOLUTIONS_WANTED` solutions: the one nearest the first attempt's end, else the
+    closest miss."""
+    lo, hi = solver.lo, solver.hi
+    gen = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
+    lo_s = np.where(np.isfinite(lo), lo, -np.pi)
+    hi_s = np.where(np.isfinite(hi), hi, np.pi)
+    q_ref = best[0].copy()
+    found = []
+    for _ in range(restarts):
+        res = solver.solve_from(gen.uniform(lo_s, hi_s))
+        if solver.done(res[2]):
+            found.append(res)
+            if len(found) >= SOLUTIONS_WANTED:
+                break
+        elif res[1] < best[1]:
+            best = res
+    if found:  # continuous joints compared on their nearest branch
+        best = min(found, key=lambda r: float(np.linalg.norm(nearest_equivalent(r[0], q_ref, wrap) - q_ref)))
+    return best
