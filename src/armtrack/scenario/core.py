@@ -319,7 +319,20 @@ _REFERENCE_HINT = (
 
 def resolve(model: ScenarioModel, base_dir: Path | None = None) -> Scenario:
     """Turn a validated :class:`ScenarioModel` into a runnable :class:`Scenario`."""
-    # timing first: the checks below (events, windows) speak of the run's end
+    options = _options(model)  # timing first: the checks below (events, windows) speak of the run's end
+    robot = _robot(model, base_dir)
+    traj, outside, note = _reference(model, robot)
+    q0, dq0 = _initial(model, robot, traj)
+    plant = _plant(model, robot.dof)
+    events = _events(model, options, robot.dof)
+    _check_metric_windows(model)
+    ctrl = _scenario_controller(model, robot)
+    return Scenario(model, robot, traj, ctrl, plant, tuple(events), q0, dq0, options, base_dir, outside, note)
+
+
+# --------------------------------------------------------------------- resolve's steps
+def _options(model: ScenarioModel) -> SimOptions:
+    """The run's timing (SimOptions)."""
     try:
         options = SimOptions(
             duration_s=float(model.duration_s), control_dt_s=float(model.control_dt_s),
@@ -328,20 +341,29 @@ def resolve(model: ScenarioModel, base_dir: Path | None = None) -> Scenario:
         )
     except ArmtrackError as exc:
         raise ScenarioError(str(exc)) from None
+    return options
+
+
+def _robot(model: ScenarioModel, base_dir: Path | None):
+    """The robot, with the scenario's armature."""
     try:
         robot = _load_robot(model.robot, base_dir)
     except ScenarioError:
         raise
     except ArmtrackError as exc:
         raise ScenarioError(f"robot: {exc}") from None
-    n = robot.dof
     if model.armature_kgm2 is not None:
         try:
             robot = robot.with_armature(model.armature_kgm2)
         except ArmtrackError as exc:
             raise ScenarioError(str(exc)) from None
+    return robot
 
-    # -- reference
+
+def _reference(model: ScenarioModel, robot):
+    """The planned reference: ``(trajectory, it leaves the position limits (allowed),
+    the note on unwrapped waypoints)``."""
+    n = robot.dof
     r = model.reference
     try:
         Q = np.asarray(r.waypoints, dtype=float) if r.waypoints else np.zeros((0, n))
@@ -385,8 +407,12 @@ def resolve(model: ScenarioModel, base_dir: Path | None = None) -> Scenario:
         raise ScenarioError(
             f"duration_s: {model.duration_s!r} s is not covered by the reference trajectory, which ends at {traj.tf:g} s"
         )
+    return traj, outside, note
 
-    # -- initial state
+
+def _initial(model: ScenarioModel, robot, traj):
+    """The initial state ``(q0, dq0)``: given, offset from the reference, or on it."""
+    n = robot.dof
     ini = model.initial
     if ini.q is not None and ini.q_offset is not None:
         raise ScenarioError("initial: give q or q_offset, not both")
@@ -402,8 +428,11 @@ def resolve(model: ScenarioModel, base_dir: Path | None = None) -> Scenario:
         robot.check_joint_positions(q0[None, :], name="initial.q")
     except ArmtrackError as exc:
         raise ScenarioError(str(exc)) from None
+    return q0, dq0
 
-    # -- plant: the robot's default plant (plant_defaults.toml), then the file's [plant] keys
+
+def _plant(model: ScenarioModel, n: int):
+    """The robot's default plant (plant_defaults.toml), then the file's [plant] keys."""
     pm = model.plant
     changes = {}
     for key in ("coulomb_nm", "viscous_nms", "disturbance_amplitude_nm", "disturbance_frequency_rad_s",
@@ -433,8 +462,11 @@ def resolve(model: ScenarioModel, base_dir: Path | None = None) -> Scenario:
         if np.any(v < 0):
             i = int(np.flatnonzero(v < 0)[0])
             raise ScenarioError(f"plant.{key}[{i}]: must be >= 0, got {v[i]}")
+    return plant
 
-    # -- events
+
+def _events(model: ScenarioModel, options: SimOptions, n: int) -> list:
+    """The events, each checked (in the run, its value's shape, one per kind and instant)."""
     events = []
     for i, ev in enumerate(model.events):
         if ev.time_s > model.duration_s:
@@ -451,8 +483,11 @@ def resolve(model: ScenarioModel, base_dir: Path | None = None) -> Scenario:
         event_steps(events, options.control_dt_s, options.n_steps, n)
     except ArmtrackError as exc:
         raise ScenarioError(str(exc)) from None
+    return events
 
-    # -- metric windows: one that starts at or after the end would measure nothing
+
+def _check_metric_windows(model: ScenarioModel) -> None:
+    """A metric window that starts at or after the end would measure nothing."""
     mm = model.metrics
     for key in ("steady_state_window_s", "band_window_s"):
         w = getattr(mm, key)
@@ -463,7 +498,11 @@ def resolve(model: ScenarioModel, base_dir: Path | None = None) -> Scenario:
         raise ScenarioError(f"metrics.settling_time_s: {mm.settling_time_s:g} s is at or after the end of the run "
                             f"(duration_s = {model.duration_s:g} s); must be before it")
 
-    # -- controller
+
+def _scenario_controller(model: ScenarioModel, robot):
+    """The scenario's controller with the shared gains and its own parameters, every
+    ``[controller_params.<name>]`` table validated on its own first."""
+    n = robot.dof
     gains = {k: _gain_value(getattr(model.gains, k)) for k in SHARED_GAINS}
     for k in ("lam", "kd", "ks", "phi"):
         g = gains[k]
@@ -479,5 +518,4 @@ def resolve(model: ScenarioModel, base_dir: Path | None = None) -> Scenario:
     _controller(model.controller.name, n, gains, dict(model.controller.model_extra or {}), robot)
     own = {**(model.controller.model_extra or {}), **model.controller_params.get(model.controller.name, {})}
     ctrl = _controller(model.controller.name, n, gains, own, robot)
-
-    return Scenario(model, robot, traj, ctrl, plant, tuple(events), q0, dq0, options, base_dir, outside, note)
+    return ctrl
