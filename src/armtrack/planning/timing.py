@@ -80,22 +80,8 @@ def plan_within_velocity(waypoints, max_velocity, method: str = "bspline5", *, v
 
     Q = waypoint_array(waypoints)
     n = Q.shape[1]
-    cap = np.array(max_velocity, dtype=float) if np.ndim(max_velocity) else np.full(n, float(max_velocity))
-    if cap.shape != (n,):
-        raise InputError(f"max_velocity: must have shape ({n},) (one value per joint), got shape {cap.shape}")
-    bad = np.flatnonzero(np.isnan(cap) | ~(cap > 0))
-    if bad.size:
-        j = int(bad[0])
-        raise InputError(f"max_velocity[{j}] (joint {j + 1}): must be > 0, got {float(cap[j])!r}")
-    ends = {}
-    for key, value in (("v0", v0), ("vf", vf), ("a0", a0), ("af", af)):
-        ends[key] = np.zeros(n) if value is None else joint_vector(value, key, n)
-    for key in ("v0", "vf"):
-        over = np.flatnonzero(np.abs(ends[key]) > cap)
-        if over.size:
-            j = int(over[0])
-            raise InputError(f"{key}[{j}] (joint {j + 1}): must be within max_velocity = {cap[j]:g} rad/s, "
-                             f"got {float(ends[key][j])!r}")
+    cap = _speed_cap(max_velocity, n)
+    ends = _end_conditions(v0, vf, a0, af, cap, n)
     kw = {k: ends[k] for k in ("v0", "vf")}
     if method != "cubic" or a0 is not None or af is not None:
         kw.update(a0=ends["a0"], af=ends["af"])  # plan() refuses a0/af for the cubic
@@ -122,3 +108,29 @@ def plan_within_velocity(waypoints, max_velocity, method: str = "bspline5", *, v
         f"max_velocity: stretching the waypoint times ({k + 1} rescalings) left the peak speed "
         f"{ratio:.6g}× the cap; the end velocities and accelerations (v0, vf, a0, af) cannot be met within it"
     )
+
+
+def _speed_cap(max_velocity, n: int) -> np.ndarray:
+    """``max_velocity`` as one cap > 0 per joint (``inf``: none)."""
+    cap = np.array(max_velocity, dtype=float) if np.ndim(max_velocity) else np.full(n, float(max_velocity))
+    if cap.shape != (n,):
+        raise InputError(f"max_velocity: must have shape ({n},) (one value per joint), got shape {cap.shape}")
+    bad = np.flatnonzero(np.isnan(cap) | ~(cap > 0))
+    if bad.size:
+        j = int(bad[0])
+        raise InputError(f"max_velocity[{j}] (joint {j + 1}): must be > 0, got {float(cap[j])!r}")
+    return cap
+
+
+def _end_conditions(v0, vf, a0, af, cap: np.ndarray, n: int) -> dict:
+    """The end velocities and accelerations (default zero), the velocities within the cap."""
+    ends = {}
+    for key, value in (("v0", v0), ("vf", vf), ("a0", a0), ("af", af)):
+        ends[key] = np.zeros(n) if value is None else joint_vector(value, key, n)
+    for key in ("v0", "vf"):
+        over = np.flatnonzero(np.abs(ends[key]) > cap)
+        if over.size:
+            j = int(over[0])
+            raise InputError(f"{key}[{j}] (joint {j + 1}): must be within max_velocity = {cap[j]:g} rad/s, "
+                             f"got {float(ends[key][j])!r}")
+    return ends
