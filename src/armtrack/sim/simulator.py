@@ -156,20 +156,9 @@ def initial_state(q0, dq0, qd0, n):
     return q, dq
 
 
-def simulate(
-    robot,
-    reference,
-    controller,
-    *,
-    plant: PlantSpec | None = None,
-    events: Sequence[Event] = (),
-    q0=None,
-    dq0=None,
-    options: SimOptions,
-    engine: str = "compiled",
-    progress: Callable[[float], None] | None = None,
-    raise_on_failure: bool = True,
-) -> SimResult:
+def simulate(robot, reference, controller, *, plant: PlantSpec | None = None, events: Sequence[Event] = (), q0=None,
+             dq0=None, options: SimOptions, engine: str = "compiled", progress: Callable[[float], None] | None = None,
+             raise_on_failure: bool = True) -> SimResult:
     """Simulate ``controller`` tracking ``reference`` on ``robot``'s real dynamics.
 
     Parameters
@@ -215,18 +204,42 @@ def simulate(
     t, qd, dqd, ddqd = sample_reference(reference, N, dt, n)
     q, dq = initial_state(q0, dq0, qd[0], n)
     ev_steps = event_steps(events, dt, N, n)
+    run, engine = _engine(engine, controller)
+    logs, k_done, status, joint = run(robot, controller, plant, ev_steps, t, qd, dqd, ddqd, q, dq, options, progress)
+    result, rows = _result(robot, controller, plant, options, engine, logs, k_done, ev_steps, t, qd, dqd, ddqd)
+    if status != 0:
+        t_fail = (k_done) * dt
+        why = "became non-finite" if status == 1 else "left its position limits"
+        msg = f"simulation diverged at t = {t_fail:.6g} s: joint {joint + 1} {why}"
+        partial = result.truncated(rows, message=msg)
+        if raise_on_failure:
+            raise SimulationError(msg, partial=partial)
+        return partial
+    msg = limits_message(robot, result, options.max_saturated_fraction)
+    if msg:
+        result = dataclasses.replace(result, status=RunStatus.LIMITS_EXCEEDED, message=msg)
+    return result
+
+
+def _engine(engine: str, controller):
+    """The loop that runs ``engine`` and its name: a controller without a compiled kernel
+    runs on the reference engine."""
     if engine == "reference":
-        run = _run_reference
-    elif engine == "compiled":
+        return _run_reference, engine
+    if engine == "compiled":
         if controller.kernel() is None:
             # A numpy-only controller (registered without a kernel): the Python path.
-            run, engine = _run_reference, "reference"
-        else:
-            from armtrack.sim._kernels import run_compiled as run
-    else:
-        raise InputError(f"engine: unknown {engine!r}; valid: {', '.join(ENGINES)}")
-    L = options.log_every
-    logs, k_done, status, joint = run(robot, controller, plant, ev_steps, t, qd, dqd, ddqd, q, dq, options, progress)
+            return _run_reference, "reference"
+        from armtrack.sim._kernels import run_compiled
+
+        return run_compiled, engine
+    raise InputError(f"engine: unknown {engine!r}; valid: {', '.join(ENGINES)}")
+
+
+def _result(robot, controller, plant, options, engine, logs, k_done, ev_steps, t, qd, dqd, ddqd):
+    """The run's logs as a :class:`SimResult` (every ``log_every``-th sample): ``(result,
+    logged rows)``."""
+    dt, L = options.control_dt_s, options.log_every
     if L > 1 and "control_stats" not in logs:  # the reference engine logs every step: reduce here
         logs = _decimate(logs, L, k_done, qd)
     stats = logs.pop("control_stats", None)
@@ -245,18 +258,7 @@ def simulate(
                                 for k, v in dataclasses.asdict(plant.initial_state(robot.payload_mass_kg)).items()}},
         control_stats=None if stats is None else {k: v[:rows] for k, v in stats.items()},
     )
-    if status != 0:
-        t_fail = (k_done) * dt
-        why = "became non-finite" if status == 1 else "left its position limits"
-        msg = f"simulation diverged at t = {t_fail:.6g} s: joint {joint + 1} {why}"
-        partial = result.truncated(rows, message=msg)
-        if raise_on_failure:
-            raise SimulationError(msg, partial=partial)
-        return partial
-    msg = limits_message(robot, result, options.max_saturated_fraction)
-    if msg:
-        result = dataclasses.replace(result, status=RunStatus.LIMITS_EXCEEDED, message=msg)
-    return result
+    return result, rows
 
 
 def limits_message(robot, result: SimResult, max_saturated_fraction: float = 0.05) -> str:
