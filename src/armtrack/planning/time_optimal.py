@@ -274,28 +274,10 @@ def missing_limit_message(name: str, kind: str, robot=None) -> str:
 
 
 @one_limit_spelling
-def plan_time_optimal(
-    waypoints,
-    max_velocity=None,
-    max_acceleration=None,
-    max_jerk=None,
-    method: str = "bspline5",
-    v0=None,
-    vf=None,
-    a0=None,
-    af=None,
-    time_weight: float = 1.0,
-    jerk_weight: float = 0.0,
-    *,
-    position_lower=None,
-    position_upper=None,
-    t0: float = 0.0,
-    max_iterations: int = 200,
-    knots_per_segment: int = 1,
-    return_info: bool = False,
-    robot=None,
-    continuous: str = "shortest",
-):
+def plan_time_optimal(waypoints, max_velocity=None, max_acceleration=None, max_jerk=None, method: str = "bspline5",
+                      v0=None, vf=None, a0=None, af=None, time_weight: float = 1.0, jerk_weight: float = 0.0, *,
+                      position_lower=None, position_upper=None, t0: float = 0.0, max_iterations: int = 200,
+                      knots_per_segment: int = 1, return_info: bool = False, robot=None, continuous: str = "shortest"):
     """The fastest (or time–jerk balanced) C⁴ quintic B-spline through the waypoints.
 
     Chooses the waypoint times ``t_0 < … < t_m`` of ``plan(times, waypoints,
@@ -364,6 +346,41 @@ def plan_time_optimal(
         Bad shapes or values, a waypoint outside the position limits, an end velocity or
         acceleration above its cap, or no feasible timing found.
     """
+    p = _setup(waypoints, max_velocity, max_acceleration, max_jerk, method, v0, vf, a0, af, time_weight, jerk_weight,
+               position_lower, position_upper, t0, max_iterations, knots_per_segment, robot, continuous)
+    h0, traj0 = _start(p)
+    result, traj0, res = _optimise(p, h0, traj0)
+    traj, info = _finish(p, result, traj0, res, float(h0.sum()))
+    return (traj, info) if return_info else traj
+
+@dataclass
+class _Setup:
+    """plan_time_optimal's inputs checked: the waypoints, the caps as ``limits``
+    ``[(derivative order, cap per joint)]``, the end conditions ``bc``, the position
+    bounds, the weights and options."""
+
+    Q: np.ndarray
+    vmax: np.ndarray
+    limits: list
+    bc: dict
+    lo: np.ndarray
+    hi: np.ndarray
+    moves: np.ndarray
+    jmax: np.ndarray | None
+    time_weight: float
+    jerk_weight: float
+    t0: float
+    max_iterations: int
+    knots_per_segment: int
+
+    def build(self, h):
+        """The B-spline at intervals ``h``."""
+        return plan(self.t0 + np.concatenate([[0.0], np.cumsum(h)]), self.Q, "bspline5", **self.bc)
+
+
+def _setup(waypoints, max_velocity, max_acceleration, max_jerk, method, v0, vf, a0, af, time_weight, jerk_weight,
+           position_lower, position_upper, t0, max_iterations, knots_per_segment, robot, continuous) -> _Setup:
+    """Check plan_time_optimal's inputs (the robot's limits filling the caps not given)."""
     check_choice(method, "method", ("bspline5",))
     Q = waypoint_array(waypoints, "waypoints")
     m1, n = Q.shape
@@ -417,26 +434,37 @@ def plan_time_optimal(
     moves = np.abs(np.diff(Q, axis=0))
     if np.all(moves == 0) and not any(np.any(v) for v in vecs.values()):
         raise InputError("waypoints: must hold some motion (all are equal and the ends are at rest), got no motion to time")
-
     limits = [(1, vmax), (2, amax)]
     if jmax is not None:
         # Per-joint inf jerk limits: a cap no curve reaches keeps the arrays uniform.
         limits.append((3, np.where(np.isfinite(jmax), jmax, 1e300)))
     bc = dict(v0=vecs["v0"], vf=vecs["vf"], a0=vecs["a0"], af=vecs["af"])
+    return _Setup(Q, vmax, limits, bc, lo, hi, moves, jmax, time_weight, jerk_weight, t0, max_iterations,
+                  knots_per_segment)
 
-    def build(h):
-        return plan(t0 + np.concatenate([[0.0], np.cumsum(h)]), Q, "bspline5", **bc)
 
-    # Starting point: each segment as a rest-to-rest quintic (peak factors 15/8 for
-    # velocity, 10/√3 for acceleration, 60 for jerk), then stretched onto the limits.
+def _start(p: _Setup):
+    """The starting intervals and their plan: each segment as a rest-to-rest quintic,
+    stretched onto the limits."""
+    build, moves, vmax, limits, jmax = p.build, p.moves, p.vmax, p.limits, p.jmax
+    amax = limits[1][1]
+    # Each segment as a rest-to-rest quintic (peak factors 15/8 for velocity, 10/√3 for
+    # acceleration, 60 for jerk), then stretched onto the limits.
     peaks = [moves * 1.875 / vmax, np.sqrt(moves * 5.7735 / amax)]
     if jmax is not None:
         peaks.append(np.cbrt(moves * 60.0 / limits[2][1]))
     h0 = np.max(np.maximum.reduce(peaks), axis=1)
     h0 = np.maximum(h0, 0.05 * max(float(np.mean(h0)), 1e-3))
     h0, traj0, _ = _stretch_to_feasible(build, h0, limits, start_on_limit=True)
-    initial = float(h0.sum())
+    return h0, traj0
 
+
+def _optimise(p: _Setup, h0, traj0):
+    """SLSQP over the intervals, position constraints first only near the limits, then
+    everywhere (from restored ratios if the start overshoots): ``(result or None, the
+    fallback start's plan, SLSQP's last result)``."""
+    build, Q, vmax, limits, lo, hi, bc = p.build, p.Q, p.vmax, p.limits, p.lo, p.hi, p.bc
+    time_weight, jerk_weight, max_iterations = p.time_weight, p.jerk_weight, p.max_iterations
     spline = _Spline(Q, bc["v0"], bc["vf"], bc["a0"], bc["af"])
     # Position constraints only where a waypoint lies within reach of a limit (a segment
     # at full speed for the longest starting interval); if the result still overshoots
@@ -481,6 +509,15 @@ def plan_time_optimal(
                 if not pk_r.outside(lo, hi):
                     traj0 = tr_r
                     starts.append((every, hr))
+    return result, traj0, res
+
+
+def _finish(p: _Setup, result, traj0, res, initial: float):
+    """The plan (the optimiser's, else the fallback start's, refined with extra knots
+    when asked) and its :class:`TimeOptimalInfo`."""
+    Q, bc, limits, lo, hi, t0 = p.Q, p.bc, p.limits, p.lo, p.hi, p.t0
+    time_weight, jerk_weight, max_iterations, knots_per_segment = (p.time_weight, p.jerk_weight, p.max_iterations,
+                                                                   p.knots_per_segment)
     if result is None:
         # The optimiser's point overshoots a position limit: fall back on a start that
         # does not (the restored ratios), if there is one.
@@ -509,7 +546,7 @@ def plan_time_optimal(
         message=str(res.message),
         stretch=stretch,
     )
-    return (traj, info) if return_info else traj
+    return traj, info
 
 
 def _objective(traj: Trajectory, tw: float, jw: float) -> float:
