@@ -243,38 +243,14 @@ LAYOUT = ParamLayout(
 _I = LAYOUT.index
 
 
-@njit(cache=True, error_model="numpy")
-def afnnc_kernel(t, dt, q, dq, qd, dqd, ddqd, Mh, Ch, Gh, p, state, tau_out, fhat_out):
-    """Adaptive fuzzy-neural-network control (docs/method.md §5, paper Eq. 10–20); see ``afnnc.py``.
+# afnnc_kernel's steps: compiled helpers called from the kernel only (no Python wrapper)
+_STEP = dict(cache=True, error_model="numpy", no_cpython_wrapper=True, no_cfunc_wrapper=True)
 
-    Own params (``LAYOUT``): n2, n1, input mode, Γ_w, Γ_c, Γ_κ, κ_min, σ, sign, c0 (N_f),
-    κ0 (N_f).  State: ``[Ŵ (n × n2 row-major), ĉ (N_f), κ̂ (N_f)]`` with the fuzzy
-    index ``a·n2 + b`` (input a, rule b), ``N_f = n1·n2``.
-    """
-    n = q.shape[0]
-    o = 5 * n
-    n2 = int(p[o + _I.n2])
-    n1 = int(p[o + _I.n1])
-    mode = int(p[o + _I.mode])
-    gw = p[o + _I.gamma_w]
-    gc = p[o + _I.gamma_c]
-    gk = p[o + _I.gamma_kappa]
-    kmin = p[o + _I.kappa_min]
-    leak = p[o + _I.leakage]
-    sgn = p[o + _I.adaptation_sign]
-    nf = n1 * n2
-    oc0 = int(p[o + _I.c0])
-    ok0 = int(p[o + _I.kappa0])
-    oc = n * n2           # state offset of c
-    ok = oc + nf          # state offset of kappa
-    # Scratch (small arrays per call): computing x, z and L once instead of once per use
-    # beats the allocation-free form, which recomputed them (benchmarks/bench_kernels.py).
-    x = np.empty(n1)
-    for a in range(n1):
-        x[a] = _input(mode, a, n, p, q, dq, qd, dqd)
-    L = np.empty(n2)
-    Z = np.empty(nf)  # z_ab of the old centres and widths, again in the adaptation
-    # --- normalised firing strengths: max-shifted (log-sum-exp) -------------------
+
+@njit(**_STEP)
+def _firing_strengths(x, state, oc, ok, n1, n2, L, Z):
+    """Normalised firing strengths ``L`` (n2) of the rules, max-shifted (log-sum-exp), and
+    the ``z_ab`` of the current centres and widths in ``Z`` (n1·n2)."""
     mx = -np.inf
     for b in range(n2):
         acc = 0.0
@@ -292,26 +268,22 @@ def afnnc_kernel(t, dt, q, dq, qd, dqd, ddqd, Mh, Ch, Gh, p, state, tau_out, fha
         tot += L[b]
     for b in range(n2):
         L[b] /= tot
-    # --- F̂ = Ŵ L ----------------------------------------------------------------------
-    for i in range(n):
-        acc = 0.0
-        for b in range(n2):
-            acc += state[i * n2 + b] * L[b]
-        fhat_out[i] = acc
-    # --- torque ---------------------------------------------------------------------
-    _model_tau(n, p, q, dq, qd, dqd, ddqd, Mh, Ch, Gh, tau_out)
-    for i in range(n):
-        s = (dq[i] - dqd[i]) + p[i] * (q[i] - qd[i])
-        tau_out[i] += fhat_out[i] - p[n + i] * s - p[2 * n + i] * _sat(s / p[3 * n + i])
-    _clip(n, p, tau_out)
-    # s of the adaptive laws is 0 on clipped joints (anti-windup, see base.py)
-    sa = np.empty(n)
-    vl = 0.0
-    for i in range(n):
-        sa[i] = _s_adapt(i, n, p, q, dq, qd, dqd, tau_out)
-        vl += sa[i] * fhat_out[i]
-    # --- adaptation, one rule (column b) at a time; column b's update only uses
-    #     column b's old parameters and the scalars computed above -------------------
+
+
+@njit(**_STEP)
+def _adapt(dt, n, n1, n2, p, o, state, L, Z, sa, vl):
+    """The adaptation of Ŵ, ĉ and κ̂ (paper Eq. 18–20), one rule (column b) at a time;
+    column b's update only uses column b's old parameters and the scalars computed before."""
+    gw = p[o + _I.gamma_w]
+    gc = p[o + _I.gamma_c]
+    gk = p[o + _I.gamma_kappa]
+    kmin = p[o + _I.kappa_min]
+    leak = p[o + _I.leakage]
+    sgn = p[o + _I.adaptation_sign]
+    oc0 = int(p[o + _I.c0])
+    ok0 = int(p[o + _I.kappa0])
+    oc = n * n2           # state offset of c
+    ok = oc + n1 * n2     # state offset of kappa
     for b in range(n2):
         lb = L[b]
         vb = 0.0
@@ -331,3 +303,48 @@ def afnnc_kernel(t, dt, q, dq, qd, dqd, ddqd, Mh, Ch, Gh, p, state, tau_out, fha
         for i in range(n):
             k = i * n2 + b
             state[k] -= dt * gw * (sgn * sa[i] * lb + leak * state[k])
+
+
+@njit(cache=True, error_model="numpy")
+def afnnc_kernel(t, dt, q, dq, qd, dqd, ddqd, Mh, Ch, Gh, p, state, tau_out, fhat_out):
+    """Adaptive fuzzy-neural-network control (docs/method.md §5, paper Eq. 10–20); see ``afnnc.py``.
+
+    Own params (``LAYOUT``): n2, n1, input mode, Γ_w, Γ_c, Γ_κ, κ_min, σ, sign, c0 (N_f),
+    κ0 (N_f).  State: ``[Ŵ (n × n2 row-major), ĉ (N_f), κ̂ (N_f)]`` with the fuzzy
+    index ``a·n2 + b`` (input a, rule b), ``N_f = n1·n2``.
+    """
+    n = q.shape[0]
+    o = 5 * n
+    n2 = int(p[o + _I.n2])
+    n1 = int(p[o + _I.n1])
+    mode = int(p[o + _I.mode])
+    nf = n1 * n2
+    oc = n * n2           # state offset of c
+    ok = oc + nf          # state offset of kappa
+    # Scratch (small arrays per call): computing x, z and L once instead of once per use
+    # beats the allocation-free form, which recomputed them (benchmarks/bench_kernels.py).
+    x = np.empty(n1)
+    for a in range(n1):
+        x[a] = _input(mode, a, n, p, q, dq, qd, dqd)
+    L = np.empty(n2)
+    Z = np.empty(nf)  # z_ab of the old centres and widths, again in the adaptation
+    _firing_strengths(x, state, oc, ok, n1, n2, L, Z)
+    # --- F̂ = Ŵ L ----------------------------------------------------------------------
+    for i in range(n):
+        acc = 0.0
+        for b in range(n2):
+            acc += state[i * n2 + b] * L[b]
+        fhat_out[i] = acc
+    # --- torque ---------------------------------------------------------------------
+    _model_tau(n, p, q, dq, qd, dqd, ddqd, Mh, Ch, Gh, tau_out)
+    for i in range(n):
+        s = (dq[i] - dqd[i]) + p[i] * (q[i] - qd[i])
+        tau_out[i] += fhat_out[i] - p[n + i] * s - p[2 * n + i] * _sat(s / p[3 * n + i])
+    _clip(n, p, tau_out)
+    # s of the adaptive laws is 0 on clipped joints (anti-windup, see base.py)
+    sa = np.empty(n)
+    vl = 0.0
+    for i in range(n):
+        sa[i] = _s_adapt(i, n, p, q, dq, qd, dqd, tau_out)
+        vl += sa[i] * fhat_out[i]
+    _adapt(dt, n, n1, n2, p, o, state, L, Z, sa, vl)
