@@ -3,8 +3,9 @@
 :class:`Chain` is what the compiled dynamics of :mod:`armtrack.robots._kernels` read (a
 named tuple of C-contiguous arrays, one numba type for every robot);
 :func:`chain_from_model` builds it and refuses, naming the joint, a model that is not a
-serial chain of 1-DoF revolute or prismatic joints. Plain Python and numpy: nothing here
-is compiled.
+serial chain of 1-DoF revolute or prismatic joints; :class:`ChainDynamics` wraps the
+kernels for one chain, allocating (tests, interactive use). Plain Python and numpy:
+nothing here is compiled.
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ import numpy as np
 
 from armtrack.errors import InputError
 
-__all__ = ["Chain", "chain_from_model"]
+__all__ = ["Chain", "ChainDynamics", "chain_from_model"]
 
 
 class Chain(NamedTuple):
@@ -128,3 +129,66 @@ def chain_from_model(model, payload_joint_id: int, payload_point, gravity=None) 
         np.ascontiguousarray(np.array(model.armature, dtype=float).reshape(n)),
         np.ascontiguousarray(prismatic),
     )
+
+
+# --------------------------------------------------------------------------
+# Python convenience wrapper around the kernels (allocates; for tests and interactive use)
+
+
+class ChainDynamics:
+    """Allocating wrapper around the kernels for one :class:`Chain`.
+
+    >>> dyn = ChainDynamics(chain_from_model(model, model.njoints - 1, np.zeros(3)))
+    >>> M = dyn.mass_matrix(q, payload_mass=2.5)
+    """
+
+    def __init__(self, chain: Chain):
+        from armtrack.robots import _kernels  # compiled on first use, not on import of the chain
+
+        self._k = _kernels
+        self.chain = chain
+        self.n = chain.n
+        self.work = _kernels.make_workspace(chain)
+
+    @staticmethod
+    def _v(x):
+        return np.ascontiguousarray(x, dtype=np.float64)
+
+    def mass_matrix(self, q, payload_mass=0.0):
+        out = np.empty((self.n, self.n))
+        self._k.mass_matrix(self.chain, self._v(q), float(payload_mass), out, self.work)
+        return out
+
+    def gravity(self, q, payload_mass=0.0):
+        out = np.empty(self.n)
+        self._k.gravity(self.chain, self._v(q), float(payload_mass), out, self.work)
+        return out
+
+    def rnea(self, q, dq, ddq, payload_mass=0.0):
+        out = np.empty(self.n)
+        self._k.rnea(self.chain, self._v(q), self._v(dq), self._v(ddq), float(payload_mass), out, self.work)
+        return out
+
+    def coriolis_matrix(self, q, dq, payload_mass=0.0):
+        out = np.empty((self.n, self.n))
+        self._k.coriolis_matrix(self.chain, self._v(q), self._v(dq), float(payload_mass), out, self.work)
+        return out
+
+    def forward_dynamics(self, q, dq, tau, payload_mass=0.0):
+        out = np.empty(self.n)
+        self._k.forward_dynamics(self.chain, self._v(q), self._v(dq), self._v(tau), float(payload_mass), out, self.work)
+        return out
+
+    def dynamics_terms(self, q, dq, payload_mass=0.0):
+        M = np.empty((self.n, self.n))
+        C = np.empty((self.n, self.n))
+        g = np.empty(self.n)
+        self._k.dynamics_terms(self.chain, self._v(q), self._v(dq), float(payload_mass), M, C, g, self.work)
+        return M, C, g
+
+    def dynamics_terms_payload(self, q, dq, payload_mass=0.0):
+        """``(M, C, g, ∂M/∂m_p, ∂C/∂m_p, ∂g/∂m_p)`` at ``payload_mass``."""
+        n = self.n
+        out = (np.empty((n, n)), np.empty((n, n)), np.empty(n), np.empty((n, n)), np.empty((n, n)), np.empty(n))
+        self._k.dynamics_terms_payload(self.chain, self._v(q), self._v(dq), float(payload_mass), *out, self.work)
+        return out

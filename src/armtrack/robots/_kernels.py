@@ -84,7 +84,7 @@ import numpy as np
 from numba import njit
 
 from armtrack import _jit  # noqa: F401  (a writable numba cache folder, before any @njit)
-from armtrack.robots._chain import Chain, chain_from_model  # noqa: F401  (the kernels' data, re-exported)
+from armtrack.robots._chain import Chain, ChainDynamics, chain_from_model  # noqa: F401  (re-exported)
 
 __all__ = [
     "Chain",
@@ -231,133 +231,160 @@ def _add_point_inertia(w, m, x, y, z):
 def _kinematics(ch, q, dq, payload_mass, work, need_rot, need_vel):
     """Forward pass: world placements, S, link inertias (+payload) and (optionally) v, dS/dt."""
     n = ch.mass.shape[0]
-    R = ch.R
-    pj = ch.p
-    ax = ch.axis
     for i in range(n):
         w = work[i]
-        # Rp = Rprev @ Rj, pw = pprev + Rprev @ pj
-        if i == 0:
-            for a in range(3):
-                w[_P + a] = pj[i, a]
-                for b in range(3):
-                    w[_TMP + 3 * a + b] = R[i, a, b]
-        else:
-            wp = work[i - 1]
-            x, y, z = _place_point(wp, wp[_P + 0], wp[_P + 1], wp[_P + 2], pj[i, 0], pj[i, 1], pj[i, 2])
-            _set3(w, _P, x, y, z)
-            for a in range(3):
-                for b in range(3):
-                    s = 0.0
-                    for k in range(3):
-                        s += wp[_R + 3 * a + k] * R[i, k, b]
-                    w[_TMP + 3 * a + b] = s
-        ux = ax[i, 0]
-        uy = ax[i, 1]
-        uz = ax[i, 2]
-        # world axis (independent of q_i)
-        ox, oy, oz = _mat3_vec(w, _TMP, ux, uy, uz)
-        if ch.prismatic[i]:
-            # Prismatic: S = (world axis, 0); the frame keeps the placement rotation and
-            # its origin slides by q_i along the axis.
-            for k in range(9):
-                w[_R + k] = w[_TMP + k]
-            px = w[_P + 0] + q[i] * ox
-            py = w[_P + 1] + q[i] * oy
-            pz = w[_P + 2] + q[i] * oz
-            _set3(w, _P, px, py, pz)
-            sx, sy, sz = ox, oy, oz
-            ox, oy, oz = 0.0, 0.0, 0.0
-            _set3(w, _SU, sx, sy, sz)
-            _set3(w, _SW, ox, oy, oz)
-        else:
-            # Revolute: S = (p x axis, axis) for the axis through the joint origin p.
-            px, py, pz = _vec3(w, _P)
-            _set3(w, _SW, ox, oy, oz)
-            sx, sy, sz = _cross(px, py, pz, ox, oy, oz)
-            _set3(w, _SU, sx, sy, sz)
-            # Rodrigues rotation about the local axis, then R_w = Rp @ Rq
-            c = np.cos(q[i])
-            sn = np.sin(q[i])
-            t = 1.0 - c
-            q00 = c + t * ux * ux
-            q01 = t * ux * uy - sn * uz
-            q02 = t * ux * uz + sn * uy
-            q10 = t * uy * ux + sn * uz
-            q11 = c + t * uy * uy
-            q12 = t * uy * uz - sn * ux
-            q20 = t * uz * ux - sn * uy
-            q21 = t * uz * uy + sn * ux
-            q22 = c + t * uz * uz
-            for a in range(3):
-                r0 = w[_TMP + 3 * a + 0]
-                r1 = w[_TMP + 3 * a + 1]
-                r2 = w[_TMP + 3 * a + 2]
-                w[_R + 3 * a + 0] = r0 * q00 + r1 * q10 + r2 * q20
-                w[_R + 3 * a + 1] = r0 * q01 + r1 * q11 + r2 * q21
-                w[_R + 3 * a + 2] = r0 * q02 + r1 * q12 + r2 * q22
-        # link inertia in world frame about the world origin
-        m = ch.mass[i]
-        cx, cy, cz = _place_point(w, px, py, pz, ch.com[i, 0], ch.com[i, 1], ch.com[i, 2])
-        hx = m * cx
-        hy = m * cy
-        hz = m * cz
-        if need_rot:
-            # T = Rw @ Ic  (into TMP), IO = T @ Rw^T + m (|c|^2 E - c c^T)
-            for a in range(3):
-                for b in range(3):
-                    s = 0.0
-                    for k in range(3):
-                        s += w[_R + 3 * a + k] * ch.inertia[i, k, b]
-                    w[_TMP + 3 * a + b] = s
-            for a in range(3):
-                for b in range(a, 3):
-                    s = 0.0
-                    for k in range(3):
-                        s += w[_TMP + 3 * a + k] * w[_R + 3 * b + k]
-                    w[_IO + 3 * a + b] = s
-            _add_point_inertia(w, m, cx, cy, cz)
-        if i == ch.payload_idx:
-            mp = payload_mass
-            pp = ch.payload_point
-            rx, ry, rz = _place_point(w, px, py, pz, pp[0], pp[1], pp[2])
-            m += mp
-            hx += mp * rx
-            hy += mp * ry
-            hz += mp * rz
-            if need_rot:
-                _add_point_inertia(w, mp, rx, ry, rz)
-        if need_rot:
-            w[_IO + 3] = w[_IO + 1]
-            w[_IO + 6] = w[_IO + 2]
-            w[_IO + 7] = w[_IO + 5]
-        w[_MS] = m
-        _set3(w, _H, hx, hy, hz)
+        _placement(ch, i, work)
+        px, py, pz, sx, sy, sz, ox, oy, oz = _joint_motion(ch, i, q[i], w)
+        _link_inertia(ch, i, w, px, py, pz, payload_mass, need_rot)
         if need_vel:
-            d = dq[i]
-            if i == 0:
-                vux = sx * d
-                vuy = sy * d
-                vuz = sz * d
-                vwx = ox * d
-                vwy = oy * d
-                vwz = oz * d
-            else:
-                wp = work[i - 1]
-                vux = wp[_VU + 0] + sx * d
-                vuy = wp[_VU + 1] + sy * d
-                vuz = wp[_VU + 2] + sz * d
-                vwx = wp[_VW + 0] + ox * d
-                vwy = wp[_VW + 1] + oy * d
-                vwz = wp[_VW + 2] + oz * d
-            _set3(w, _VU, vux, vuy, vuz)
-            _set3(w, _VW, vwx, vwy, vwz)
-            # dS/dt = v x S = (vw x su + vu x sw, vw x sw)
-            a1, a2, a3 = _cross(vwx, vwy, vwz, sx, sy, sz)
-            b1, b2, b3 = _cross(vux, vuy, vuz, ox, oy, oz)
-            _set3(w, _DSU, a1 + b1, a2 + b2, a3 + b3)
-            e1, e2, e3 = _cross(vwx, vwy, vwz, ox, oy, oz)
-            _set3(w, _DSW, e1, e2, e3)
+            _link_velocity(i, work, dq[i], sx, sy, sz, ox, oy, oz)
+
+
+@njit(**INTERNAL_KERNEL)
+def _placement(ch, i, work):
+    """Joint ``i``'s placement in the world before its motion: ``Rp = Rprev @ Rj`` (into
+    TMP), ``pw = pprev + Rprev @ pj`` (into P)."""
+    w = work[i]
+    R = ch.R
+    pj = ch.p
+    if i == 0:
+        for a in range(3):
+            w[_P + a] = pj[i, a]
+            for b in range(3):
+                w[_TMP + 3 * a + b] = R[i, a, b]
+    else:
+        wp = work[i - 1]
+        x, y, z = _place_point(wp, wp[_P + 0], wp[_P + 1], wp[_P + 2], pj[i, 0], pj[i, 1], pj[i, 2])
+        _set3(w, _P, x, y, z)
+        for a in range(3):
+            for b in range(3):
+                s = 0.0
+                for k in range(3):
+                    s += wp[_R + 3 * a + k] * R[i, k, b]
+                w[_TMP + 3 * a + b] = s
+
+
+@njit(**INTERNAL_KERNEL)
+def _joint_motion(ch, i, qi, w):
+    """Joint ``i`` moved to ``qi``: its world rotation R, origin P and motion subspace S
+    (SU, SW); returns the origin, S's linear and angular parts."""
+    ax = ch.axis
+    ux = ax[i, 0]
+    uy = ax[i, 1]
+    uz = ax[i, 2]
+    # world axis (independent of q_i)
+    ox, oy, oz = _mat3_vec(w, _TMP, ux, uy, uz)
+    if ch.prismatic[i]:
+        # Prismatic: S = (world axis, 0); the frame keeps the placement rotation and
+        # its origin slides by q_i along the axis.
+        for k in range(9):
+            w[_R + k] = w[_TMP + k]
+        px = w[_P + 0] + qi * ox
+        py = w[_P + 1] + qi * oy
+        pz = w[_P + 2] + qi * oz
+        _set3(w, _P, px, py, pz)
+        sx, sy, sz = ox, oy, oz
+        ox, oy, oz = 0.0, 0.0, 0.0
+        _set3(w, _SU, sx, sy, sz)
+        _set3(w, _SW, ox, oy, oz)
+    else:
+        # Revolute: S = (p x axis, axis) for the axis through the joint origin p.
+        px, py, pz = _vec3(w, _P)
+        _set3(w, _SW, ox, oy, oz)
+        sx, sy, sz = _cross(px, py, pz, ox, oy, oz)
+        _set3(w, _SU, sx, sy, sz)
+        # Rodrigues rotation about the local axis, then R_w = Rp @ Rq
+        c = np.cos(qi)
+        sn = np.sin(qi)
+        t = 1.0 - c
+        q00 = c + t * ux * ux
+        q01 = t * ux * uy - sn * uz
+        q02 = t * ux * uz + sn * uy
+        q10 = t * uy * ux + sn * uz
+        q11 = c + t * uy * uy
+        q12 = t * uy * uz - sn * ux
+        q20 = t * uz * ux - sn * uy
+        q21 = t * uz * uy + sn * ux
+        q22 = c + t * uz * uz
+        for a in range(3):
+            r0 = w[_TMP + 3 * a + 0]
+            r1 = w[_TMP + 3 * a + 1]
+            r2 = w[_TMP + 3 * a + 2]
+            w[_R + 3 * a + 0] = r0 * q00 + r1 * q10 + r2 * q20
+            w[_R + 3 * a + 1] = r0 * q01 + r1 * q11 + r2 * q21
+            w[_R + 3 * a + 2] = r0 * q02 + r1 * q12 + r2 * q22
+    return px, py, pz, sx, sy, sz, ox, oy, oz
+
+
+@njit(**INTERNAL_KERNEL)
+def _link_inertia(ch, i, w, px, py, pz, payload_mass, need_rot):
+    """Link ``i``'s mass MS, first moment H and (``need_rot``) rotational inertia IO about
+    the world origin, the payload added on its link."""
+    m = ch.mass[i]
+    cx, cy, cz = _place_point(w, px, py, pz, ch.com[i, 0], ch.com[i, 1], ch.com[i, 2])
+    hx = m * cx
+    hy = m * cy
+    hz = m * cz
+    if need_rot:
+        # T = Rw @ Ic  (into TMP), IO = T @ Rw^T + m (|c|^2 E - c c^T)
+        for a in range(3):
+            for b in range(3):
+                s = 0.0
+                for k in range(3):
+                    s += w[_R + 3 * a + k] * ch.inertia[i, k, b]
+                w[_TMP + 3 * a + b] = s
+        for a in range(3):
+            for b in range(a, 3):
+                s = 0.0
+                for k in range(3):
+                    s += w[_TMP + 3 * a + k] * w[_R + 3 * b + k]
+                w[_IO + 3 * a + b] = s
+        _add_point_inertia(w, m, cx, cy, cz)
+    if i == ch.payload_idx:
+        mp = payload_mass
+        pp = ch.payload_point
+        rx, ry, rz = _place_point(w, px, py, pz, pp[0], pp[1], pp[2])
+        m += mp
+        hx += mp * rx
+        hy += mp * ry
+        hz += mp * rz
+        if need_rot:
+            _add_point_inertia(w, mp, rx, ry, rz)
+    if need_rot:
+        w[_IO + 3] = w[_IO + 1]
+        w[_IO + 6] = w[_IO + 2]
+        w[_IO + 7] = w[_IO + 5]
+    w[_MS] = m
+    _set3(w, _H, hx, hy, hz)
+
+
+@njit(**INTERNAL_KERNEL)
+def _link_velocity(i, work, d, sx, sy, sz, ox, oy, oz):
+    """Link ``i``'s spatial velocity v (VU, VW) and dS/dt = v x S (DSU, DSW), at joint rate ``d``."""
+    w = work[i]
+    if i == 0:
+        vux = sx * d
+        vuy = sy * d
+        vuz = sz * d
+        vwx = ox * d
+        vwy = oy * d
+        vwz = oz * d
+    else:
+        wp = work[i - 1]
+        vux = wp[_VU + 0] + sx * d
+        vuy = wp[_VU + 1] + sy * d
+        vuz = wp[_VU + 2] + sz * d
+        vwx = wp[_VW + 0] + ox * d
+        vwy = wp[_VW + 1] + oy * d
+        vwz = wp[_VW + 2] + oz * d
+    _set3(w, _VU, vux, vuy, vuz)
+    _set3(w, _VW, vwx, vwy, vwz)
+    # dS/dt = v x S = (vw x su + vu x sw, vw x sw)
+    a1, a2, a3 = _cross(vwx, vwy, vwz, sx, sy, sz)
+    b1, b2, b3 = _cross(vux, vuy, vuz, ox, oy, oz)
+    _set3(w, _DSU, a1 + b1, a2 + b2, a3 + b3)
+    e1, e2, e3 = _cross(vwx, vwy, vwz, ox, oy, oz)
+    _set3(w, _DSW, e1, e2, e3)
 
 
 @njit(**INTERNAL_KERNEL)
@@ -481,93 +508,107 @@ def _coriolis_pass(work, C_out):
     """
     n = work.shape[0]
     for i in range(n - 1, -1, -1):
-        w = work[i]
-        m = w[_MS]
-        hx, hy, hz = _vec3(w, _H)
-        ux, uy, uz = _vec3(w, _VU)
-        vx, vy, vz = _vec3(w, _VW)
-        # p = I v
-        pl0, pl1, pl2, pa0, pa1, pa2 = _inertia_times(m, hx, hy, hz, w, _IO, ux, uy, uz, vx, vy, vz)
-        # X = W I_O (rows: (w x col_b)), then B_aa = 1/2 (X + X^T - h u^T - u h^T + 2(u.h)E - [pa]x)
+        _composite_b(work, i, n)
+        _coriolis_row(work, i, n, C_out)
+
+
+@njit(**INTERNAL_KERNEL)
+def _composite_b(work, i, n):
+    """Link ``i``'s B_k added to the composite B of the links after it (BL, BA)."""
+    w = work[i]
+    m = w[_MS]
+    hx, hy, hz = _vec3(w, _H)
+    ux, uy, uz = _vec3(w, _VU)
+    vx, vy, vz = _vec3(w, _VW)
+    # p = I v
+    pl0, pl1, pl2, pa0, pa1, pa2 = _inertia_times(m, hx, hy, hz, w, _IO, ux, uy, uz, vx, vy, vz)
+    # X = W I_O (rows: (w x col_b)), then B_aa = 1/2 (X + X^T - h u^T - u h^T + 2(u.h)E - [pa]x)
+    for b in range(3):
+        e1, e2, e3 = _cross(vx, vy, vz, w[_IO + b], w[_IO + 3 + b], w[_IO + 6 + b])
+        w[_TMP + b] = e1
+        w[_TMP + 3 + b] = e2
+        w[_TMP + 6 + b] = e3
+    uh = ux * hx + uy * hy + uz * hz
+    hv0 = hx
+    hv1 = hy
+    hv2 = hz
+    uv0 = ux
+    uv1 = uy
+    uv2 = uz
+    if i == n - 1:
+        for k in range(3):
+            w[_BL + k] = 0.0
+        for k in range(9):
+            w[_BA + k] = 0.0
+    else:
+        wn = work[i + 1]
+        for k in range(3):
+            w[_BL + k] = wn[_BL + k]
+        for k in range(9):
+            w[_BA + k] = wn[_BA + k]
+    w[_BL + 0] += pl0
+    w[_BL + 1] += pl1
+    w[_BL + 2] += pl2
+    hvec = (hv0, hv1, hv2)
+    uvec = (uv0, uv1, uv2)
+    for a in range(3):
         for b in range(3):
-            e1, e2, e3 = _cross(vx, vy, vz, w[_IO + b], w[_IO + 3 + b], w[_IO + 6 + b])
-            w[_TMP + b] = e1
-            w[_TMP + 3 + b] = e2
-            w[_TMP + 6 + b] = e3
-        uh = ux * hx + uy * hy + uz * hz
-        hv0 = hx
-        hv1 = hy
-        hv2 = hz
-        uv0 = ux
-        uv1 = uy
-        uv2 = uz
-        if i == n - 1:
-            for k in range(3):
-                w[_BL + k] = 0.0
-            for k in range(9):
-                w[_BA + k] = 0.0
-        else:
-            wn = work[i + 1]
-            for k in range(3):
-                w[_BL + k] = wn[_BL + k]
-            for k in range(9):
-                w[_BA + k] = wn[_BA + k]
-        w[_BL + 0] += pl0
-        w[_BL + 1] += pl1
-        w[_BL + 2] += pl2
-        hvec = (hv0, hv1, hv2)
-        uvec = (uv0, uv1, uv2)
-        for a in range(3):
-            for b in range(3):
-                val = w[_TMP + 3 * a + b] + w[_TMP + 3 * b + a] - hvec[a] * uvec[b] - uvec[a] * hvec[b]
-                if a == b:
-                    val += 2.0 * uh
-                w[_BA + 3 * a + b] += 0.5 * val
-        # -[pa]x / 2
-        w[_BA + 1] += 0.5 * pa2
-        w[_BA + 2] -= 0.5 * pa1
-        w[_BA + 3] -= 0.5 * pa2
-        w[_BA + 5] += 0.5 * pa0
-        w[_BA + 6] += 0.5 * pa1
-        w[_BA + 7] -= 0.5 * pa0
-        # dFdv_i = Ic_i dS_i + Bc_i S_i
-        cm = w[_CM]
-        chx, chy, chz = _vec3(w, _CH)
-        dux, duy, duz = _vec3(w, _DSU)
-        dwx, dwy, dwz = _vec3(w, _DSW)
-        sux, suy, suz = _vec3(w, _SU)
-        swx, swy, swz = _vec3(w, _SW)
-        # Ic dS (+ Bc S = (-BL x sw, BA sw) below)
-        il0, il1, il2, ia0, ia1, ia2 = _inertia_times(cm, chx, chy, chz, w, _CI, dux, duy, duz, dwx, dwy, dwz)
-        d1, d2, d3 = _cross(w[_BL + 0], w[_BL + 1], w[_BL + 2], swx, swy, swz)
-        b1, b2, b3 = _mat3_vec(w, _BA, swx, swy, swz)
-        _set3(w, _DFU, il0 - d1, il1 - d2, il2 - d3)
-        _set3(w, _DFW, ia0 + b1, ia1 + b2, ia2 + b3)
-        # row i, columns j >= i
-        for j in range(i, n):
-            C_out[i, j] = _motion_dot_force(work[j], _DFU, _DFW, sux, suy, suz, swx, swy, swz)
-        if i == 0:
-            continue
-        # F = Ic_i S_i
-        fl0, fl1, fl2, fa0, fa1, fa2 = _inertia_times(cm, chx, chy, chz, w, _CI, sux, suy, suz, swx, swy, swz)
-        # r = S_i^T Bc_i : angular part only = BL x su + BA^T sw
-        e1, e2, e3 = _cross(w[_BL + 0], w[_BL + 1], w[_BL + 2], sux, suy, suz)
-        r0 = e1 + w[_BA + 0] * swx + w[_BA + 3] * swy + w[_BA + 6] * swz
-        r1 = e2 + w[_BA + 1] * swx + w[_BA + 4] * swy + w[_BA + 7] * swz
-        r2 = e3 + w[_BA + 2] * swx + w[_BA + 5] * swy + w[_BA + 8] * swz
-        for j in range(i):
-            wj = work[j]
-            C_out[i, j] = (
-                fl0 * wj[_DSU + 0]
-                + fl1 * wj[_DSU + 1]
-                + fl2 * wj[_DSU + 2]
-                + fa0 * wj[_DSW + 0]
-                + fa1 * wj[_DSW + 1]
-                + fa2 * wj[_DSW + 2]
-                + r0 * wj[_SW + 0]
-                + r1 * wj[_SW + 1]
-                + r2 * wj[_SW + 2]
-            )
+            val = w[_TMP + 3 * a + b] + w[_TMP + 3 * b + a] - hvec[a] * uvec[b] - uvec[a] * hvec[b]
+            if a == b:
+                val += 2.0 * uh
+            w[_BA + 3 * a + b] += 0.5 * val
+    # -[pa]x / 2
+    w[_BA + 1] += 0.5 * pa2
+    w[_BA + 2] -= 0.5 * pa1
+    w[_BA + 3] -= 0.5 * pa2
+    w[_BA + 5] += 0.5 * pa0
+    w[_BA + 6] += 0.5 * pa1
+    w[_BA + 7] -= 0.5 * pa0
+
+
+@njit(**INTERNAL_KERNEL)
+def _coriolis_row(work, i, n, C_out):
+    """Row ``i`` of C: columns j >= i from dF/dv_i = Ic_i dS_i + Bc_i S_i, j < i from
+    (Ic_i S_i) . dS_j + (S_i^T Bc_i) S_j."""
+    w = work[i]
+    # dFdv_i = Ic_i dS_i + Bc_i S_i
+    cm = w[_CM]
+    chx, chy, chz = _vec3(w, _CH)
+    dux, duy, duz = _vec3(w, _DSU)
+    dwx, dwy, dwz = _vec3(w, _DSW)
+    sux, suy, suz = _vec3(w, _SU)
+    swx, swy, swz = _vec3(w, _SW)
+    # Ic dS (+ Bc S = (-BL x sw, BA sw) below)
+    il0, il1, il2, ia0, ia1, ia2 = _inertia_times(cm, chx, chy, chz, w, _CI, dux, duy, duz, dwx, dwy, dwz)
+    d1, d2, d3 = _cross(w[_BL + 0], w[_BL + 1], w[_BL + 2], swx, swy, swz)
+    b1, b2, b3 = _mat3_vec(w, _BA, swx, swy, swz)
+    _set3(w, _DFU, il0 - d1, il1 - d2, il2 - d3)
+    _set3(w, _DFW, ia0 + b1, ia1 + b2, ia2 + b3)
+    # row i, columns j >= i
+    for j in range(i, n):
+        C_out[i, j] = _motion_dot_force(work[j], _DFU, _DFW, sux, suy, suz, swx, swy, swz)
+    if i == 0:
+        return
+    # F = Ic_i S_i
+    fl0, fl1, fl2, fa0, fa1, fa2 = _inertia_times(cm, chx, chy, chz, w, _CI, sux, suy, suz, swx, swy, swz)
+    # r = S_i^T Bc_i : angular part only = BL x su + BA^T sw
+    e1, e2, e3 = _cross(w[_BL + 0], w[_BL + 1], w[_BL + 2], sux, suy, suz)
+    r0 = e1 + w[_BA + 0] * swx + w[_BA + 3] * swy + w[_BA + 6] * swz
+    r1 = e2 + w[_BA + 1] * swx + w[_BA + 4] * swy + w[_BA + 7] * swz
+    r2 = e3 + w[_BA + 2] * swx + w[_BA + 5] * swy + w[_BA + 8] * swz
+    for j in range(i):
+        wj = work[j]
+        C_out[i, j] = (
+            fl0 * wj[_DSU + 0]
+            + fl1 * wj[_DSU + 1]
+            + fl2 * wj[_DSU + 2]
+            + fa0 * wj[_DSW + 0]
+            + fa1 * wj[_DSW + 1]
+            + fa2 * wj[_DSW + 2]
+            + r0 * wj[_SW + 0]
+            + r1 * wj[_SW + 1]
+            + r2 * wj[_SW + 2]
+        )
 
 
 @njit(**INTERNAL_KERNEL)
@@ -722,63 +763,3 @@ def forward_dynamics(ch, q, dq, tau, payload_mass, ddq_out, work):
     for i in range(n):
         ddq_out[i] = tau[i] - ddq_out[i]
     cholesky_solve(A, ddq_out, ddq_out)
-
-
-# --------------------------------------------------------------------------
-# Python convenience wrapper (allocates; for tests and interactive use)
-
-
-class ChainDynamics:
-    """Allocating wrapper around the kernels for one :class:`Chain`.
-
-    >>> dyn = ChainDynamics(chain_from_model(model, model.njoints - 1, np.zeros(3)))
-    >>> M = dyn.mass_matrix(q, payload_mass=2.5)
-    """
-
-    def __init__(self, chain: Chain):
-        self.chain = chain
-        self.n = chain.n
-        self.work = make_workspace(chain)
-
-    @staticmethod
-    def _v(x):
-        return np.ascontiguousarray(x, dtype=np.float64)
-
-    def mass_matrix(self, q, payload_mass=0.0):
-        out = np.empty((self.n, self.n))
-        mass_matrix(self.chain, self._v(q), float(payload_mass), out, self.work)
-        return out
-
-    def gravity(self, q, payload_mass=0.0):
-        out = np.empty(self.n)
-        gravity(self.chain, self._v(q), float(payload_mass), out, self.work)
-        return out
-
-    def rnea(self, q, dq, ddq, payload_mass=0.0):
-        out = np.empty(self.n)
-        rnea(self.chain, self._v(q), self._v(dq), self._v(ddq), float(payload_mass), out, self.work)
-        return out
-
-    def coriolis_matrix(self, q, dq, payload_mass=0.0):
-        out = np.empty((self.n, self.n))
-        coriolis_matrix(self.chain, self._v(q), self._v(dq), float(payload_mass), out, self.work)
-        return out
-
-    def forward_dynamics(self, q, dq, tau, payload_mass=0.0):
-        out = np.empty(self.n)
-        forward_dynamics(self.chain, self._v(q), self._v(dq), self._v(tau), float(payload_mass), out, self.work)
-        return out
-
-    def dynamics_terms(self, q, dq, payload_mass=0.0):
-        M = np.empty((self.n, self.n))
-        C = np.empty((self.n, self.n))
-        g = np.empty(self.n)
-        dynamics_terms(self.chain, self._v(q), self._v(dq), float(payload_mass), M, C, g, self.work)
-        return M, C, g
-
-    def dynamics_terms_payload(self, q, dq, payload_mass=0.0):
-        """``(M, C, g, ∂M/∂m_p, ∂C/∂m_p, ∂g/∂m_p)`` at ``payload_mass``."""
-        n = self.n
-        out = (np.empty((n, n)), np.empty((n, n)), np.empty(n), np.empty((n, n)), np.empty((n, n)), np.empty(n))
-        dynamics_terms_payload(self.chain, self._v(q), self._v(dq), float(payload_mass), *out, self.work)
-        return out
