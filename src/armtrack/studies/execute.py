@@ -129,7 +129,7 @@ def run_one(spec: RunSpec, metric_entries: dict, base_dir: str | None, series_di
         rec["metrics"] = measure(result, specs)
         rec["status"] = result.status.value
         rec["reference_outside_limits"] = sc.reference_outside_limits
-        rec["error"] = result.message if result.status.value != "ok" else ""
+        rec["error"] = result.message if result.status != RunStatus.OK else ""
         if series_dir:
             path = Path(series_dir) / f"{spec.run_id}.npz"
             tmp = path.with_name(f".{spec.run_id}.{os.getpid()}.tmp.npz")
