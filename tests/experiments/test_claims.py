@@ -9,6 +9,8 @@ import json
 import numpy as np
 import pytest
 
+from armtrack._json import json_ready
+
 from armtrack import control
 from armtrack.experiments import claims as C
 from armtrack.experiments import published
@@ -51,7 +53,7 @@ def test_results_json_is_the_serialisation_of_the_typed_results(d):
     from armtrack.report.reproduction import results_json
 
     typed = R.load(d)
-    again = json.loads(results_json(R.clean(C.as_dicts(C.judge(typed)))))
+    again = json.loads(results_json(json_ready(C.as_dicts(C.judge(typed)))))
     assert _by_id(again) == _by_id(d["claims"])
     assert all(isinstance(r, C.ClaimResult) and isinstance(r.decision, C.Decision) for r in typed.claims)
     assert all(isinstance(o, C.Outcome) for r in typed.claims for o in r.decision.outcomes)

@@ -8,6 +8,8 @@ import typing
 
 import pytest
 
+from armtrack._json import json_ready
+
 from armtrack.errors import ArmtrackError
 from armtrack.experiments import claims as C
 from armtrack.experiments import reproduce
@@ -90,14 +92,9 @@ def test_a_document_of_another_schema_is_refused():
         R.load(d)
 
 
-def test_non_finite_numbers_are_written_as_null():
-    assert R.clean({"a": [float("nan"), float("inf"), 1.0], "b": True, "c": 3}) == {"a": [None, None, 1.0], "b": True,
-                                                                                      "c": 3}
-
-
 def test_the_reports_results_json_is_its_typed_results_serialised(quick_report):
     text = (quick_report / "results.json").read_text(encoding="utf-8")
     typed = R.load(text)
     assert results_json(R.dump(typed)) == text
     # the verdicts follow from the file alone (compared as written: an infinite number is null)
-    assert json.loads(results_json(R.clean(C.as_dicts(C.judge(typed))))) == json.loads(text)["claims"]
+    assert json.loads(results_json(json_ready(C.as_dicts(C.judge(typed))))) == json.loads(text)["claims"]

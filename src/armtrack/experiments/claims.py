@@ -32,6 +32,7 @@ from typing import TYPE_CHECKING, Any, Callable
 import numpy as np
 
 from armtrack.experiments import published
+from armtrack.sim.result import RunStatus
 
 if TYPE_CHECKING:  # the typed results import ClaimResult from here
     from armtrack.experiments.results import Results
@@ -1047,7 +1048,7 @@ def _default_alt(claim: Claim, d: Results) -> dict:
 
 
 def _ok(rec) -> bool:
-    return rec.status in ("ok", "limits_exceeded")
+    return rec.status in (RunStatus.OK, RunStatus.LIMITS_EXCEEDED)
 
 
 def _experiment_views(claim: Claim, d: Results, alt: dict, variant: str) -> list[dict] | None:

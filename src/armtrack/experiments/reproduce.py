@@ -40,6 +40,8 @@ from typing import Callable
 import numpy as np
 
 from armtrack import __version__
+from armtrack._json import json_ready
+from armtrack._validate import check_workers
 from armtrack.errors import InputError
 from armtrack.experiments import claims as C
 from armtrack.experiments import published
@@ -560,8 +562,7 @@ def run(
     from armtrack.studies import StoreBusyError, StoreError, Sweep, load_results
     from armtrack.studies import run as run_sweep
 
-    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
-        raise InputError(f"workers: must be an integer >= 1, got {workers!r}")
+    check_workers(workers)
     studies_dir = Path(studies_dir)
     studies_dir.mkdir(parents=True, exist_ok=True)
     from armtrack.experiments import tuned as tuned_mod
@@ -678,10 +679,10 @@ def _assemble(settings, defs, sweeps, results, rect, studies_dir, wall, tuned) -
               for name in ("friction_step", "load_change")}
     res = R.Results(
         schema=RESULTS_SCHEMA, armtrack_version=__version__, quick=settings.quick, seed=settings.seed,
-        settings=R.ReproductionSettings(**R.clean(settings.as_dict())), paper=published.load(),
+        settings=R.ReproductionSettings(**json_ready(settings.as_dict())), paper=published.load(),
         failures=failures, limits_exceeded=limited, **rectangle, sensitivity=sensitivity, **shared,
         tuned=R.Tuned(source=tuned.source, placeholder=tuned.placeholder, seed=tuned.seed,
-                      meta=R.clean(tuned.meta), gains=R.clean(tuned.overrides),
+                      meta=json_ready(tuned.meta), gains=json_ready(tuned.overrides),
                       definition_check={k: R.DefinitionCheck(**v) for k, v in definition_check(defs, tuned).items()}),
         draws=_draws_section(settings, tuned, sweeps, results, scenarios))
     judged = C.judge(res)
@@ -694,7 +695,7 @@ def _failed_and_limited(results) -> tuple[list, list]:
     failures, limited = [], []
     for name, res in results.items():
         for r in res:
-            common = dict(study=name, controller=r.controller, params=R.clean(_grid_params(r)), status=r.status,
+            common = dict(study=name, controller=r.controller, params=json_ready(_grid_params(r)), status=r.status,
                           error=r.error or "")
             if r.status == RunStatus.LIMITS_EXCEEDED:
                 limited.append(R.LimitedRun(draw=r.params.get("draw"), **common))
@@ -706,7 +707,7 @@ def _failed_and_limited(results) -> tuple[list, list]:
 
 
 def _planner_metrics(methods: dict) -> dict:
-    return {m: R.PlannerMetrics(**R.clean(v)) for m, v in methods.items()}
+    return {m: R.PlannerMetrics(**json_ready(v)) for m, v in methods.items()}
 
 
 def _rectangle_section(settings, rect) -> tuple[dict, dict]:
@@ -723,7 +724,7 @@ def _rectangle_section(settings, rect) -> tuple[dict, dict]:
         max_waypoint_step_rad=main["max_waypoint_step_rad"], n_samples=len(main["sample_times_s"]),
         t_window_s=[main["t_start_s"], main["t_start_s"] + 4 * main["edge_s"]],
         joint1_window_s=[main["t_start_s"], main["t_start_s"] + 1.0], ik_grid_cm=settings.ik_grid_cm,
-        methods=_planner_metrics(main["methods"]), cartesian_line=R.CartesianLine(**R.clean(main["cartesian_line"])))
+        methods=_planner_metrics(main["methods"]), cartesian_line=R.CartesianLine(**json_ready(main["cartesian_line"])))
     paper_cart = published.rectangle()["max_cartesian_error_cm"]
     sp_list = list(settings.spacings_cm)
     up = {sp: rect[("elbow-up", sp)]["methods"] for sp in sp_list}
@@ -761,7 +762,7 @@ def _rectangle_section(settings, rect) -> tuple[dict, dict]:
 
 
 def _draw_runs(recs) -> list:
-    return [R.DrawRun(draw=r.params.get("draw"), status=r.status, error=r.error or "", metrics=R.clean(r.metrics))
+    return [R.DrawRun(draw=r.params.get("draw"), status=r.status, error=r.error or "", metrics=json_ready(r.metrics))
             for r in sorted(recs, key=lambda r: r.params.get("draw", 0))]
 
 
@@ -774,9 +775,9 @@ def _sensitivity_section(settings, sweeps, results, studies_dir, series, scenari
     rows: dict = {}
     for row, k, p in sensitivity_points(settings):
         r = by_params.get(_key(p))
-        cell = dict(setting=k, label=labels[row][k - 1], params=R.clean(p))
+        cell = dict(setting=k, label=labels[row][k - 1], params=json_ready(p))
         if r is None:
-            rows.setdefault(row, []).append(R.SensitivityCell(status=RunStatus.FAILED, error="run missing from the store",
+            rows.setdefault(row, []).append(R.SensitivityCell(status=RunStatus.FAILED.value, error="run missing from the store",
                                                               metrics={}, **cell))
             continue
         stem = f"sensitivity_{row}_{k}"
@@ -786,9 +787,9 @@ def _sensitivity_section(settings, sweeps, results, studies_dir, series, scenari
         if s is not None:
             series[("sensitivity", row, k)] = s
         rows.setdefault(row, []).append(R.SensitivityCell(status=r.status, error=r.error or "",
-                                                          metrics=R.clean(r.metrics), scenario=f"scenarios/{stem}.toml",
+                                                          metrics=json_ready(r.metrics), scenario=f"scenarios/{stem}.toml",
                                                           **cell))
-    return R.Sensitivity(base=R.clean(defs_base_params(settings)), rows=rows,
+    return R.Sensitivity(base=json_ready(defs_base_params(settings)), rows=rows,
                          base_note="setting 2 of every Table 2 row (docs/method.md §7), not the shipped "
                                    "scenarios' AFNNC gains (gamma_w = 1e5, W(0) = 0)")
 
@@ -801,23 +802,23 @@ def _shared_section(name, defs, sweeps, results, studies_dir, series, scenarios)
     for c in CONTROLLERS:
         r = next((x for x in res if x.controller == c), None)
         if r is None:
-            runs[c] = R.SharedRun(status=RunStatus.FAILED, error="run missing from the store", metrics={})
+            runs[c] = R.SharedRun(status=RunStatus.FAILED.value, error="run missing from the store", metrics={})
             continue
         stem = f"{name}_{c}"
         scenarios[stem] = _resolved_toml(specs[r.run_id])
         s = _load_series(studies_dir / name, r.run_id)
         if s is not None:
             series[(name, c)] = s
-        runs[c] = R.SharedRun(status=r.status, error=r.error or "", metrics=R.clean(r.metrics),
+        runs[c] = R.SharedRun(status=r.status, error=r.error or "", metrics=json_ready(r.metrics),
                               scenario=f"scenarios/{stem}.toml", csv=f"runs/{stem}.csv" if s is not None else None)
     base = defs[name]["base"]
     peaks = None
     if name == "friction_step":
         peaks = {c: _band_peaks(series[(name, c)], C.FRICTION_BAND_FROM_S) for c in CONTROLLERS if (name, c) in series}
     return R.SharedGainExperiment(
-        runs=runs, primary=sw.primary, gains=R.clean(base["gains"]),
-        afnnc=R.clean({k: v for k, v in base["controller"].items() if k != "name"}),
-        control_dt_s=base["control_dt_s"], duration_s=base["duration_s"], events=R.clean(base["events"]),
+        runs=runs, primary=sw.primary, gains=json_ready(base["gains"]),
+        afnnc=json_ready({k: v for k, v in base["controller"].items() if k != "name"}),
+        control_dt_s=base["control_dt_s"], duration_s=base["duration_s"], events=json_ready(base["events"]),
         band_peaks=peaks)
 
 

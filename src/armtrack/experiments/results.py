@@ -16,7 +16,6 @@ from __future__ import annotations
 import dataclasses
 import functools
 import json
-import math
 import types
 import typing
 from typing import Any
@@ -24,6 +23,7 @@ from typing import Any
 from pydantic import ConfigDict, TypeAdapter, ValidationError
 from pydantic.dataclasses import dataclass
 
+from armtrack._json import json_ready
 from armtrack.errors import ArmtrackError
 from armtrack.experiments import claims as C
 from armtrack.experiments.claims import ClaimResult
@@ -32,7 +32,7 @@ __all__ = [
     "SCHEMA", "Results", "PlannerMetrics", "CartesianLine", "Rectangle", "SpacingStudy", "IKBranch",
     "Table1Consistency", "SensitivityCell", "Sensitivity", "SharedRun", "BandPeaks", "SharedGainExperiment",
     "DefinitionCheck", "Tuned", "DrawRun", "DrawnExperiment", "DrawnSensitivity", "Draws", "LimitedRun",
-    "FailedRun", "ReproductionSettings", "dump", "load", "schema_text", "clean",
+    "FailedRun", "ReproductionSettings", "dump", "load", "schema_text",
 ]
 
 #: The version of the layout; bumped with every change of a type below.
@@ -43,23 +43,6 @@ _typed = functools.partial(dataclass, frozen=True, kw_only=True, config=_CONFIG)
 
 Metrics = dict[str, float | None]
 Floats = list[float | None]
-
-
-def clean(v):
-    """JSON-ready: numpy scalars to Python numbers, non-finite floats to None (the one rule
-    for non-finite numbers in ``results.json``)."""
-    if isinstance(v, dict):
-        return {str(k): clean(x) for k, x in v.items()}
-    if isinstance(v, (list, tuple)):
-        return [clean(x) for x in v]
-    if isinstance(v, bool) or v is None or isinstance(v, str):
-        return v
-    if isinstance(v, float) or type(v).__name__.startswith("float"):
-        f = float(v)
-        return f if math.isfinite(f) else None
-    if type(v).__name__.startswith(("int", "uint")):
-        return int(v)
-    return v
 
 
 # ----------------------------------------------------------------------------- rectangle
@@ -417,8 +400,9 @@ _ADAPTER = TypeAdapter(Results)
 
 
 def dump(results: Results) -> dict:
-    """``results`` as the JSON document of ``results.json`` (plain dicts and lists)."""
-    return clean(_ADAPTER.dump_python(results, mode="json"))
+    """``results`` as the JSON document of ``results.json`` (plain dicts and lists; a
+    non-finite number as null, the one rule of :mod:`armtrack._json`)."""
+    return json_ready(_ADAPTER.dump_python(results, mode="json"))
 
 
 def load(document: dict | str) -> Results:

@@ -38,8 +38,11 @@ from armtrack._validate import (
     as_limit_array, check_choice, check_int, check_limit, check_scalar, check_vector, joint_vector, waypoint_array,
 )
 from armtrack.errors import InputError, LimitError
+from armtrack.planning._c4spline import (  # noqa: F401  (_values: the tests read it here)
+    _deriv, _poly_coeffs, _position_sensitivity, _Spline, _unit_roots, _values, _values_q,
+)
 from armtrack.planning.planners import plan, unwrap_continuous
-from armtrack.planning.trajectory import POSITION_ATOL, Trajectory  # one tolerance for every position check
+from armtrack.planning.trajectory import POSITION_ATOL, Trajectory, one_limit_spelling  # one tolerance for every position check
 
 __all__ = ["plan_time_optimal", "TimeOptimalInfo", "LIMIT_RTOL", "POSITION_ATOL", "missing_limit_message"]
 
@@ -50,218 +53,12 @@ LIMIT_RTOL = 1e-9
 #: give most of the gain, and each costs far more than a first-stage one).
 REFINE_ITERATIONS = 25
 
-# ------------------------------------------------------------------ quintic Hermite basis
-# A segment in s ∈ [0, 1] with scaled end data p = (q0, h v0, h² a0, q1, h v1, h² a1):
-# ascending monomial coefficients c = _HINV @ p.
-_POW = np.arange(6)
-_PW = np.array([0, 1, 2, 0, 1, 2])  # power of h in each entry of p
-
-
-def _conditions() -> np.ndarray:
-    rows = []
-    for s in (0.0, 1.0):
-        for d in range(3):
-            rows.append([math.perm(k, d) * s ** (k - d) if k >= d else 0.0 for k in _POW])
-    return np.array(rows)  # rows (q(0), q'(0), q''(0), q(1), q'(1), q''(1))
-
-
-_HINV = np.linalg.inv(_conditions())
-
-
-def _basis_rows(s: np.ndarray, nu: int) -> np.ndarray:
-    """``E[..., j]``: ν-th s-derivative at ``s`` of the basis function of entry ``j`` of p."""
-    s = np.asarray(s, dtype=float)
-    mono = np.zeros(s.shape + (6,))
-    for k in range(nu, 6):
-        mono[..., k] = math.perm(k, nu) * s ** (k - nu)
-    return mono @ _HINV
-
-
-_E_END = {d: (_basis_rows(np.array(1.0), d), _basis_rows(np.array(0.0), d)) for d in (3, 4)}
+# ------------------------------------------------------------------ the problem
 # Gauss-Legendre on [0, 1], 3 nodes: exact for jerk² (degree 4 in s).
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(3)
 _GL_X, _GL_W = 0.5 * (_GL_X + 1.0), 0.5 * _GL_W
 
 
-# ------------------------------------------------------------------ the C⁴ system in h
-class _Spline:
-    """The C⁴ quintic through fixed waypoints as a function of the knot intervals ``h``."""
-
-    def __init__(self, Q: np.ndarray, v0, vf, a0, af):
-        self.Q = Q
-        m1, n = Q.shape
-        self.m, self.n = m1 - 1, n
-        m = self.m
-        self.ends = (v0, a0, vf, af)
-        # Terms of the residual F = Σ coeff · h[seg]**power · X[knot, kind] (kind 0 q, 1 v,
-        # 2 a), one row per continuity condition: C³ and C⁴ at each interior knot.
-        rows, seg, knot, kind, coeff, power = [], [], [], [], [], []
-        for i in range(1, m):
-            for r, d in ((2 * (i - 1), 3), (2 * (i - 1) + 1, 4)):
-                left, right = _E_END[d]
-                for sign, e, sg, base in ((1.0, left, i - 1, i - 1), (-1.0, right, i, i)):
-                    for j in range(6):
-                        rows.append(r)
-                        seg.append(sg)
-                        knot.append(base + (j >= 3))
-                        kind.append(j % 3)
-                        coeff.append(sign * e[j])
-                        power.append(_PW[j] - d)
-        self.t_row, self.t_seg = np.array(rows, int), np.array(seg, int)
-        self.t_knot, self.t_kind = np.array(knot, int), np.array(kind, int)
-        self.t_coeff, self.t_pow = np.array(coeff), np.array(power, float)
-        # Column of each v/a term among the interior unknowns z = (v_1, a_1, …, v_{m-1},
-        # a_{m-1}); -1 for known values (positions, end conditions).
-        interior = (self.t_kind > 0) & (self.t_knot > 0) & (self.t_knot < m)
-        self.t_col = np.where(interior, 2 * (self.t_knot - 1) + self.t_kind - 1, -1)
-
-    def knot_data(self, h: np.ndarray, grad: bool):
-        """Velocities and accelerations at every knot, ``(m+1, n)`` each, and their
-        derivatives ``(m+1, n, m)`` with respect to ``h`` (``None`` if not ``grad``)."""
-        m, n = self.m, self.n
-        V, A = np.zeros((m + 1, n)), np.zeros((m + 1, n))
-        v0, a0, vf, af = self.ends
-        V[0], A[0], V[-1], A[-1] = v0, a0, vf, af
-        dV = dA = None
-        if grad:
-            dV, dA = np.zeros((m + 1, n, m)), np.zeros((m + 1, n, m))
-        if m == 1:
-            return V, A, dV, dA
-        hp = h[self.t_seg] ** self.t_pow
-        w = self.t_coeff * hp
-        unknown = self.t_col >= 0
-        size = 2 * (m - 1)
-        G = np.zeros((size, size))
-        np.add.at(G, (self.t_row[unknown], self.t_col[unknown]), w[unknown])
-        X = np.stack([self.Q, V, A])  # (3, m+1, n) with the interior v, a still zero
-        known = ~unknown
-        b = np.zeros((size, n))
-        np.add.at(b, self.t_row[known], -w[known, None] * X[self.t_kind[known], self.t_knot[known]])
-        # An explicit inverse of this small matrix (2(m-1) square) serves both solves;
-        # LAPACK's multi-right-hand-side solve is slower here under thread contention.
-        Ginv = np.linalg.inv(G)
-        self._Ginv, self._w = Ginv, w
-        z = Ginv @ b
-        V[1:-1], A[1:-1] = z[0::2], z[1::2]
-        if grad:
-            X = np.stack([self.Q, V, A])
-            dw = self.t_coeff * self.t_pow * h[self.t_seg] ** (self.t_pow - 1)
-            dF = np.zeros((size, m, n))
-            np.add.at(dF, (self.t_row, self.t_seg), dw[:, None] * X[self.t_kind, self.t_knot])
-            dz = -(Ginv @ dF.reshape(size, m * n)).reshape(size, m, n)
-            dV[1:-1] = np.moveaxis(dz[0::2], 1, 2)
-            dA[1:-1] = np.moveaxis(dz[1::2], 1, 2)
-        return V, A, dV, dA
-
-    def segments(self, h: np.ndarray, grad: bool):
-        """Segment end data ``P (m, n, 6)`` = (q0, v0, a0, q1, v1, a1) and ``dP/dh
-        (m, n, 6, m)``."""
-        V, A, dV, dA = self.knot_data(h, grad)
-        Q = self.Q
-        P = np.stack([Q[:-1], V[:-1], A[:-1], Q[1:], V[1:], A[1:]], axis=-1)
-        dP = None
-        if grad:
-            zero = np.zeros_like(dV[:-1])
-            dP = np.stack([zero, dV[:-1], dA[:-1], zero, dV[1:], dA[1:]], axis=2)
-        return P, dP
-
-
-def _position_sensitivity(sp: _Spline, virtual: np.ndarray) -> np.ndarray:
-    """``dP/dq_v`` of the segment end data with respect to the positions of the knots
-    ``virtual`` (the same for every joint: joints are decoupled), ``(m, 6, nv)``.
-
-    Uses the last :meth:`_Spline.knot_data` call: ``dz/dq = -G⁻¹ ∂F/∂q``.
-    """
-    m, nv = sp.m, virtual.size
-    dQ = np.zeros((m + 1, nv))
-    dQ[virtual, np.arange(nv)] = 1.0
-    dV, dA = np.zeros((m + 1, nv)), np.zeros((m + 1, nv))
-    if m > 1:
-        size = 2 * (m - 1)
-        Bq = np.zeros((size, nv))
-        sel = sp.t_kind == 0
-        col = np.full(m + 1, -1)
-        col[virtual] = np.arange(nv)
-        c = col[sp.t_knot]
-        sel &= c >= 0
-        np.add.at(Bq, (sp.t_row[sel], c[sel]), sp._w[sel])
-        dz = -(sp._Ginv @ Bq)
-        dV[1:-1], dA[1:-1] = dz[0::2], dz[1::2]
-    return np.stack([dQ[:-1], dV[:-1], dA[:-1], dQ[1:], dV[1:], dA[1:]], axis=1)
-
-
-def _values_q(h, s, nu, dPq):
-    """Gradient of the ν-th derivative at fixed ``s (m, n, k)`` with respect to the free
-    knot positions of the same joint, ``(m, n, k, nv)``."""
-    E = _basis_rows(s, nu)
-    coef = E * (h[:, None] ** (_PW - nu))[:, None, None, :]
-    return np.einsum("mnkj,mjv->mnkv", coef, dPq)
-
-
-def _values(h, P, dP, s, nu):
-    """ν-th time derivative at local points ``s (m, n, k)`` and its gradient in ``h``.
-
-    Returns ``f (m, n, k)`` and ``df (m, n, k, m)`` (``None`` without ``dP``); the points
-    are held fixed, which is the exact gradient of a maximum at a stationary point or at a
-    segment end (envelope theorem).
-    """
-    m = h.size
-    E = _basis_rows(s, nu)  # (m, n, k, 6)
-    hp = h[:, None] ** (_PW - nu)  # (m, 6)
-    coef = E * hp[:, None, None, :]
-    f = np.einsum("mnkj,mnj->mnk", coef, P)
-    if dP is None:
-        return f, None
-    df = np.einsum("mnkj,mnjl->mnkl", coef, dP)
-    own = np.einsum("mnkj,mj,mnj->mnk", E, (_PW - nu) * h[:, None] ** (_PW - nu - 1), P)
-    df[np.arange(m), :, :, np.arange(m)] += own
-    return f, df
-
-
-def _unit_roots(c: np.ndarray, last_seg_end: bool) -> np.ndarray:
-    """Candidate extremum points in [0, 1] of polynomials whose derivative has ascending
-    coefficients ``c (m, n, d+1)``: 0, the derivative's real roots inside (0, 1) (0 in
-    the unused slots), and 1 on the last segment (a segment's end is the next one's
-    start, so it is not counted twice). Only true stationary points and ends, so the
-    envelope theorem gives the gradient of the maximum.
-    """
-    m, n, d1 = c.shape
-    deg = d1 - 1
-    if deg == 1:
-        with np.errstate(divide="ignore", invalid="ignore"):
-            r = (-c[..., 0] / c[..., 1])[..., None]
-    else:
-        scale = np.max(np.abs(c), axis=-1)
-        lead = c[..., -1]
-        tiny = np.abs(lead) <= 1e-13 * scale
-        lead = np.where(tiny, np.where(lead < 0, -1.0, 1.0) * 1e-13 * np.where(scale > 0, scale, 1.0), lead)
-        comp = np.zeros((m, n, deg, deg))
-        comp[..., 0, :] = -c[..., -2::-1] / lead[..., None]
-        idx = np.arange(deg - 1)
-        comp[..., idx + 1, idx] = 1.0
-        z = np.linalg.eigvals(comp)
-        # Complex pairs are no stationary points; a double real root may come out with an
-        # imaginary part near √eps, and is an inflection (no extremum) anyway.
-        r = np.where(np.abs(z.imag) <= 1e-7 * np.maximum(1.0, np.abs(z.real)), z.real, np.nan)
-    r = np.where(np.isfinite(r) & (r > 0.0) & (r < 1.0), r, 0.0)
-    ends = np.zeros((m, n, 2))
-    if last_seg_end:
-        ends[-1, :, 1] = 1.0
-    return np.concatenate([ends, r], axis=-1)
-
-
-def _poly_coeffs(h, P):
-    """Ascending s-coefficients of q on every segment, ``(m, n, 6)``."""
-    return np.einsum("kj,mnj->mnk", _HINV, P * h[:, None, None] ** _PW)
-
-
-def _deriv(c: np.ndarray, times: int = 1) -> np.ndarray:
-    for _ in range(times):
-        c = c[..., 1:] * np.arange(1, c.shape[-1])
-    return c
-
-
-# ------------------------------------------------------------------ the problem
 @dataclass(frozen=True)
 class TimeOptimalInfo:
     """What the optimiser did (``plan_time_optimal(..., return_info=True)``).
@@ -476,28 +273,11 @@ def missing_limit_message(name: str, kind: str, robot=None) -> str:
     return f"{name}: not given, and robot {robot.name!r} carries no {kind} limits{why}; give {name}"
 
 
-def plan_time_optimal(
-    waypoints,
-    max_velocity=None,
-    max_acceleration=None,
-    max_jerk=None,
-    method: str = "bspline5",
-    v0=None,
-    vf=None,
-    a0=None,
-    af=None,
-    time_weight: float = 1.0,
-    jerk_weight: float = 0.0,
-    *,
-    position_lower=None,
-    position_upper=None,
-    t0: float = 0.0,
-    max_iterations: int = 200,
-    knots_per_segment: int = 1,
-    return_info: bool = False,
-    robot=None,
-    continuous: str = "shortest",
-):
+@one_limit_spelling
+def plan_time_optimal(waypoints, max_velocity=None, max_acceleration=None, max_jerk=None, method: str = "bspline5",
+                      v0=None, vf=None, a0=None, af=None, time_weight: float = 1.0, jerk_weight: float = 0.0, *,
+                      position_lower=None, position_upper=None, t0: float = 0.0, max_iterations: int = 200,
+                      knots_per_segment: int = 1, return_info: bool = False, robot=None, continuous: str = "shortest"):
     """The fastest (or time–jerk balanced) C⁴ quintic B-spline through the waypoints.
 
     Chooses the waypoint times ``t_0 < … < t_m`` of ``plan(times, waypoints,
@@ -566,6 +346,41 @@ def plan_time_optimal(
         Bad shapes or values, a waypoint outside the position limits, an end velocity or
         acceleration above its cap, or no feasible timing found.
     """
+    p = _setup(waypoints, max_velocity, max_acceleration, max_jerk, method, v0, vf, a0, af, time_weight, jerk_weight,
+               position_lower, position_upper, t0, max_iterations, knots_per_segment, robot, continuous)
+    h0, traj0 = _start(p)
+    result, traj0, res = _optimise(p, h0, traj0)
+    traj, info = _finish(p, result, traj0, res, float(h0.sum()))
+    return (traj, info) if return_info else traj
+
+@dataclass
+class _Setup:
+    """plan_time_optimal's inputs checked: the waypoints, the caps as ``limits``
+    ``[(derivative order, cap per joint)]``, the end conditions ``bc``, the position
+    bounds, the weights and options."""
+
+    Q: np.ndarray
+    vmax: np.ndarray
+    limits: list
+    bc: dict
+    lo: np.ndarray
+    hi: np.ndarray
+    moves: np.ndarray
+    jmax: np.ndarray | None
+    time_weight: float
+    jerk_weight: float
+    t0: float
+    max_iterations: int
+    knots_per_segment: int
+
+    def build(self, h):
+        """The B-spline at intervals ``h``."""
+        return plan(self.t0 + np.concatenate([[0.0], np.cumsum(h)]), self.Q, "bspline5", **self.bc)
+
+
+def _setup(waypoints, max_velocity, max_acceleration, max_jerk, method, v0, vf, a0, af, time_weight, jerk_weight,
+           position_lower, position_upper, t0, max_iterations, knots_per_segment, robot, continuous) -> _Setup:
+    """Check plan_time_optimal's inputs (the robot's limits filling the caps not given)."""
     check_choice(method, "method", ("bspline5",))
     Q = waypoint_array(waypoints, "waypoints")
     m1, n = Q.shape
@@ -619,26 +434,37 @@ def plan_time_optimal(
     moves = np.abs(np.diff(Q, axis=0))
     if np.all(moves == 0) and not any(np.any(v) for v in vecs.values()):
         raise InputError("waypoints: must hold some motion (all are equal and the ends are at rest), got no motion to time")
-
     limits = [(1, vmax), (2, amax)]
     if jmax is not None:
         # Per-joint inf jerk limits: a cap no curve reaches keeps the arrays uniform.
         limits.append((3, np.where(np.isfinite(jmax), jmax, 1e300)))
     bc = dict(v0=vecs["v0"], vf=vecs["vf"], a0=vecs["a0"], af=vecs["af"])
+    return _Setup(Q, vmax, limits, bc, lo, hi, moves, jmax, time_weight, jerk_weight, t0, max_iterations,
+                  knots_per_segment)
 
-    def build(h):
-        return plan(t0 + np.concatenate([[0.0], np.cumsum(h)]), Q, "bspline5", **bc)
 
-    # Starting point: each segment as a rest-to-rest quintic (peak factors 15/8 for
-    # velocity, 10/√3 for acceleration, 60 for jerk), then stretched onto the limits.
+def _start(p: _Setup):
+    """The starting intervals and their plan: each segment as a rest-to-rest quintic,
+    stretched onto the limits."""
+    build, moves, vmax, limits, jmax = p.build, p.moves, p.vmax, p.limits, p.jmax
+    amax = limits[1][1]
+    # Each segment as a rest-to-rest quintic (peak factors 15/8 for velocity, 10/√3 for
+    # acceleration, 60 for jerk), then stretched onto the limits.
     peaks = [moves * 1.875 / vmax, np.sqrt(moves * 5.7735 / amax)]
     if jmax is not None:
         peaks.append(np.cbrt(moves * 60.0 / limits[2][1]))
     h0 = np.max(np.maximum.reduce(peaks), axis=1)
     h0 = np.maximum(h0, 0.05 * max(float(np.mean(h0)), 1e-3))
     h0, traj0, _ = _stretch_to_feasible(build, h0, limits, start_on_limit=True)
-    initial = float(h0.sum())
+    return h0, traj0
 
+
+def _optimise(p: _Setup, h0, traj0):
+    """SLSQP over the intervals, position constraints first only near the limits, then
+    everywhere (from restored ratios if the start overshoots): ``(result or None, the
+    fallback start's plan, SLSQP's last result)``."""
+    build, Q, vmax, limits, lo, hi, bc = p.build, p.Q, p.vmax, p.limits, p.lo, p.hi, p.bc
+    time_weight, jerk_weight, max_iterations = p.time_weight, p.jerk_weight, p.max_iterations
     spline = _Spline(Q, bc["v0"], bc["vf"], bc["a0"], bc["af"])
     # Position constraints only where a waypoint lies within reach of a limit (a segment
     # at full speed for the longest starting interval); if the result still overshoots
@@ -683,6 +509,15 @@ def plan_time_optimal(
                 if not pk_r.outside(lo, hi):
                     traj0 = tr_r
                     starts.append((every, hr))
+    return result, traj0, res
+
+
+def _finish(p: _Setup, result, traj0, res, initial: float):
+    """The plan (the optimiser's, else the fallback start's, refined with extra knots
+    when asked) and its :class:`TimeOptimalInfo`."""
+    Q, bc, limits, lo, hi, t0 = p.Q, p.bc, p.limits, p.lo, p.hi, p.t0
+    time_weight, jerk_weight, max_iterations, knots_per_segment = (p.time_weight, p.jerk_weight, p.max_iterations,
+                                                                   p.knots_per_segment)
     if result is None:
         # The optimiser's point overshoots a position limit: fall back on a start that
         # does not (the restored ratios), if there is one.
@@ -711,7 +546,7 @@ def plan_time_optimal(
         message=str(res.message),
         stretch=stretch,
     )
-    return (traj, info) if return_info else traj
+    return traj, info
 
 
 def _objective(traj: Trajectory, tw: float, jw: float) -> float:

@@ -28,7 +28,7 @@ from typing import Callable, Sequence
 
 import numpy as np
 
-from armtrack._validate import joint_vector
+from armtrack._validate import check_count, check_scalar, joint_vector
 from armtrack.errors import InputError, SimulationError
 from armtrack.sim.plant import VECTOR_EVENT_KINDS, Event, PlantSpec, disturbance_torque, friction_torque, true_robot
 from armtrack.sim.result import RunStatus, SimResult
@@ -74,23 +74,13 @@ class SimOptions:
     log_every: int = 1
 
     def __post_init__(self):
+        number = dict(what="a number", type_error=InputError)  # SimOptions' mistakes are InputErrors
         for name in ("duration_s", "control_dt_s"):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, (int, float)):
-                raise InputError(f"{name}: must be a number, got {v!r}")
-            if not math.isfinite(v):
-                raise InputError(f"{name}: must be finite, got {v!r}")
-            if not v > 0:
-                raise InputError(f"{name}: must be > 0, got {v!r}")
-        if isinstance(self.log_every, bool) or not isinstance(self.log_every, int) or self.log_every < 1:
-            raise InputError(f"log_every: must be an integer >= 1, got {self.log_every!r}")
-        if not (isinstance(self.substeps, int) and self.substeps >= 1):
-            raise InputError(f"substeps: must be an integer >= 1, got {self.substeps!r}")
-        if not (math.isfinite(self.position_margin_rad) and self.position_margin_rad >= 0):
-            raise InputError(f"position_margin_rad: must be >= 0, got {self.position_margin_rad!r}")
-        f = self.max_saturated_fraction
-        if not (isinstance(f, (int, float)) and 0.0 <= f <= 1.0):
-            raise InputError(f"max_saturated_fraction: must be in [0, 1], got {f!r}")
+            check_scalar(getattr(self, name), name, gt=0.0, **number)
+        check_count(self.log_every, "log_every")
+        check_count(self.substeps, "substeps")
+        check_scalar(self.position_margin_rad, "position_margin_rad", ge=0.0, **number)
+        check_scalar(self.max_saturated_fraction, "max_saturated_fraction", ge=0.0, le=1.0, **number)
         # The run logs whole control periods: a duration that is not one would silently be
         # rounded (0.2005 s at 1 ms ran 0.2 s; anything below one period ran 0 s).
         periods = self.duration_s / self.control_dt_s
@@ -166,20 +156,9 @@ def initial_state(q0, dq0, qd0, n):
     return q, dq
 
 
-def simulate(
-    robot,
-    reference,
-    controller,
-    *,
-    plant: PlantSpec | None = None,
-    events: Sequence[Event] = (),
-    q0=None,
-    dq0=None,
-    options: SimOptions,
-    engine: str = "compiled",
-    progress: Callable[[float], None] | None = None,
-    raise_on_failure: bool = True,
-) -> SimResult:
+def simulate(robot, reference, controller, *, plant: PlantSpec | None = None, events: Sequence[Event] = (), q0=None,
+             dq0=None, options: SimOptions, engine: str = "compiled", progress: Callable[[float], None] | None = None,
+             raise_on_failure: bool = True) -> SimResult:
     """Simulate ``controller`` tracking ``reference`` on ``robot``'s real dynamics.
 
     Parameters
@@ -225,18 +204,42 @@ def simulate(
     t, qd, dqd, ddqd = sample_reference(reference, N, dt, n)
     q, dq = initial_state(q0, dq0, qd[0], n)
     ev_steps = event_steps(events, dt, N, n)
+    run, engine = _engine(engine, controller)
+    logs, k_done, status, joint = run(robot, controller, plant, ev_steps, t, qd, dqd, ddqd, q, dq, options, progress)
+    result, rows = _result(robot, controller, plant, options, engine, logs, k_done, ev_steps, t, qd, dqd, ddqd)
+    if status != 0:
+        t_fail = (k_done) * dt
+        why = "became non-finite" if status == 1 else "left its position limits"
+        msg = f"simulation diverged at t = {t_fail:.6g} s: joint {joint + 1} {why}"
+        partial = result.truncated(rows, message=msg)
+        if raise_on_failure:
+            raise SimulationError(msg, partial=partial)
+        return partial
+    msg = limits_message(robot, result, options.max_saturated_fraction)
+    if msg:
+        result = dataclasses.replace(result, status=RunStatus.LIMITS_EXCEEDED, message=msg)
+    return result
+
+
+def _engine(engine: str, controller):
+    """The loop that runs ``engine`` and its name: a controller without a compiled kernel
+    runs on the reference engine."""
     if engine == "reference":
-        run = _run_reference
-    elif engine == "compiled":
+        return _run_reference, engine
+    if engine == "compiled":
         if controller.kernel() is None:
             # A numpy-only controller (registered without a kernel): the Python path.
-            run, engine = _run_reference, "reference"
-        else:
-            from armtrack.sim._kernels import run_compiled as run
-    else:
-        raise InputError(f"engine: unknown {engine!r}; valid: {', '.join(ENGINES)}")
-    L = options.log_every
-    logs, k_done, status, joint = run(robot, controller, plant, ev_steps, t, qd, dqd, ddqd, q, dq, options, progress)
+            return _run_reference, "reference"
+        from armtrack.sim._kernels import run_compiled
+
+        return run_compiled, engine
+    raise InputError(f"engine: unknown {engine!r}; valid: {', '.join(ENGINES)}")
+
+
+def _result(robot, controller, plant, options, engine, logs, k_done, ev_steps, t, qd, dqd, ddqd):
+    """The run's logs as a :class:`SimResult` (every ``log_every``-th sample): ``(result,
+    logged rows)``."""
+    dt, L = options.control_dt_s, options.log_every
     if L > 1 and "control_stats" not in logs:  # the reference engine logs every step: reduce here
         logs = _decimate(logs, L, k_done, qd)
     stats = logs.pop("control_stats", None)
@@ -255,18 +258,7 @@ def simulate(
                                 for k, v in dataclasses.asdict(plant.initial_state(robot.payload_mass_kg)).items()}},
         control_stats=None if stats is None else {k: v[:rows] for k, v in stats.items()},
     )
-    if status != 0:
-        t_fail = (k_done) * dt
-        why = "became non-finite" if status == 1 else "left its position limits"
-        msg = f"simulation diverged at t = {t_fail:.6g} s: joint {joint + 1} {why}"
-        partial = result.truncated(rows, message=msg)
-        if raise_on_failure:
-            raise SimulationError(msg, partial=partial)
-        return partial
-    msg = limits_message(robot, result, options.max_saturated_fraction)
-    if msg:
-        result = dataclasses.replace(result, status=RunStatus.LIMITS_EXCEEDED, message=msg)
-    return result
+    return result, rows
 
 
 def limits_message(robot, result: SimResult, max_saturated_fraction: float = 0.05) -> str:
