@@ -40,6 +40,10 @@ def build_parser() -> Parser:
     for module in (robots, plan, rectangle, simulate, compare, animate, reproduce, bench, warmup, docs, tune):
         module.add_parser(sub)
     sweep.add_parsers(sub)
+    from armtrack.cli._examples import epilog
+
+    for name, command in sub.choices.items():
+        command.epilog = epilog(name)
     return p
 
 

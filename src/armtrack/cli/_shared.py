@@ -25,16 +25,24 @@ EXIT_USAGE = 2
 #: the package that is the authority for the names).
 _NAME_TABLES = {
     "{robots}": lambda: __import__("armtrack.robots", fromlist=["names"]).names(),
-    "{planners}": lambda: __import__("armtrack.planning", fromlist=["METHODS"]).METHODS,
+    "{planners}": lambda: _planners(),
     "{controllers}": lambda: __import__("armtrack.control", fromlist=["names"]).names(),
     "{controllers_paper_first}": lambda: [",".join(
         __import__("armtrack.cli.compare", fromlist=["default_controllers"]).default_controllers())],
 }
 
 
-class HelpFormatter(argparse.ArgumentDefaultsHelpFormatter):
+def _planners() -> tuple[str, ...]:
+    """Every name ``plan --method`` takes: the interpolating planners, then the profiles."""
+    from armtrack.planning.methods import METHODS, PROFILES
+
+    return METHODS + PROFILES
+
+
+class HelpFormatter(argparse.RawDescriptionHelpFormatter, argparse.ArgumentDefaultsHelpFormatter):
     """Help that shows each option's default where it has one worth showing, and the
-    names of robots, planners and controllers from their registries."""
+    names of robots, planners and controllers from their registries; the description and
+    the epilog (the command's worked example) keep their line breaks."""
 
     def _get_help_string(self, action):
         text = action.help or ""
@@ -228,7 +236,28 @@ def load_robot(name_or_path: str, tool_frame: str | None = None, joints: str | N
     except InputError as exc:  # the option's name, not the function's argument
         if str(exc).startswith("limits_file:"):
             raise InputError("--limits:" + str(exc)[len("limits_file:"):]) from None
+        words = cli_words(str(exc))
+        if words != str(exc):
+            raise InputError(words) from None
         raise
+
+
+def cli_words(message: str) -> str:
+    """A robot loader's hint in the command line's words: ``joints=['a', 'b']`` becomes
+    ``--joints a,b``; ``locked={'j': value}``, which no option sets, points at a scenario
+    file's robot table."""
+    import re
+
+    message = re.sub(r"joints=\[\.\.\.\] \(CLI: (--joints [^)]*)\)", r"\1", message)
+
+    def joints(m):
+        names = [x.strip().strip("'\"") for x in m.group(1).split(",") if x.strip()]
+        return "--joints " + (",".join(names) if names != ["..."] else "J1,J2,...")
+
+    message = re.sub(r"\bjoints=\[([^\]]*)\]", joints, message)
+    return re.sub(r"\blocked=\{'([^']+)': value\}",
+                  r"locked = { \1 = VALUE } in a scenario file's robot table (no option of the command line locks a joint)",
+                  message)
 
 
 def load_scenario_file(path):

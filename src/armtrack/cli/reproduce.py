@@ -18,6 +18,19 @@ DEFAULT_OUT = "armtrack-report"
 DEFAULT_OUT_QUICK = "armtrack-report-quick"
 
 
+def counts_line(d: dict, index: Path) -> str:
+    """The report's verdict and run counts in one line, saying what a run that exceeded a
+    limit is (counted, marked) and where those runs and the failed ones are listed."""
+    n = d["count"]
+    return (f"of {n['n']} claims of the paper: {n['confirmed']} confirmed, {n['not confirmed']} not confirmed, "
+            f"{n['inconclusive']} inconclusive, {n['cannot fail']} cannot fail, {n['not judged']} not judged; "
+            f"{len(d['limits_exceeded'])} runs exceeded a limit (they finished, but a drive's torque saturated too "
+            f"often or a joint left its velocity or position limits: counted in every number and marked), "
+            f"{len(d['failures'])} diverged or failed (left out of every number); both are listed in {index} "
+            f"section 6 \"Runs that exceeded a limit, diverged or failed\" and in results.json "
+            f"(limits_exceeded, failures)")
+
+
 def add_parser(sub) -> None:
     s = sub.add_parser("reproduce", help="the paper's whole evaluation: an HTML report with computed verdicts")
     s.add_argument("--out", help=f"report folder (default {DEFAULT_OUT}, with --quick {DEFAULT_OUT_QUICK})")
@@ -93,12 +106,9 @@ def _run(R, out: Path, command: str, args, t0: float) -> int:
     from armtrack.report.html import headline_markdown
 
     d = rep.data
-    n = d["count"]
     print(headline_markdown(d))
-    print(f"of {n['n']} claims of the paper: {n['confirmed']} confirmed, {n['not confirmed']} not confirmed, "
-          f"{n['inconclusive']} inconclusive, {n['cannot fail']} cannot fail, {n['not judged']} not judged; "
-          f"{len(d['limits_exceeded'])} runs exceeded a limit, {len(d['failures'])} diverged or failed")
     print(f"wrote {out / 'index.html'} (results.json, figures/, scenarios/, studies/) in {time.perf_counter() - t0:.1f} s")
+    print(counts_line(d, out / "index.html"))  # the last line of stdout: what the counts mean, and where they are
     for exp, chk in d["tuned"]["definition_check"].items():
         if chk["match"] is False and not args.quick:  # --quick shortens the windows on purpose
             print(f"warning: tuned gains: the {exp} objective ({chk['metric']}, {chk['aggregate']}) was tuned for "

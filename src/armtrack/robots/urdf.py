@@ -413,7 +413,7 @@ def _lock_mimics(model: pin.Model, mimics, chain_names, locked, q_ref: np.ndarra
             raise InputError(
                 f"joints: {name!r} mimics {leader!r} (q = {mult:g}·q_{leader} + {off:g}), which is in the chain, and "
                 f"armtrack does not model coupled joints; freeze {name!r} with locked={{{name!r}: value}} "
-                f"or choose joints=[...] without {leader!r}"
+                f"or choose joints={[n for n in chain_names if n != leader]!r}, without {leader!r}"
             )
         resolve(leader, path + (name,))
         value = mult * q_ref[model.joints[model.getJointId(leader)].idx_q] + off
@@ -737,7 +737,8 @@ def from_urdf(
             leader, mult, off = mimics[jname]
             raise InputError(
                 f"joints[{k}]: {jname!r} mimics {leader!r} (q = {mult:g}·q_{leader} + {off:g}); armtrack does not "
-                f"model coupled joints, so it cannot be in the chain: choose joints=[...] without it, and it is locked"
+                f"model coupled joints, so it cannot be in the chain: choose joints={[n for n in chain_names if n != jname]!r}, "
+                f"without it, and it is locked"
             )
 
     # -- lock the rest (reduced model)
