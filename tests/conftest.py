@@ -21,6 +21,22 @@ class Chromium:
     def is_noise(self, text: str) -> bool:
         return any(s in text for s in self.gpu_noise)
 
+    def launch(self, pw, profile, **kwargs):
+        """A persistent headless context of this Chromium whose every wait (launch, navigation,
+        selector, function) may take :data:`BROWSER_TIMEOUT_MS`: a 5 MB page with a software-GL
+        scene on a loaded 2-core machine took 44 s to its load event, past playwright's 30 s."""
+        ctx = pw.chromium.launch_persistent_context(str(profile), executable_path=self.path, headless=True,
+                                                    args=list(self.args), timeout=BROWSER_TIMEOUT_MS, **kwargs)
+        ctx.set_default_timeout(BROWSER_TIMEOUT_MS)
+        ctx.set_default_navigation_timeout(BROWSER_TIMEOUT_MS)
+        return ctx
+
+
+#: How long any browser wait may take [ms]: far beyond what a loaded machine needs, so that
+#: only a page that never gets there fails (a wait is for a named element or condition, never
+#: a fixed time that load could exceed).
+BROWSER_TIMEOUT_MS = 600_000
+
 
 @pytest.fixture(scope="session")
 def chromium() -> Chromium:

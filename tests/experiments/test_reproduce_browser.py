@@ -36,15 +36,17 @@ def test_report_in_chromium(quick_report, tmp_path, chromium):
             r.abort()
 
     with sync_playwright() as pw:
-        ctx = pw.chromium.launch_persistent_context(str(tmp_path / "profile"), executable_path=chromium.path,
-                                                    headless=True, args=list(chromium.args), viewport={"width": 1400, "height": 900})
+        ctx = chromium.launch(pw, tmp_path / "profile", viewport={"width": 1400, "height": 900})
         try:
             page = ctx.new_page()
             page.route("**/*", route)
             page.on("console", lambda m: errors.append(m.text) if m.type == "error" and not chromium.is_noise(m.text) else None)
             page.on("pageerror", lambda e: errors.append(str(e)))
             page.on("requestfailed", lambda r: failed.append(r.url) if r.url not in blocked else None)
-            page.goto((quick_report / "index.html").absolute().as_uri(), wait_until="load")
+            # the page's parts, not its load event (which waits for every image and script)
+            page.goto((quick_report / "index.html").absolute().as_uri(), wait_until="domcontentloaded")
+            page.wait_for_selector("#headline", state="attached")
+            page.wait_for_function("typeof Plotly !== 'undefined'")
             # a figure is drawn as it nears the window (the page loads without drawing them
             # all): scroll to each, as a reader does
             for stem, _ in PLOTS:
@@ -78,19 +80,19 @@ def test_report_in_chromium(quick_report, tmp_path, chromium):
                 page.set_viewport_size({"width": width, "height": 900})
                 # plotly resizes its figures to the window once the resize is handled
                 page.wait_for_function("w => Array.from(document.querySelectorAll('.plotly-graph-div .main-svg'))"
-                                       ".every(s => s.getBoundingClientRect().right <= w)", arg=width, timeout=10_000)
+                                       ".every(s => s.getBoundingClientRect().right <= w)", arg=width)
                 seen[width] = page.evaluate("() => document.documentElement.scrollWidth")
                 page.screenshot(path=shot.replace(".png", f"-{width}.png"), full_page=False)
             page.screenshot(path=shot, full_page=True)
         finally:
             ctx.close()
         # without scripts, the static images stand in for the interactive figures
-        ctx = pw.chromium.launch_persistent_context(str(tmp_path / "profile-nojs"), executable_path=chromium.path,
-                                                    headless=True, args=list(chromium.args), java_script_enabled=False,
-                                                    viewport={"width": 1400, "height": 900})
+        ctx = chromium.launch(pw, tmp_path / "profile-nojs", java_script_enabled=False,
+                              viewport={"width": 1400, "height": 900})
         try:
             page = ctx.new_page()
-            page.goto((quick_report / "index.html").absolute().as_uri(), wait_until="load")
+            page.goto((quick_report / "index.html").absolute().as_uri(), wait_until="domcontentloaded")
+            page.wait_for_function("Array.from(document.images).every(i => i.complete)")
             no_js = page.eval_on_selector_all("img", "els => els.map(e => e.offsetHeight > 0)")
             no_js_plots = page.eval_on_selector_all("figure[data-plot]", "els => els.map(e => e.offsetHeight > 0)")
         finally:

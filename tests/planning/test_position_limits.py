@@ -183,3 +183,50 @@ def test_every_planner_checks_the_limits_it_is_given(method):
         plan([0.0, 1.0, 2.0], Q, method, position_lower=-1.0, position_upper=[top[0] - 1e-6, 10.0])
     if method == "trapezoidal":
         np.testing.assert_allclose(top, [0.8, 0.5], atol=1e-12)
+
+
+# The tolerance is 1e-9 rad, as literal numbers: a test written against POSITION_ATOL itself
+# would follow it if it were loosened.
+@pytest.mark.parametrize("excess, refused", [
+    (5e-9, True),     # refused today; a tolerance loosened to 1e-8 would let it pass
+    (1.5e-9, True),   # just past the 1e-9 boundary
+    (0.5e-9, False),  # within it: a curve that touches its limit, in floating point
+])
+def test_a_curve_past_its_limit_by_more_than_one_nanoradian_is_refused(excess, refused):
+    assert POSITION_ATOL == 1e-9
+    traj = plan([0.0, 1.0], [[0.0], [0.0]], "cubic", v0=[1.0], vf=[-1.0])  # q = t - t², max 0.25 at t = 0.5
+    top = float(traj.position_extrema().q_max[0])
+    assert abs(top - 0.25) < 1e-15
+    for lo, hi, flipped in ((-1.0, top - excess, traj), (-top + excess, 1.0, None)):
+        curve = traj if flipped is not None else plan([0.0, 1.0], [[0.0], [0.0]], "cubic", v0=[-1.0], vf=[1.0])
+        if refused:
+            with pytest.raises(PositionLimitError, match="joint 1"):
+                curve.check_position_limits([lo], [hi])
+        else:
+            curve.check_position_limits([lo], [hi])
+
+
+def _one_joint_urdf(tmp_path, upper: float):
+    p = tmp_path / "one.urdf"
+    p.write_text(
+        '<?xml version="1.0"?>\n<robot name="one"><link name="base"/><link name="tool0"><inertial><mass value="1"/>'
+        '<inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial></link>'
+        '<joint name="j1" type="revolute"><parent link="base"/><child link="tool0"/><axis xyz="0 0 1"/>'
+        f'<limit lower="-3" upper="{upper!r}" effort="10" velocity="10"/></joint></robot>\n')
+    return p
+
+
+@pytest.mark.parametrize("excess, code", [(5e-9, 2), (1.5e-9, 2), (0.5e-9, 0)])
+def test_armtrack_plan_refuses_a_plan_past_a_limit_by_5e_9_rad(tmp_path, capsys, excess, code):
+    from armtrack.cli import main
+
+    wp = tmp_path / "wp.csv"
+    wp.write_text("0\n1\n1\n0\n")
+    top = float(plan([0.0, 1.0, 2.0, 3.0], [[0.0], [1.0], [1.0], [0.0]], "bspline5").position_extrema().q_max[0])
+    urdf = _one_joint_urdf(tmp_path, top - excess)
+    rc = main(["plan", "--robot", str(urdf), "--waypoints", str(wp), "--method", "bspline5", "--times", "0,1,2,3",
+               "--out", str(tmp_path / "p.csv")])
+    err = capsys.readouterr().err
+    assert rc == code, err
+    if code:
+        assert err.count("\n") == 1 and "joint 1" in err and "upper limit" in err

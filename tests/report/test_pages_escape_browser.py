@@ -91,9 +91,8 @@ def _open(browser, path: Path):
             r.abort()
 
     page = browser.ctx.new_page()
-    page.set_default_timeout(180_000)  # a 5 MB page with a software-GL scene, on a loaded machine
     page.route("**/*", route)
-    page.goto(url, wait_until="load")
+    page.goto(url, wait_until="domcontentloaded")  # then the figure itself, not the load event
     page.wait_for_function("document.querySelector('.plotly-graph-div') && "
                            "document.querySelector('.plotly-graph-div')._fullLayout")
     page.wait_for_timeout(200)
@@ -184,9 +183,7 @@ def browser(tmp_path_factory, chromium):
     from playwright.sync_api import sync_playwright
 
     with sync_playwright() as pw:
-        ctx = pw.chromium.launch_persistent_context(str(tmp_path_factory.mktemp("profile")),
-                                                    executable_path=chromium.path, headless=True,
-                                                    args=list(chromium.args), viewport={"width": 1300, "height": 760})
+        ctx = chromium.launch(pw, tmp_path_factory.mktemp("profile"), viewport={"width": 1300, "height": 760})
         try:
             yield SimpleNamespace(ctx=ctx, chromium=chromium)
         finally:
