@@ -80,3 +80,38 @@ def test_animate_bad_input_is_one_line_and_writes_nothing(tmp_path, capsys, argv
     assert code == 2
     assert message.format(tmp=tmp_path) in err and "Traceback" not in err
     assert not (tmp_path / "a.html").exists()
+
+
+def test_animate_refuses_a_cut_short_time_series_keeps_the_good_page_and_draws_it_with_partial(tmp_path, capsys):
+    sc = write(tmp_path, scenario(duration_s=0.5))
+    assert run(capsys, "simulate", sc, "--out", tmp_path / "run")[0] == 0
+    assert run(capsys, "animate", tmp_path / "run", "--out", tmp_path / "run.html")[0] == 0
+    good = (tmp_path / "run.html").read_bytes()
+    csv = tmp_path / "run" / "timeseries.csv"
+    lines = csv.read_text(encoding="utf-8").splitlines(keepends=True)
+    csv.write_text("".join(lines[:201]), encoding="utf-8")  # header + 200 of 501 samples: a copy cut short
+    code, _, err = run(capsys, "animate", tmp_path / "run", "--out", tmp_path / "run.html")
+    assert code == 2 and err.count("\n") == 1
+    assert "holds 0.199 s of its 0.5 s run" in err and "the file is cut short" in err and "with --partial" in err
+    assert (tmp_path / "run.html").read_bytes() == good  # the good page stays
+    code, _, err = run(capsys, "animate", tmp_path / "run", "--out", tmp_path / "part.html", "--partial")
+    assert code == 0 and "partial: drawing 0.199 s of its 0.5 s run" in err
+    assert "(partial: 0.199 s of 0.5 s)" in _page(tmp_path / "part.html")
+    csv.write_text(lines[0], encoding="utf-8")  # the header alone
+    code, _, err = run(capsys, "animate", tmp_path / "run", "--out", tmp_path / "run.html")
+    assert code == 2 and err.count("\n") == 1 and "holds no samples (its header alone)" in err
+    assert "Warning" not in err and (tmp_path / "run.html").read_bytes() == good
+    assert run(capsys, "animate", sc, "--partial", "--out", tmp_path / "x.html")[2].startswith("armtrack: error: --partial")
+
+
+def test_animate_a_header_only_time_series_is_one_line_without_a_numpy_warning(tmp_path):
+    sc = write(tmp_path, scenario(duration_s=0.2))
+    env = dict(__import__("os").environ, PYTHONPATH=__import__("os").pathsep.join(sys.path), PYTHONWARNINGS="default")
+    assert subprocess.run([sys.executable, "-m", "armtrack.cli", "simulate", str(sc), "--out", str(tmp_path / "run")],
+                          env=env, capture_output=True).returncode == 0
+    csv = tmp_path / "run" / "timeseries.csv"
+    csv.write_text(csv.read_text(encoding="utf-8").splitlines(keepends=True)[0], encoding="utf-8")
+    out = subprocess.run([sys.executable, "-m", "armtrack.cli", "animate", str(tmp_path / "run"), "--out",
+                          str(tmp_path / "a.html")], env=env, capture_output=True, text=True)
+    assert out.returncode == 2
+    assert out.stderr.splitlines() == [f"armtrack: error: run_dir: '{csv}' holds no samples (its header alone)"]

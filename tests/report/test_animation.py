@@ -156,10 +156,12 @@ def test_a_run_folder_reads_back_exactly(tmp_path):
                     saturated=z.astype(bool), f_true=z, f_hat=np.full_like(q, np.nan))
     (tmp_path / "scenario.toml").write_text(sc.to_toml(), encoding="utf-8")
     res.to_csv(tmp_path / "timeseries.csv")
-    _, t2, q2, qr2, events, labels = animate_files.read_run_dir(tmp_path)
+    with pytest.raises(InputError, match=r"holds 10 s of its 22 s run .* the file is cut short"):
+        animate_files.read_run_dir(tmp_path)
+    _, t2, q2, qr2, events, labels = animate_files.read_run_dir(tmp_path, partial=True)
     assert np.array_equal(t2, t) and np.array_equal(q2, q) and np.array_equal(qr2, q + 1e-4)
     assert labels == ["payload 2→3 kg"] and events[0]["time_s"] == 5.0
-    out = animate_files.animate_source(tmp_path, tmp_path / "run.html")
+    out = animate_files.animate_source(tmp_path, tmp_path / "run.html", partial=True)
     assert json.dumps("payload 2→3 kg")[1:-1] in out.read_text(encoding="utf-8")  # as the page's JSON writes it
 
 

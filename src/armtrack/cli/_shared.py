@@ -214,15 +214,17 @@ def load_robot(name_or_path: str, tool_frame: str | None = None, joints: str | N
     """A robot by name (``panda`` included) or a URDF or xacro arm (a path, ``package://armtrack/...``);
     ``--tool-frame``, ``--joints``, ``--limits``, ``--package-path`` and ``--xacro-arg`` apply to
     URDF robots (:func:`armtrack.robots.load_any`)."""
-    from armtrack import robots
+    from armtrack import _robot_names
 
+    _robot_names.check_name(name_or_path, "--robot")  # a misspelt name, before Pinocchio is imported
     key = name_or_path.strip().lower()
-    if key in robots.names() and key not in robots.SHIPPED_URDF:
+    if key in _robot_names.BUILTIN:
         for opt, v in (("--tool-frame", tool_frame), ("--joints", joints), ("--limits", limits),
                        ("--package-path", package_paths), ("--xacro-arg", xacro_args)):
             if v is not None:
                 raise InputError(f"{opt}: must be used with a URDF --robot, got {v!r} with built-in robot {name_or_path!r}")
     names = None if joints is None else [j.strip() for j in joints.split(",") if j.strip()]
+    from armtrack import robots
     from armtrack.robots.packages import package_table
     from armtrack.robots.xacro import xacro_arguments
 

@@ -19,6 +19,8 @@ def add_parser(sub) -> None:
     s.add_argument("--robot", help="for a plan JSON: built-in robot name ({robots}) or URDF path (a plan does not name it)")
     add_urdf_options(s)
     s.add_argument("--controller", metavar="NAME", help="for a scenario: run this controller instead of the scenario's")
+    s.add_argument("--partial", action="store_true", help="for a run folder: draw a time series that is cut short "
+                   "(shorter than its finished run), saying so; without it such a file is refused")
     s.set_defaults(func=run)
 
 
@@ -33,6 +35,8 @@ def run(args) -> int:
     is_scenario = src.is_file() and src.suffix.lower() == ".toml"
     if args.robot is not None and not is_plan:
         raise InputError(f"--robot: only a plan JSON needs a robot (a run or a scenario names its own), got {args.robot!r}")
+    if args.partial and not src.is_dir():
+        raise InputError(f"--partial: applies to a run folder (its time series cut short), got {args.source!r}")
     if args.controller is not None and not is_scenario:
         raise InputError(f"--controller: only a scenario TOML is run, got {args.controller!r} with {args.source!r}")
     if is_plan:
@@ -48,7 +52,13 @@ def run(args) -> int:
         finally:
             progress.end()
     else:
-        write_atomic(out, lambda p: animate_files.animate_source(src, p))
+        notes: list[str] = []
+        try:
+            write_atomic(out, lambda p: animate_files.animate_source(src, p, partial=args.partial, notes=notes))
+        except InputError as exc:  # the option, not the function's argument
+            raise InputError(str(exc).replace("with partial=True", "with --partial")) from None
+        for note in notes:
+            print(f"armtrack: {note}", file=sys.stderr)
     print(f"wrote {out} ({out.stat().st_size / 1e6:.2f} MB; opens offline in a browser)")
     if not is_scenario:
         return 0
