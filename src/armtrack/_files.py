@@ -104,6 +104,33 @@ def _number(cell: str) -> float | None:
         return None
 
 
+def check_number_table(path, name: str) -> None:
+    """Check a CSV file of numbers before its columns are known (the robot that names them
+    is built later): readable UTF-8, every cell after an optional header row a finite
+    number, at least one row. The messages are those of :func:`read_number_table`, which
+    then reads it with its columns (their number and the header's names)."""
+    text = read_utf8(path, name)
+    rows = 0
+    for lineno, line in enumerate(text.splitlines(), start=1):
+        line = line.split("#", 1)[0].strip()
+        if not line:
+            continue
+        cells = [c.strip() for c in line.split(",")]
+        values = [_number(c) for c in cells]
+        at = f"{name}: {str(path)!r} row {lineno}"
+        if not rows and all(v is None for v in values):
+            rows = -1  # a header: its names are checked against the robot's, later
+            continue
+        rows = max(rows, 0) + 1
+        for c, (cell, v) in enumerate(zip(cells, values), start=1):
+            if v is None:
+                raise InputError(f"{at}, column {c}: must be a number, got {cell!r}")
+            if not math.isfinite(v):
+                raise InputError(f"{at}, column {c}: must be finite, got {cell!r}")
+    if rows <= 0:
+        raise InputError(f"{name}: {str(path)!r} holds no rows of numbers")
+
+
 def read_number_table(path, name: str, columns: Sequence[Sequence[str]], what: str, *,
                       with_lines: bool = False):
     """A CSV file of finite numbers, one row per line, as an array ``(rows, len(columns))``.

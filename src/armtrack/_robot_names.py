@@ -28,10 +28,16 @@ def looks_like_file(text: str) -> bool:
 
 def check_name(text: str, name: str = "--robot") -> None:
     """Refuse ``text`` if it is neither a robot's name nor a file reference, in the words of
-    :func:`armtrack.robots.load_any` (the unknown name, the close one, the valid ones)."""
+    :func:`armtrack.robots.load_any` (the unknown name, the close one, the valid ones), or
+    if it names a file that does not exist."""
     from armtrack._validate import unknown_name
     from armtrack.errors import InputError
 
-    if text.strip().lower() in names() or looks_like_file(text):
+    if text.strip().lower() in names():
         return
-    raise InputError(unknown_name(name, "robot", text, names()) + f", a .urdf or .xacro file or {PACKAGE_PREFIX}...")
+    if not looks_like_file(text):
+        raise InputError(unknown_name(name, "robot", text, names()) + f", a .urdf or .xacro file or {PACKAGE_PREFIX}...")
+    if not text.startswith("package://") and not Path(text).expanduser().exists():
+        from armtrack._files import missing_file
+
+        raise InputError(f"{name}: {missing_file(text)}")

@@ -48,16 +48,30 @@ def test_done_when_the_example_plans_from_a_fresh_clone(tmp_path, capsys, monkey
     np.testing.assert_allclose(data[[0, -1], 7:13], 0.0, atol=1e-12)  # from rest to rest
 
 
-def test_a_joint_jump_writes_nothing_and_names_sample_joint_and_jump(tmp_path, capsys):
-    wp = tmp_path / "down.csv"  # the rectangle with the tool pointing down
+def test_a_joint_jump_writes_nothing_and_names_sample_joint_and_jump(tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(ROOT)
+    out = tmp_path / "p.csv"  # every target reachable: the jump is what stops the line
+    code, _, err = run(capsys, "plan", "--robot", "ur5", "--cartesian-line", "--waypoints", "examples/ur5_tool_poses.csv",
+                       "--jump-threshold", "0.002", "--out", out)
+    assert code == 2 and not out.exists()
+    assert len(err.strip().splitlines()) == 1
+    assert "--waypoints: 'examples/ur5_tool_poses.csv' rows 7 to 8: sample 1 of 236 (segment 1" in err
+    assert "would jump" in err and "rad from the previous sample (jump_threshold 0.002 rad)" in err
+    assert "nothing written" in err and "raise --jump-threshold" in err
+
+
+def test_a_line_to_a_pose_out_of_reach_names_that_row_not_a_jump(tmp_path, capsys):
+    wp = tmp_path / "down.csv"  # the rectangle with the tool pointing down: its corner (0.1, -0.04) is 0.108 m
+    # from the base's axis, inside the UR5's shoulder offset (0.109 m), where no pose points the tool down
     wp.write_text("x,y,z,roll,pitch,yaw\n" + "".join(f"{x},{y},0.401,3.141592653589793,0,0\n" for x, y in
                   [(0.4, -0.04), (0.4, 0.25), (0.1, 0.25), (0.1, -0.04), (0.4, -0.04)]))
     out = tmp_path / "p.csv"
     code, _, err = run(capsys, "plan", "--robot", "ur5", "--cartesian-line", "--waypoints", wp, "--out", out)
     assert code == 2 and not out.exists()
     assert len(err.strip().splitlines()) == 1
-    assert f"--waypoints: {str(wp)!r} rows 4 to 5: sample " in err and " of 236 (segment 3" in err
-    assert "would jump" in err and "rad from the previous sample (jump_threshold 0.1 rad)" in err and "nothing written" in err
+    assert f"--waypoints: {str(wp)!r} row 5: target: pose at (0.1, -0.04, 0.401) m unreachable by robot 'ur5'" in err
+    assert "the line from row 4 stopped at sample " in err and " of 236 (segment 3" in err and "nothing written" in err
+    assert "--jump-threshold" not in err
 
 
 def test_position_only_line_and_bad_options(tmp_path, capsys):
@@ -115,3 +129,36 @@ def test_time_optimal_takes_the_pandas_published_limits(tmp_path, capsys):
                           "--out", tmp_path / "p.csv")
     assert code == 0, err
     assert "/ 15 " in text and "/ 7500" in text  # joint 1's acceleration and jerk caps, Franka's
+
+
+def test_an_unreachable_line_target_names_its_row_and_the_arms_reach(tmp_path, capsys):
+    wp = tmp_path / "far.csv"
+    wp.write_text("x,y,z\n0.4,-0.04,0.401\n5.4,-0.04,0.401\n")
+    code = main(["plan", "--robot", "ur5", "--cartesian-line", "--waypoints", str(wp), "--q0", "3.14159,-1.5,1.5,-1.5,-1.5,0",
+                 "--out", str(tmp_path / "p.csv")])
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1 and "jump" not in err
+    assert (f"--waypoints: {str(wp)!r} row 3: unreachable: the tool position (5.4, -0.04, 0.401) m is 5.415 m from the "
+            "first joint of robot 'ur5', beyond its reach of 1.193 m") in err
+    assert not (tmp_path / "p.csv").exists()
+
+
+def test_a_line_stopped_short_of_a_target_it_cannot_reach_says_so(tmp_path, capsys):
+    wp = tmp_path / "mid.csv"  # the last target is within the reach bound, but no configuration reaches it
+    wp.write_text("x,y,z\n0.4,-0.04,0.401\n0.4,0.25,0.401\n1.1,-0.04,0.401\n")
+    code = main(["plan", "--robot", "ur5", "--cartesian-line", "--waypoints", str(wp), "--q0", "3.14159,-1.5,1.5,-1.5,-1.5,0",
+                 "--out", str(tmp_path / "p.csv")])
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1 and "--jump-threshold" not in err
+    assert f"--waypoints: {str(wp)!r} row 4: target: (1.1, -0.04, 0.401) m unreachable by robot 'ur5'" in err
+
+
+def test_degrees_in_a_pose_file_are_refused_naming_the_option_or_read_with_it(tmp_path, capsys):
+    wp = tmp_path / "deg.csv"
+    wp.write_text("x,y,z,roll,pitch,yaw\n0.4,-0.04,0.401,0,-90,0\n0.4,0.25,0.401,0,-90,0\n")
+    argv = ["plan", "--robot", "ur5", "--cartesian", "--waypoints", str(wp), "--out", str(tmp_path / "p.csv")]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert "pitch = -90: can only be degrees" in err and "pass --degrees" in err and "degrees=True" not in err
+    assert main(["plan", "--robot", "planar2", "--waypoints", str(wp), "--degrees", "--out", str(tmp_path / "q.csv")]) == 2
+    assert "--degrees: reads roll, pitch and yaw of --cartesian" in capsys.readouterr().err

@@ -76,3 +76,24 @@ def test_bad_files_name_row_and_column(tmp_path, text, match):
     (tmp_path / "w.csv").write_text(text)
     with pytest.raises(InputError, match=match):
         read_tool_waypoints(tmp_path / "w.csv", "--waypoints")
+
+
+def test_roll_pitch_yaw_that_can_only_be_degrees_are_refused_naming_the_unit_or_read_with_degrees(tmp_path):
+    (tmp_path / "d.csv").write_text("x,y,z,roll,pitch,yaw\n0.4,0,0.4,0,-90,0\n0.4,0.1,0.4,180,0,0\n")
+    with pytest.raises(InputError) as ei:
+        read_tool_waypoints(tmp_path / "d.csv", "--waypoints")
+    msg = str(ei.value)
+    assert msg.startswith(f"--waypoints: {str(tmp_path / 'd.csv')!r} row 2, pitch = -90: can only be degrees")
+    assert "read in radians" in msg and "degrees=True" in msg
+    w = read_tool_waypoints(tmp_path / "d.csv", degrees=True)
+    np.testing.assert_allclose(w.rotations[0], _ry(-math.pi / 2), atol=1e-15)
+    np.testing.assert_allclose(w.rotations[1], _rx(math.pi), atol=1e-15)
+    # a _deg column says its unit: refused as radians, read with degrees=True
+    (tmp_path / "n.csv").write_text("x,y,z,roll_deg,pitch_deg,yaw_deg\n0.4,0,0.4,0,-5,0\n0.4,0.1,0.4,0,0,0\n")
+    with pytest.raises(InputError, match=r"column 'pitch_deg' holds degrees, read as radians unless degrees=True"):
+        read_tool_waypoints(tmp_path / "n.csv")
+    np.testing.assert_allclose(read_tool_waypoints(tmp_path / "n.csv", degrees=True).rotations[0],
+                               _ry(math.radians(-5)), atol=1e-15)
+    # radians within ±2π pass as before (a full turn and a bit is still radians)
+    (tmp_path / "r.csv").write_text("x,y,z,roll,pitch,yaw\n0.4,0,0.4,6.28,-1.57,0\n0.4,0.1,0.4,0,0,0\n")
+    assert read_tool_waypoints(tmp_path / "r.csv").rotations.shape == (2, 3, 3)

@@ -81,14 +81,15 @@ def check_outputs(args) -> None:
         raise InputError(f"--dt: must be > 0, got {args.dt!r}")
 
 
-def read_waypoints(args, robot) -> np.ndarray:
-    """The joint waypoints of ``--waypoints`` (through IK with ``--cartesian``), (m, n) [rad]."""
+def read_waypoints(args, robot, tool=None) -> np.ndarray:
+    """The joint waypoints of ``--waypoints`` (through IK with ``--cartesian``, at the tool
+    waypoints ``tool`` read already), (m, n) [rad]."""
     from armtrack._files import read_number_table
 
     if args.cartesian:
         from armtrack.cli.plan_cartesian import cartesian_waypoints
 
-        Q = cartesian_waypoints(args, robot)
+        Q = cartesian_waypoints(args, robot, tool)
     else:
         # a header may name the columns by the robot's joint names or q1..qn
         names = [(jn, f"q{j + 1}") for j, jn in enumerate(robot.joint_names)]
@@ -104,23 +105,52 @@ def read_waypoints(args, robot) -> np.ndarray:
     return unwrapped
 
 
-def run(args) -> int:
-    from armtrack.planning import METHODS, PROFILES, plan
+def check_options(args) -> None:
+    """The options whose rules need no robot, before any planner or robot is imported."""
+    from armtrack.planning.methods import METHODS, PROFILES
+
+    from armtrack import _robot_names
 
     check_outputs(args)
+    _robot_names.check_name(args.robot, "--robot")
     if args.method not in METHODS + PROFILES:
         closest(args.method, METHODS + PROFILES, "planner", "--method")
+    if args.degrees and not (args.cartesian or args.cartesian_line):
+        raise InputError("--degrees: reads roll, pitch and yaw of --cartesian or --cartesian-line poses, "
+                         "not joint angles (a continuous joint may turn many times)")
+    for text, flag in ((args.times, "--times"), (args.max_velocity, "--max-velocity"),
+                       (args.max_acceleration, "--max-acceleration"), (args.max_jerk, "--max-jerk"), (args.q0, "--q0")):
+        if text is not None:
+            float_list(text, flag)
+    if args.cartesian_line:
+        from armtrack.cli.plan_cartesian import check_line_options
+
+        check_line_options(args)
+
+
+def run(args) -> int:
+    check_options(args)
+    tool = None
+    if args.cartesian or args.cartesian_line:  # the file's mistakes before the robot's model is built
+        from armtrack.cli.plan_cartesian import read_tool_file
+
+        tool = read_tool_file(args)
+    else:
+        from armtrack._files import check_number_table
+
+        check_number_table(args.waypoints, "--waypoints")
     robot = robot_of(args)
     if args.cartesian_line:
         from armtrack.cli.plan_cartesian import run_cartesian_line
 
-        return run_cartesian_line(args, robot)
-    Q = read_waypoints(args, robot)
+        return run_cartesian_line(args, robot, tool)
+    Q = read_waypoints(args, robot, tool)
     if args.time_optimal:
         from armtrack.cli.plan_time_optimal import run_time_optimal
 
         return run_time_optimal(args, robot, Q)
     from armtrack._validate import joint_vector
+    from armtrack.planning import plan
 
     times = None if args.times is None else float_list(args.times, "--times")
     if times is not None and args.max_velocity is not None:

@@ -20,6 +20,30 @@ def add_arguments(s) -> None:
                    "between two IK samples [rad]; a larger one (branch change, singularity) stops the path and nothing is written")
     s.add_argument("--tool-speed", type=float, help="with --cartesian-line: largest tool speed [m/s] (default: none)")
     s.add_argument("--tool-angular-speed", type=float, help="with --cartesian-line: largest tool angular speed [rad/s] (default: none)")
+    s.add_argument("--degrees", action="store_true", help="with --cartesian or --cartesian-line: roll, pitch and yaw "
+                   "are in degrees (without it, radians; an angle beyond 2π, or a roll_deg column, is refused)")
+
+
+def read_tool_file(args):
+    """``--waypoints`` as tool positions or poses (:func:`armtrack.planning.poses.read_tool_waypoints`),
+    its hints in the command line's words."""
+    from armtrack.planning.poses import read_tool_waypoints
+
+    try:
+        return read_tool_waypoints(args.waypoints, "--waypoints", degrees=args.degrees)
+    except InputError as exc:
+        raise InputError(str(exc).replace("degrees=True", "--degrees")) from None
+
+
+def check_line_options(args) -> None:
+    """``--cartesian-line``'s own rules, which need no robot."""
+    for given, flag in ((args.times, "--times"), (args.time_optimal, "--time-optimal"), (args.cartesian, "--cartesian")):
+        if given:
+            raise InputError(f"{flag}: must not be given with --cartesian-line (it times the lines itself)")
+    for value, flag in ((args.tool_speed, "--tool-speed"), (args.tool_angular_speed, "--tool-angular-speed"),
+                        (args.max_step, "--max-step"), (args.jump_threshold, "--jump-threshold")):
+        if value is not None and not (np.isfinite(value) and value > 0):
+            raise InputError(f"{flag}: must be > 0, got {value!r}")
 
 
 def seed_of(args, robot) -> np.ndarray:
@@ -29,12 +53,10 @@ def seed_of(args, robot) -> np.ndarray:
     return default_seed(robot) if args.q0 is None else joint_vector(float_list(args.q0, "--q0"), "--q0", robot.dof)
 
 
-def cartesian_waypoints(args, robot) -> np.ndarray:
+def cartesian_waypoints(args, robot, tool=None) -> np.ndarray:
     """``--cartesian``: joint waypoints by IK at each tool position or pose, seeded by the
     previous solution (restarts keep the nearest: branch continuity), (m, n) [rad]."""
-    from armtrack.planning.poses import read_tool_waypoints
-
-    tool = read_tool_waypoints(args.waypoints, "--waypoints")
+    tool = read_tool_file(args) if tool is None else tool
     q = seed_of(args, robot)
     Q = []
     for line, target in zip(tool.lines, tool.poses):
@@ -46,22 +68,17 @@ def cartesian_waypoints(args, robot) -> np.ndarray:
     return np.array(Q)
 
 
-def run_cartesian_line(args, robot) -> int:
+def run_cartesian_line(args, robot, tool=None) -> int:
     from armtrack.cli.plan import write_outputs
     from armtrack.cli.plan_time_optimal import joint_limit_option
     from armtrack.planning.cartesian import plan_cartesian
-    from armtrack.planning.poses import read_tool_waypoints
 
-    for given, flag in ((args.times, "--times"), (args.time_optimal, "--time-optimal"), (args.cartesian, "--cartesian")):
-        if given:
-            raise InputError(f"{flag}: must not be given with --cartesian-line (it times the lines itself)")
-    for value, flag in ((args.tool_speed, "--tool-speed"), (args.tool_angular_speed, "--tool-angular-speed"),
-                        (args.max_step, "--max-step"), (args.jump_threshold, "--jump-threshold")):
-        if value is not None and not (np.isfinite(value) and value > 0):
-            raise InputError(f"{flag}: must be > 0, got {value!r}")
+    check_line_options(args)
     vmax = joint_limit_option(args.max_velocity, "--max-velocity", robot.dof, robot.velocity_limit * args.speed_fraction)
     amax = joint_limit_option(args.max_acceleration, "--max-acceleration", robot.dof, robot.acceleration_limit)
-    tool = read_tool_waypoints(args.waypoints, "--waypoints")
+    tool = read_tool_file(args) if tool is None else tool
+    import re
+
     try:
         traj, fraction, info = plan_cartesian(
             robot, tool.poses, q0=seed_of(args, robot), max_step=args.max_step, jump_threshold=args.jump_threshold,
@@ -70,8 +87,19 @@ def run_cartesian_line(args, robot) -> int:
         )
     except IKError as exc:  # only the first waypoint raises: the path's own failures stop it
         raise InputError(f"--waypoints: {args.waypoints!r} row {tool.lines[0]}: {exc}") from None
+    except InputError as exc:
+        far = re.match(r"poses\[(\d+)\]: (.*)", str(exc))
+        if far is None:
+            raise
+        raise InputError(f"--waypoints: {args.waypoints!r} row {tool.lines[int(far[1])]}: {far[2]}; nothing written") from None
     if fraction < 1.0:
         stop = info.stop
+        end = stop.segment + 1
+        try:  # a line that stops short of a target it cannot reach: say so, not "a jump"
+            robot.ik(tool.poses[end], q0=traj.waypoints[-1] if traj is not None else seed_of(args, robot))
+        except ArmtrackError as exc:
+            raise InputError(f"--waypoints: {args.waypoints!r} row {tool.lines[end]}: {exc}; the line from row "
+                             f"{tool.lines[stop.segment]} stopped at {stop.message.split(':')[0]}; nothing written") from None
         rows = f"rows {tool.lines[stop.segment]} to {tool.lines[stop.segment + 1]}"
         raise InputError(f"--waypoints: {args.waypoints!r} {rows}: {stop.message}; nothing written "
                          "(change the waypoints or the tool orientation, or raise --jump-threshold)")

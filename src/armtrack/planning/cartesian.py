@@ -252,6 +252,22 @@ def _segment_duration(seg: _Segment, vmax, amax, tool_speed, tool_angular_speed,
 
 
 # ------------------------------------------------------------------------- planner
+def check_reach(robot, positions, name: str = "poses") -> None:
+    """Refuse the first tool position beyond the arm's reach (:func:`armtrack.robots.ik.reach`),
+    naming its index, its distance from the first joint and the reach [m]."""
+    from armtrack.robots.ik import reach
+
+    centre, radius = reach(robot)
+    P = np.asarray(positions, dtype=float).reshape(-1, 3)
+    dist = np.linalg.norm(P - centre, axis=1)
+    far = np.flatnonzero(dist > radius)
+    if far.size:
+        i = int(far[0])
+        where = ", ".join(f"{v:.6g}" for v in P[i])
+        raise InputError(f"{name}[{i}]: unreachable: the tool position ({where}) m is {dist[i]:.4g} m from the first "
+                         f"joint of robot {robot.name!r}, beyond its reach of {radius:.4g} m (its links stretched out)")
+
+
 def plan_cartesian(
     robot,
     poses,
@@ -314,7 +330,8 @@ def plan_cartesian(
     Raises
     ------
     IKError
-        If the first waypoint is unreachable.
+        If the first waypoint is unreachable; an :class:`InputError` naming the waypoint
+        (``poses[i]``) and the arm's reach if one lies beyond it (:func:`check_reach`).
     PositionLimitError
         If the joint curve between the IK samples leaves the robot's position limits.
     InputError
@@ -327,6 +344,7 @@ def plan_cartesian(
         raise InputError(f"robot: a Cartesian line needs full-pose IK, so at least 6 joints; {robot.name!r} has {n}")
     P, R = _as_poses(poses)
     m = len(P) - 1
+    check_reach(robot, P)
     max_step = check_scalar(max_step, "max_step", gt=0.0)
     jump_threshold = check_scalar(jump_threshold, "jump_threshold", gt=0.0)
     vmax = check_limit(robot.velocity_limit if velocity_limit is None else velocity_limit, "velocity_limit", n)

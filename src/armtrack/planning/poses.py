@@ -8,7 +8,10 @@ order):
   ``geometry_msgs/Quaternion``); a quaternion is normalised if its norm is within
   :data:`QUATERNION_NORM_TOL` of 1, refused otherwise.
 * ``x,y,z,roll,pitch,yaw`` — positions [m] and URDF/ROS fixed-axis angles [rad]:
-  ``R = Rz(yaw) · Ry(pitch) · Rx(roll)``.
+  ``R = Rz(yaw) · Ry(pitch) · Rx(roll)``. Angles that can only be degrees (a magnitude
+  above 2π, or columns named ``roll_deg``, ``pitch_deg``, ``yaw_deg``) are refused naming
+  the unit, unless ``degrees=True`` reads the three angles as degrees. (Joint angles are
+  never judged so: a continuous joint may turn many times.)
 
 Orientation conversions are scipy's ``Rotation`` (``from_quat``; ``from_euler("xyz")``,
 whose lower-case axes are the fixed, extrinsic ones).
@@ -19,7 +22,6 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 from armtrack._files import read_number_table, read_utf8
 from armtrack.errors import InputError
@@ -31,7 +33,14 @@ QUATERNION_NORM_TOL = 1e-3
 
 _POSITION = (("x",), ("y",), ("z",))
 _QUATERNION = _POSITION + (("qx",), ("qy",), ("qz",), ("qw",))
-_RPY = _POSITION + (("roll",), ("pitch",), ("yaw",))
+_RPY = _POSITION + (("roll", "roll_deg"), ("pitch", "pitch_deg"), ("yaw", "yaw_deg"))
+_DEG_KEYS = {"roll_deg", "pitch_deg", "yaw_deg"}
+
+
+def _rotation():
+    from scipy.spatial.transform import Rotation  # after the file is read: its mistakes come first
+
+    return Rotation
 
 
 class ToolWaypoints(NamedTuple):
@@ -59,7 +68,7 @@ class ToolWaypoints(NamedTuple):
 
 def rpy_matrix(roll: float, pitch: float, yaw: float) -> np.ndarray:
     """``Rz(yaw) · Ry(pitch) · Rx(roll)`` [angles in rad], shape (3, 3) (URDF ``rpy``)."""
-    return Rotation.from_euler("xyz", [roll, pitch, yaw]).as_matrix()
+    return _rotation().from_euler("xyz", [roll, pitch, yaw]).as_matrix()
 
 
 def pose_matrices(positions, rotations) -> np.ndarray:
@@ -89,7 +98,7 @@ def _header_keys(path, name: str) -> set[str]:
     return set()
 
 
-def read_tool_waypoints(path, name: str = "waypoints") -> ToolWaypoints:
+def read_tool_waypoints(path, name: str = "waypoints", *, degrees: bool = False) -> ToolWaypoints:
     """Read tool waypoints (positions, or poses by quaternion or roll–pitch–yaw) from a CSV file.
 
     Parameters
@@ -98,6 +107,8 @@ def read_tool_waypoints(path, name: str = "waypoints") -> ToolWaypoints:
         The CSV file (UTF-8; ``#`` comments; a header row names the columns).
     name : str
         The argument that named the file (``--waypoints``), first in every message.
+    degrees : bool
+        Read roll, pitch and yaw as degrees (default radians).
 
     Returns
     -------
@@ -107,7 +118,8 @@ def read_tool_waypoints(path, name: str = "waypoints") -> ToolWaypoints:
     ------
     InputError
         Naming the file, the row and the column: a cell that is not a finite number, a
-        wrong column count, or a quaternion whose norm is not 1.
+        wrong column count, a quaternion whose norm is not 1, or (without ``degrees``)
+        roll–pitch–yaw that can only be degrees.
     """
     keys = _header_keys(path, name)
     if {"qx", "qy", "qz", "qw"} & keys:
@@ -119,10 +131,24 @@ def read_tool_waypoints(path, name: str = "waypoints") -> ToolWaypoints:
             i = int(bad[0])
             raise InputError(f"{name}: {str(path)!r} row {lines[i]}: the quaternion qx,qy,qz,qw must have norm 1 "
                              f"(within {QUATERNION_NORM_TOL:g}), got norm {norm[i]:.6g}")
-        R = Rotation.from_quat(quat / norm[:, None]).as_matrix()
-    elif {"roll", "pitch", "yaw"} & keys:
-        data, lines = read_number_table(path, name, _RPY, "a tool pose x,y,z [m], roll,pitch,yaw [rad]", with_lines=True)
-        R = Rotation.from_euler("xyz", data[:, 3:]).as_matrix()
+        R = _rotation().from_quat(quat / norm[:, None]).as_matrix()
+    elif {"roll", "pitch", "yaw"} & keys or _DEG_KEYS & keys:
+        unit = "deg" if degrees else "rad"
+        data, lines = read_number_table(path, name, _RPY, f"a tool pose x,y,z [m], roll,pitch,yaw [{unit}]",
+                                        with_lines=True)
+        angles = data[:, 3:]
+        if not degrees:
+            named = sorted(_DEG_KEYS & keys)
+            if named:
+                raise InputError(f"{name}: {str(path)!r}: column {named[0]!r} holds degrees, read as radians unless "
+                                 "degrees=True; pass degrees=True (or name the columns roll, pitch, yaw and give radians)")
+            big = np.argwhere(np.abs(angles) > 2 * np.pi)
+            if big.size:
+                i, c = (int(v) for v in big[0])
+                raise InputError(f"{name}: {str(path)!r} row {lines[i]}, {('roll', 'pitch', 'yaw')[c]} = {angles[i, c]:g}: "
+                                 "can only be degrees (|angle| > 2π; roll, pitch and yaw are read in radians); give "
+                                 "radians, or pass degrees=True to read the three angles as degrees")
+        R = _rotation().from_euler("xyz", angles, degrees=degrees).as_matrix()
     else:
         data, lines = read_number_table(path, name, _POSITION, "a tool position x,y,z [m]", with_lines=True)
         R = None

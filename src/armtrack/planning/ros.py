@@ -15,7 +15,6 @@ from pathlib import Path
 import numpy as np
 
 from armtrack.errors import InputError
-from armtrack.planning.trajectory import POSITION_HINT, Trajectory
 
 __all__ = ["DEFAULT_TOPIC", "JOINT_TRAJECTORY", "check_topic", "joint_trajectory_yaml", "ros_typestore", "write_ros_bag"]
 
@@ -84,7 +83,7 @@ def _message(store, msg: dict):
 
 
 def write_ros_bag(traj: Trajectory, path, joint_names, dt: float, topic: str = DEFAULT_TOPIC, *,
-                  position_lower=None, position_upper=None, hint: str = POSITION_HINT) -> Path:
+                  position_lower=None, position_upper=None, hint: str | None = None) -> Path:
     """Write one JointTrajectory message (``traj`` sampled every ``dt`` s) to a new bag.
 
     Parameters
@@ -99,7 +98,8 @@ def write_ros_bag(traj: Trajectory, path, joint_names, dt: float, topic: str = D
         Topic name, default ``/joint_trajectory``.
     position_lower, position_upper : array_like, shape (n,), optional
         Position limits [rad] (a robot's): a curve that leaves them anywhere is refused
-        before the bag is created (:meth:`Trajectory.check_position_limits`, with ``hint``).
+        before the bag is created (:meth:`Trajectory.check_position_limits`, with ``hint``,
+        default :data:`~armtrack.planning.trajectory.POSITION_HINT`).
 
     Returns
     -------
@@ -114,8 +114,10 @@ def write_ros_bag(traj: Trajectory, path, joint_names, dt: float, topic: str = D
         raise InputError(f"path: must name a new folder (rosbag2 writes into a new folder), got existing {str(path)!r}")
     if not path.parent.is_dir():
         raise InputError(f"path: must be inside an existing folder, got {str(path)!r}")
+    from armtrack.planning.trajectory import POSITION_HINT
+
     msg = traj.to_joint_trajectory(joint_names, dt, position_lower=position_lower, position_upper=position_upper,
-                                   hint=hint)
+                                   hint=POSITION_HINT if hint is None else hint)
     store = ros_typestore()
     raw = store.serialize_cdr(_message(store, msg), JOINT_TRAJECTORY)
     with Writer(path, version=BAG_VERSION, storage_plugin=StoragePlugin.MCAP) as writer:

@@ -27,6 +27,8 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
+import math
+
 import numpy as np
 import pinocchio as pin
 
@@ -39,7 +41,7 @@ from .continuous import nearest_equivalent
 if TYPE_CHECKING:  # pragma: no cover
     from .model import Robot
 
-__all__ = ["ik", "default_seed", "DEFAULT_RESTARTS"]
+__all__ = ["ik", "default_seed", "reach", "DEFAULT_RESTARTS"]
 
 _LAMBDA0 = 1e-2
 _LAMBDA_MIN = 1e-12
@@ -76,6 +78,35 @@ def _sci(x: float) -> str:
         return f"{x:g}"
     mant, exp = f"{x:.1e}".split("e")
     return f"{mant}e{int(exp)}" if not -3 <= int(exp) <= 2 else f"{x:.2g}"
+
+
+def reach(robot: "Robot") -> tuple[np.ndarray, float]:
+    """A ball the tool point never leaves: ``(centre, radius)`` [m], in the base frame.
+
+    The centre is the first joint's origin, which no joint moves; the radius is the sum of
+    the distances from each joint's origin to the next one's and from the last to the tool
+    point: a chain of rigid links turning about their joints stretches no further. A
+    target outside it is unreachable in any configuration. The radius is ``inf`` when a
+    joint of the chain slides (prismatic).
+    """
+    model = robot.model
+    frame = model.frames[robot._tool_frame_id]
+    chain = []
+    j = frame.parentJoint
+    while j > 0:
+        chain.append(j)
+        j = model.parents[j]
+    chain.reverse()
+    if not chain:
+        return np.zeros(3), 0.0
+    revolute = ("JointModelRX", "JointModelRY", "JointModelRZ", "JointModelRevoluteUnaligned",
+                "JointModelRUBX", "JointModelRUBY", "JointModelRUBZ", "JointModelRevoluteUnboundedUnaligned")
+    centre = np.array(model.jointPlacements[chain[0]].translation)
+    if not all(model.joints[k].shortname() in revolute for k in chain):
+        return centre, math.inf
+    radius = sum(float(np.linalg.norm(model.jointPlacements[k].translation)) for k in chain[1:])
+    radius += float(np.linalg.norm(frame.placement.translation))
+    return centre, radius
 
 
 def default_seed(robot: "Robot") -> np.ndarray:
