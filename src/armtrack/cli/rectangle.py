@@ -37,10 +37,16 @@ def parse_base_offset(text: str | None):
 
 
 def run(args) -> int:
-    from armtrack.experiments import rectangle
-    from armtrack.report.figures import plot_rectangle_cartesian_error, plot_rectangle_joint1
+    import math
+
+    from armtrack import _robot_names
 
     offset = parse_base_offset(args.base_offset)
+    if not (math.isfinite(args.spacing_cm) and args.spacing_cm > 0):
+        raise InputError(f"--spacing-cm: must be > 0, got {args.spacing_cm!r}")
+    _robot_names.check_name(args.robot, "--robot")
+    from armtrack.experiments import rectangle
+    from armtrack.report.figures import plot_rectangle_cartesian_error, plot_rectangle_joint1
     with OutputDir(args.out, "rectangle", force=args.force) as out:
         robot = robot_of(args)
         res = rectangle.run(robot, spacing_cm=args.spacing_cm, base_offset=offset)

@@ -13,8 +13,6 @@ def add_parser(sub) -> None:
 
 
 def run(args) -> int:
-    from armtrack import robots
-
     if args.robot is not None:  # one robot in detail: chain, joint types, limits and their origins, frames
         robot = robot_of(args)
         print(f"{robot.name}: {robot.dof} joints, base frame {robot.base_frame}, tool frame {robot.tool_frame}")
@@ -24,6 +22,8 @@ def run(args) -> int:
             print(f"note: {note}")
         print(joint_table(robot))
         return 0
+    from armtrack import robots
+
     rows = [(n, robots.load(n)) for n in robots.names()]
     w = max(len(n) for n, _ in rows)
     fw = max(len(r.base_frame) for _, r in rows)

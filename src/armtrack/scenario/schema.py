@@ -248,6 +248,18 @@ def parse_scenario(data: dict) -> ScenarioModel:
         raise ScenarioError("reference: give times_s or segment_s, not both")
     if r.times_s is None and r.segment_s is None:
         raise ScenarioError("reference: times_s or segment_s is required")
+    # the timing (as resolve builds it), then the events against it: after the end of the
+    # run, or two of one kind at one instant
+    from armtrack.errors import ArmtrackError
+    from armtrack.sim.simulator import check_event_times
+
+    try:
+        options = SimOptions(duration_s=float(model.duration_s), control_dt_s=float(model.control_dt_s),
+                             substeps=int(model.substeps), position_margin_rad=float(model.position_margin_rad),
+                             log_every=int(model.log_every))
+        check_event_times(model.events, options.control_dt_s, options.n_steps)
+    except ArmtrackError as exc:
+        raise ScenarioError(str(exc)) from None
     return model
 
 

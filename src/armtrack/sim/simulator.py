@@ -124,12 +124,24 @@ def event_steps(events: Sequence[Event], dt: float, n_steps: int, n: int) -> lis
     events of one kind at one control instant (only one value could apply: the last would
     silently win), naming both."""
     for i, ev in enumerate(events):
+        if ev.kind in VECTOR_EVENT_KINDS:
+            joint_vector(ev.value, f"events[{i}].value", n)
+    steps = check_event_times(events, dt, n_steps)
+    return sorted(zip(steps, events), key=lambda x: x[0])
+
+
+def check_event_times(events, dt: float, n_steps: int) -> list[int]:
+    """The control step of each event (anything with ``time_s``, ``kind`` and ``value``:
+    an :class:`Event`, or a scenario file's event before any robot is built); refuses an
+    event after the run's end, and two of one kind at one control instant, naming both."""
+    def value(ev):
+        return ev.as_dict()["value"] if hasattr(ev, "as_dict") else ev.value
+
+    for i, ev in enumerate(events):
         if ev.time_s > n_steps * dt + 1e-9:
             raise InputError(
                 f"events[{i}].time_s: {ev.time_s!r} is after the end of the run ({n_steps * dt:g} s)"
             )
-        if ev.kind in VECTOR_EVENT_KINDS:
-            joint_vector(ev.value, f"events[{i}].value", n)
     steps = [int(math.ceil(ev.time_s / dt - 1e-9)) for ev in events]
     seen: dict[tuple[str, int], int] = {}
     for i, (ev, k) in enumerate(zip(events, steps)):
@@ -139,10 +151,10 @@ def event_steps(events: Sequence[Event], dt: float, n_steps: int, n: int) -> lis
             when = (f"t = {ev.time_s:g} s" if ev.time_s == other.time_s else
                     f"the same control instant t = {k * dt:g} s (at {other.time_s:g} s and {ev.time_s:g} s)")
             raise InputError(
-                f"events[{j}] and events[{i}]: both set {ev.kind} at {when}, to {other.as_dict()['value']!r} and "
-                f"{ev.as_dict()['value']!r}; only one can apply: drop one or give them different times"
+                f"events[{j}] and events[{i}]: both set {ev.kind} at {when}, to {value(other)!r} and "
+                f"{value(ev)!r}; only one can apply: drop one or give them different times"
             )
-    return sorted(zip(steps, events), key=lambda x: x[0])
+    return steps
 
 
 def sample_reference(reference, n_steps: int, dt: float, n: int):
