@@ -44,6 +44,8 @@ def _files(tmp: Path) -> None:
     (tmp / "degcol.csv").write_text("x,y,z,roll_deg,pitch_deg,yaw_deg\n0.4,0,0.4,0,-9,0\n0.4,0.1,0.4,0,-9,0\n")
     (tmp / "quat.csv").write_text("x,y,z,qx,qy,qz,qw\n0.4,0,0.4,0,0,0,2\n0.4,0.1,0.4,0,0,0,1\n")
     (tmp / "run").mkdir()
+    (tmp / "foreign").mkdir()
+    (tmp / "foreign" / "notes.txt").write_text("mine\n")
 
 
 LC = str(EXAMPLES / "planar2_load_change.toml")
@@ -56,6 +58,8 @@ CASES = [
     (["simulate", "late.toml", "--out", "o"], "events[1].time_s: 30.0 is after the end of the run (22 s)"),
     (["simulate", "missing.toml", "--out", "o"], "missing.toml"),
     (["simulate", LC, "--controller", "afnc", "--out", "o"], "--controller: unknown controller 'afnc'"),
+    (["simulate", LC, "--out", "foreign"], "--out: folder 'foreign' exists and does not hold armtrack output"),
+    (["compare", LC, "--out", "foreign"], "--out: folder 'foreign' exists and does not hold armtrack output"),
     (["compare", "bad.toml", "--out", "o"], "duraton_s: unknown key"),
     (["compare", LC, "--controllers", "afnnc,rbff", "--out", "o"], "--controllers: unknown controller 'rbff'"),
     # plan: options, the robot's name or file, joint waypoint and pose files

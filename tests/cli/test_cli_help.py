@@ -100,3 +100,10 @@ def test_the_default_report_folders_are_ignored_by_git():
     from armtrack.cli.reproduce import DEFAULT_OUT, DEFAULT_OUT_QUICK
 
     assert f"{DEFAULT_OUT}/" in lines and f"{DEFAULT_OUT_QUICK}/" in lines
+
+
+def test_docs_help_lists_the_shipped_documents(capsys):
+    from armtrack.docs import NAMES
+
+    out = " ".join(_help(capsys, "docs").split())
+    assert f"the document, one of: {', '.join(NAMES)}" in out

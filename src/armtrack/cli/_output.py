@@ -28,6 +28,7 @@ from pathlib import Path
 from armtrack.errors import InputError
 
 __all__ = ["MARKER", "OutputDir", "available_memory_bytes", "check_disk", "check_file_target", "check_folder_target",
+           "check_out_dir",
            "check_memory", "format_bytes", "marker_command", "write_atomic"]
 
 #: Name of the file, in every output folder armtrack writes, that says so (it holds the command).
@@ -173,6 +174,35 @@ def _alive(pid: int) -> bool:
     return True
 
 
+def check_out_dir(target, *, force: bool = False, arg: str = "--out") -> bool:
+    """The checks of :class:`OutputDir` on the folder the user named, without touching it
+    (a command runs them before its heavy imports): not a file, writable, and an existing
+    non-empty folder holds armtrack output unless ``force``. Returns whether the output is
+    to be merged into it file by file (a foreign folder with ``force``, or the current one)."""
+    t = Path(target)
+    if t.exists() and not t.is_dir():
+        raise InputError(f"{arg}: {str(t)!r} exists and is not a folder")
+    merge = False  # move files into a foreign folder one by one
+    if t.is_dir() and any(t.iterdir()) and not is_armtrack_output(t):
+        if not force:
+            raise InputError(
+                f"{arg}: folder {str(t)!r} exists and does not hold armtrack output (no {MARKER} file); "
+                f"choose a new folder, or pass --force to write into it"
+            )
+        merge = True
+    if t.is_dir():
+        cwd = Path.cwd().resolve()
+        real = t.resolve()
+        if real == cwd or real in cwd.parents:
+            merge = True  # never rename away the folder the user is in
+        _writable_dir(t, arg)
+    anc = _existing_ancestor(t.absolute().parent)
+    if not anc.is_dir():
+        raise InputError(f"{arg}: {str(anc)!r} is not a folder")
+    _writable_dir(anc, arg)
+    return merge
+
+
 class OutputDir:
     """A command's output folder, staged in a temporary sibling and renamed into place.
 
@@ -192,27 +222,8 @@ class OutputDir:
         self.target = Path(target)
         self.command, self.arg = command, arg
         t = self.target
-        if t.exists() and not t.is_dir():
-            raise InputError(f"{arg}: {str(t)!r} exists and is not a folder")
-        self.merge = False  # move files into a foreign folder one by one
-        if t.is_dir() and any(t.iterdir()) and not is_armtrack_output(t):
-            if not force:
-                raise InputError(
-                    f"{arg}: folder {str(t)!r} exists and does not hold armtrack output (no {MARKER} file); "
-                    f"choose a new folder, or pass --force to write into it"
-                )
-            self.merge = True
-        if t.is_dir():
-            cwd = Path.cwd().resolve()
-            real = t.resolve()
-            if real == cwd or real in cwd.parents:
-                self.merge = True  # never rename away the folder the user is in
-            _writable_dir(t, arg)
+        self.merge = check_out_dir(t, force=force, arg=arg)
         parent = t.absolute().parent
-        anc = _existing_ancestor(parent)
-        if not anc.is_dir():
-            raise InputError(f"{arg}: {str(anc)!r} is not a folder")
-        _writable_dir(anc, arg)
         self._created: list[Path] = []
         p = parent
         missing = []

@@ -26,6 +26,7 @@ EXIT_USAGE = 2
 _NAME_TABLES = {
     "{robots}": lambda: __import__("armtrack.robots", fromlist=["names"]).names(),
     "{planners}": lambda: _planners(),
+    "{documents}": lambda: __import__("armtrack.docs", fromlist=["NAMES"]).NAMES,
     "{controllers}": lambda: __import__("armtrack.control", fromlist=["names"]).names(),
     "{controllers_paper_first}": lambda: [",".join(
         __import__("armtrack.cli.compare", fromlist=["default_controllers"]).default_controllers())],

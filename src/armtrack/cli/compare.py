@@ -7,7 +7,7 @@ import json
 import sys
 from pathlib import Path
 
-from armtrack.cli._output import OutputDir
+from armtrack.cli._output import OutputDir, check_out_dir
 from armtrack.cli._shared import Progress, add_force_option, closest, fmt_vec, load_scenario_file, status_lines
 from armtrack.cli.simulate import check_run_outputs
 from armtrack.errors import InputError
@@ -50,6 +50,7 @@ def parse_controllers(text: str) -> list[str]:
 
 def run(args) -> int:
     names = default_controllers() if args.controllers is None else parse_controllers(args.controllers)
+    check_out_dir(args.out, force=args.force)  # before the scenario's robot and kernels are imported
     sc = load_scenario_file(args.scenario)
     from armtrack.experiments.compare import compare, comparison_rows, published_beside
     from armtrack.report.figures import plot_comparison

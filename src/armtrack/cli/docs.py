@@ -6,7 +6,7 @@ from __future__ import annotations
 
 def add_parser(sub) -> None:
     s = sub.add_parser("docs", help="print a shipped document (method, time_optimal, architecture) or one section")
-    s.add_argument("name", nargs="?", default="method", help="method, time_optimal or architecture")
+    s.add_argument("name", nargs="?", default="method", help="the document, one of: {documents}")
     s.add_argument("section", nargs="?", help="a section, e.g. §6 or 6 (default: the whole document)")
     s.set_defaults(func=run)
 

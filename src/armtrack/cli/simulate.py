@@ -6,7 +6,7 @@ import json
 import sys
 from pathlib import Path
 
-from armtrack.cli._output import OutputDir, check_disk, check_memory
+from armtrack.cli._output import OutputDir, check_out_dir, check_disk, check_memory
 from armtrack.cli._shared import Progress, add_force_option, closest, fmt_vec, load_scenario_file, status_lines
 
 
@@ -67,6 +67,7 @@ def run(args) -> int:
 
     if args.controller is not None and args.controller not in control.names():
         closest(args.controller, control.names(), "controller", "--controller")
+    check_out_dir(args.out, force=args.force)  # before the scenario's robot and kernels are imported
     sc = load_scenario_file(args.scenario)
     from armtrack.report.figures import plot_tracking
     from armtrack.scenario.metrics import run_metrics
