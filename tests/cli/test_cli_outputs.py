@@ -291,7 +291,7 @@ def test_help_shows_defaults_choices_and_what_robot_takes(capsys):
     for cmd in ("plan", "rectangle"):
         assert "built-in robot name (panda, planar2, puma560, ur5) or URDF path" in texts[cmd]
     assert "(default: ur5)" in texts["rectangle"] and "(default: 5.0)" in texts["rectangle"]
-    assert "cubic, quintic, bspline5 (default: bspline5)" in texts["plan"]
+    assert "cubic, quintic, bspline5, trapezoidal (default: bspline5)" in texts["plan"]  # the profiles too
     assert "(default: 0.5)" in texts["plan"] and "(default: 0.001)" in texts["plan"]
     assert "(default: afnnc,rbf,ntsm,smc," in texts["compare"]
     for name in ("afnnc", "rbf", "ntsm", "smc", "ctc", "pd"):
