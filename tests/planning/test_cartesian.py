@@ -186,3 +186,17 @@ def test_the_plan_feeds_the_joint_space_tools(rectangle, tmp_path):
 def test_bad_input_names_the_argument(robot, poses, kwargs, exc, match):
     with pytest.raises(exc, match=match):
         plan_cartesian(robots.load(robot), poses, **kwargs)
+
+
+def test_a_waypoint_beyond_the_arms_reach_is_refused_by_index_before_any_line():
+    from armtrack.robots.ik import reach
+
+    ur5 = robots.load("ur5")
+    centre, radius = reach(ur5)
+    assert np.array_equal(centre, np.zeros(3)) and radius == pytest.approx(1.192509, abs=1e-9)  # Σ link offsets
+    # the bound holds: no configuration puts the tool further from joint 1
+    q = np.random.default_rng(3).uniform(-np.pi, np.pi, size=(200, 6))
+    assert max(np.linalg.norm(ur5.tool_position(qk)) for qk in q) <= radius
+    with pytest.raises(IKError, match=r"^poses\[1\]: unreachable: the tool position \(5\.4, 0, 0\.4\) m is 5\.415 m from "
+                                      r"the first joint of robot 'ur5', beyond its reach of 1\.193 m"):
+        plan_cartesian(ur5, [[0.4, 0.0, 0.4], [5.4, 0.0, 0.4]])

@@ -85,13 +85,12 @@ def run_cartesian_line(args, robot, tool=None) -> int:
             velocity_limit=vmax, acceleration_limit=amax, tool_speed=args.tool_speed,
             tool_angular_speed=args.tool_angular_speed, return_info=True,
         )
-    except IKError as exc:  # only the first waypoint raises: the path's own failures stop it
-        raise InputError(f"--waypoints: {args.waypoints!r} row {tool.lines[0]}: {exc}") from None
-    except InputError as exc:
+    except IKError as exc:  # a waypoint beyond the reach, or the first one: the path's own failures stop it
         far = re.match(r"poses\[(\d+)\]: (.*)", str(exc))
-        if far is None:
-            raise
-        raise InputError(f"--waypoints: {args.waypoints!r} row {tool.lines[int(far[1])]}: {far[2]}; nothing written") from None
+        if far is not None:
+            raise InputError(f"--waypoints: {args.waypoints!r} row {tool.lines[int(far[1])]}: {far[2]}; "
+                             "nothing written") from None
+        raise InputError(f"--waypoints: {args.waypoints!r} row {tool.lines[0]}: {exc}") from None
     if fraction < 1.0:
         stop = info.stop
         end = stop.segment + 1

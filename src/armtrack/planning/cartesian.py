@@ -253,8 +253,9 @@ def _segment_duration(seg: _Segment, vmax, amax, tool_speed, tool_angular_speed,
 
 # ------------------------------------------------------------------------- planner
 def check_reach(robot, positions, name: str = "poses") -> None:
-    """Refuse the first tool position beyond the arm's reach (:func:`armtrack.robots.ik.reach`),
-    naming its index, its distance from the first joint and the reach [m]."""
+    """Refuse the first tool position beyond the arm's reach (:func:`armtrack.robots.ik.reach`)
+    with an :class:`IKError` naming its index, its distance from the first joint and the
+    reach [m]."""
     from armtrack.robots.ik import reach
 
     centre, radius = reach(robot)
@@ -264,7 +265,7 @@ def check_reach(robot, positions, name: str = "poses") -> None:
     if far.size:
         i = int(far[0])
         where = ", ".join(f"{v:.6g}" for v in P[i])
-        raise InputError(f"{name}[{i}]: unreachable: the tool position ({where}) m is {dist[i]:.4g} m from the first "
+        raise IKError(f"{name}[{i}]: unreachable: the tool position ({where}) m is {dist[i]:.4g} m from the first "
                          f"joint of robot {robot.name!r}, beyond its reach of {radius:.4g} m (its links stretched out)")
 
 
@@ -330,8 +331,8 @@ def plan_cartesian(
     Raises
     ------
     IKError
-        If the first waypoint is unreachable; an :class:`InputError` naming the waypoint
-        (``poses[i]``) and the arm's reach if one lies beyond it (:func:`check_reach`).
+        If the first waypoint is unreachable, or any lies beyond the arm's reach (naming
+        it, ``poses[i]``, and the reach: :func:`check_reach`).
     PositionLimitError
         If the joint curve between the IK samples leaves the robot's position limits.
     InputError
