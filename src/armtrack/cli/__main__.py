@@ -1,5 +1,3 @@
-import sys
+from armtrack.cli import console
 
-from armtrack.cli import main
-
-sys.exit(main())
+console()
