@@ -150,8 +150,7 @@ from armtrack.report.figures import plot_tracking
 mark("import: matplotlib (figures)")
 plot_tracking(result, out / "tracking.png", scenario=sc.name)
 mark("draw + write tracking.png")
-print(json.dumps({"rows": [(name, w - marks[i][1], c - marks[i][2]) for i, (name, w, c) in enumerate(marks[1:])],
-                  "end": marks[-1][1], "cpu": marks[-1][2]}))
+print(json.dumps([(name, w - marks[i][1], c - marks[i][2]) for i, (name, w, c) in enumerate(marks[1:])]))
 '''
 
 
@@ -165,16 +164,12 @@ def phases(rounds: int, src: str | None) -> None:
             env["PYTHONPATH"] = src
         argv = [sys.executable, "-m", "armtrack.cli", "simulate", EXAMPLE, "--out", f"{tmp}/out", "--force"]
         _wall(argv, env)  # warm numba's cache (a cold first run compiles)
-        whole, runs = [], []
-        for _ in range(rounds):  # one of each in turn: both see the same load
-            whole.append(_wall(argv, env))
+        whole = [_wall(argv, env) for _ in range(rounds)]
+        runs = []
+        for _ in range(rounds):
             out = subprocess.run([sys.executable, "-c", _PHASES, EXAMPLE, f"{tmp}/phases", repr(time.time())], env=env,
                                  capture_output=True, text=True, check=True)
-            end = time.time()
-            d = json.loads(out.stdout.splitlines()[-1])
-            # from the last part to the parent seeing the child gone: the interpreter's
-            # shutdown (numba's, LLVM's and matplotlib's exit handlers, freeing the modules)
-            runs.append(d["rows"] + [("interpreter exit", end - d["end"], float("nan"))])
+            runs.append(json.loads(out.stdout.splitlines()[-1]))
     load1 = os.getloadavg()
     names = [r[0] for r in runs[0]]
     print(f"warm armtrack simulate {Path(EXAMPLE).name}: median of {rounds} fresh interpreters; "
@@ -185,9 +180,9 @@ def phases(rounds: int, src: str | None) -> None:
         w = statistics.median(r[k][1] for r in runs)
         c = statistics.median(r[k][2] for r in runs)
         total_w += w
-        total_c += 0.0 if c != c else c
-        print(f"{name:44s} {w:9.3f} {'-' if c != c else f'{c:.3f}':>9s}")
-    print(f"{'sum of the parts (the 2nd run is not in simulate)':44s} {total_w:9.3f} {total_c:9.3f}")
+        total_c += c
+        print(f"{name:44s} {w:9.3f} {c:9.3f}")
+    print(f"{'sum of the parts':44s} {total_w:9.3f} {total_c:9.3f}")
     print(f"{'whole command, wall (median; min)':44s} {statistics.median(whole):9.3f}  ({min(whole):.3f})")
 
 

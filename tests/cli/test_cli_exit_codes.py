@@ -48,36 +48,3 @@ def test_an_argument_mistake_has_one_prefix(capsys):
     assert main(["plan", "--robot"]) == 2
     err = capsys.readouterr().err
     assert err == "armtrack: error: plan: argument --robot: expected one argument\n"
-
-
-def _console(tmp_path, code: str):
-    import os
-    import subprocess
-    import sys
-
-    env = dict(os.environ, PYTHONPATH=os.pathsep.join(sys.path))
-    return subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env=env, capture_output=True, text=True)
-
-
-def test_the_program_ends_without_teardown_but_with_its_status_its_output_and_the_exit_handlers(tmp_path):
-    # a handler registered while the command runs (a temporary folder's, numba's private cache's) still runs
-    out = _console(tmp_path, "import atexit, pathlib, sys\nimport armtrack.cli as c\nreal = c.main\n"
-                             "def main():\n    atexit.register(pathlib.Path('handler-ran').write_text, 'yes')\n"
-                             "    print('x' * 200000)\n    return real(['docs', 'method'])\n"
-                             "c.main = main\nsys.argv = ['armtrack']\nc.console()\nprint('never')\n")
-    assert out.returncode == 0, out.stderr
-    assert (tmp_path / "handler-ran").read_text() == "yes"
-    from armtrack import docs
-
-    assert out.stdout == "x" * 200000 + "\n" + docs.text("method")  # every byte, through a pipe
-    mistake = _console(tmp_path, "import sys\nfrom armtrack.cli import console\n"
-                                 "sys.argv = ['armtrack', 'robots', '--robot', 'ur55']\nconsole()\n")
-    assert mistake.returncode == 2 and mistake.stderr.startswith("armtrack: error: --robot: unknown robot 'ur55'")
-
-
-def test_python_m_armtrack_cli_and_the_installed_script_are_the_console():
-    from pathlib import Path
-
-    root = Path(__file__).resolve().parents[2]
-    assert "armtrack.cli:console" in (root / "pyproject.toml").read_text()
-    assert "console()" in (root / "src" / "armtrack" / "cli" / "__main__.py").read_text()

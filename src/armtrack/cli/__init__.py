@@ -28,7 +28,7 @@ from armtrack.cli import animate, bench, compare, docs, plan, rectangle, reprodu
 from armtrack.cli._shared import EXIT_USAGE, Parser, user_paths
 from armtrack.errors import ArmtrackError, InfrastructureError
 
-__all__ = ["build_parser", "console", "main"]
+__all__ = ["build_parser", "main"]
 
 def build_parser() -> Parser:
     """The parser of every command; building it imports no heavy dependency."""
@@ -106,37 +106,6 @@ def main(argv=None) -> int:
         return _bug()
     except Exception:  # noqa: BLE001 - anything else is armtrack's fault, said so
         return _bug()
-
-
-def console() -> None:
-    """The ``armtrack`` program (``python -m armtrack.cli`` too): :func:`main`, then the end
-    of the process without the interpreter's teardown.
-
-    Freeing every module at exit (numba's and LLVM's compiled code, matplotlib, Pinocchio)
-    takes about as long as drawing the figure (``benchmarks/bench_startup.py --phases``,
-    "interpreter exit"), and there is nothing left to do by then: every output is written,
-    closed and renamed into place before :func:`main` returns. So the last exit handler,
-    registered here first (they run last registered, first run), flushes the standard
-    streams and ends the process with ``os._exit``; the interpreter's own steps before it
-    still run, in order: non-daemon threads are joined, and every exit handler registered
-    after this one (temporary folders, a private numba cache, Dask) runs."""
-    import atexit
-
-    status = [1]
-
-    def _end() -> None:
-        if "logging" in sys.modules:
-            sys.modules["logging"].shutdown()
-        for stream in (sys.stdout, sys.stderr):
-            try:
-                stream.flush()
-            except (OSError, ValueError):  # closed, or a pipe gone: nothing more to say
-                pass
-        os._exit(status[0])
-
-    atexit.register(_end)
-    status[0] = main()
-    sys.exit(status[0])
 
 
 def _bug() -> int:

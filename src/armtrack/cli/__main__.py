@@ -1,3 +1,5 @@
-from armtrack.cli import console
+import sys
 
-console()
+from armtrack.cli import main
+
+sys.exit(main())
