@@ -637,8 +637,8 @@ def _choose_chain(model, joints, tool_frame, p: Path, mimics, notes: list):
                 f"joints[{k}]: must be a revolute, continuous or prismatic joint, got {model.names[j]!r}, "
                 f"{_kind_words(model.joints[j])}; leave it out of joints=[...] (it is then locked at its neutral pose)"
             )
-    for k, j in enumerate(chain):
-        jname = model.names[j]
+    chain_names = [model.names[j] for j in chain]
+    for k, jname in enumerate(chain_names):
         if jname in mimics:
             leader, mult, off = mimics[jname]
             raise InputError(
