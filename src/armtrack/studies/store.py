@@ -29,7 +29,7 @@ from pathlib import Path
 from armtrack.errors import InputError
 from armtrack.sim.result import RunStatus
 
-__all__ = ["RunStore", "StoreError", "StoreBusyError", "RunRecord", "STATUSES", "DB_NAME", "LOCK_NAME"]
+__all__ = ["RunStore", "StoreError", "StoreBusyError", "RunRecord", "FolderLock", "STATUSES", "DB_NAME", "LOCK_NAME"]
 
 DB_NAME = "runs.sqlite"
 LOCK_NAME = ".lock"
@@ -105,13 +105,36 @@ def _json(obj) -> str:
     return json.dumps(clean(obj), sort_keys=True, separators=(",", ":"), allow_nan=False)
 
 
-class _Lock:
-    """``flock`` on ``DIR/.lock``, held until :meth:`release` or the process's death."""
+class FolderLock:
+    """``flock`` on ``folder/name``, held until :meth:`release` or the process's death:
+    the one writer of a study's folder (a sweep's store, a tune's studies).
 
-    def __init__(self, folder: Path, *, wait: bool, study: str = "sweep"):
+    The holder writes its PID and host into the file; a second writer refused at once
+    (not ``wait``) reads them back for its message, giving the holder a moment to write
+    them (it locks first, then writes).
+
+    Parameters
+    ----------
+    folder : Path, an existing folder
+    name : str, the lock file's name in it (default :data:`LOCK_NAME`)
+    wait : bool
+        Block until the holder ends instead of raising ``busy``.
+    study : str
+        The command that writes there (``"sweep"``, ``"tune"``), named in the message.
+    busy : type
+        The :class:`StoreBusyError` subclass raised when the folder is held.
+
+    Raises
+    ------
+    StoreBusyError
+        (or ``busy``) if another process holds the lock and not ``wait``.
+    """
+
+    def __init__(self, folder: Path, name: str = LOCK_NAME, *, wait: bool, study: str = "sweep",
+                 busy: type | None = None):
         import fcntl
 
-        self.path = folder / LOCK_NAME
+        self.path = Path(folder) / name
         self.fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
         try:
             if wait:
@@ -121,7 +144,7 @@ class _Lock:
                     fcntl.flock(self.fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
                 except BlockingIOError:
                     holder = self._holder()
-                    raise StoreBusyError(
+                    raise (busy or StoreBusyError)(
                         f"{folder}: another {study} ({holder}) is writing there; wait for it to end "
                         "(--wait), or use another --out folder") from None
             os.ftruncate(self.fd, 0)
@@ -140,9 +163,12 @@ class _Lock:
         return "PID and host unknown"
 
     def release(self) -> None:
+        """Release the lock (closing the last descriptor releases the flock); idempotent."""
         if self.fd is not None:
-            os.close(self.fd)  # closing the last descriptor releases the flock
+            os.close(self.fd)
             self.fd = None
+
+    close = release
 
 
 def _schema_refusal(path: Path, found, version: int, study: str = "sweep") -> StoreError:
@@ -196,7 +222,7 @@ class RunStore:
             if self.out.exists() and not self.out.is_dir():
                 raise StoreError(f"--out {self.out}: exists and is not a folder")
             self.out.mkdir(parents=True, exist_ok=True)
-            self._lock = _Lock(self.out, wait=wait, study=study)
+            self._lock = FolderLock(self.out, wait=wait, study=study)
         self.conn = None
         try:
             self._open(sweep_hash, sweep, schema_version, base_dir, files or {}, total)

@@ -93,7 +93,6 @@ import hashlib
 import json
 import math
 import os
-import socket
 import time
 from concurrent.futures import FIRST_COMPLETED
 from concurrent.futures import wait as wait_futures
@@ -106,7 +105,7 @@ import numpy as np
 from armtrack.errors import ArmtrackError, InfrastructureError, InputError
 from armtrack.studies.execute import (ClusterWatch, LossRule, _as_executor, _n_workers, _worker_sweep, lost_record,
                                       process_pool, run_one, warm_worker)
-from armtrack.studies.store import RunStore, StoreError
+from armtrack.studies.store import FolderLock, RunStore, StoreError
 from armtrack.studies.sweep import SCHEMA_VERSION, _plain
 from armtrack.studies.tunefile import TuneSpec
 
@@ -208,23 +207,9 @@ def _seed(spec: TuneSpec, controller: str, finished: int) -> int:
     return int(hashlib.sha256(f"{spec.hash}/{controller}/{finished}".encode()).hexdigest()[:8], 16)
 
 
-def _lock(out: Path, wait: bool = False):
-    import fcntl
-
-    f = open(out / _LOCK, "a+")
-    try:
-        fcntl.flock(f, fcntl.LOCK_EX | (0 if wait else fcntl.LOCK_NB))
-    except BlockingIOError:
-        f.seek(0)
-        holder = f.read().strip() or "another process"
-        f.close()
-        raise TuneBusyError(f"{out}: another tune ({holder}) is writing here; wait for it to end (--wait), or use "
-                            "another --out folder") from None
-    f.seek(0)
-    f.truncate()
-    f.write(f"PID {os.getpid()} on {socket.gethostname()}")
-    f.flush()
-    return f
+def _lock(out: Path, wait: bool = False) -> FolderLock:
+    """The tune's own writer lock on ``out/.tune.lock`` (beside the run store's)."""
+    return FolderLock(out, _LOCK, wait=wait, study="tune", busy=TuneBusyError)
 
 
 def _fail_cut_trials(study, storage, asking) -> int:
