@@ -148,7 +148,8 @@ def test_to_pandas(sweep, tmp_path):
 def test_a_task_carries_run_indices_and_the_worker_rebuilds_the_same_runs(sweep):
     """run_batch gets (controller, grid, draw) and the sweep's normalized JSON; the runs it
     rebuilds are the coordinator's, to the run id and the scenario."""
-    from armtrack.studies.execute import _worker_sweep, run_batch
+    from armtrack.studies.coordinator import worker_sweep as _worker_sweep
+    from armtrack.studies.execute import run_batch
 
     text = json.dumps(sweep.normalized())
     rebuilt = _worker_sweep(text, None)

@@ -71,7 +71,7 @@ sweep loses at most the runs in flight, a store of another sweep, or whose robot
 changed, is refused. One sweep writes into a folder at a time (``flock`` on
 ``DIR/.lock``; a second one raises :class:`StoreBusyError`, or waits with ``wait=True``).
 A run lost with its worker, the pool or the scheduler is never stored as the controller's
-failure (see :mod:`armtrack.studies.execute`).
+failure (see :mod:`armtrack.studies.coordinator`, the one loop of sweeps, tunes and ``reproduce``).
 """
 
 from armtrack.studies.execute import SweepSummary, dask_executor, run, warm_worker

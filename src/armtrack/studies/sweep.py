@@ -24,7 +24,7 @@ from armtrack.errors import ArmtrackError, InputError
 from armtrack.scenario import SHARED_GAINS, parse_scenario, resolve
 from armtrack.scenario.metrics import KIND_KEYS, METRIC_KINDS, MetricSpec, resolve_specs
 
-__all__ = ["Sweep", "SweepError", "RunSpec", "SCHEMA_VERSION", "MC_PARAMETERS", "file_digests"]
+__all__ = ["Sweep", "SweepError", "RunSpec", "SCHEMA_VERSION", "MC_PARAMETERS", "file_digests", "plain"]
 
 #: Version of the sweep semantics and of the run store; a store of another version is refused.
 #: 3: the default metrics are named as the one metric vocabulary names them (``band_rad``…).
@@ -244,14 +244,14 @@ def _set(d: dict, path: str, value) -> None:
     cur[parts[-1]] = value
 
 
-def _plain(obj):
+def plain(obj):
     """numpy scalars/arrays to JSON values."""
     if isinstance(obj, dict):
-        return {k: _plain(v) for k, v in obj.items()}
+        return {k: plain(v) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):
-        return [_plain(v) for v in obj]
+        return [plain(v) for v in obj]
     if isinstance(obj, np.ndarray):
-        return _plain(obj.tolist())
+        return plain(obj.tolist())
     if isinstance(obj, (np.floating, np.integer)):
         return obj.item()
     if isinstance(obj, float) and math.isinf(obj):
@@ -418,7 +418,7 @@ class Sweep:
             base_sc = resolve(parse_scenario(base_data), base_dir=scen_dir)
         except ScenarioError as exc:
             raise SweepError(f"base: {exc}") from None
-        base = _plain(base_sc.resolved_dict())
+        base = plain(base_sc.resolved_dict())
 
         # -- controllers
         ctrls = data.get("controllers", [base_sc.controller.name])
@@ -526,7 +526,7 @@ class Sweep:
                 raise SweepError(f"controllers: {c}: {exc}") from None
             # kept as JSON: json.loads copies a scenario much faster than deepcopy, and
             # the hash of these bytes stands for the base in every run_id
-            text = canonical_json(_plain(sc.resolved_dict()))
+            text = canonical_json(plain(sc.resolved_dict()))
             per[c] = (text, hashlib.sha256(text.encode()).hexdigest())
         object.__setattr__(self, "_per_controller", per)
         robot = base_sc.robot
@@ -681,7 +681,7 @@ class Sweep:
         params: dict[str, Any] = {"grid": gi, "draw": di, **point}
         if drawn:
             params.update(self._apply_draw(d, drawn))
-        params = _plain(params)
+        params = plain(params)
         d["name"] = (d.get("name") or "run") + f" [{controller} grid {gi} draw {di}]"
         # The run's scenario is the controller's base with exactly ``params`` applied (grid
         # values, drawn values) and renamed by its indices: hashing the base's hash with

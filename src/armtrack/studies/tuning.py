@@ -1,8 +1,9 @@
 """Robust gain tuning on the study engine: each controller at its own best.
 
 The coordinating process owns one Optuna study per controller (ask/tell), stored in
-``DIR/tune.sqlite`` (Optuna's RDB storage); the workers only run scenarios, exactly as a
-sweep's do, and every run is committed to ``DIR/runs.sqlite`` (a run store of kind
+``DIR/tune.sqlite`` (Optuna's RDB storage), and is a work of the one coordinator
+(:mod:`armtrack.studies.coordinator`: ask a batch, its draws run, tell); the workers only
+run scenarios, exactly as a sweep's do, and every run is committed to ``DIR/runs.sqlite`` (a run store of kind
 ``tune``, each run with the trial that made it), so ``armtrack sweep-report DIR`` works.
 
 Python API::
@@ -64,8 +65,8 @@ killed coordinator are marked failed (keeping no outcome; the reason names the t
 that runs them again) and their parameters re-queued, the runs they stored then name that
 trial, the budget counts complete + pruned trials, and a draw already in ``runs.sqlite``
 is reused by its run id. ``tune_summary.json`` says what each count is (its ``legend``).
-A lost worker never becomes a result: its run is sent again under the sweep engine's rule
-(:class:`armtrack.studies.execute.LossRule`: a run that kills its worker three times while
+A lost worker never becomes a result: its run is sent again under the coordinator's rule
+(:class:`armtrack.studies.coordinator.LossRule`: a run that kills its worker three times while
 others finish is stored ``failed``, which makes its trial infeasible), and when the
 machines are gone (the pool broke, the Dask scheduler was lost, no Dask worker for
 ``worker_timeout_s``) the coordinator stops with
@@ -92,21 +93,18 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-import os
 import time
-from concurrent.futures import FIRST_COMPLETED
-from concurrent.futures import wait as wait_futures
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Callable
 
 import numpy as np
 
-from armtrack.errors import ArmtrackError, InfrastructureError, InputError
-from armtrack.studies.execute import (ClusterWatch, LossRule, _as_executor, _n_workers, _worker_sweep, lost_record,
-                                      process_pool, run_one, warm_worker)
+from armtrack.errors import InputError
+from armtrack.studies.coordinator import Coordinator, Task, machines, worker_sweep
+from armtrack.studies.execute import run_one
 from armtrack.studies.store import FolderLock, RunStore, StoreError
-from armtrack.studies.sweep import SCHEMA_VERSION, _plain
+from armtrack.studies.sweep import SCHEMA_VERSION, plain
 from armtrack.studies.tunefile import TuneSpec
 
 __all__ = ["tune", "run_points", "aggregate", "TuneBusyError", "STUDY_DB", "TUNE_FORMAT", "LEGEND"]
@@ -154,7 +152,7 @@ def aggregate(values, how: str) -> float:
 def run_points(sweep_json: str, items: list, metric_entries: dict, base_dir: str | None) -> list[dict]:
     """Run ``items`` = ``[(controller, point, draw index, run id)]`` of the plants sweep
     ``sweep_json`` (its normalized JSON; rebuilt once per worker process)."""
-    sweep = _worker_sweep(sweep_json, base_dir)
+    sweep = worker_sweep(sweep_json, base_dir)
     out = []
     for c, point, di, run_id in items:
         spec = sweep.spec_at(c, point, di)
@@ -184,6 +182,8 @@ class _Trial:
     value: float | None = None
     runs_done: int = 0
     threshold: float = math.inf
+    run_params: list = field(default_factory=list)  # each draw's record params (a lost run's names them)
+    in_flight: int = 0  # draws sent and not back
 
 
 @dataclass(eq=False)
@@ -197,6 +197,7 @@ class _Ctl:
     finished: int = 0
     done: bool = False
     queue: list = field(default_factory=list)
+    storage: object = None
 
 
 def _seed(spec: TuneSpec, controller: str, finished: int) -> int:
@@ -228,18 +229,21 @@ def _fail_cut_trials(study, storage, asking) -> int:
     trials = study.get_trials(deepcopy=False)
     queued = {t.user_attrs.get("retry_of"): t.number for t in trials if "retry_of" in t.user_attrs}
     cut = [t for t in trials if t.state == TrialState.RUNNING]
+    study_id = storage.get_study_id_from_name(study.study_name)
     for t in cut:
         again = queued.get(t.number)
         if again is None and not (asking and asking["sampled"] and t.number >= asking["first"]):
             study.enqueue_trial(t.params, user_attrs={"threshold": t.user_attrs.get("threshold"),
                                                       "retry_of": t.number})
             again = study.get_trials(deepcopy=False)[-1].number
+        # (a running trial's attributes are set through the storage, by the trial's id there)
+        trial_id = storage.get_trial_id_from_study_id_trial_number(study_id, t.number)
         for key in ("outcome", "run_ids"):
             if key in t.user_attrs:
-                storage.set_trial_user_attr(t._trial_id, key, None)
-        storage.set_trial_user_attr(t._trial_id, "reason", "cut short when its coordinator stopped; " + (
+                storage.set_trial_user_attr(trial_id, key, None)
+        storage.set_trial_user_attr(trial_id, "reason", "cut short when its coordinator stopped; " + (
             f"run again as trial {again}" if again is not None else "its batch is sampled again"))
-        storage.set_trial_state_values(t._trial_id, TrialState.FAIL)
+        study.tell(t.number, state=TrialState.FAIL, skip_if_finished=True)
     return len(cut)
 
 
@@ -407,21 +411,13 @@ def tune(spec: TuneSpec, out, executor=None, *, workers: int | None = None, tria
     store = RunStore(out, spec.hash, sweep=spec.sweep.normalized(), schema_version=SCHEMA_VERSION,
                      base_dir=spec.sweep.base_dir, files=file_digests(spec.sweep.files), wait=wait,
                      study="tune")
-    own = executor is None
-    pool = storage = None
+    where = storage = None
     try:
         if "kind" not in store.meta:
             store.conn.execute("INSERT OR IGNORE INTO meta VALUES ('kind', 'tune'), ('tune', ?)",
                                (json.dumps(spec.data, sort_keys=True),))
-        if own:
-            n = workers or os.cpu_count() or 1
-            pool = process_pool(n, initializer=warm_worker)
-            ex, client = pool, None
-            # start and warm every worker before the clock of the busy share starts
-            wait_futures([pool.submit(time.sleep, 0.2) for _ in range(n)])
-        else:
-            ex, client = _as_executor(executor)
-        n_workers = _n_workers(ex, workers, client)
+        where = machines(executor, workers)  # an own pool's workers are started and warm: the busy share's clock
+        n_workers = where.workers
         storage = _storage(out)
         k = spec.batch_size or 2 * n_workers
         ctls, resumed = [], {}
@@ -447,30 +443,31 @@ def tune(spec: TuneSpec, out, executor=None, *, workers: int | None = None, tria
             store.retag("trial", _successors(study))
             dists = {key: optuna.distributions.FloatDistribution(r.low, r.high, log=r.log)
                      for key, r in spec.search[c].items()}
-            ctls.append(_Ctl(c, study, dists, k=k_c))
+            ctls.append(_Ctl(c, study, dists, k=k_c, storage=storage))
         stats = {"trials": 0, "runs": 0, "reused": 0, "retried": 0, "busy_s": 0.0, "runs_saved_by_pruning": 0}
         t_tune = time.perf_counter()
-        watch = ClusterWatch(client, own, worker_timeout_s)
         stored = sum(min(budget, len(_finished(ctl.study))) for ctl in ctls)
         n_runs = store.count()[0]
         if notice and (stored or n_runs or any(resumed.values())):
             notice("resume", {"stored": stored, "total": budget * len(ctls), "to_do": budget * len(ctls) - stored,
                               "cut_short": sum(resumed.values()), "runs": n_runs})
         resume = resume or f"run the same tune into {out} again"
-        _tune_loop(spec, ctls, store, ex, n_workers, budget, stats, progress, prune, watch, resume, notice)
+        work = _TuneWork(spec, ctls, store, budget, stats, progress, prune, notice)
+        Coordinator(where, resume, worker_timeout_s).drive(work)
         stats["wall_s"] = time.perf_counter() - t_tune
         stats["workers"] = n_workers
         summary = _summarize(spec, ctls, budget, stats)
         if validate:
             from armtrack.studies.tune_eval import evaluate
 
-            evaluate(spec, out, summary, ex, n_workers, progress, resume=resume, worker_timeout_s=worker_timeout_s)
+            evaluate(spec, out, summary, executor if executor is not None else where.tasks, n_workers, progress,
+                     resume=resume, worker_timeout_s=worker_timeout_s)
         summary["wall_s"] = time.perf_counter() - t_start
-        (out / "tune_summary.json").write_text(json.dumps(_plain(summary), indent=1, sort_keys=True) + "\n")
+        (out / "tune_summary.json").write_text(json.dumps(plain(summary), indent=1, sort_keys=True) + "\n")
         return summary
     finally:
-        if pool is not None:
-            pool.shutdown(wait=True, cancel_futures=True)
+        if where is not None:
+            where.close()
         if storage is not None:
             _close_storage(storage, out)
         store.close()
@@ -489,7 +486,7 @@ def _start_batch(spec, ctl: _Ctl, budget: int, store: RunStore, stats: dict, pru
     if n <= 0:
         ctl.done = True
         return
-    study = optuna.load_study(study_name=ctl.name, storage=ctl.study._storage, sampler=_sampler(spec, ctl.name, n_fin))
+    study = optuna.load_study(study_name=ctl.name, storage=ctl.storage, sampler=_sampler(spec, ctl.name, n_fin))
     ctl.study = study
     best = _best(study)
     threshold = best.value if best is not None else None
@@ -506,7 +503,8 @@ def _start_batch(spec, ctl: _Ctl, budget: int, store: RunStore, stats: dict, pru
         params = {key: float(trial.params[key]) for key in ctl.dists}
         runs = [spec.sweep.spec_at(ctl.name, params, d) for d in range(D)]
         tr = _Trial(trial, params, [r.run_id for r in runs], [None] * D, [None] * D, [""] * D,
-                    threshold=math.inf if threshold_t is None else float(threshold_t))
+                    threshold=math.inf if threshold_t is None else float(threshold_t),
+                    run_params=[r.params for r in runs])
         for d, r in enumerate(runs):
             rec = store.get(r.run_id)
             if rec is not None:  # this draw of these values ran before: reuse it
@@ -592,120 +590,102 @@ def _tell_ready(spec, ctl: _Ctl) -> int:
     return n
 
 
-def _tune_loop(spec, ctls, store, ex, n_workers, budget, stats, progress, prune, watch, resume: str,
-               notice=None) -> None:
-    sweep_json = json.dumps(spec.sweep.normalized())
-    bests: dict = {}
+class _TuneWork:
+    """The tuner as the coordinator's work: each study asks a batch of trials, their draws
+    are sent (round robin over the studies, draw-major, skipping the draws of decided
+    trials), each trial is decided on its draws in index order and told in trial order;
+    a study whose batch is told asks the next."""
 
-    def tell_best(ctl):
-        b = _best(ctl.study) if notice else None
-        if b is not None and (ctl.name not in bests or b.value < bests[ctl.name]):
-            bests[ctl.name] = b.value
-            notice("best", {"controller": ctl.name, "value": b.value, "trial": b.number})
-    entries = spec.sweep.metrics["named"]
-    base_dir = str(spec.sweep.base_dir) if spec.sweep.base_dir else None
-    total = budget * len(ctls)
+    def __init__(self, spec, ctls, store, budget, stats, progress, prune, notice):
+        self.spec, self.ctls, self.store, self.budget, self.stats = spec, ctls, store, budget, stats
+        self.progress, self.prune, self.notice = progress, prune, notice
+        self.sweep_json = json.dumps(spec.sweep.normalized())
+        self.entries = spec.sweep.metrics["named"]
+        self.base_dir = str(spec.sweep.base_dir) if spec.sweep.base_dir else None
+        self.total = budget * len(ctls)
+        self.bests: dict = {}
+        self.turn = 0
+        for ctl in ctls:
+            self._tell_best(ctl)
+            _start_batch(spec, ctl, budget, store, stats, prune)
+        if progress:
+            progress(self._n_finished(), self.total, "trials")
+        self.dirty = True  # records came in since the decided trials were told
 
-    def n_finished():
-        return sum(min(budget, c.finished) for c in ctls)
+    def _n_finished(self) -> int:
+        return sum(min(self.budget, c.finished) for c in self.ctls)
 
-    def stop(cause: str, exc: BaseException | None = None):
-        left = total - n_finished()
-        raise InfrastructureError(f"{cause}; {left} of {total} trials still to do (every stored run is complete); "
-                                  f"to resume: {resume}", cause=cause, remaining=left) from exc
+    def _tell_best(self, ctl) -> None:
+        b = _best(ctl.study) if self.notice else None
+        if b is not None and (ctl.name not in self.bests or b.value < self.bests[ctl.name]):
+            self.bests[ctl.name] = b.value
+            self.notice("best", {"controller": ctl.name, "value": b.value, "trial": b.number})
 
-    def commit(ctl, tr, d, rec):
-        rec["params"] = {**rec["params"], "trial": tr.trial.number}
-        store.add(rec)
-        stats["runs"] += 1
-        stats["busy_s"] += float(rec.get("wall_s") or 0.0)
-        if tr.decided is None and tr.statuses[d] is None:
-            _fill(spec, tr, d, rec["metrics"], rec["status"], rec.get("error", ""))
-            _advance(spec, ctl, tr, prune)
-            if tr.decided in ("pruned", "infeasible"):
-                stats["runs_saved_by_pruning"] += sum(1 for s in tr.statuses if s is None) - sum(
-                    1 for v in in_flight.values() if v[1] is tr)
-
-    for ctl in ctls:
-        tell_best(ctl)
-        _start_batch(spec, ctl, budget, store, stats, prune)
-    if progress:
-        progress(n_finished(), total, "trials")
-    in_flight: dict = {}
-    losses = LossRule()
-    max_in_flight = 2 * n_workers
-    turn = 0
-    try:
-        while True:
-            progressed = True
-            while progressed:  # tell what is decided; start the next batch of a study that is through
-                progressed = False
-                for ctl in ctls:
-                    if ctl.done:
-                        continue
-                    told = _tell_ready(spec, ctl)
-                    stats["trials"] += told
-                    if told:
-                        tell_best(ctl)
-                    if told and progress:
-                        progress(n_finished(), total, "trials")
-                    if ctl.told == len(ctl.batch):
-                        _start_batch(spec, ctl, budget, store, stats, prune)
-                        progressed = progressed or not ctl.done
-            # submit, round robin over the studies, skipping draws of decided trials
-            live = [c for c in ctls if not c.done]
-            idle = 0
-            while live and len(in_flight) < max_in_flight and idle < len(live):
-                ctl = live[turn % len(live)]
-                turn += 1
-                while ctl.queue and ctl.batch[ctl.queue[0][0]].decided is not None:
-                    ctl.queue.pop(0)
-                if not ctl.queue:
-                    idle += 1
+    def _tell(self) -> None:
+        """Tell what is decided; ask the next batch of a study that is through."""
+        progressed = True
+        while progressed:
+            progressed = False
+            for ctl in self.ctls:
+                if ctl.done:
                     continue
-                idle = 0
+                told = _tell_ready(self.spec, ctl)
+                self.stats["trials"] += told
+                if told:
+                    self._tell_best(ctl)
+                if told and self.progress:
+                    self.progress(self._n_finished(), self.total, "trials")
+                if ctl.told == len(ctl.batch):
+                    _start_batch(self.spec, ctl, self.budget, self.store, self.stats, self.prune)
+                    progressed = progressed or not ctl.done
+
+    def next_task(self) -> Task | None:
+        if self.dirty:
+            self._tell()
+            self.dirty = False
+        live = [c for c in self.ctls if not c.done]
+        for _ in range(len(live)):
+            ctl = live[self.turn % len(live)]
+            self.turn += 1
+            while ctl.queue and ctl.batch[ctl.queue[0][0]].decided is not None:
+                ctl.queue.pop(0)
+            if ctl.queue:
                 j, d = ctl.queue.pop(0)
                 tr = ctl.batch[j]
-                try:
-                    fut = ex.submit(run_points, sweep_json, [(ctl.name, tr.params, d, tr.run_ids[d])], entries, base_dir)
-                except Exception as exc:  # noqa: BLE001 - a broken pool, a closed client: the machines
-                    stop(watch.cause(exc) or f"the executor refused a task ({type(exc).__name__}: {exc})", exc)
-                in_flight[fut] = (ctl, tr, d, j)
-            if not in_flight:
-                if all(c.done for c in ctls):
-                    break
-                raise RuntimeError("tune: nothing to run and no study through (a bug in armtrack)")
-            finished, _ = wait_futures(list(in_flight), timeout=1.0, return_when=FIRST_COMPLETED)
-            if not finished:
-                cause = watch.idle()
-                if cause:
-                    stop(cause)
-            for fut in finished:
-                ctl, tr, d, j = in_flight.pop(fut)
-                try:
-                    recs = fut.result()
-                except ArmtrackError:
-                    raise
-                except Exception as exc:  # noqa: BLE001 - the task was lost, not its run: never stored as it
-                    cause = watch.cause(exc)
-                    if cause:
-                        stop(cause, exc)
-                    verdict = losses.lost(tr.run_ids[d])
-                    if verdict == "retry":
-                        ctl.queue.insert(0, (j, d))
-                        stats["retried"] += 1
-                    elif verdict == "failed":  # it kills its workers: a failed draw, so an infeasible trial
-                        params = spec.sweep.spec_at(ctl.name, tr.params, d).params
-                        commit(ctl, tr, d, lost_record(tr.run_ids[d], ctl.name, params, exc))
-                    else:
-                        stop(losses.stop_cause(tr.run_ids[d], exc), exc)
-                    continue
-                for rec in recs:
-                    losses.finished(rec["run_id"])
-                    commit(ctl, tr, d, rec)
-    finally:
-        for fut in in_flight:
-            fut.cancel()
+                tr.in_flight += 1
+                return Task(run_points, (self.sweep_json, [(ctl.name, tr.params, d, tr.run_ids[d])], self.entries,
+                                         self.base_dir),
+                            [(tr.run_ids[d], ctl.name, tr.run_params[d])], (ctl, tr, d, j))
+        return None
+
+    def commit(self, task: Task, rec: dict) -> None:
+        ctl, tr, d, _ = task.tag
+        tr.in_flight -= 1
+        rec["params"] = {**rec["params"], "trial": tr.trial.number}
+        self.store.add(rec)
+        self.stats["runs"] += 1
+        self.stats["busy_s"] += float(rec.get("wall_s") or 0.0)
+        if tr.decided is None and tr.statuses[d] is None:
+            _fill(self.spec, tr, d, rec["metrics"], rec["status"], rec.get("error", ""))
+            _advance(self.spec, ctl, tr, self.prune)
+            if tr.decided in ("pruned", "infeasible"):
+                self.stats["runs_saved_by_pruning"] += sum(1 for s in tr.statuses if s is None) - tr.in_flight
+        self.dirty = True
+
+    def resend(self, task: Task, run_id: str) -> None:
+        ctl, tr, d, j = task.tag
+        tr.in_flight -= 1
+        ctl.queue.insert(0, (j, d))
+        self.stats["retried"] += 1
+
+    def left(self) -> tuple[int, int, str]:
+        return self.total - self._n_finished(), self.total, "trials"
+
+    def finished(self) -> bool:
+        if self.dirty:  # the last records may decide the last trials
+            self._tell()
+            self.dirty = False
+        return all(c.done for c in self.ctls)
 
 
 def _on_edge(params: dict, search: dict, tol: float = 0.01) -> list[str]:
