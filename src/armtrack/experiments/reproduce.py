@@ -28,7 +28,6 @@ from __future__ import annotations
 
 import copy
 import math
-import multiprocessing as mp
 import threading
 import tomllib
 from concurrent.futures import Executor, ProcessPoolExecutor
@@ -513,9 +512,10 @@ class Reproduction:
     wall_s: dict = field(default_factory=dict)
 
 
-class _Progress:
-    """One progress bar over every unit of work (rectangle runs and study runs); the
-    callback gets ``(done, total, stage)``, the stage that last advanced."""
+class _Tally:
+    """One count over every unit of work (rectangle runs and study runs), for the progress
+    callback, which gets ``(done, total, stage)``, the stage that last advanced (it prints
+    nothing: the command's :class:`armtrack.progress.Progress` does)."""
 
     def __init__(self, total: int, callback: Callable[[int, int, str], None] | None):
         self.total, self.done, self._cb, self._lock = total, 0, callback, threading.Lock()
@@ -559,33 +559,14 @@ def _clean(v):
 
 
 def make_executor(workers: int | None = None) -> ProcessPoolExecutor:
-    """A local process pool. Where the platform can fork, the kernels are loaded once here
-    and the workers inherit them (a spawned worker spends seconds importing numba and
-    Pinocchio and loading the compiled kernels before its first run)."""
-    import os
+    """A local process pool of ``workers`` processes (default: cores, at most 4), the
+    studies' one recipe (:func:`armtrack.studies.coordinator.process_pool`): where the
+    platform can fork, every controller's loop is loaded once here and the workers inherit
+    them (a spawned worker spends seconds importing numba and Pinocchio and loading the
+    compiled kernels before its first run)."""
+    from armtrack.studies.coordinator import default_workers, process_pool
 
-    from armtrack.studies.execute import process_pool  # the one recipe: workers end with their coordinator
-
-    n = workers or min(4, os.cpu_count() or 1)
-    if "fork" in mp.get_all_start_methods():
-        # every controller's loop loaded once, before the workers fork (each forked worker
-        # would otherwise load them from numba's cache on its first run of each)
-        from armtrack.sim import warm_up
-
-        warm_up(CONTROLLERS)
-        return process_pool(n, start_method="fork", initializer=_worker_init, initargs=(False,))
-    return process_pool(n, initializer=_worker_init, initargs=(True,))
-
-
-def _worker_init(warm: bool) -> None:
-    """Ctrl-C is the coordinator's to handle (it cleans up); workers ignore it."""
-    import signal
-
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-    if warm:
-        from armtrack.studies import warm_worker
-
-        warm_worker()
+    return process_pool(workers or default_workers(cap=4), fork=True, controllers=CONTROLLERS)
 
 
 def run(
@@ -634,7 +615,7 @@ def run(
     sweeps = {name: Sweep.from_dict(copy.deepcopy(d), base_dir=None) for name, d in defs.items()}
     spacings = list(settings.spacings_cm)
     rect_jobs = [(b, sp) for b in C.IK_BRANCHES for sp in spacings]
-    bar = _Progress(len(rect_jobs) + sum(len(sw) for sw in sweeps.values()), progress)
+    bar = _Tally(len(rect_jobs) + sum(len(sw) for sw in sweeps.values()), progress)
     own = executor is None
     pool = make_executor(workers) if own else executor
     wall: dict[str, float] = {}
