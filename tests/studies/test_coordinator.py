@@ -1,0 +1,52 @@
+"""The one coordinator's machines: the pool recipe's Ctrl-C policy, the warm-up of Dask
+workers that join after the study started."""
+
+import os
+import signal
+import sys
+import time
+
+import pytest
+
+from armtrack.studies.coordinator import machines, process_pool
+
+
+def test_pool_workers_ignore_ctrl_c_which_is_the_coordinators():
+    """Ctrl-C reaches the whole process group: a worker goes on (the coordinator stops the
+    study and shuts the pool down), it does not die with a traceback. (Started with Python's
+    own Ctrl-C handler: a shell's background job inherits SIGINT ignored, and so would the
+    workers.)"""
+    before = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        pool = process_pool(1)
+    finally:
+        signal.signal(signal.SIGINT, before)
+    try:
+        pid = pool.submit(os.getpid).result(timeout=60)
+        os.kill(pid, signal.SIGINT)
+        time.sleep(0.5)
+        assert pool.submit(os.getpid).result(timeout=60) == pid
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _kernels_loaded() -> bool:
+    return "armtrack.sim" in sys.modules and "numba" in sys.modules
+
+
+def test_a_dask_worker_that_joins_later_is_warmed_too(tmp_path):
+    pytest.importorskip("distributed")
+    from armtrack.studies import dask_executor
+
+    client = dask_executor(local_workers=1)
+    try:
+        where = machines(client)
+        assert where.workers == 1 and all(client.run(_kernels_loaded).values())
+        client.cluster.scale(2)
+        client.wait_for_workers(2, timeout=120)
+        warm = client.run(_kernels_loaded)
+        assert len(warm) == 2 and all(warm.values())
+    finally:
+        cluster = client.cluster
+        client.close()
+        cluster.close()
