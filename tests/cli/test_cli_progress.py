@@ -10,6 +10,16 @@ class Terminal(io.StringIO):
         return True
 
 
+class Clock:
+    """A fake ``time.perf_counter`` moved by hand."""
+
+    def __init__(self):
+        self.t = 0.0
+
+    def __call__(self):
+        return self.t
+
+
 def test_on_a_pipe_progress_writes_a_line_per_stage_and_the_end_never_frames():
     out = io.StringIO()
     bar = Progress("reproduce", delay_s=0.0, stream=out)
@@ -25,13 +35,21 @@ def test_on_a_pipe_progress_writes_a_line_per_stage_and_the_end_never_frames():
     assert lines[-1] == "reproduce: 100% report 400/400"
 
 
-def test_on_a_terminal_progress_redraws_one_line_with_stage_counts_and_eta():
+def test_on_a_terminal_progress_redraws_one_line_with_stage_counts_and_eta(monkeypatch):
+    import time
+
+    clock = Clock()
+    monkeypatch.setattr(time, "perf_counter", clock)
     out = Terminal()
     bar = Progress("reproduce", delay_s=0.0, stream=out)
+    bar(0.0, stage="load change", done=0, total=10)
+    clock.t = 5.0
     bar(0.5, stage="load change", done=5, total=10)
+    clock.t = 10.0
     bar(1.0, stage="load change", done=10, total=10)
     text = out.getvalue()
-    assert text.startswith("\rreproduce    [###############...............]  50.0% load change 5/10, ETA ")
+    assert text.startswith("\rreproduce    [..............................]   0.0% load change 0/10\x1b[K")
+    assert "\rreproduce    [###############...............]  50.0% load change 5/10, ETA 0:05\x1b[K" in text
     assert text.endswith("100.0% load change 10/10\x1b[K\n")
 
 
@@ -42,3 +60,42 @@ def test_stages_that_run_side_by_side_get_one_line_each_on_a_pipe():
         bar(k / 400, stage=("draws a", "draws b", "rectangle")[k % 3], done=k, total=400)
     bar(1.0, stage="report", done=400, total=400)
     assert len(out.getvalue().splitlines()) == 4 + 7  # three starts, 10 % ... 70 %, the end
+
+
+def test_the_eta_is_the_rate_of_the_work_done_not_of_the_time_before_it(monkeypatch):
+    """The bar is made, 40 s pass before the first run ends (kernels compiled, a pool
+    started), then 639 runs end at 10 per second: from a tenth of the work on, the ETA is
+    the time really left (within 1.5x), not the 40 s spread over the runs done."""
+    import time
+
+    clock = Clock()
+    monkeypatch.setattr(time, "perf_counter", clock)
+    out = io.StringIO()
+    bar = Progress("reproduce", delay_s=0.0, stream=out)
+    clock.t = 40.0
+    total, etas = 639, {}
+    for done in range(total + 1):
+        clock.t = 40.0 + done / 10.0
+        bar(done / total, stage="draws", done=done, total=total)
+    for line in out.getvalue().splitlines():  # reproduce: 10% draws 64/639, ETA 0:58
+        done = int(line.split("/")[0].split()[-1])
+        if done >= total // 10 and done < total:
+            m, s = line.split(", ETA ")[1].split(":")
+            etas[done] = 60 * int(m) + int(s)
+    assert len(etas) == 9, out.getvalue()
+    for done, eta in etas.items():
+        left = (total - done) / 10.0
+        assert left / 1.5 <= eta <= 1.5 * left, (done, eta, left)
+
+
+def test_stages_that_start_together_with_nothing_done_print_one_line(monkeypatch):
+    """reproduce's eleven studies report 0 of 639 at once when they start: one line, not
+    eleven; each stage's first run then gets its own."""
+    out = io.StringIO()
+    bar = Progress("reproduce", delay_s=0.0, stream=out)
+    names = [f"study {k}" for k in range(11)]
+    for name in names:
+        bar(0.0, stage=name, done=0, total=639)
+    assert out.getvalue().splitlines() == ["reproduce: 0% study 0 0/639"]
+    bar(1 / 639, stage="study 5", done=1, total=639)
+    assert out.getvalue().splitlines()[-1].startswith("reproduce: 0% study 5 1/639")

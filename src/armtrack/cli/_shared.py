@@ -10,10 +10,10 @@ from __future__ import annotations
 import argparse
 import contextlib
 import sys
-import time
 from pathlib import Path
 
 from armtrack.errors import InputError
+from armtrack.progress import Progress  # the one progress printer, named here for the commands
 
 __all__ = ["EXIT_USAGE", "HelpFormatter", "Parser", "Progress", "add_force_option", "add_urdf_options",
            "closest", "float_list", "fmt_vec", "load_robot", "robot_of", "status_lines"]
@@ -269,71 +269,6 @@ def fmt_vec(v, fmt="{:.3g}") -> str:
     if v is None:
         return "-"
     return "/".join("nan" if x is None else fmt.format(x) for x in v)
-
-
-class Progress:
-    """A one-line progress bar on stderr, shown once a run has taken ``delay_s``.
-
-    On a terminal the line is redrawn in place; when stderr is a file or a pipe, a line is
-    written when a stage first reports (it started), at every tenth of the work and at the
-    end, never frames.
-    """
-
-    def __init__(self, label: str, *, delay_s: float = 1.0, stream=None):
-        self.stream = stream or sys.stderr
-        self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
-        self.label, self.t0, self.delay, self.shown = label, time.perf_counter(), delay_s, False
-        self.finished = False
-        self._last_draw = 0.0
-        self._stage: str | None = None
-        self._seen: set[str] = set()
-        self._decile = 0
-
-    def __call__(self, fraction: float, *, stage: str | None = None, done: int | None = None,
-                 total: int | None = None) -> None:
-        now = time.perf_counter()
-        if self.finished or (not self.shown and now - self.t0 < self.delay):
-            return
-        fraction = min(max(fraction, 0.0), 1.0)
-        new_stage = stage is not None and stage not in self._seen  # stages run side by side: each starts once
-        if stage is not None:
-            self._seen.add(stage)
-            self._stage = stage
-        counts = f" {done}/{total}" if done is not None and total is not None else ""
-        elapsed = now - self.t0
-        eta = f", ETA {_clock(elapsed * (1 - fraction) / fraction)}" if 0.02 < fraction < 1.0 else ""
-        where = f" {self._stage}" if self._stage else ""
-        if self.tty:
-            if fraction < 1.0 and now - self._last_draw < 0.1 and not new_stage:
-                return
-            self._last_draw = now
-            width = 30
-            k = int(round(width * fraction))
-            self.stream.write(f"\r{self.label:<12} [{'#' * k}{'.' * (width - k)}] {100 * fraction:5.1f}%"
-                              f"{where}{counts}{eta}\033[K")
-            self.shown = True
-            if fraction >= 1.0:
-                self.stream.write("\n")
-                self.shown, self.finished = False, True
-        elif new_stage or fraction >= 1.0 or not self.shown or int(10 * fraction) > self._decile:
-            self._decile = int(10 * fraction)
-            self.stream.write(f"{self.label}: {100 * fraction:.0f}%{where}{counts}{eta}\n")
-            self.shown = True
-            if fraction >= 1.0:
-                self.finished = True
-        self.stream.flush()
-
-    def end(self) -> None:
-        """End a bar a stopped run left unfinished, so the next message gets its own line."""
-        if self.shown and self.tty and not self.finished:
-            self.stream.write("\n")
-            self.stream.flush()
-        self.shown = False
-
-
-def _clock(seconds: float) -> str:
-    s = int(round(seconds))
-    return f"{s // 3600}:{s % 3600 // 60:02d}:{s % 60:02d}" if s >= 3600 else f"{s // 60}:{s % 60:02d}"
 
 
 def status_lines(name: str, result, out_dir) -> tuple[list[str], int]:

@@ -3,14 +3,13 @@ into a resumable run store, and their summary."""
 
 from __future__ import annotations
 
-import sys
-import time
 from pathlib import Path
 
 from armtrack.cli._output import check_folder_target
 from armtrack.cli._shared import (add_executor_options, add_force_option, check_executor_options, dask_client_of,
                                   resume_command)
 from armtrack.errors import InputError
+from armtrack.progress import Progress, clock
 
 
 def add_parsers(sub) -> None:
@@ -30,51 +29,11 @@ def add_parsers(sub) -> None:
     s.set_defaults(func=run_report)
 
 
-class SweepBar:
-    """One progress line for a sweep: runs done / failed / remaining and an ETA (from the
-    rate of the runs finished in this session); on a pipe, one line every 10 %."""
-
-    def __init__(self, *, stream=None):
-        self.t0 = time.perf_counter()
-        self.start_done = None
-        self.stream = stream or sys.stderr
-        self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
-        self.last = 0.0
-        self.last_decile = -1
-        self.shown = False
-
-    def __call__(self, done: int, failed: int, total: int) -> None:
-        now = time.perf_counter()
-        if self.start_done is None:
-            self.start_done = done
-        decile = int(10 * done / total) if total else 10
-        if self.tty and done < total and now - self.last < 0.2:
-            return
-        if not self.tty and decile == self.last_decile and done < total:
-            return
-        self.last, self.last_decile = now, decile
-        new = done - self.start_done
-        rate = new / (now - self.t0) if new and now > self.t0 else 0.0
-        eta = (total - done) / rate if rate else None
-        eta_s = "--:--" if eta is None else (f"{int(eta // 3600)}:{int(eta % 3600 // 60):02d}:{int(eta % 60):02d}")
-        text = f"{done}/{total} done, {failed} failed, {total - done} remaining, ETA {eta_s}"
-        if self.tty:
-            width = 30
-            k = int(width * done / total) if total else width
-            self.stream.write(f"\rsweep [{'#' * k}{'.' * (width - k)}] {text}   ")
-            self.shown = True
-            if done >= total:
-                self.stream.write("\n")
-                self.shown = False
-        else:
-            self.stream.write(f"sweep: {text}\n")
-        self.stream.flush()
-
-    def end(self) -> None:
-        if self.shown:
-            self.stream.write("\n")
-            self.stream.flush()
-            self.shown = False
+def sweep_text(v) -> str:
+    """A sweep's progress line: runs done / failed / remaining and the ETA."""
+    eta = "--:--" if v.eta_s is None else clock(v.eta_s)
+    return (f"{v.done}/{v.total} done, {v.info.get('failed', 0)} failed, {v.total - v.done} remaining, "
+            f"ETA {eta}")
 
 
 def run_sweep(args) -> int:
@@ -83,10 +42,11 @@ def run_sweep(args) -> int:
 
     sweep = Sweep.from_toml(args.sweep)
     check_folder_target(args.out, "sweep", force=args.force)
-    bar = SweepBar()
+    bar = Progress("sweep", delay_s=0.0, text=sweep_text)
     with dask_client_of(args) as client:
         try:
-            summary = run(sweep, args.out, client, workers=args.workers, progress=bar, wait=args.wait,
+            summary = run(sweep, args.out, client, workers=args.workers, wait=args.wait,
+                          progress=lambda done, failed, total: bar.update(done, total, failed=failed),
                           resume=resume_command(args, "sweep", args.sweep))
         finally:
             bar.end()

@@ -3,13 +3,13 @@ engine), resumable, checked on held-out plants."""
 
 from __future__ import annotations
 
-import sys
-import time
+import time  # noqa: F401 - the clock of the progress lines (tests set cli.tune.time.perf_counter)
 
 from armtrack.cli._output import check_folder_target
-from armtrack.cli._shared import (_clock, add_executor_options, add_force_option, check_executor_options,
-                                  dask_client_of, resume_command)
+from armtrack.cli._shared import (add_executor_options, add_force_option, check_executor_options, dask_client_of,
+                                  resume_command)
 from armtrack.errors import InputError
+from armtrack.progress import Progress, clock
 
 
 def add_parser(sub) -> None:
@@ -26,18 +26,19 @@ def add_parser(sub) -> None:
 
 
 class _Progress:
-    """One line per 10 % of a stage on a pipe, a live line on a terminal: finished / total,
-    elapsed, an ETA (from the rate of this session's trials) and each study's best so far.
-    ``notice`` prints what a resume found (one line) and keeps the bests."""
+    """A tune's progress through the one printer (:class:`armtrack.progress.Progress`):
+    ``tune: 46/60 trials finished (10 s, ETA 0:23), best ctc 0.01234``, one line per 10 %
+    of a stage on a pipe. ``notice`` prints what a resume found (one line) and keeps each
+    study's best so far for the lines."""
 
     def __init__(self, stream=None):
-        self.stream = stream or sys.stderr
-        self.tty = bool(getattr(self.stream, "isatty", lambda: False)())
-        self.t0 = time.perf_counter()
-        self.last = None
-        self.start: dict = {}  # stage -> (done, time) when this session first saw it
         self.best: dict = {}
-        self.open = False
+        self.bar = Progress("tune", delay_s=0.0, stream=stream, text=self._text)
+
+    def _text(self, v) -> str:
+        eta = f", ETA {clock(v.eta_s)}" if v.eta_s is not None else ""
+        best = (", best " + ", ".join(f"{c} {x:.4g}" for c, x in self.best.items())) if self.best else ""
+        return f"{v.done}/{v.total} {v.stage} finished ({v.elapsed_s:.0f} s{eta}){best}"
 
     def notice(self, kind: str, info: dict) -> None:
         if kind == "best":
@@ -46,41 +47,14 @@ class _Progress:
         if kind == "resume":
             cut = (f"; {info['cut_short']} trials cut short by the stop run again" if info["cut_short"] else "")
             todo = f"{info['to_do']} to do" if info["to_do"] else "nothing to do but the evaluation"
-            self._line(f"tune: resuming: {info['stored']} of {info['total']} trials stored, {todo}{cut} "
-                       f"({info['runs']} stored runs reused where a trial needs them)")
-
-    def _line(self, text: str) -> None:
-        if self.open:
-            self.stream.write("\n")
-            self.open = False
-        self.stream.write(text + "\n")
-        self.stream.flush()
+            self.bar.line(f"tune: resuming: {info['stored']} of {info['total']} trials stored, {todo}{cut} "
+                          f"({info['runs']} stored runs reused where a trial needs them)")
 
     def __call__(self, done: int, total: int, stage: str = "trials") -> None:
-        now = time.perf_counter()
-        d0, t0 = self.start.setdefault(stage, (done, now))
-        decile = (stage, int(10 * done / total) if total else 10)
-        if not self.tty and decile == self.last and done < total:
-            return
-        self.last = decile
-        rate = (done - d0) / (now - t0) if done > d0 and now > t0 else 0.0
-        eta = f", ETA {_clock((total - done) / rate)}" if rate and done < total else ""
-        best = (", best " + ", ".join(f"{c} {v:.4g}" for c, v in self.best.items())) if self.best else ""
-        text = f"tune: {done}/{total} {stage} finished ({now - self.t0:.0f} s{eta}){best}"
-        if self.tty:
-            self.stream.write("\r" + text + "\033[K")
-            self.open = done < total
-            if not self.open:
-                self.stream.write("\n")
-        else:
-            self.stream.write(text + "\n")
-        self.stream.flush()
+        self.bar.update(done, total, stage)
 
     def end(self) -> None:
-        if self.open:
-            self.stream.write("\n")
-            self.stream.flush()
-            self.open = False
+        self.bar.end()
 
 
 def table_lines(summary: dict, out) -> list[str]:
