@@ -50,3 +50,22 @@ def test_a_dask_worker_that_joins_later_is_warmed_too(tmp_path):
         cluster = client.cluster
         client.close()
         cluster.close()
+
+
+def test_a_worker_rebuilds_each_of_a_dozen_interleaved_studies_once():
+    """reproduce feeds its twelve studies to one pool at once, so a worker's tasks come
+    from all of them in turn: each sweep is rebuilt once per worker (up to a second for
+    the sensitivity grids), not once per task."""
+    import json
+
+    from armtrack.studies import Sweep
+    from armtrack.studies.coordinator import worker_sweep
+
+    from conftest import mc_sweep
+
+    texts = [json.dumps(Sweep.from_dict(mc_sweep(samples=1 + k)).normalized()) for k in range(12)]
+    worker_sweep.cache_clear()
+    for _ in range(3):
+        for text in texts:
+            worker_sweep(text, None)
+    assert worker_sweep.cache_info().misses == 12

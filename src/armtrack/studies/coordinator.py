@@ -59,7 +59,9 @@ def warm_worker(controllers: Sequence[str] | None = ("afnnc",)) -> None:
     warm_up(None if controllers is None else list(controllers))
 
 
-@functools.lru_cache(maxsize=4)
+# reproduce feeds its 12 studies (a tune's evaluation 5 per controller) to one pool at once:
+# with fewer entries than studies, every task rebuilt its sweep (up to 1 s for a grid)
+@functools.lru_cache(maxsize=32)
 def worker_sweep(sweep_json: str, base_dir: str | None):
     """The sweep of a task, rebuilt once per worker process from its normalized JSON."""
     from armtrack.studies.sweep import Sweep
