@@ -191,12 +191,15 @@ def test_sweep_files_load_in_an_ascii_locale(tmp_path):
 
 def test_tune_files_load_in_an_ascii_locale():
     files = [p for p in sorted((ROOT / "examples").glob("tune_*.toml"))]
-    assert [p.name for p in files] == ["tune_friction_step.toml", "tune_load_change_robust.toml", "tune_panda.toml"]
+    arms = [f"tune_{a}_{e}.toml" for a in ("panda", "puma560", "ur5") for e in ("friction_step", "load_change")]
+    assert [p.name for p in files] == sorted(["tune_friction_step.toml", "tune_load_change_robust.toml",
+                                              "tune_panda.toml", *arms])
     code = "import sys\nfrom armtrack.studies import TuneSpec\nfor p in sys.argv[1:]: print(len(TuneSpec.from_toml(p).controllers))"
     proc = subprocess.run([sys.executable, "-c", code, *map(str, files)], env=_ascii_env(),
                           capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stderr
-    assert proc.stdout.split() == ["6", "6", "2"]
+    want = {"tune_friction_step.toml": "6", "tune_load_change_robust.toml": "6", "tune_panda.toml": "2"}
+    assert proc.stdout.split() == [want.get(p.name, "6") for p in files]
 
 
 def test_plan_refuses_a_sampling_that_would_not_fit_in_memory(tmp_path, capsys, monkeypatch):

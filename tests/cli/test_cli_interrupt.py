@@ -35,3 +35,26 @@ def test_ctrl_c_while_the_kernels_compile_ends_simulate_at_once(tmp_path):
     # 1.5-2 s measured at load 7.5 on 2 cores; a loaded machine gets three times the bound
     assert waited <= 15.0, f"{waited:.1f} s from Ctrl-C to exit"
     assert not out.exists() and not [p for p in tmp_path.iterdir() if p.name.startswith(".run.")]
+
+
+def test_an_error_after_a_swallowed_ctrl_c_is_the_interrupt_not_a_bug(monkeypatch, capsys):
+    """A library that swallows the KeyboardInterrupt where it lands (LLVM's ctypes callback
+    while numba compiles) fails a moment later with an error of its own."""
+    from armtrack import cli
+    from armtrack.cli import robots as robots_cmd
+
+    def swallowing(args):
+        try:
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(1.0)
+        except KeyboardInterrupt:
+            pass  # the library's callback: the interrupt is lost here
+        raise RuntimeError("a compiler in a broken state")
+
+    monkeypatch.setattr(robots_cmd, "run", swallowing)
+    assert cli.main(["robots"]) == 130
+    assert capsys.readouterr().err.strip().splitlines() == ["armtrack: interrupted"]
+    # without an interrupt the same error is a bug, said so
+    monkeypatch.setattr(robots_cmd, "run", lambda args: (_ for _ in ()).throw(RuntimeError("boom")))
+    assert cli.main(["robots"]) == 1
+    assert "this is a bug in armtrack" in capsys.readouterr().err

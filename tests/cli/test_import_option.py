@@ -140,8 +140,14 @@ def test_tune_searches_the_users_controller_and_stores_no_module_name(folder):
 def test_without_the_import_the_name_is_unknown_and_the_message_says_how(folder, capsys):
     assert main(["simulate", str(folder / "sc.toml"), "--controller", "mine", "--out", str(folder / "r")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert err == ["armtrack: error: --controller: unknown controller 'mine'; valid: pd, ctc, smc, ntsm, rbf, afnnc "
+    from armtrack import control
+
+    # valid: every registered controller (the built-in ones, and any a test registered)
+    assert err == [f"armtrack: error: --controller: unknown controller 'mine'; valid: {', '.join(control.names())} "
                    "(a controller of your own: --import the module that registers it)"]
+    from armtrack.control.registry import BUILTIN_CONTROLLERS
+
+    assert set(BUILTIN_CONTROLLERS) <= set(control.names())
 
 
 @pytest.mark.parametrize("module, source, message", [

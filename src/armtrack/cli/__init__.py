@@ -18,9 +18,12 @@ the previous output whole, or nothing.
 
 from __future__ import annotations
 
+import contextlib
 import errno
 import os
+import signal
 import sys
+import threading
 import traceback
 from pathlib import Path
 
@@ -73,6 +76,32 @@ def _about_user_path(exc: OSError, args) -> bool:
 def main(argv=None) -> int:
     """Run one command (``argv``, default ``sys.argv[1:]``); returns the exit status."""
     _tolerant_streams()
+    with _interrupts() as interrupted:
+        return _main(argv, interrupted)
+
+
+@contextlib.contextmanager
+def _interrupts():
+    """Ctrl-C raises KeyboardInterrupt as always, and is remembered: a library that
+    swallows it where it lands (a ctypes callback of LLVM while numba compiles) fails a
+    moment later with an error of its own, which is then the interrupt's, not a bug."""
+    seen: list = []
+    if threading.current_thread() is not threading.main_thread():
+        yield seen
+        return
+
+    def on_sigint(signum, frame):
+        seen.append(signum)
+        signal.default_int_handler(signum, frame)
+
+    previous = signal.signal(signal.SIGINT, on_sigint)
+    try:
+        yield seen
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
+def _main(argv, interrupted: list) -> int:
     args = None
     try:
         args = build_parser().parse_args(argv)
@@ -105,6 +134,9 @@ def main(argv=None) -> int:
             return EXIT_USAGE
         return _bug()
     except Exception:  # noqa: BLE001 - anything else is armtrack's fault, said so
+        if interrupted:  # the error of a library the interrupt landed in
+            print("armtrack: interrupted", file=sys.stderr)
+            return 130
         return _bug()
 
 
