@@ -98,3 +98,18 @@ def test_the_reports_results_json_is_its_typed_results_serialised(quick_report):
     assert results_json(R.dump(typed)) == text
     # the verdicts follow from the file alone (compared as written: an infinite number is null)
     assert json.loads(results_json(json_ready(C.as_dicts(C.judge(typed))))) == json.loads(text)["claims"]
+
+
+def test_the_limits_list_does_not_follow_the_order_runs_were_stored_in():
+    """Two settings of one study hit a limit in the same draw: whichever was stored first,
+    results.json lists them the same way."""
+    from types import SimpleNamespace
+
+    def rec(setting):
+        return SimpleNamespace(status="limits_exceeded", controller="afnnc", error="limits exceeded",
+                               params={"draw": 3, "controller.gamma_w": setting})
+
+    a, b = rec(1e3), rec(2e4)
+    one = reproduce._failed_and_limited({"draws_sensitivity": [a, b]})
+    two = reproduce._failed_and_limited({"draws_sensitivity": [b, a]})
+    assert one == two and [x.params["controller.gamma_w"] for x in one[1]] == [1e3, 2e4]

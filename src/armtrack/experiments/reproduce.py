@@ -683,7 +683,8 @@ def _failed_and_limited(results) -> tuple[list, list]:
             if r.status in (RunStatus.DIVERGED, RunStatus.FAILED):
                 failures.append(R.FailedRun(**common))
     failures.sort(key=lambda f: (f.study, f.controller, str(f.params)))
-    limited.sort(key=lambda f: (f.study, f.controller, str(f.draw)))
+    # ties (a draw of several settings of one study) by their parameters: never the order runs were stored in
+    limited.sort(key=lambda f: (f.study, f.controller, str(f.draw), _key(f.params)))
     return failures, limited
 
 
