@@ -538,81 +538,103 @@ def run(
     """
     import time
 
-    import shutil
+    from armtrack.studies import Sweep, load_results
 
-    from armtrack.studies import StoreBusyError, StoreError, Sweep, load_results
-    from armtrack.studies import run as run_sweep
-
-    check_workers(workers)
     studies_dir = Path(studies_dir)
+    tuned = _checked_inputs(settings, workers)
     studies_dir.mkdir(parents=True, exist_ok=True)
+    t_all = time.perf_counter()
+    defs = study_definitions(settings, tuned)
+    sweeps = {name: Sweep.from_dict(copy.deepcopy(d), base_dir=None) for name, d in defs.items()}
+    rect_jobs = [(b, sp) for b in C.IK_BRANCHES for sp in settings.spacings_cm]
+    bar = _Tally(len(rect_jobs) + sum(len(sw) for sw in sweeps.values()), progress)
+    own = executor is None
+    pool = make_executor(workers) if own else executor
+    try:
+        rect, wall = _run_all(settings, rect_jobs, sweeps, studies_dir, pool, workers, bar, t_all)
+    finally:
+        if own:
+            pool.shutdown(wait=True, cancel_futures=True)
+    wall["runs_total"] = time.perf_counter() - t_all
+    wall["stages (finished at)"] = _stage_times(wall)
+    results = {name: load_results(studies_dir / name) for name in sweeps}
+    t0 = time.perf_counter()
+    rep = _assemble(settings, defs, sweeps, results, rect, studies_dir, wall, tuned)
+    wall["assemble_and_judge"] = time.perf_counter() - t0
+    return rep
+
+
+def _checked_inputs(settings: Settings, workers):
+    """The run's arguments checked, and the tuned gains it uses."""
     from armtrack.experiments import tuned as tuned_mod
 
+    check_workers(workers)
     if not (isinstance(settings.draws, int) and settings.draws >= 1):
         raise InputError(f"draws: must be an integer >= 1, got {settings.draws!r}")
     tuned = tuned_mod.load(settings.tuned_gains, COMPARED)
     if tuned.seed == DRAW_SEED:
         raise InputError(f"tuned gains: {tuned.source}: meta.seed = {tuned.seed} is the draws' seed; the draws must "
                          "be disjoint from the tuner's, so tune with another seed")
-    t_all = time.perf_counter()
-    defs = study_definitions(settings, tuned)
-    sweeps = {name: Sweep.from_dict(copy.deepcopy(d), base_dir=None) for name, d in defs.items()}
-    spacings = list(settings.spacings_cm)
-    rect_jobs = [(b, sp) for b in C.IK_BRANCHES for sp in spacings]
-    bar = _Tally(len(rect_jobs) + sum(len(sw) for sw in sweeps.values()), progress)
-    own = executor is None
-    pool = make_executor(workers) if own else executor
-    wall: dict[str, float] = {}
-    try:
-        # rectangle work first: it runs in the pool while the studies are fed to it
-        rect_futs = {}
-        rect_done = []
+    return tuned
 
-        def _rect_done(_f):
-            rect_done.append(time.perf_counter())
-            bar.step()
 
-        for branch, sp in rect_jobs:
-            full = branch == "elbow-up" and sp == settings.rectangle_spacing_cm
-            f = pool.submit(_rectangle_task, sp, settings.ik_grid_cm, full, branch)
-            f.add_done_callback(_rect_done)
-            rect_futs[(branch, sp)] = f
-        def one(name, sw):
-            t0 = time.perf_counter()
-            try:
-                run_sweep(sw, studies_dir / name, executor=pool, workers=workers or 2, progress=bar.study(name))
-            except StoreBusyError:
-                raise  # another process writes into it: its work is never deleted
-            except StoreError:
-                # a store of another version of this study (e.g. an older armtrack): the
-                # report owns it, so it is run afresh rather than mixed or refused
-                shutil.rmtree(studies_dir / name)
-                bar.reset_study(name)
-                run_sweep(sw, studies_dir / name, executor=pool, workers=workers or 2, progress=bar.study(name))
-            return time.perf_counter() - t0, time.perf_counter() - t_all
+def _run_all(settings, rect_jobs, sweeps, studies_dir, pool, workers, bar, t_all) -> tuple[dict, dict]:
+    """The rectangle jobs and every study on one pool: ``(rectangle results, wall times)``."""
+    import shutil
+    import time
+    from concurrent.futures import ThreadPoolExecutor
 
-        # every study feeds the one pool at once (one thread each waits on its own runs),
-        # so no study's last runs leave the workers idle
-        from concurrent.futures import ThreadPoolExecutor
+    from armtrack.studies import StoreBusyError, StoreError
+    from armtrack.studies import run as run_sweep
 
-        feeders = ThreadPoolExecutor(max_workers=len(sweeps), thread_name_prefix="study")
+    wall: dict = {}
+    # rectangle work first: it runs in the pool while the studies are fed to it
+    rect_futs, rect_done = {}, []
+
+    def _rect_done(_f):
+        rect_done.append(time.perf_counter())
+        bar.step()
+
+    for branch, sp in rect_jobs:
+        full = branch == "elbow-up" and sp == settings.rectangle_spacing_cm
+        f = pool.submit(_rectangle_task, sp, settings.ik_grid_cm, full, branch)
+        f.add_done_callback(_rect_done)
+        rect_futs[(branch, sp)] = f
+
+    def one(name, sw):
+        t0 = time.perf_counter()
         try:
-            futs = {name: feeders.submit(one, name, sw) for name, sw in sweeps.items()}
-            for name, f in futs.items():
-                wall[f"study:{name}"], wall[f"study:{name} (finished at)"] = f.result()
-        finally:
-            # on an error or Ctrl-C the caller cancels the pool's runs; the feeders then end
-            feeders.shutdown(wait=False, cancel_futures=True)
-        rect = {key: f.result() for key, f in rect_futs.items()}
-        wall["rectangle (finished at)"] = max(rect_done) - t_all if rect_done else 0.0
+            run_sweep(sw, studies_dir / name, executor=pool, workers=workers or 2, progress=bar.study(name))
+        except StoreBusyError:
+            raise  # another process writes into it: its work is never deleted
+        except StoreError:
+            # a store of another version of this study (e.g. an older armtrack): the
+            # report owns it, so it is run afresh rather than mixed or refused
+            shutil.rmtree(studies_dir / name)
+            bar.reset_study(name)
+            run_sweep(sw, studies_dir / name, executor=pool, workers=workers or 2, progress=bar.study(name))
+        return time.perf_counter() - t0, time.perf_counter() - t_all
+
+    # every study feeds the one pool at once (one thread each waits on its own runs),
+    # so no study's last runs leave the workers idle
+    feeders = ThreadPoolExecutor(max_workers=len(sweeps), thread_name_prefix="study")
+    try:
+        futs = {name: feeders.submit(one, name, sw) for name, sw in sweeps.items()}
+        for name, f in futs.items():
+            wall[f"study:{name}"], wall[f"study:{name} (finished at)"] = f.result()
     finally:
-        if own:
-            pool.shutdown(wait=True, cancel_futures=True)
-    wall["runs_total"] = time.perf_counter() - t_all
-    # the budget's stages, each from the start to its last run (they share the pool)
+        # on an error or Ctrl-C the caller cancels the pool's runs; the feeders then end
+        feeders.shutdown(wait=False, cancel_futures=True)
+    rect = {key: f.result() for key, f in rect_futs.items()}
+    wall["rectangle (finished at)"] = max(rect_done) - t_all if rect_done else 0.0
+    return rect, wall
+
+
+def _stage_times(wall: dict) -> dict:
+    """The budget's stages, each from the start to its last run (they share the pool)."""
     fin = {k[len("study:"):-len(" (finished at)")]: v for k, v in wall.items() if k.endswith("(finished at)")
            and k.startswith("study:")}
-    wall["stages (finished at)"] = {
+    return {
         "rectangle": wall.get("rectangle (finished at)"),
         "sensitivity": max(fin.get("sensitivity") or 0.0, fin.get("draws_sensitivity") or 0.0),
         "friction step (shared gains)": fin.get("friction_step"),
@@ -620,11 +642,6 @@ def run(
         "draws": max((v for k, v in fin.items() if k.startswith("draws_") and k != "draws_sensitivity"),
                      default=None),
     }
-    results = {name: load_results(studies_dir / name) for name in sweeps}
-    t0 = time.perf_counter()
-    rep = _assemble(settings, defs, sweeps, results, rect, studies_dir, wall, tuned)
-    wall["assemble_and_judge"] = time.perf_counter() - t0
-    return rep
 
 
 # ----------------------------------------------------------------------------- assembly

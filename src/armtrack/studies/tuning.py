@@ -393,13 +393,7 @@ def tune(spec: TuneSpec, out, executor=None, *, workers: int | None = None, tria
     InfrastructureError
         If the machines were lost (see the module docstring); every stored run is complete.
     """
-    import optuna
-
-    check_workers(workers)
-    if trials is not None and (not isinstance(trials, int) or trials < 1):
-        raise InputError(f"trials: must be an integer >= 1, got {trials!r}")
-    if not isinstance(worker_timeout_s, (int, float)) or not worker_timeout_s > 0:
-        raise InputError(f"worker_timeout_s: must be a number > 0 [s], got {worker_timeout_s!r}")
+    _check_tune_args(workers, trials, worker_timeout_s)
     budget = trials or spec.trials
     out = Path(out)
     if out.exists() and not out.is_dir():
@@ -421,31 +415,7 @@ def tune(spec: TuneSpec, out, executor=None, *, workers: int | None = None, tria
         where = machines(executor, workers)  # an own pool's workers are started and warm: the busy share's clock
         n_workers = where.workers
         storage = _storage(out)
-        k = spec.batch_size or 2 * n_workers
-        ctls, resumed = [], {}
-        for c in spec.controllers:
-            study = optuna.create_study(study_name=c, storage=storage, load_if_exists=True, direction="minimize")
-            attrs = study.user_attrs
-            if "tune_hash" not in attrs:
-                start = spec.base_point(c) if spec.start_at_base else None
-                if start is not None:  # the base gains are trial 0: a best is never worse than them
-                    study.enqueue_trial(start, user_attrs={"threshold": None, "base": True})
-                study.set_user_attr("format_version", TUNE_FORMAT)
-                study.set_user_attr("tune_hash", spec.hash)
-                study.set_user_attr("batch_size", k)
-            elif attrs["tune_hash"] != spec.hash:
-                raise StoreError(f"{out / STUDY_DB}: holds another tune's study {c!r}; use another --out folder")
-            elif attrs.get("format_version", 1) != TUNE_FORMAT:
-                raise _format_refusal(out / STUDY_DB, attrs.get("format_version", 1))
-            k_c = int(study.user_attrs["batch_size"])
-            asking = study.user_attrs.get("asking")
-            resumed[c] = _fail_cut_trials(study, storage, asking)
-            if asking:
-                study.set_user_attr("asking", None)
-            store.retag("trial", _successors(study))
-            dists = {key: optuna.distributions.FloatDistribution(r.low, r.high, log=r.log)
-                     for key, r in spec.search[c].items()}
-            ctls.append(_Ctl(c, study, dists, k=k_c, storage=storage))
+        ctls, resumed = _open_studies(spec, out, storage, store, spec.batch_size or 2 * n_workers)
         stats = {"trials": 0, "runs": 0, "reused": 0, "retried": 0, "busy_s": 0.0, "runs_saved_by_pruning": 0}
         t_tune = time.perf_counter()
         stored = sum(min(budget, len(_finished(ctl.study))) for ctl in ctls)
@@ -474,6 +444,47 @@ def tune(spec: TuneSpec, out, executor=None, *, workers: int | None = None, tria
             _close_storage(storage, out)
         store.close()
         lock.close()
+
+
+def _check_tune_args(workers, trials, worker_timeout_s) -> None:
+    check_workers(workers)
+    if trials is not None and (not isinstance(trials, int) or trials < 1):
+        raise InputError(f"trials: must be an integer >= 1, got {trials!r}")
+    if not isinstance(worker_timeout_s, (int, float)) or not worker_timeout_s > 0:
+        raise InputError(f"worker_timeout_s: must be a number > 0 [s], got {worker_timeout_s!r}")
+
+
+def _open_studies(spec: TuneSpec, out: Path, storage, store: RunStore, k: int) -> tuple[list, dict]:
+    """Each controller's Optuna study, created (the base gains enqueued as trial 0) or
+    resumed (refused if another tune's, or of another format; the trials a stopped
+    coordinator cut short failed): ``(controllers' state, cut-short trials by controller)``."""
+    import optuna
+
+    ctls, resumed = [], {}
+    for c in spec.controllers:
+        study = optuna.create_study(study_name=c, storage=storage, load_if_exists=True, direction="minimize")
+        attrs = study.user_attrs
+        if "tune_hash" not in attrs:
+            start = spec.base_point(c) if spec.start_at_base else None
+            if start is not None:  # the base gains are trial 0: a best is never worse than them
+                study.enqueue_trial(start, user_attrs={"threshold": None, "base": True})
+            study.set_user_attr("format_version", TUNE_FORMAT)
+            study.set_user_attr("tune_hash", spec.hash)
+            study.set_user_attr("batch_size", k)
+        elif attrs["tune_hash"] != spec.hash:
+            raise StoreError(f"{out / STUDY_DB}: holds another tune's study {c!r}; use another --out folder")
+        elif attrs.get("format_version", 1) != TUNE_FORMAT:
+            raise _format_refusal(out / STUDY_DB, attrs.get("format_version", 1))
+        k_c = int(study.user_attrs["batch_size"])
+        asking = study.user_attrs.get("asking")
+        resumed[c] = _fail_cut_trials(study, storage, asking)
+        if asking:
+            study.set_user_attr("asking", None)
+        store.retag("trial", _successors(study))
+        dists = {key: optuna.distributions.FloatDistribution(r.low, r.high, log=r.log)
+                 for key, r in spec.search[c].items()}
+        ctls.append(_Ctl(c, study, dists, k=k_c, storage=storage))
+    return ctls, resumed
 
 
 def _start_batch(spec, ctl: _Ctl, budget: int, store: RunStore, stats: dict, prune: bool = True) -> None:
