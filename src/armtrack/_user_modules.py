@@ -16,27 +16,46 @@ names controllers, never code to import).
 
 from __future__ import annotations
 
+import contextlib
 import importlib
 import re
 import sys
 
 from armtrack.errors import InputError
 
-__all__ = ["import_modules", "imported"]
+__all__ = ["import_modules", "imported", "session"]
 
-# Modules imported by import_modules in this process, in order (what the workers import too)
+# The modules of the command running in this process (cli.main's session), in order: what
+# its workers import too; empty outside a command
 _IMPORTED: list[str] = []
 
 _NAME = re.compile(r"[A-Za-z_]\w*(\.[A-Za-z_]\w*)*")
 
 
 def imported() -> tuple[str, ...]:
-    """The modules :func:`import_modules` imported in this process, in order."""
+    """The modules of the command running in this process (its :func:`session`), in order."""
     return tuple(_IMPORTED)
 
 
-def import_modules(names, *, option: str = "--import", where: str = "", folder: str | None = None) -> None:
-    """Import each module of ``names`` (and remember it for the workers).
+@contextlib.contextmanager
+def session(names, *, folder: str | None = None):
+    """One command's modules: imported (:func:`import_modules`), and what its workers
+    import (:func:`imported`) until the command ends; then the previous list again (a
+    process running many commands, a test suite, never hands one command's modules to the
+    next one's workers)."""
+    before = list(_IMPORTED)
+    try:
+        if names:
+            import_modules(names, folder=folder, remember=True)
+        yield
+    finally:
+        _IMPORTED[:] = before
+
+
+def import_modules(names, *, option: str = "--import", where: str = "", folder: str | None = None,
+                   remember: bool = False) -> None:
+    """Import each module of ``names`` (with ``remember``, also what this command's
+    workers import: :func:`session` does so).
 
     Parameters
     ----------
@@ -48,6 +67,9 @@ def import_modules(names, *, option: str = "--import", where: str = "", folder: 
         Where this runs, for messages (``"on the Dask worker at …"``); empty: here.
     folder : str, optional
         A folder searched after Python's path (the command line's current folder).
+    remember : bool
+        Also add them to :func:`imported` (a command's session; a worker importing its
+        coordinator's modules does not).
 
     Raises
     ------
@@ -78,7 +100,7 @@ def import_modules(names, *, option: str = "--import", where: str = "", folder: 
         except Exception as exc:  # noqa: BLE001 - the user's module raised: said in one line
             raise InputError(f"{option} {name}: importing it{' ' + where if where else ''} raised "
                              f"{type(exc).__name__}: {_first_line(exc)}") from None
-        if name not in _IMPORTED:
+        if remember and name not in _IMPORTED:
             _IMPORTED.append(name)
 
 

@@ -147,7 +147,7 @@ def test_without_the_import_the_name_is_unknown_and_the_message_says_how(folder,
                    "(a controller of your own: --import the module that registers it)"]
     from armtrack.control.registry import BUILTIN_CONTROLLERS
 
-    assert set(BUILTIN_CONTROLLERS) <= set(control.names())
+    assert {entry[0] for entry in BUILTIN_CONTROLLERS} <= set(control.names())
 
 
 @pytest.mark.parametrize("module, source, message", [
@@ -223,3 +223,23 @@ def test_a_worker_imports_the_modules_before_the_task_and_names_itself_if_it_can
     assert execute.with_user_modules(("late_mod_xyz",), lambda: sys.modules["late_mod_xyz"].LOADED) is True
     with pytest.raises(InputError, match=r"^--import nosuch_xyz: no module named 'nosuch_xyz' on the Dask worker at "):
         execute.with_user_modules(("nosuch_xyz",), lambda: None)
+
+
+def test_a_commands_modules_end_with_it_and_a_worker_remembers_none(folder, tmp_path, monkeypatch):
+    """One process running many commands (a test suite, a notebook) never hands one
+    command's modules to the next one's workers."""
+    from armtrack import _user_modules
+    from armtrack.studies import execute
+
+    assert _user_modules.imported() == ()
+    # a command that imports a module and then stops at a mistake
+    assert main(["simulate", str(folder / "sc.toml"), "--import", "json", "--controller", "mine",
+                 "--out", str(folder / "r")]) == 2
+    assert _user_modules.imported() == ()
+    (tmp_path / "worker_side_xyz.py").write_text("X = 1\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    assert execute.with_user_modules(("worker_side_xyz",), lambda: 7) == 7  # a worker's import
+    assert _user_modules.imported() == ()
+    with _user_modules.session(["json"]):
+        assert _user_modules.imported() == ("json",)
+    assert _user_modules.imported() == ()

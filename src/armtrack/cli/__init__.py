@@ -105,11 +105,11 @@ def _main(argv, interrupted: list) -> int:
     args = None
     try:
         args = build_parser().parse_args(argv)
-        if getattr(args, "imports", None):  # --import: the user's modules, before any name is resolved
-            from armtrack._user_modules import import_modules
+        from armtrack._user_modules import session
 
-            import_modules(args.imports, folder=os.getcwd())
-        code = args.func(args)
+        # --import: the user's modules, before any name is resolved; its workers' too
+        with session(getattr(args, "imports", None) or (), folder=os.getcwd()):
+            code = args.func(args)
         sys.stdout.flush()  # a closed pipe shows here, inside the handlers below
         return code
     except BrokenPipeError:
