@@ -104,6 +104,16 @@ def _number(cell: str) -> float | None:
         return None
 
 
+def _number_rows(text: str):
+    """``(line number, line, cells, numbers or None)`` of each non-empty line of a CSV
+    text (``#`` starts a comment; the line without it)."""
+    for lineno, line in enumerate(text.splitlines(), start=1):
+        line = line.split("#", 1)[0].strip()
+        if line:
+            cells = [c.strip() for c in line.split(",")]
+            yield lineno, line, cells, [_number(c) for c in cells]
+
+
 def check_number_table(path, name: str) -> None:
     """Check a CSV file of numbers before its columns are known (the robot that names them
     is built later): readable UTF-8, every cell after an optional header row a finite
@@ -111,12 +121,7 @@ def check_number_table(path, name: str) -> None:
     then reads it with its columns (their number and the header's names)."""
     text = read_utf8(path, name)
     rows = 0
-    for lineno, line in enumerate(text.splitlines(), start=1):
-        line = line.split("#", 1)[0].strip()
-        if not line:
-            continue
-        cells = [c.strip() for c in line.split(",")]
-        values = [_number(c) for c in cells]
+    for lineno, line, cells, values in _number_rows(text):
         at = f"{name}: {str(path)!r} row {lineno}"
         if not rows and all(v is None for v in values):
             rows = -1  # a header: its names are checked against the robot's, later
@@ -162,12 +167,7 @@ def read_number_table(path, name: str, columns: Sequence[Sequence[str]], what: s
     order = None  # file column -> our column, from the header
     rows: list[list[float]] = []
     lines: list[int] = []
-    for lineno, line in enumerate(text.splitlines(), start=1):
-        line = line.split("#", 1)[0].strip()
-        if not line:
-            continue
-        cells = [c.strip() for c in line.split(",")]
-        values = [_number(c) for c in cells]
+    for lineno, line, cells, values in _number_rows(text):
         at = f"{name}: {str(path)!r} row {lineno}"
         if not rows and order is None and any(v is None for v in values):
             keys = [c.lower() for c in cells]
