@@ -540,8 +540,9 @@ def run(
 
     from armtrack.studies import Sweep, load_results
 
+    check_workers(workers)
     studies_dir = Path(studies_dir)
-    tuned = _checked_inputs(settings, workers)
+    tuned = _checked_inputs(settings)
     studies_dir.mkdir(parents=True, exist_ok=True)
     t_all = time.perf_counter()
     defs = study_definitions(settings, tuned)
@@ -564,11 +565,10 @@ def run(
     return rep
 
 
-def _checked_inputs(settings: Settings, workers):
-    """The run's arguments checked, and the tuned gains it uses."""
+def _checked_inputs(settings: Settings):
+    """The settings checked, and the tuned gains they name."""
     from armtrack.experiments import tuned as tuned_mod
 
-    check_workers(workers)
     if not (isinstance(settings.draws, int) and settings.draws >= 1):
         raise InputError(f"draws: must be an integer >= 1, got {settings.draws!r}")
     tuned = tuned_mod.load(settings.tuned_gains, COMPARED)

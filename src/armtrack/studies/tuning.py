@@ -393,7 +393,8 @@ def tune(spec: TuneSpec, out, executor=None, *, workers: int | None = None, tria
     InfrastructureError
         If the machines were lost (see the module docstring); every stored run is complete.
     """
-    _check_tune_args(workers, trials, worker_timeout_s)
+    check_workers(workers)
+    _check_tune_args(trials, worker_timeout_s)
     budget = trials or spec.trials
     out = Path(out)
     if out.exists() and not out.is_dir():
@@ -446,8 +447,7 @@ def tune(spec: TuneSpec, out, executor=None, *, workers: int | None = None, tria
         lock.close()
 
 
-def _check_tune_args(workers, trials, worker_timeout_s) -> None:
-    check_workers(workers)
+def _check_tune_args(trials, worker_timeout_s) -> None:
     if trials is not None and (not isinstance(trials, int) or trials < 1):
         raise InputError(f"trials: must be an integer >= 1, got {trials!r}")
     if not isinstance(worker_timeout_s, (int, float)) or not worker_timeout_s > 0:
