@@ -39,6 +39,8 @@ def add_parser(sub) -> None:
     s.add_argument("--workers", type=int, help="worker processes (default: cores, at most 4)")
     s.add_argument("--tuned-gains", metavar="FILE", help="each controller's gains for the counted verdicts "
                    "(default: the package's experiments/tuned_gains.toml)")
+    s.add_argument("--arms", action="store_true", help="add \"Beyond the paper: other arms\": the control claims "
+                   "re-decided on the PUMA 560, the UR5 and the Panda at their tuned gains (about 5 min more)")
     s.add_argument("--open", action="store_true", help="open the report in a browser when done")
     s.add_argument("--retune", action="store_true", help="re-derive each controller's tuned gains with the shipped tune "
                    "files into DIR/studies/ (tune_<experiment>/, tuned_gains.toml; long, resumable; needs armtrack[tune])")
@@ -51,7 +53,7 @@ def run(args) -> int:
     t0 = time.perf_counter()
     check_workers(args.workers, "--workers")
     out = Path(args.out or (DEFAULT_OUT_QUICK if args.quick else DEFAULT_OUT))
-    command = "reproduce --quick" if args.quick else "reproduce"
+    command = "reproduce --quick" if args.quick else "reproduce"  # the folder's owner, --arms or not
     held = marker_command(out) if out.is_dir() else None
     if args.quick and held == "reproduce" and not args.force:
         raise InputError(f"--out: folder {str(out)!r} holds a full report, which --quick would replace; "
@@ -68,7 +70,8 @@ def run(args) -> int:
 def _resume_command(args, out: Path) -> str:
     import shlex
 
-    words = ["armtrack", "reproduce", *(["--quick"] if args.quick else []), "--out", str(out)]
+    words = ["armtrack", "reproduce", *(["--quick"] if args.quick else []), *(["--arms"] if getattr(args, "arms", False) else []),
+             "--out", str(out)]
     for flag, v in (("--workers", args.workers), ("--tuned-gains", getattr(args, "tuned_gains", None))):
         words += [flag, str(v)] if v is not None else []
     words += [flag for flag, v in (("--retune", getattr(args, "retune", False)), ("--force", args.force)) if v]
@@ -90,7 +93,8 @@ def _run(R, out: Path, command: str, args, t0: float) -> int:
                 "total_wall_s": time.perf_counter() - t0,
                 "report_wall_s": report_s,
                 "parts_wall_s": rep.wall_s,
-                "budget_s": R.BUDGET_S["quick" if args.quick else "full"],
+                "budget_s": {**R.BUDGET_S["quick" if args.quick else "full"],
+                             **(R.BUDGET_ARMS_S["quick" if args.quick else "full"] if getattr(args, "arms", False) else {})},
                 "load_average_1_5_15": list(os.getloadavg()) if hasattr(os, "getloadavg") else None,
                 "cpu_count": os.cpu_count(),
                 "workers": args.workers,
@@ -126,7 +130,8 @@ def _run(R, out: Path, command: str, args, t0: float) -> int:
 def _run_pipeline(R, stage: Path, args, bar):
     from armtrack.report.reproduction import write_report
 
-    settings = R.Settings(quick=args.quick, tuned_gains=getattr(args, "tuned_gains", None))
+    settings = R.Settings(quick=args.quick, tuned_gains=getattr(args, "tuned_gains", None),
+                          arms=getattr(args, "arms", False))
     pool = R.make_executor(args.workers)
     try:
         if getattr(args, "retune", False):

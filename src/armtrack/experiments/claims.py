@@ -1078,8 +1078,8 @@ def _experiment_views(claim: Claim, d: Results, alt: dict, variant: str) -> list
             for i in range(n)]
 
 
-def _numbers(claim: Claim, views: list[dict], alt: dict) -> tuple:
-    per = [claim.numbers(View(v, alt)) for v in views]
+def _numbers(claim: Claim, views: list[dict], alt: dict, view: Callable = View) -> tuple:
+    per = [claim.numbers(view(v, alt)) for v in views]
     if not per:
         return ()
     out = []

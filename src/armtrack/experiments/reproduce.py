@@ -100,6 +100,9 @@ BUDGET_S = {
     "quick": {"rectangle": 6.0, "sensitivity": 8.0, "friction step (shared gains)": 8.0,
               "load change (shared gains)": 8.0, "draws": 17.0, "total": 20.0},
 }
+#: The same with ``--arms``: the other arms' section on the same pool, and the total.
+BUDGET_ARMS_S = {"full": {"other arms": 300.0, "total": 300.0}, "quick": {"other arms": 60.0, "total": 75.0}}
+
 
 #: Table 2 rows in the report's order: (key, label, paper's setting labels).
 SENSITIVITY_ROWS = (
@@ -128,6 +131,7 @@ class Settings:
     tuned_gains : path of a tuned-gains file (default: the one shipped in the package)
     base_overrides : optional ``((dot path, value), ...)`` set on the friction-step and
         load-change scenarios (tests use it to make runs fail on purpose)
+    arms : bool, add "Beyond the paper: other arms" (:mod:`armtrack.experiments.arms`)
     """
 
     quick: bool = False
@@ -135,6 +139,7 @@ class Settings:
     draws: int = C.MIN_DRAWS
     tuned_gains: str | None = None
     base_overrides: tuple = ()
+    arms: bool = False
 
     @property
     def spacings_cm(self) -> tuple[float, ...]:
@@ -185,6 +190,7 @@ class Settings:
             "draw_seed": DRAW_SEED,
             "tuned_gains": self.tuned_gains or "package:tuned_gains.toml",
             "base_overrides": {k: v for k, v in self.base_overrides},
+            "arms": self.arms,
         }
 
 
@@ -326,7 +332,7 @@ def study_definitions(s: Settings, tuned=None) -> dict[str, dict]:
         for c in COMPARED:
             draws[f"draws_{exp}_{c}"] = {
                 "name": f"draws_{exp}_{c}", "base": copy.deepcopy(base), "controllers": [c],
-                "overrides": _own_overrides(tuned.overrides[exp][c], c, base), "metrics": copy.deepcopy(metrics),
+                "overrides": own_overrides(tuned.overrides[exp][c], c, base), "metrics": copy.deepcopy(metrics),
                 "monte_carlo": {"samples": s.draws, "seed": DRAW_SEED, **copy.deepcopy(DRAW_MODEL)},
             }
     return {
@@ -499,7 +505,7 @@ class _Tally:
                 prev = self._study_done.get(name, 0)
                 self._study_done[name] = done
                 self.done += done - prev
-                self._emit(name.replace("_", " "))
+                self._emit("other arms" if name.startswith("arms_") else name.replace("_", " "))
         return cb
 
 
@@ -546,6 +552,10 @@ def run(
     studies_dir.mkdir(parents=True, exist_ok=True)
     t_all = time.perf_counter()
     defs = study_definitions(settings, tuned)
+    if settings.arms:
+        from armtrack.experiments import arms
+
+        defs.update(arms.study_definitions(settings, tuned))
     sweeps = {name: Sweep.from_dict(copy.deepcopy(d), base_dir=None) for name, d in defs.items()}
     rect_jobs = [(b, sp) for b in C.IK_BRANCHES for sp in settings.spacings_cm]
     bar = _Tally(len(rect_jobs) + sum(len(sw) for sw in sweeps.values()), progress)
@@ -641,24 +651,26 @@ def _stage_times(wall: dict) -> dict:
         "load change (shared gains)": fin.get("load_change"),
         "draws": max((v for k, v in fin.items() if k.startswith("draws_") and k != "draws_sensitivity"),
                      default=None),
+        **({"other arms": max(v for k, v in fin.items() if k.startswith("arms_"))}
+           if any(k.startswith("arms_") for k in fin) else {}),
     }
 
 
 # ----------------------------------------------------------------------------- assembly
-def _load_series(study_dir: Path, run_id: str):
+def load_series(study_dir: Path, run_id: str):
     from armtrack.sim.result import SimResult
 
     p = study_dir / "series" / f"{run_id}.npz"
     return SimResult.load(p) if p.is_file() else None
 
 
-def _resolved_toml(spec) -> str:
+def resolved_toml(spec) -> str:
     from armtrack.scenario import parse_scenario, resolve
 
     return resolve(parse_scenario(spec.scenario_dict)).to_toml()
 
 
-def _specs_by_run_id(sweep) -> dict:
+def specs_by_run_id(sweep) -> dict:
     return {spec.run_id: spec for spec in sweep.runs()}
 
 
@@ -670,7 +682,8 @@ def _assemble(settings, defs, sweeps, results, rect, studies_dir, wall, tuned) -
     """The typed results of one reproduction, its claims judged, and what the figures draw."""
     series: dict = {}
     scenarios: dict = {}
-    failures, limited = _failed_and_limited(results)
+    # the other arms' runs are counted in their own section, apart from the paper's
+    failures, limited = _failed_and_limited({k: v for k, v in results.items() if not k.startswith("arms_")})
     rectangle, curves = _rectangle_section(settings, rect)
     sensitivity = _sensitivity_section(settings, sweeps, results, studies_dir, series, scenarios)
     shared = {name: _shared_section(name, defs, sweeps, results, studies_dir, series, scenarios)
@@ -685,6 +698,11 @@ def _assemble(settings, defs, sweeps, results, rect, studies_dir, wall, tuned) -
         draws=_draws_section(settings, tuned, sweeps, results, scenarios))
     judged = C.judge(res)
     res = dataclasses.replace(res, claims=judged, count=C.count(judged))
+    if settings.arms:
+        from armtrack.experiments import arms
+
+        res = dataclasses.replace(res, arms=arms.section(settings, tuned, sweeps, results, studies_dir, series,
+                                                         scenarios, judged))
     return Reproduction(data=R.dump(res), series=series, scenarios=scenarios, rectangle_curves=curves, wall_s=wall,
                         results=res)
 
@@ -760,7 +778,7 @@ def _rectangle_section(settings, rect) -> tuple[dict, dict]:
     }, curves
 
 
-def _draw_runs(recs) -> list:
+def draw_runs(recs) -> list:
     return [R.DrawRun(draw=r.params.get("draw"), status=r.status, error=r.error or "", metrics=json_ready(r.metrics))
             for r in sorted(recs, key=lambda r: r.params.get("draw", 0))]
 
@@ -768,7 +786,7 @@ def _draw_runs(recs) -> list:
 def _sensitivity_section(settings, sweeps, results, studies_dir, series, scenarios) -> R.Sensitivity:
     """Table 2 on the nominal plant; its runs' series and scenarios go to ``series`` and
     ``scenarios``."""
-    specs = _specs_by_run_id(sweeps["sensitivity"])
+    specs = specs_by_run_id(sweeps["sensitivity"])
     by_params = {_key(_controller_params(r)): r for r in results["sensitivity"]}
     labels = {row: lab for row, _, lab in SENSITIVITY_ROWS}
     rows: dict = {}
@@ -781,8 +799,8 @@ def _sensitivity_section(settings, sweeps, results, studies_dir, series, scenari
             continue
         stem = f"sensitivity_{row}_{k}"
         if stem not in scenarios and r.run_id in specs:
-            scenarios[stem] = _resolved_toml(specs[r.run_id])
-        s = _load_series(studies_dir / "sensitivity", r.run_id)
+            scenarios[stem] = resolved_toml(specs[r.run_id])
+        s = load_series(studies_dir / "sensitivity", r.run_id)
         if s is not None:
             series[("sensitivity", row, k)] = s
         rows.setdefault(row, []).append(R.SensitivityCell(status=r.status, error=r.error or "",
@@ -796,7 +814,7 @@ def _sensitivity_section(settings, sweeps, results, studies_dir, series, scenari
 def _shared_section(name, defs, sweeps, results, studies_dir, series, scenarios) -> R.SharedGainExperiment:
     """One experiment at the shared gains, every controller once."""
     sw, res = sweeps[name], results[name]
-    specs = _specs_by_run_id(sw)
+    specs = specs_by_run_id(sw)
     runs = {}
     for c in CONTROLLERS:
         r = next((x for x in res if x.controller == c), None)
@@ -804,8 +822,8 @@ def _shared_section(name, defs, sweeps, results, studies_dir, series, scenarios)
             runs[c] = R.SharedRun(status=RunStatus.FAILED.value, error="run missing from the store", metrics={})
             continue
         stem = f"{name}_{c}"
-        scenarios[stem] = _resolved_toml(specs[r.run_id])
-        s = _load_series(studies_dir / name, r.run_id)
+        scenarios[stem] = resolved_toml(specs[r.run_id])
+        s = load_series(studies_dir / name, r.run_id)
         if s is not None:
             series[(name, c)] = s
         runs[c] = R.SharedRun(status=r.status, error=r.error or "", metrics=json_ready(r.metrics),
@@ -828,19 +846,19 @@ def _draws_section(settings, tuned, sweeps, results, scenarios) -> R.Draws:
         runs, status[exp] = {}, {}
         for c in COMPARED:
             name = f"draws_{exp}_{c}"
-            runs[c] = _draw_runs(results[name])
+            runs[c] = draw_runs(results[name])
             status[exp][c] = {k.value: sum(r.status == k for r in runs[c]) for k in RunStatus}
-            specs = _specs_by_run_id(sweeps[name])
+            specs = specs_by_run_id(sweeps[name])
             first = sorted(results[name], key=lambda r: r.params.get("draw", 0))[:1]
             if first and first[0].run_id in specs:
-                scenarios[f"{exp}_{c}_tuned_draw0"] = _resolved_toml(specs[first[0].run_id])
+                scenarios[f"{exp}_{c}_tuned_draw0"] = resolved_toml(specs[first[0].run_id])
         experiments[exp] = R.DrawnExperiment(runs=runs)
     by_draw: dict = {}
     for r in results["draws_sensitivity"]:
         by_draw.setdefault(_key(_controller_params(r)), []).append(r)
     rows: dict = {}
     for row, _, p in sensitivity_points(settings):
-        rows.setdefault(row, []).append(_draw_runs(by_draw.get(_key(p), [])))
+        rows.setdefault(row, []).append(draw_runs(by_draw.get(_key(p), [])))
     return R.Draws(seed=DRAW_SEED, n=settings.draws, indices=[0, settings.draws], tuner_seed=tuned.seed,
                    model=DRAW_MODEL, status=status, **experiments, sensitivity=R.DrawnSensitivity(rows=rows))
 
@@ -868,7 +886,7 @@ def _band_peaks(res, t_from: float) -> dict:
             "reversals_s": [float(t[i + 1]) for i in flips], "excursions": excursions}
 
 
-def _own_overrides(overrides: dict, controller: str, base: dict) -> dict:
+def own_overrides(overrides: dict, controller: str, base: dict) -> dict:
     """A controller's tuned overrides on a base whose ``[controller]`` is another one: its
     own parameters go to ``controller_params.<controller>`` (a ``controller.`` key would
     set the base controller's and be lost when the sweep switches controllers)."""

@@ -26,17 +26,18 @@ from pydantic.dataclasses import dataclass
 from armtrack._json import json_ready
 from armtrack.errors import ArmtrackError
 from armtrack.experiments import claims as C
+from armtrack.experiments.arm_claims import ArmClaimResult
 from armtrack.experiments.claims import ClaimResult
 
 __all__ = [
     "SCHEMA", "Results", "PlannerMetrics", "CartesianLine", "Rectangle", "SpacingStudy", "IKBranch",
     "Table1Consistency", "SensitivityCell", "Sensitivity", "SharedRun", "BandPeaks", "SharedGainExperiment",
     "DefinitionCheck", "Tuned", "DrawRun", "DrawnExperiment", "DrawnSensitivity", "Draws", "LimitedRun",
-    "FailedRun", "ReproductionSettings", "dump", "load", "schema_text",
+    "FailedRun", "ReproductionSettings", "ArmExperiment", "Arm", "Arms", "dump", "load", "schema_text",
 ]
 
 #: The version of the layout; bumped with every change of a type below.
-SCHEMA = "armtrack.reproduce/4"
+SCHEMA = "armtrack.reproduce/5"
 
 _CONFIG = ConfigDict(extra="forbid", use_attribute_docstrings=True)
 _typed = functools.partial(dataclass, frozen=True, kw_only=True, config=_CONFIG)
@@ -343,6 +344,57 @@ class Draws:
     sensitivity: DrawnSensitivity
 
 
+# ----------------------------------------------------------------------------- other arms
+@_typed
+class ArmExperiment:
+    """One of the paper's experiments on another arm, each controller at its own gains."""
+
+    scenario: str
+    """the shipped scenario file it runs"""
+    gains: dict[str, dict[str, Any]]
+    """controller → its tuned overrides"""
+    untuned: dict[str, str]
+    """controller → why it runs at the scenario's own gains (no feasible tuned trial)"""
+    nominal: dict[str, SharedRun]
+    """by controller: one run on the nominal plant (the figures and the animation)"""
+    draws: dict[str, list[DrawRun]]
+    """the paper's four, one per draw (the verdicts)"""
+    status: dict[str, dict[str, int]]
+    """controller → status → count over the draws"""
+
+
+@_typed
+class Arm:
+    robot: str
+    n_joints: int
+    rated_payload_kg: float
+    """the maker's rated payload [kg]"""
+    friction_step: ArmExperiment
+    load_change: ArmExperiment
+    claims: list[ArmClaimResult]
+    """every friction-step and load-change claim on this arm (arm_claims.judge)"""
+    animation: str | None
+    """the linked page animating AFNNC's load-change run"""
+
+
+@_typed
+class Arms:
+    """"Beyond the paper: other arms" (``armtrack reproduce --arms``): our extension, never
+    in the paper's count."""
+
+    quick: bool
+    """a shortened section (fewer draws than the confidence rule needs to confirm)"""
+    draws: int
+    """draws per controller"""
+    seed: int
+    model: dict[str, Any]
+    """what each draw varies (planar2's draw model)"""
+    tuned_source: str
+    arms: dict[str, Arm]
+    count: dict[str, dict[str, int]]
+    """arm → verdict → number of the paper's claims (extensions not counted), and n"""
+
+
 # ----------------------------------------------------------------------------- the whole
 @_typed
 class ReproductionSettings:
@@ -362,6 +414,8 @@ class ReproductionSettings:
     draw_seed: int
     tuned_gains: str
     base_overrides: dict[str, Any]
+    arms: bool
+    """the other arms' section was run (--arms)"""
 
 
 @_typed
@@ -394,6 +448,8 @@ class Results:
     """every claim decided (claims.judge)"""
     count: dict[str, int] = dataclasses.field(default_factory=dict)
     """verdict → number of the paper's claims (extensions not counted), and n"""
+    arms: Arms | None = None
+    """the other arms (reproduce --arms); null when not run"""
 
 
 _ADAPTER = TypeAdapter(Results)

@@ -31,7 +31,7 @@ from pathlib import Path
 from armtrack.errors import InputError
 
 __all__ = ["TunedGains", "Convergence", "load", "convergence", "definition_sha256", "EXPERIMENTS", "DATA_FILE",
-           "TUNE_FILES", "build", "tune_file", "write"]
+           "TUNE_FILES", "build", "build_arms", "arm_tune_file", "tune_file", "write"]
 
 #: The experiments a tuned-gains file covers.
 EXPERIMENTS = ("friction_step", "load_change")
@@ -52,6 +52,10 @@ class TunedGains:
     seed : the tuner's seed (the draws of ``reproduce`` must use another)
     meta : the whole ``[meta]`` table
     overrides : ``{experiment: {controller: {dotted key: value}}}``
+    arms : ``{arm: {experiment: {controller: {dotted key: value}}}}``, the other arms'
+        bests (``[arms.<arm>.<experiment>.<controller>]``; "Beyond the paper"); a
+        controller without a feasible trial is absent here and named in
+        ``meta.arms.<arm>.objectives.<experiment>.infeasible``
     """
 
     source: str
@@ -59,6 +63,7 @@ class TunedGains:
     seed: int | None
     meta: dict = field(repr=False)
     overrides: dict = field(repr=False)
+    arms: dict = field(default_factory=dict, repr=False)
 
 
 @dataclass(frozen=True)
@@ -148,13 +153,29 @@ def load(path=None, controllers=None) -> TunedGains:
         for c in controllers or table:
             if c not in table:
                 raise InputError(f"tuned gains: {source}: [{exp}.{c}] is missing")
-            for key in table[c]:
-                if key.count(".") < 1 or key.split(".", 1)[0] not in ("gains", "controller", "plant"):
-                    raise InputError(f"tuned gains: {source}: [{exp}.{c}] key {key!r} is not a dotted override "
-                                     "such as \"gains.kd\" or \"controller.gamma_w\"")
+            _check_overrides(source, f"{exp}.{c}", table[c])
         over[exp] = {c: dict(table[c]) for c in (controllers or table)}
+    arms = {}
+    for arm, exps in (data.get("arms") or {}).items():
+        for exp, table in (exps or {}).items():
+            if exp not in EXPERIMENTS or not isinstance(table, dict):
+                raise InputError(f"tuned gains: {source}: [arms.{arm}.{exp}] is not one of the experiments "
+                                 f"{', '.join(EXPERIMENTS)}")
+            for c, o in table.items():
+                _check_overrides(source, f"arms.{arm}.{exp}.{c}", o)
+            arms.setdefault(arm, {})[exp] = {c: dict(o) for c, o in table.items()}
     seed = meta.get("seed")
-    return TunedGains(source, bool(meta.get("placeholder", False)), seed if isinstance(seed, int) else None, meta, over)
+    return TunedGains(source, bool(meta.get("placeholder", False)), seed if isinstance(seed, int) else None, meta, over,
+                      arms)
+
+
+def _check_overrides(source: str, where: str, table) -> None:
+    if not isinstance(table, dict):
+        raise InputError(f"tuned gains: {source}: [{where}] must be a table of dotted overrides, got {table!r}")
+    for key in table:
+        if key.count(".") < 1 or key.split(".", 1)[0] not in ("gains", "controller", "plant"):
+            raise InputError(f"tuned gains: {source}: [{where}] key {key!r} is not a dotted override "
+                             "such as \"gains.kd\" or \"controller.gamma_w\"")
 
 
 def definition_sha256(metric: str, spec: dict, aggregate: str) -> str:
@@ -181,36 +202,84 @@ def build(out_dirs: dict, *, command: str) -> dict:
         If a folder was tuned with another tune file, or a controller has no feasible trial.
     """
     from armtrack import __version__
-    from armtrack.studies import TuneSpec
 
     data: dict = {"meta": {"armtrack_version": __version__, "command": command, "objectives": {}, "studies": {}}}
     for exp, out in out_dirs.items():
-        spec = TuneSpec.from_toml(tune_file(exp))
-        summary = json.loads((Path(out) / "tune_summary.json").read_text(encoding="utf-8"))
-        if summary["hash"] != spec.hash:
-            raise InputError(f"{out}: tuned with another tune file than the shipped {TUNE_FILES[exp]}.toml")
+        spec, summary = _finished(out, tune_file(exp), TUNE_FILES[exp])
         for c, e in summary["controllers"].items():
             if e.get("best") is None:  # a file without it would silently drop the controller
                 raise InputError(f"{out}: {c} has no feasible trial in {summary['budget']} trials; every controller "
                                  "needs a best: extend the tune (--trials) or change its box in the tune file")
         data["meta"]["seed"] = spec.seed
-        data["meta"]["objectives"][exp] = {
-            "tune_file": f"examples/{TUNE_FILES[exp]}.toml", "tune_hash": spec.hash,
-            "metric": spec.metric, "aggregate": spec.aggregate,
-            "definition_sha256": definition_sha256(spec.metric, spec.objective_definition(), spec.aggregate),
-            "trials": summary["budget"], "draws": spec.draws, "validation_draws": spec.validation_draws,
-        }
-        edge = {c: e["best"]["on_edge"] for c, e in summary["controllers"].items()
-                if e.get("best") is not None and e["best"].get("on_edge")}
-        if edge:  # a best there may lie outside its box: said, never widened
-            data["meta"]["objectives"][exp]["on_edge"] = edge
-        data[exp] = {c: {k: float(v) for k, v in e["best"]["params"].items()} for c, e in summary["controllers"].items()}
-        # the summary's convergence rows are [finished count, trial number, best so far or None]
-        data["meta"]["studies"][exp] = {
-            c: {"best_trial": int(e["best"]["trial"]),
-                "best_so_far": [math.inf if row[2] is None else float(row[2]) for row in e["convergence"]]}
-            for c, e in summary["controllers"].items()}
+        data["meta"]["objectives"][exp], data[exp], data["meta"]["studies"][exp] = _entries(
+            spec, summary, f"examples/{TUNE_FILES[exp]}.toml")
     return data
+
+
+def arm_tune_file(arm: str, experiment: str) -> Path:
+    """The shipped tune file of ``experiment`` on ``arm`` ("Beyond the paper")."""
+    from armtrack.scenario import builtin_scenario_path
+
+    return builtin_scenario_path(f"tune_{arm}_{experiment}")
+
+
+def build_arms(out_dirs: dict, *, command: str) -> dict:
+    """The other arms' part of a tuned-gains file: ``out_dirs`` = ``{(arm, experiment):
+    tune folder}``, each tuned with :func:`arm_tune_file`; returns ``{"arms": {arm: {exp:
+    {controller: overrides}}}, "meta": {"command": …, arm: {"objectives": …, "studies":
+    …}}}`` (the file's ``[arms]`` and ``[meta.arms]``). A controller with no feasible trial
+    is a finding on that arm, not an error: it is left out of ``arms`` and named with the
+    reason in its objective's ``infeasible``.
+
+    Raises
+    ------
+    InputError
+        If a folder was tuned with another tune file than the shipped one.
+    """
+    arms: dict = {}
+    meta: dict = {"command": command}
+    for (arm, exp), out in sorted(out_dirs.items()):
+        name = f"tune_{arm}_{exp}"
+        spec, summary = _finished(out, arm_tune_file(arm, exp), name)
+        obj, gains, studies = _entries(spec, summary, f"examples/{name}.toml")
+        none = {c: f"no feasible trial in {summary['budget']}" for c, e in summary["controllers"].items()
+                if e.get("best") is None}
+        if none:
+            obj["infeasible"] = none
+        arms.setdefault(arm, {})[exp] = gains
+        m = meta.setdefault(arm, {"objectives": {}, "studies": {}})
+        m["objectives"][exp], m["studies"][exp] = obj, studies
+    return {"arms": arms, "meta": meta}
+
+
+def _finished(out, path: Path, name: str):
+    from armtrack.studies import TuneSpec
+
+    spec = TuneSpec.from_toml(path)
+    summary = json.loads((Path(out) / "tune_summary.json").read_text(encoding="utf-8"))
+    if summary["hash"] != spec.hash:
+        raise InputError(f"{out}: tuned with another tune file than the shipped {name}.toml")
+    return spec, summary
+
+
+def _entries(spec, summary: dict, tune_file_name: str) -> tuple[dict, dict, dict]:
+    """One tune's objective record, its controllers' bests and their convergence records
+    (controllers without a feasible trial left out of the last two)."""
+    found = {c: e for c, e in summary["controllers"].items() if e.get("best") is not None}
+    obj = {
+        "tune_file": tune_file_name, "tune_hash": spec.hash, "metric": spec.metric, "aggregate": spec.aggregate,
+        "definition_sha256": definition_sha256(spec.metric, spec.objective_definition(), spec.aggregate),
+        "trials": summary["budget"], "draws": spec.draws, "validation_draws": spec.validation_draws,
+    }
+    edge = {c: e["best"]["on_edge"] for c, e in found.items() if e["best"].get("on_edge")}
+    if edge:  # a best there may lie outside its box: said, never widened
+        obj["on_edge"] = edge
+    gains = {c: {k: float(v) for k, v in e["best"]["params"].items()} for c, e in found.items()}
+    # the summary's convergence rows are [finished count, trial number, best so far or None]
+    studies = {c: {"best_trial": int(e["best"]["trial"]),
+                   "best_so_far": [math.inf if row[2] is None else float(row[2]) for row in e["convergence"]]}
+               for c, e in found.items()}
+    return obj, gains, studies
 
 
 def write(path, data: dict) -> Path:
