@@ -105,7 +105,7 @@ def _document(rect, sens, draws) -> dict:
     settings = {"quick": False, "seed": 0, "spacings_cm": SPACINGS, "rectangle_spacing_cm": 5.0, "ik_grid_cm": 0.1,
                 "sensitivity_duration_s": 20.0, "friction_duration_s": 20.0, "load_events_s": [5.0, 17.0],
                 "load_duration_s": 22.0, "load_steady_window_s": [13.0, 17.0], "draws": N, "draw_seed": 1000,
-                "tuned_gains": "package:tuned_gains.toml", "base_overrides": {}}
+                "tuned_gains": "package:tuned_gains.toml", "base_overrides": {}, "arms": False}
 
     def shared(f):
         return {"runs": {c: {"status": "ok", "error": "", "metrics": f(c)} for c in FOUR}, "primary": "band",

@@ -166,7 +166,7 @@ def test_rerun_resumes_and_gives_identical_bytes(quick_report, tmp_path):
     shutil.copytree(quick_report, copy)
     before = {p.relative_to(copy): p.read_bytes() for p in copy.rglob("*")
               if p.is_file() and "studies" not in p.parts and p.name != "timings.json"}
-    assert cli.main(["reproduce", "--quick", "--out", str(copy), "--workers", "2"]) == 0
+    assert cli.main(["reproduce", "--quick", "--arms", "--out", str(copy), "--workers", "2"]) == 0
     after = {p.relative_to(copy): p.read_bytes() for p in copy.rglob("*")
              if p.is_file() and "studies" not in p.parts and p.name != "timings.json"}
     assert before.keys() == after.keys()

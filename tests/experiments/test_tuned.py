@@ -281,3 +281,71 @@ def test_the_tuners_plants_vary_everything_the_reports_draws_vary_over_at_least_
             assert (tlo, thi) == (lo, hi), (exp, name)
         else:
             assert tlo <= lo and hi <= thi, (exp, name, (tlo, thi), (lo, hi))
+
+
+def test_the_arms_bests_name_a_controller_without_a_feasible_trial_instead_of_dropping_it(tmp_path):
+    pytest.importorskip("optuna")
+    from armtrack.studies import TuneSpec
+
+    dirs = {}
+    for arm, exp in (("ur5", "load_change"), ("panda", "friction_step")):
+        spec = TuneSpec.from_toml(tuned.arm_tune_file(arm, exp))
+        conv = [[1, 0, None], [2, 1, 0.5]]
+        ctrl = {c: {"best": None if (arm, c) == ("ur5", "afnnc") else
+                    {"params": {"gains.kd": 10.0 + i}, "on_edge": [], "trial": 1}, "convergence": conv}
+                for i, c in enumerate(spec.controllers)}
+        dirs[(arm, exp)] = tmp_path / f"{arm}-{exp}"
+        dirs[(arm, exp)].mkdir()
+        (dirs[(arm, exp)] / "tune_summary.json").write_text(json.dumps({"hash": spec.hash, "budget": 2,
+                                                                        "controllers": ctrl}))
+    part = tuned.build_arms(dirs, command="test")
+    assert "afnnc" not in part["arms"]["ur5"]["load_change"]
+    assert part["meta"]["ur5"]["objectives"]["load_change"]["infeasible"] == {"afnnc": "no feasible trial in 2"}
+    assert "infeasible" not in part["meta"]["panda"]["objectives"]["friction_step"]
+    assert part["arms"]["panda"]["friction_step"]["afnnc"] == {"gains.kd": 10.0}
+    # written beside the paper's tables and read back
+    data = tomllib.loads(resources_text())
+    data["arms"], data["meta"]["arms"] = part["arms"], part["meta"]
+    t = tuned.load(tuned.write(tmp_path / "t.toml", data))
+    assert t.arms["ur5"]["load_change"]["rbf"] == part["arms"]["ur5"]["load_change"]["rbf"]
+    from armtrack.experiments import arms
+
+    assert set(arms.untuned(t, "ur5", "load_change")) == {"afnnc"}
+    assert "no feasible trial in 2" in arms.untuned(t, "ur5", "load_change")["afnnc"]
+    # a folder tuned with another tune file is refused, naming the shipped one
+    other = json.loads((dirs[("ur5", "load_change")] / "tune_summary.json").read_text())
+    other["hash"] = "0" * 32
+    (dirs[("ur5", "load_change")] / "tune_summary.json").write_text(json.dumps(other))
+    with pytest.raises(InputError, match="tune_ur5_load_change.toml"):
+        tuned.build_arms(dirs, command="test")
+
+
+def resources_text() -> str:
+    from importlib import resources
+
+    return resources.files("armtrack.experiments").joinpath(tuned.DATA_FILE).read_text(encoding="utf-8")
+
+
+def test_the_shipped_file_holds_every_arm_s_tuned_bests_with_their_budget():
+    from armtrack.experiments import arms
+    from armtrack.experiments.reproduce import CONTROLLERS
+
+    t = tuned.load()
+    for arm in arms.ARMS:
+        for exp in arms.EXPERIMENTS:
+            obj = t.meta["arms"][arm]["objectives"][exp]
+            assert obj["tune_file"] == f"examples/tune_{arm}_{exp}.toml" and obj["trials"] == 24
+            assert obj["validation_draws"] == 36
+            have = set(t.arms[arm][exp])
+            assert have | set(obj.get("infeasible", {})) == set(CONTROLLERS), (arm, exp)
+
+
+@pytest.mark.parametrize("bad, match", [
+    ('[arms.ur5.friction_step.afnnc]\nkd = 3.0\n', "arms.ur5.friction_step.afnnc.*key 'kd'"),
+    ('[arms.ur5.spin.afnnc]\n"gains.kd" = 3.0\n', r"\[arms.ur5.spin\] is not one of the experiments"),
+])
+def test_a_bad_arms_table_is_refused_naming_it(tmp_path, bad, match):
+    p = tmp_path / "t.toml"
+    p.write_text(_FILE.format(seed=0, sha="") + bad, encoding="utf-8")
+    with pytest.raises(InputError, match=match):
+        tuned.load(p, PAPER_CONTROLLERS)

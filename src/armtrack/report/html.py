@@ -14,13 +14,22 @@ the files.
 
 from __future__ import annotations
 
-import html
 from pathlib import Path
 
 from armtrack.experiments import claims as C
 from armtrack.experiments.claims import fmt
 from armtrack.sim.result import RunStatus
 from armtrack.experiments import published
+from armtrack.report import arms_page
+from armtrack.report.html_parts import PNG_ONLY
+from armtrack.report.html_parts import Raw as _Raw
+from armtrack.report.html_parts import badge as _badge
+from armtrack.report.html_parts import e as _e
+from armtrack.report.html_parts import name as _name
+from armtrack.report.html_parts import ours as _ours
+from armtrack.report.html_parts import static_figure as _static_figure
+from armtrack.report.html_parts import status_cell as _status
+from armtrack.report.html_parts import table as _table
 
 __all__ = ["render", "write", "headline_markdown", "fmt"]
 
@@ -51,51 +60,6 @@ code{background:#f4f4f4;padding:0 .2em}
 _NOSCRIPT = "<noscript><style>.plot,.anim{display:none}.static{display:block}</style></noscript>"
 
 
-def _e(x) -> str:
-    return html.escape(str(x), quote=True)
-
-
-def _n(x, digits: int = 3) -> str:
-    return f'<span class="n">{_e(fmt(x, digits))}</span>'
-
-
-class _Raw(str):
-    """Already-escaped HTML for a table cell."""
-
-
-def _table(header: list[str], rows: list[list], paper_cols=(), tid: str = "", left_cols=(0,)) -> str:
-    h = "".join(f'<th class="l">{_e(c)}</th>' if i in left_cols else f"<th>{_e(c)}</th>" for i, c in enumerate(header))
-    body = []
-    for r in rows:
-        cells = []
-        for i, c in enumerate(r):
-            cls = (["l"] if i in left_cols else []) + (["paper"] if i in paper_cols else [])
-            attr = f' class="{" ".join(cls)}"' if cls else ""
-            text = c if isinstance(c, _Raw) else (_e(c) if isinstance(c, str) else _n(c))
-            cells.append(f"<td{attr}>{text}</td>")
-        body.append("<tr>" + "".join(cells) + "</tr>")
-    idattr = f' id="{_e(tid)}"' if tid else ""
-    return (f'<div class="wrap"><table{idattr} data-table="{_e(tid)}"><thead><tr>{h}</tr></thead><tbody>'
-            + "".join(body) + "</tbody></table></div>")
-
-
-def _status(s: str, err: str = "") -> _Raw:
-    if s in (RunStatus.OK, "", None):
-        return _Raw(RunStatus.OK.value)
-    cls = "limited" if s == RunStatus.LIMITS_EXCEEDED else "failed"
-    return _Raw(f'<span class="{cls}" title="{_e(err)}">{_e(s.replace("_", " "))}</span>')
-
-
-#: Figures drawn as PNG only (by report.figures, the CLI's figures).
-PNG_ONLY = ("fig4_joint1", "fig5_cartesian_error")
-
-
-def _static_figure(stem: str, caption: str) -> str:
-    if stem in PNG_ONLY:
-        return (f'<figure><img src="figures/{stem}.png" alt="{_e(caption)}">'
-                f'<figcaption>{_e(caption)}</figcaption></figure>')
-    return (f'<figure><a href="figures/{stem}.svg"><img src="figures/{stem}.png" alt="{_e(caption)}"></a>'
-            f'<figcaption>{_e(caption)} (<a href="figures/{stem}.svg">SVG</a>)</figcaption></figure>')
 
 
 def _figure(stem: str, caption: str, plots: dict | None = None) -> str:
@@ -118,27 +82,6 @@ def _animation(key: str, caption: str, plots: dict | None) -> str:
     if plot is None:
         return ""
     return f'<figure class="anim" data-plot="{_e(key)}">{plot}<figcaption>{_e(caption)}</figcaption></figure>'
-
-
-def _badge(v: str) -> _Raw:
-    return _Raw(f'<span class="verdict {v.replace(" ", "-")}" data-verdict="{_e(v)}">{_e(v)}</span>')
-
-
-def _name(c: str) -> str:
-    p = published.paper_name(c)
-    return c if p == c else f"{p} ({c})"
-
-
-def _ours(num: dict) -> _Raw:
-    """Median with its range over draws, or a single run's number."""
-    if num.get("low") is None:
-        return _Raw(_n(num.get("ours")))
-    ci = ""
-    if num.get("median_low") is not None:
-        ci = (f' <span class="n" title="{100 * C.CONFIDENCE_LEVEL:g} % interval of the median (distribution-free)">'
-              f'(median {_e(fmt(num["median_low"]))}–{_e(fmt(num["median_high"]))})</span>')
-    return _Raw(f'{_n(num["ours"])}{ci} <span class="n" title="2.5–97.5 % range over draws">'
-                f'[{_e(fmt(num["low"]))}, {_e(fmt(num["high"]))}]</span>')
 
 
 # ----------------------------------------------------------------------------- claims
@@ -625,6 +568,7 @@ def render(d: dict, figs: dict, scenario_files: list[str], plots: dict | None = 
         f'<p id="count"><b>{_e(_count_text(d))}.</b> Our extensions are listed apart and not counted.</p>',
         _rules_text(d), _summary(d),
         _rectangle(d, figs, plots), _sensitivity(d, figs, plots), _friction(d, figs, plots), _load(d, figs, plots),
+        arms_page.section(d),
         _gains_section(d),
         _runs(d), _files(d, scenario_files),
     ]

@@ -32,6 +32,8 @@ __all__ = [
     "fig9_friction",
     "fig10_load",
     "fig10_zoom",
+    "arm_friction",
+    "arm_load",
 ]
 
 #: Stem -> caption of every figure the report shows.
@@ -255,3 +257,79 @@ def fig10_zoom(runs: dict, events: list, folder, *, span_s: float = 0.5, band_nm
     axes[0, 0].legend(fontsize=7)
     fig.tight_layout()
     return save(fig, folder, "fig10_zoom")
+
+
+# ----------------------------------------------------------------------------- other arms
+def _joint_grid(n: int, height_per_row: float = 1.9):
+    """One axis per joint, two columns from four joints on; the spare axis hidden."""
+    cols = 1 if n <= 3 else 2
+    rows = -(-n // cols)
+    fig, axes = _figure(rows, cols, figsize=(10 if cols == 2 else 8, 1.2 + height_per_row * rows), sharex=True,
+                        squeeze=False)
+    flat = list(axes.T.flat) if cols == 2 else list(axes.flat)  # joints down the first column, then the second
+    for ax in flat[n:]:
+        ax.set_visible(False)
+    bottoms = [max((k for k in range(n) if k // rows == col), default=None) for col in range(cols)]
+    bottoms = [flat[k] for k in bottoms if k is not None]
+    for ax in bottoms:  # a column's last joint above a hidden axis keeps its time labels
+        ax.xaxis.set_tick_params(labelbottom=True)
+        ax.set_xlabel("time [s]")
+    return fig, flat[:n], bottoms
+
+
+def arm_friction(runs: dict, events: list, folder, *, stem: str, robot: str, gains: str = "at its tuned gains") -> str:
+    """Fig. 9 on another arm: |e| of every joint around the friction step, every controller
+    at its own tuned gains (per-bin max of |e|, log axis)."""
+    t_event = min(e["time_s"] for e in events)
+    marks = _marks(runs)
+    first = next((r for r in runs.values() if r is not None and len(r.t)), None)
+    n = first.e.shape[1] if first is not None else 1
+    fig, axes, _bottoms = _joint_grid(n)
+    drawn = []
+    for c, res in runs.items():
+        if res is None or len(res.t) == 0:
+            continue
+        mask = res.t >= t_event - 1.0
+        t, y = _envelope(res.t[mask], res.e[mask])
+        drawn.append(y)
+        for j in range(n):
+            axes[j].plot(t, _floor(y[:, j]), lw=0.8, color=controller_color(c), label=controller_label(c))
+    lo, hi = _limits(drawn)
+    for j, ax in enumerate(axes):
+        _label_events(ax, *marks)
+        _log_axis(ax, lo, hi)
+        ax.set_ylabel(f"|e{j + 1}| [rad]")
+        ax.grid(alpha=0.3, which="both")
+    axes[0].legend(fontsize=7, ncol=3)
+    fig.suptitle(f"Friction step at {t_event:g} s on the {robot}, each controller {gains} (per-bin max of |e|)",
+                 fontsize=9)
+    fig.tight_layout()
+    return save(fig, folder, stem)
+
+
+def arm_load(runs: dict, events: list, folder, *, stem: str, robot: str, gains: str = "at its tuned gains",
+             band_nm: float = 2.0, t_from_s: float = 1.0) -> str:
+    """Fig. 10(b) on another arm: F − F̂ of every joint for the two estimating controllers
+    (per-bin min and max), from ``t_from_s`` on, the payload changes marked."""
+    marks = _marks(runs)
+    first = next((r for r in runs.values() if r is not None and len(r.t)), None)
+    n = first.e.shape[1] if first is not None else 1
+    fig, axes, _bottoms = _joint_grid(n)
+    for c in ("afnnc", "rbf"):
+        res = runs.get(c)
+        if res is None or len(res.t) == 0:
+            continue
+        keep = res.t >= t_from_s
+        for j in range(n):
+            t, err = envelope_min_max(res.t[keep], res.f_true[keep, j] - res.f_hat[keep, j])
+            axes[j].plot(t, err, color=controller_color(c), lw=0.8, label=controller_label(c))
+    for j, ax in enumerate(axes):
+        ax.axhspan(-band_nm, band_nm, color="0.88", zorder=0, label=f"±{band_nm:g} N·m")
+        _label_events(ax, *marks)
+        ax.set_ylabel(f"F{j + 1} − F̂{j + 1} [N·m]")
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=7, ncol=3)
+    fig.suptitle(f"Load change on the {robot}: approximation error F − F̂ per joint, each controller {gains} "
+                 f"(from {t_from_s:g} s)", fontsize=9)
+    fig.tight_layout()
+    return save(fig, folder, stem)

@@ -17,6 +17,7 @@ that differs between two runs of the same inputs.
 from __future__ import annotations
 
 import json
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -24,7 +25,7 @@ import numpy as np
 from armtrack.experiments import published
 from armtrack.experiments.claims import FRICTION_STEP_S
 from armtrack.experiments.reproduce import CONTROLLERS, SENSITIVITY_ROWS, Reproduction
-from armtrack.report import figures, html, paper
+from armtrack.report import arms_page, figures, html, paper
 
 __all__ = ["write_report", "results_json", "interactive_figures", "CSV_MAX_SAMPLES", "RECTANGLE_ARM"]
 
@@ -67,7 +68,58 @@ def _figure_tasks(rep: Reproduction, figs_dir: Path) -> list:
                             d["load_change"]["events"], figs_dir)),
         (paper.fig10_zoom, ({c: rep.series.get(("load_change", c)) for c in ("afnnc", "rbf")},
                             d["load_change"]["events"], figs_dir)),
+        *_arm_figure_tasks(rep, figs_dir),
     ]
+
+
+def _arm_figure_tasks(rep: Reproduction, figs_dir: Path) -> list:
+    """The other arms' figures (Fig. 9 and Fig. 10(b) on each), when the report has them."""
+    arms = rep.data.get("arms")
+    if not arms:
+        return []
+    out = []
+    for arm, a in arms["arms"].items():
+        who = arms_page.ROBOT_NAMES.get(arm, arm)
+        runs = {exp: {c: rep.series.get(("arms", arm, exp, c)) for c in a[exp]["nominal"]}
+                for exp in ("friction_step", "load_change")}
+        out.append((partial(paper.arm_friction, stem=f"arm_{arm}_friction", robot=who,
+                            gains=_gains_words(a["friction_step"])),
+                    (runs["friction_step"], _events(a, "friction_step"), figs_dir)))
+        out.append((partial(paper.arm_load, stem=f"arm_{arm}_load", robot=who, gains=_gains_words(a["load_change"])),
+                    (runs["load_change"], _events(a, "load_change"), figs_dir)))
+    return out
+
+
+def _gains_words(exp: dict) -> str:
+    untuned = [published.paper_name(c) for c in exp["untuned"]]
+    return "at its tuned gains" + (f" ({', '.join(untuned)} at the scenario's own: no feasible tuned trial)"
+                                   if untuned else "")
+
+
+def _events(a: dict, exp: str) -> list:
+    import tomllib
+
+    from armtrack.scenario import builtin_scenario_path
+
+    stem = Path(a[exp]["scenario"]).stem
+    return tomllib.loads(builtin_scenario_path(stem).read_text(encoding="utf-8"))["events"]
+
+
+def _arm_animations(folder: Path, rep: Reproduction) -> None:
+    """Each arm's load change (AFNNC, nominal plant) animated on its own page."""
+    from armtrack import robots
+    from armtrack.report.animation import animate_result
+
+    arms = rep.data.get("arms")
+    for arm, a in (arms or {}).get("arms", {}).items():
+        res = rep.series.get(("arms", arm, "load_change", "afnnc"))
+        if res is None or not len(res.t) or not a.get("animation"):
+            continue
+        path = folder / a["animation"]
+        path.parent.mkdir(parents=True, exist_ok=True)
+        animate_result(robots.load(arm), res, path,
+                       title=f"Load change on the {arms_page.ROBOT_NAMES.get(arm, arm)} (AFNNC at its tuned gains): "
+                             "the arm, its tool path and |e|(t)")
 
 
 def write_report(folder, rep: Reproduction, executor=None) -> Path:
@@ -87,6 +139,7 @@ def write_report(folder, rep: Reproduction, executor=None) -> Path:
     else:
         for fut in [executor.submit(fn, *args) for fn, args in tasks]:
             fut.result()
+    _arm_animations(folder, rep)
     runs_dir = folder / "runs"
     runs_dir.mkdir(parents=True, exist_ok=True)
     for exp in ("friction_step", "load_change"):
@@ -99,7 +152,10 @@ def write_report(folder, rep: Reproduction, executor=None) -> Path:
         (scen_dir / f"{stem}.toml").write_text(rep.scenarios[stem], encoding="utf-8")
         names.append(f"{stem}.toml")
     (folder / "results.json").write_text(results_json(rep.data), encoding="utf-8")
-    return html.write(folder, rep.data, paper.FIGURES, names, plots=_plots(rep))
+    figs = dict(paper.FIGURES)
+    for arm in (rep.data.get("arms") or {}).get("arms", {}):
+        figs.update(arms_page.figure_stems(arm))
+    return html.write(folder, rep.data, figs, names, plots=_plots(rep))
 
 
 def _plots(rep: Reproduction) -> dict:
