@@ -209,6 +209,27 @@ def test_ctrl_c_leaves_the_previous_report_whole(quick_report, tmp_path, monkeyp
     assert [p.name for p in tmp_path.iterdir()] == ["rep"]
 
 
+def test_a_first_run_that_stops_keeps_its_finished_studies_for_the_resume(tmp_path, monkeypatch):
+    from armtrack.cli._output import marker_command
+
+    def stopped(studies_dir, *a, **k):
+        (Path(studies_dir) / "friction_step").mkdir(parents=True)
+        (Path(studies_dir) / "friction_step" / "runs.sqlite").write_bytes(b"finished runs")
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(R, "run", stopped)
+    out = tmp_path / "new"
+    assert cli.main(["reproduce", "--quick", "--out", str(out)]) == 130
+    assert (out / "studies" / "friction_step" / "runs.sqlite").read_bytes() == b"finished runs"
+    assert marker_command(out) == "reproduce --quick"  # the next run owns the folder and resumes
+    assert not (out / "index.html").exists()
+    seen = []
+    monkeypatch.setattr(R, "run", lambda studies_dir, *a, **k: seen.append(
+        (Path(studies_dir) / "friction_step" / "runs.sqlite").read_bytes()) or stopped(tmp_path / "x"))
+    assert cli.main(["reproduce", "--quick", "--out", str(out)]) == 130
+    assert seen == [b"finished runs"]
+
+
 def test_diverging_runs_are_reported_and_the_rest_is_produced(quick_report, tmp_path):
     from armtrack.report.reproduction import write_report
 

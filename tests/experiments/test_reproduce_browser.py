@@ -69,7 +69,8 @@ def test_report_in_chromium(quick_report, tmp_path, chromium):
             images = page.eval_on_selector_all("img", "els => els.map(e => [e.getAttribute('src'), e.complete, e.naturalWidth])")
             tables = page.eval_on_selector_all("table", "els => els.map(e => e.dataset.table)")
             verdicts = page.eval_on_selector_all(
-                "div.claim", "els => els.map(e => [e.dataset.claim, e.querySelector('.verdict').dataset.verdict])")
+                "div.claim", "els => els.map(e => [e.dataset.claim, e.querySelector('.verdict').dataset.verdict, "
+                             "e.dataset.arm || ''])")
             links = page.eval_on_selector_all("a[href]", "els => els.map(e => e.getAttribute('href'))")
             # the first screen: the headline table, then the caveats and the count, before any claim
             order = page.evaluate("""() => ['headline', 'caveats', 'count', 'claims'].map(
@@ -97,8 +98,10 @@ def test_report_in_chromium(quick_report, tmp_path, chromium):
             no_js_plots = page.eval_on_selector_all("figure[data-plot]", "els => els.map(e => e.offsetHeight > 0)")
         finally:
             ctx.close()
-    assert len(no_js) == 9 and all(no_js) and not any(no_js_plots)
-    assert len(images) == 9
+    n_images = 9 + 2 * len((d.get("arms") or {}).get("arms", {}))  # the paper's, and Fig. 9 and 10(b) per arm
+    assert d.get("arms") is not None  # the shared quick report runs --arms
+    assert len(no_js) == n_images and all(no_js) and not any(no_js_plots)
+    assert len(images) == n_images
     for src, complete, width in images:
         assert complete and width > 0, src
     # every interactive figure drew its curves (a 3-D scene draws on WebGL, not into SVG traces)
@@ -122,9 +125,11 @@ def test_report_in_chromium(quick_report, tmp_path, chromium):
         assert pixels > 500, f"{stem}: pressing play did not move the arm on screen ({pixels} pixels changed)"
     for t in ("headline", "claims", "rectangle", "table1_mean_position_error_rad", "table1_mean_velocity_error_rad_s",
               "spacing_study", "table1_consistency", "table2", "friction_bands", "table3", "approximation",
-              "draw_status_friction_step", "draw_status_load_change", "objectives"):
+              "draw_status_friction_step", "draw_status_load_change", "objectives", "arms_claims"):
         assert t in tables, t
-    assert dict(verdicts) == {c["id"]: c["verdict"] for c in d["claims"]}
+    assert {cid: v for cid, v, arm in verdicts if not arm} == {c["id"]: c["verdict"] for c in d["claims"]}
+    for arm, a in d["arms"]["arms"].items():
+        assert {cid: v for cid, v, at in verdicts if at == arm} == {c["id"]: c["verdict"] for c in a["claims"]}
     assert order == sorted(order) and order[0] < 900 and first_claim > order[-1]
     # nothing wider than the window at 1400 or 800 px (wide tables scroll inside their box)
     assert seen[1400] <= 1400 and seen[800] <= 800, seen

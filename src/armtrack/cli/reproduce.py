@@ -104,8 +104,7 @@ def _run(R, out: Path, command: str, args, t0: float) -> int:
             stage.commit()
         except BaseException:
             bar.end()
-            if moved and (stage / "studies").is_dir() and out.is_dir() and not studies.exists():
-                os.replace(stage / "studies", studies)  # keep the finished runs for a resume
+            _keep_studies(stage / "studies", out, command, moved)
             raise
     from armtrack.report.html import headline_markdown
 
@@ -125,6 +124,24 @@ def _run(R, out: Path, command: str, args, t0: float) -> int:
 
         webbrowser.open((out / "index.html").absolute().as_uri())
     return 0
+
+
+def _keep_studies(staged: Path, out: Path, command: str, moved: bool) -> None:
+    """Put a stopped run's study stores back under ``out/studies`` for the resume: the
+    ones it took from there, or, on a first run into a new folder, the ones it finished
+    (the folder then holds only them and the marker that makes it this command's)."""
+    from armtrack.cli._output import MARKER
+
+    studies = out / "studies"
+    if not staged.is_dir() or studies.exists():
+        return
+    if not moved and not any(staged.glob("*/runs.sqlite")):
+        return
+    if not out.exists():
+        out.mkdir(parents=True)
+        (out / MARKER).write_text(command + "\n", encoding="utf-8")
+    if out.is_dir():
+        os.replace(staged, studies)
 
 
 def _run_pipeline(R, stage: Path, args, bar):
@@ -149,8 +166,9 @@ def _run_pipeline(R, stage: Path, args, bar):
 
 def _retune(studies: Path, pool, args, bar) -> Path:
     """Tune every experiment's controllers with its shipped tune file into
-    ``studies/tune_<experiment>/`` and write ``studies/tuned_gains.toml`` (the format of
-    :mod:`armtrack.experiments.tuned`)."""
+    ``studies/tune_<experiment>/`` (with ``--arms`` also every arm's into
+    ``studies/tune_<arm>_<experiment>/``) and write ``studies/tuned_gains.toml`` (the
+    format of :mod:`armtrack.experiments.tuned`)."""
     try:
         import optuna
     except ImportError:
@@ -160,11 +178,25 @@ def _retune(studies: Path, pool, args, bar) -> Path:
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     studies.mkdir(parents=True, exist_ok=True)
+
+    def one(path, out, label):
+        tune(TuneSpec.from_toml(path), out, pool, workers=args.workers,
+             progress=lambda done, total, where: bar(done / max(total, 1), stage=f"retune {label}: {where}",
+                                                     done=done, total=total))
+
     dirs = {}
     for exp in tuned.TUNE_FILES:
         dirs[exp] = studies / f"tune_{exp}"
-        tune(TuneSpec.from_toml(tuned.tune_file(exp)), dirs[exp], pool, workers=args.workers,
-             progress=lambda done, total, where, exp=exp: bar(done / max(total, 1), stage=f"retune {exp}: {where}",
-                                                              done=done, total=total))
+        one(tuned.tune_file(exp), dirs[exp], exp)
     data = tuned.build(dirs, command="armtrack reproduce --retune")
+    if getattr(args, "arms", False):
+        from armtrack.experiments import arms
+
+        arm_dirs = {}
+        for arm in arms.ARMS:
+            for exp in arms.EXPERIMENTS:
+                arm_dirs[(arm, exp)] = studies / f"tune_{arm}_{exp}"
+                one(tuned.arm_tune_file(arm, exp), arm_dirs[(arm, exp)], f"{arm} {exp}")
+        part = tuned.build_arms(arm_dirs, command="armtrack reproduce --retune --arms")
+        data["arms"], data["meta"]["arms"] = part["arms"], part["meta"]
     return tuned.write(studies / tuned.DATA_FILE, data)
