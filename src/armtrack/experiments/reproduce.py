@@ -101,7 +101,7 @@ BUDGET_S = {
               "load change (shared gains)": 8.0, "draws": 17.0, "total": 20.0},
 }
 #: The same with ``--arms``: the other arms' section on the same pool, and the total.
-BUDGET_ARMS_S = {"full": {"other arms": 300.0, "total": 300.0}, "quick": {"other arms": 60.0, "total": 75.0}}
+BUDGET_ARMS_S = {"full": {"other arms": 300.0, "total": 300.0}, "quick": {"other arms": 90.0, "total": 120.0}}
 
 
 #: Table 2 rows in the report's order: (key, label, paper's setting labels).
