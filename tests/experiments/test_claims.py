@@ -13,6 +13,7 @@ from armtrack._json import json_ready
 
 from armtrack import control
 from armtrack.experiments import claims as C
+from armtrack.experiments import verdicts as V
 from armtrack.experiments import published
 from armtrack.experiments import results as R
 
@@ -27,7 +28,7 @@ def _by_id(claims):
 
 
 def _rejudge(d):
-    return _by_id(C.as_dicts(C.judge(R.load(d))))
+    return _by_id(V.as_dicts(V.judge(R.load(d))))
 
 
 def test_each_paper_claim_once_extensions_apart_and_the_count(d):
@@ -53,10 +54,10 @@ def test_results_json_is_the_serialisation_of_the_typed_results(d):
     from armtrack.report.reproduction import results_json
 
     typed = R.load(d)
-    again = json.loads(results_json(json_ready(C.as_dicts(C.judge(typed)))))
+    again = json.loads(results_json(json_ready(V.as_dicts(V.judge(typed)))))
     assert _by_id(again) == _by_id(d["claims"])
-    assert all(isinstance(r, C.ClaimResult) and isinstance(r.decision, C.Decision) for r in typed.claims)
-    assert all(isinstance(o, C.Outcome) for r in typed.claims for o in r.decision.outcomes)
+    assert all(isinstance(r, V.ClaimResult) and isinstance(r.decision, V.Decision) for r in typed.claims)
+    assert all(isinstance(o, V.Outcome) for r in typed.claims for o in r.decision.outcomes)
 
 
 def test_verdicts_follow_the_stated_share_rule(d):
@@ -202,7 +203,7 @@ def test_cannot_fail_reason_of_the_c_init_claim_holds():
     d = R.load(paper_world())
     claim = next(c for c in C.CLAIMS if c.id == "sens_c_init")
     assert not claim.cannot_fail
-    assert any("uniform" in e for e in C._evidence(claim, C.Decision(
+    assert any("uniform" in e for e in V._evidence(claim, V.Decision(
         verdict=C.INCONCLUSIVE, outcomes=(), flips="", basis="", numbers=(), numbers_under=""), d))
 
 

@@ -1,7 +1,7 @@
 """Known answers for every claim: a constructed results document in which each of the
 paper's claims holds (the paper's own numbers, its orders), then, claim by claim, one
 change that makes it fail, and, alternative by alternative, one change that makes it fail
-under that alternative alone. Everything runs through :func:`claims.judge`, the code the
+under that alternative alone. Everything runs through :func:`verdicts.judge`, the code the
 report uses; a rule or a metric name that cannot see its claim fails here."""
 
 from __future__ import annotations
@@ -11,6 +11,7 @@ import copy
 import pytest
 
 from armtrack.experiments import claims as C
+from armtrack.experiments import verdicts as V
 from armtrack.experiments import published
 from armtrack.experiments import results as R
 
@@ -135,7 +136,7 @@ def _document(rect, sens, draws) -> dict:
 
 
 def _judged(d) -> dict:
-    return {r.id: r for r in C.judge(R.load(d))}
+    return {r.id: r for r in V.judge(R.load(d))}
 
 
 # ----------------------------------------------------------------------------- mutations
@@ -242,7 +243,7 @@ def test_every_claim_holds_in_the_papers_world():
     for cid, r in got.items():
         assert r.decision.verdict == C.CONFIRMED, (cid, r.decision.flips)
         assert r.verdict == (C.CANNOT_FAIL if r.cannot_fail else C.CONFIRMED)
-    assert C.count(list(got.values()))["confirmed"] == sum(c.kind == C.PAPER and not c.cannot_fail
+    assert V.count(list(got.values()))["confirmed"] == sum(c.kind == C.PAPER and not c.cannot_fail
                                                           for c in C.CLAIMS)
 
 
@@ -273,10 +274,10 @@ def test_each_alternative_reads_its_own_number(cid, change, label):
 def test_shares_carry_their_exact_interval_and_the_rule_needs_36_draws():
     from scipy.stats import beta
 
-    assert C.share_interval(36, 36)[0] == pytest.approx(0.025 ** (1 / 36))
-    lo, hi = C.share_interval(19, 20)
+    assert V.share_interval(36, 36)[0] == pytest.approx(0.025 ** (1 / 36))
+    lo, hi = V.share_interval(19, 20)
     assert lo == pytest.approx(beta.ppf(0.025, 19, 2)) and hi == pytest.approx(beta.ppf(0.975, 20, 1))
-    assert C.share_interval(36, 36)[0] >= C.SHARE_CONFIRMED > C.share_interval(35, 35)[0]
+    assert V.share_interval(36, 36)[0] >= C.SHARE_CONFIRMED > V.share_interval(35, 35)[0]
     # a claim true in 35 of 36 draws is not confirmed: its interval starts below 0.90
     d = paper_world()
     _draws(d, "friction_step", "afnnc", {"band.j1": 3e-5, "band_p95.j1": 3e-5}, share=1 / N)

@@ -12,6 +12,7 @@ import pytest
 from armtrack import cli, robots
 from armtrack.experiments import published
 from armtrack.experiments import reproduce as R
+from armtrack.experiments.reproduce_rectangle import rectangle_task
 from armtrack.report.html import PNG_ONLY
 from armtrack.report.plotly_page import plotly_js_count
 from armtrack.scenario import load_scenario
@@ -85,7 +86,7 @@ def test_the_rectangle_task_returns_its_plans_as_plain_data():
     from armtrack.experiments import rectangle
     from armtrack.planning import Trajectory
 
-    out = R._rectangle_task(10.0, 1.0, True)
+    out = rectangle_task(10.0, 1.0, True)
     assert set(out["plans"]) == set(published.PLANNERS)  # the paper's planners, never the Cartesian line
     res = rectangle.run(robots.load("ur5"), spacing_cm=10.0, ik_grid_cm=1.0, cartesian_line=False)
     t = np.linspace(0.0, 10.0, 101)

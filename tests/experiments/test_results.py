@@ -12,6 +12,7 @@ from armtrack._json import json_ready
 
 from armtrack.errors import ArmtrackError
 from armtrack.experiments import claims as C
+from armtrack.experiments import verdicts as V
 from armtrack.experiments import reproduce
 from armtrack.experiments import results as R
 from armtrack.report.reproduction import results_json
@@ -41,7 +42,7 @@ def test_the_schema_text_names_every_field_of_every_type():
     text = R.schema_text()
     assert reproduce.RESULTS_SCHEMA_DOC == text and R.SCHEMA in text.splitlines()[0]
     types = _types()
-    assert {R.PlannerMetrics, R.DrawRun, C.ClaimResult, C.Outcome, C.Number} <= set(types)
+    assert {R.PlannerMetrics, R.DrawRun, V.ClaimResult, V.Outcome, V.Number} <= set(types)
     for cls in types:
         for f in dataclasses.fields(cls):
             assert any(line.strip().startswith(f"{f.name}:") for line in text.splitlines()), (cls.__name__, f.name)
@@ -63,12 +64,12 @@ def test_a_document_reads_back_to_the_same_bytes():
 
 def test_the_judged_claims_are_typed_and_serialise_with_the_rest():
     typed = R.load(paper_world())
-    judged = C.judge(typed)
-    full = dataclasses.replace(typed, claims=judged, count=C.count(judged))
+    judged = V.judge(typed)
+    full = dataclasses.replace(typed, claims=judged, count=V.count(judged))
     doc = json.loads(results_json(R.dump(full)))
     back = R.load(doc)
     assert back.claims == judged
-    assert isinstance(back.claims[0].decision.outcomes[0], C.Outcome)
+    assert isinstance(back.claims[0].decision.outcomes[0], V.Outcome)
     assert doc["count"]["n"] == sum(c.kind == C.PAPER for c in C.CLAIMS)
 
 
@@ -97,7 +98,7 @@ def test_the_reports_results_json_is_its_typed_results_serialised(quick_report):
     typed = R.load(text)
     assert results_json(R.dump(typed)) == text
     # the verdicts follow from the file alone (compared as written: an infinite number is null)
-    assert json.loads(results_json(json_ready(C.as_dicts(C.judge(typed))))) == json.loads(text)["claims"]
+    assert json.loads(results_json(json_ready(V.as_dicts(V.judge(typed))))) == json.loads(text)["claims"]
 
 
 def test_the_limits_list_does_not_follow_the_order_runs_were_stored_in():

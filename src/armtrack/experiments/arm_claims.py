@@ -6,7 +6,7 @@ change (the FNN approximation included) has one entry in :data:`ARM_CLAIMS`:
 * an **order** claim (who is below whom) keeps its rule, read on the arm's joints under the
   alternative axis ``joints``: on the max over joints, and on every joint (it must hold on
   each); it is decided over the draws by the same share rule and confidence as on planar2
-  (:func:`armtrack.experiments.claims.share_interval`);
+  (:func:`armtrack.experiments.verdicts.share_interval`);
 * a **magnitude** claim (a number of the paper, for its 2-DoF arm) is *not judged* on
   another arm, saying why.
 
@@ -24,8 +24,10 @@ from dataclasses import dataclass, field
 from typing import Any, Callable
 
 from armtrack.experiments import claims as C
+from armtrack.experiments import verdicts as V
 from armtrack.experiments import published
-from armtrack.experiments.claims import Decision, View
+from armtrack.experiments.claims import View
+from armtrack.experiments.verdicts import Decision
 from armtrack.sim.result import RunStatus
 
 __all__ = ["ARM_CLAIMS", "JOINT_READINGS", "RECOVERY_THRESHOLDS_RAD", "APPROX_BANDS_NM", "ArmClaim",
@@ -227,19 +229,19 @@ def _label(alt: dict) -> str:
     if "approx_band_nm" in alt:
         parts.append(f"band ±{alt['approx_band_nm']:g} N·m")
     if rest:
-        parts.append(C._alt_label(rest))
+        parts.append(C.alt_label(rest))
     return ", ".join(parts)
 
 
 def _decide(claim: ArmClaim, views: list[dict], n_joints: int, basis: str) -> Decision:
     outcomes = []
     for alt in _alternatives(claim):
-        o = C._outcome(alt, [claim.rule(ArmView(v, alt, n_joints)) for v in views], True)
-        outcomes.append(C.Outcome(alternative=o.alternative, label=_label(alt), share=o.share, n=o.n, k=o.k,
+        o = V.outcome(alt, [claim.rule(ArmView(v, alt, n_joints)) for v in views], True)
+        outcomes.append(V.Outcome(alternative=o.alternative, label=_label(alt), share=o.share, n=o.n, k=o.k,
                                   low=o.low, high=o.high, reading=o.reading))
-    verdict, flips = C._decide(outcomes)
+    verdict, flips = V.decide(outcomes)
     default = {a: AXES[a][2] for a in claim.alternatives}
-    numbers = C._numbers(claim, views, default, view=lambda v, a: ArmView(v, a, n_joints))
+    numbers = V.numbers(claim, views, default, view=lambda v, a: ArmView(v, a, n_joints))
     return Decision(verdict=verdict, outcomes=tuple(outcomes), flips=flips, basis=basis, numbers=numbers,
                     numbers_under=_label(default))
 
@@ -262,7 +264,7 @@ def _evidence(claim: ArmClaim, views: list[dict], n_joints: int) -> tuple[str, .
         vals = {c: [math.inf if x[c].get(name) is None else x[c][name] for x in views if x.get(c) is not None]
                 for c in who}
         med.append(f"j{k} " + ", ".join(f"{published.paper_name(c)} {_med(xs)}" for c, xs in vals.items()))
-    return (f"Holds per joint ({C._alt_label(default) if default else 'the rule as stated'}), draws where it holds: "
+    return (f"Holds per joint ({C.alt_label(default) if default else 'the rule as stated'}), draws where it holds: "
             + ", ".join(parts) + ".",
             f"Medians over draws of {metric} by joint: " + "; ".join(med) + ".")
 
@@ -306,4 +308,4 @@ def judge(exps: dict, n_joints: int, n: int, planar2: dict) -> list[ArmClaimResu
 def count(arms: dict) -> dict:
     """``{arm: {verdict: number, "n": claims}}`` of the paper's claims on each arm
     (extensions not counted)."""
-    return {arm: C.count(a.claims) for arm, a in arms.items()}
+    return {arm: V.count(a.claims) for arm, a in arms.items()}

@@ -4,7 +4,7 @@ Every section of the report is one frozen dataclass here; :func:`dump` turns a
 :class:`Results` into the JSON document (field order = key order), :func:`load` reads one
 back (unknown keys and wrong types refused, naming the path), and :func:`schema_text`
 writes the layout from the types and their field docstrings, so the documented schema
-cannot drift from what is written. :func:`armtrack.experiments.claims.judge` reads these
+cannot drift from what is written. :func:`armtrack.experiments.verdicts.judge` reads these
 types.
 
 Lengths are in the unit their name gives; per-joint lists are in joint order 1..n; None
@@ -27,7 +27,7 @@ from armtrack._json import json_ready
 from armtrack.errors import ArmtrackError
 from armtrack.experiments import claims as C
 from armtrack.experiments.arm_claims import ArmClaimResult
-from armtrack.experiments.claims import ClaimResult
+from armtrack.experiments.verdicts import ClaimResult
 
 __all__ = [
     "SCHEMA", "Results", "PlannerMetrics", "CartesianLine", "Rectangle", "SpacingStudy", "IKBranch",
@@ -445,7 +445,7 @@ class Results:
     tuned: Tuned
     draws: Draws
     claims: list[ClaimResult] = dataclasses.field(default_factory=list)
-    """every claim decided (claims.judge)"""
+    """every claim decided (verdicts.judge)"""
     count: dict[str, int] = dataclasses.field(default_factory=dict)
     """verdict → number of the paper's claims (extensions not counted), and n"""
     arms: Arms | None = None

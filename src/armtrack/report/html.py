@@ -17,6 +17,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from armtrack.experiments import claims as C
+from armtrack.experiments import verdicts as V
 from armtrack.experiments.claims import fmt
 from armtrack.sim.result import RunStatus
 from armtrack.experiments import published
@@ -215,8 +216,8 @@ def _rules_text(d: dict) -> str:
             "convergence and recovery thresholds, a bound read with the magnitude rule's slack or strictly, both IK "
             "branches, every waypoint spacing) and, for the friction-step and load-change claims, over "
             f"{dr['n']} seeded draws (Monte Carlo seed {dr['seed']}, draws {dr['indices'][0]}–{dr['indices'][1] - 1}; "
-            f"the tuner's seed is {fmt(dr['tuner_seed'])}). {_e(C.decision_rule_text())} "
-            f"{_e(C.draws_power_text(dr['n']))} A rule that cannot fail by construction is said to be so and not "
+            f"the tuner's seed is {fmt(dr['tuner_seed'])}). {_e(V.decision_rule_text())} "
+            f"{_e(V.draws_power_text(dr['n']))} A rule that cannot fail by construction is said to be so and not "
             "counted. Ranges are the 2.5–97.5 % percentiles of the draws, labelled “range over draws”; beside each "
             f"median, its distribution-free {100 * C.CONFIDENCE_LEVEL:g} % interval. Verdicts at the shared gains "
             "(one run) are shown beside, not counted; so are the sensitivity verdicts on the nominal plant (one run "
@@ -565,7 +566,9 @@ def render(d: dict, figs: dict, scenario_files: list[str], plots: dict | None = 
         f"{_e(published.load()['paper'])}, doi:{_e(published.load()['doi'])}; its numbers come from the package's "
         "<code>experiments/published_values.toml</code>.</p>",
         '<h2 id="headline">The headline</h2>', head, _caveats(d),
-        f'<p id="count"><b>{_e(_count_text(d))}.</b> Our extensions are listed apart and not counted.</p>',
+        f'<p id="count"><b>{_e(_count_text(d))}.</b> Our extensions are listed apart and not counted.'
+        + (' The control claims re-decided on the PUMA 560, the UR5 and the Panda: <a href="#arms">Beyond the '
+           "paper: other arms</a> (not in this count).</p>" if d.get("arms") else "</p>"),
         _rules_text(d), _summary(d),
         _rectangle(d, figs, plots), _sensitivity(d, figs, plots), _friction(d, figs, plots), _load(d, figs, plots),
         arms_page.section(d),

@@ -340,6 +340,38 @@ def _best(study):
     return best
 
 
+def _open_folder(spec: TuneSpec, out, wait: bool):
+    """The tune folder, its lock and its run store (tied to the robot files its runs read;
+    one writer, ``DIR/.lock``), created where missing."""
+    from armtrack.studies.sweep import file_digests
+
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise StoreError(f"--out {out}: exists and is not a folder")
+    out.mkdir(parents=True, exist_ok=True)
+    lock = _lock(out, wait)
+    try:
+        store = RunStore(out, spec.hash, sweep=spec.sweep.normalized(), schema_version=SCHEMA_VERSION,
+                         base_dir=spec.sweep.base_dir, files=file_digests(spec.sweep.files), wait=wait,
+                         study="tune")
+        if "kind" not in store.meta:
+            store.conn.execute("INSERT OR IGNORE INTO meta VALUES ('kind', 'tune'), ('tune', ?)",
+                               (json.dumps(spec.data, sort_keys=True),))
+    except BaseException:
+        lock.close()
+        raise
+    return out, lock, store
+
+
+def _notice_resume(notice, ctls, budget: int, store, resumed: dict) -> None:
+    """Tell ``notice`` what a resumed tune finds (nothing for a fresh folder)."""
+    stored = sum(min(budget, len(_finished(ctl.study))) for ctl in ctls)
+    n_runs = store.count()[0]
+    if stored or n_runs or any(resumed.values()):
+        notice("resume", {"stored": stored, "total": budget * len(ctls), "to_do": budget * len(ctls) - stored,
+                          "cut_short": sum(resumed.values()), "runs": n_runs})
+
+
 def tune(spec: TuneSpec, out, executor=None, *, workers: int | None = None, trials: int | None = None,
          progress: Callable[[int, int, str], None] | None = None, validate: bool = True, prune: bool = True,
          worker_timeout_s: float = 60.0, resume: str | None = None, wait: bool = False,
@@ -348,82 +380,56 @@ def tune(spec: TuneSpec, out, executor=None, *, workers: int | None = None, tria
 
     Parameters
     ----------
-    spec : TuneSpec
-    out : path of the output folder (see the module docstring)
+    spec : TuneSpec; out : path of the output folder (see the module docstring)
     executor : concurrent.futures.Executor or dask Client, optional
         Default: a local process pool of ``workers`` processes (default all cores).
-    workers : int, optional
-    trials : int, optional
-        Finished trials per controller (default the tune file's budget).
+    workers, trials : int, optional
+        Worker processes of the default pool; finished trials per controller (default the
+        tune file's budget).
     progress : callable ``(done, total, stage)``, optional
-        Called as trials finish (stage ``"trials"``) and as the evaluation sweeps end
-        (stage ``"evaluation sweeps"``).
+        Called as trials finish (``"trials"``) and evaluation sweeps end (``"evaluation sweeps"``).
     prune : bool
-        Cut a trial as soon as its draws decide it (default); False runs every draw of
-        every trial (to measure what pruning saves).
+        Cut a trial as soon as its draws decide it (default; False runs every draw).
     validate : bool
         Also evaluate each best (and the base scenario's gains) on the nominal, the
         tuning and the held-out plants, and write ``best_<c>*.toml``.
     worker_timeout_s : float
-        With Dask: how long to wait for a worker when the cluster has none, before
-        stopping with :class:`~armtrack.errors.InfrastructureError` [s].
+        With Dask: how long to wait for a worker when the cluster has none [s].
     resume : str, optional
         The command that resumes this tune, quoted in an ``InfrastructureError``.
     wait : bool
-        If another tune writes into ``out``, wait until it ends (then resume what it left)
-        instead of raising :class:`TuneBusyError`.
+        If another tune writes into ``out``, wait for it (then resume what it left).
     notice : callable ``(kind, info)``, optional
-        Told ``("resume", {"stored", "total", "to_do", "cut_short", "runs"})`` once, when
-        ``out`` already holds trials (finished trials counted up to the budget, the trials
-        a stopped coordinator cut short and that run again, the stored runs), and
-        ``("best", {"controller", "value", "trial"})`` whenever a study's best feasible
-        value improves.
+        Told ``("resume", {"stored", "total", "to_do", "cut_short", "runs"})`` once when
+        ``out`` already holds trials (finished ones up to the budget, ones a stopped
+        coordinator cut short, stored runs), ``("best", {"controller", "value", "trial"})``
+        whenever a study's best feasible value improves.
 
     Returns
     -------
-    dict
-        The summary also written to ``DIR/tune_summary.json``.
+    dict, the summary also written to ``DIR/tune_summary.json``.
 
     Raises
     ------
-    TuneBusyError
-        If another coordinator holds the folder.
-    StoreError
-        If the folder holds another tune's store.
-    InfrastructureError
-        If the machines were lost (see the module docstring); every stored run is complete.
+    TuneBusyError if another coordinator holds the folder; StoreError if it holds another
+    tune's store; InfrastructureError if the machines were lost (see the module
+    docstring), every stored run complete.
     """
     check_workers(workers)
     _check_tune_args(trials, worker_timeout_s)
     budget = trials or spec.trials
-    out = Path(out)
-    if out.exists() and not out.is_dir():
-        raise StoreError(f"--out {out}: exists and is not a folder")
-    out.mkdir(parents=True, exist_ok=True)
-    lock = _lock(out, wait)
     t_start = time.perf_counter()
-    from armtrack.studies.sweep import file_digests
-
-    # the store is tied to the robot files its runs read, and has one writer (DIR/.lock)
-    store = RunStore(out, spec.hash, sweep=spec.sweep.normalized(), schema_version=SCHEMA_VERSION,
-                     base_dir=spec.sweep.base_dir, files=file_digests(spec.sweep.files), wait=wait,
-                     study="tune")
+    out, lock, store = _open_folder(spec, out, wait)
     where = storage = None
     try:
-        if "kind" not in store.meta:
-            store.conn.execute("INSERT OR IGNORE INTO meta VALUES ('kind', 'tune'), ('tune', ?)",
-                               (json.dumps(spec.data, sort_keys=True),))
         where = machines(executor, workers)  # an own pool's workers are started and warm: the busy share's clock
         n_workers = where.workers
         storage = _storage(out)
         ctls, resumed = _open_studies(spec, out, storage, store, spec.batch_size or 2 * n_workers)
         stats = {"trials": 0, "runs": 0, "reused": 0, "retried": 0, "busy_s": 0.0, "runs_saved_by_pruning": 0}
         t_tune = time.perf_counter()
-        stored = sum(min(budget, len(_finished(ctl.study))) for ctl in ctls)
-        n_runs = store.count()[0]
-        if notice and (stored or n_runs or any(resumed.values())):
-            notice("resume", {"stored": stored, "total": budget * len(ctls), "to_do": budget * len(ctls) - stored,
-                              "cut_short": sum(resumed.values()), "runs": n_runs})
+        if notice:
+            _notice_resume(notice, ctls, budget, store, resumed)
         resume = resume or f"run the same tune into {out} again"
         work = _TuneWork(spec, ctls, store, budget, stats, progress, prune, notice)
         Coordinator(where, resume, worker_timeout_s).drive(work)
@@ -436,7 +442,8 @@ def tune(spec: TuneSpec, out, executor=None, *, workers: int | None = None, tria
             evaluate(spec, out, summary, executor if executor is not None else where.tasks, n_workers, progress,
                      resume=resume, worker_timeout_s=worker_timeout_s)
         summary["wall_s"] = time.perf_counter() - t_start
-        (out / "tune_summary.json").write_text(json.dumps(json_ready(summary), indent=1, sort_keys=True, allow_nan=False) + "\n")
+        (out / "tune_summary.json").write_text(json.dumps(json_ready(summary), indent=1, sort_keys=True,
+                                                          allow_nan=False) + "\n")
         return summary
     finally:
         if where is not None:
