@@ -82,7 +82,7 @@ def test_sweep_errors(tmp_path, capsys, monkeypatch):
     code, _, err = run(capsys, "sweep", path, "--out", tmp_path / "o", "--workers", "1", "--dask-local", "1")
     assert code == 2 and "give one of --workers, --dask-local, --scheduler" in err
     code, _, err = run(capsys, "sweep", path, "--out", tmp_path / "o", "--workers", "0")
-    assert code == 2 and "--workers: must be >= 1, got 0" in err
+    assert code == 2 and "--workers: must be an integer >= 1, got 0" in err
     monkeypatch.setitem(sys.modules, "distributed", None)  # as if dask were not installed
     code, _, err = run(capsys, "sweep", path, "--out", tmp_path / "o", "--scheduler", "tcp://127.0.0.1:8786")
     assert code == 2 and "pip install 'armtrack[cluster]'" in err and len(err.strip().splitlines()) == 1

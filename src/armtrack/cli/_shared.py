@@ -131,9 +131,10 @@ def check_executor_options(args) -> None:
                                    ("--scheduler", args.scheduler)) if v is not None]
     if len(chosen) > 1:
         raise InputError(f"{' and '.join(chosen)}: give one of --workers, --dask-local, --scheduler")
-    for name, v in (("--workers", args.workers), ("--dask-local", args.dask_local)):
-        if v is not None and v < 1:
-            raise InputError(f"{name}: must be >= 1, got {v}")
+    from armtrack._validate import check_workers
+
+    check_workers(args.workers, "--workers")
+    check_workers(args.dask_local, "--dask-local")
     if args.dashboard and args.dask_local is None:
         raise InputError("--dashboard: only with --dask-local (a cluster's own dashboard is its scheduler's)")
     tls = [flag for flag, key in _TLS_OPTIONS if getattr(args, key) is not None]
@@ -308,7 +309,7 @@ def float_list(text: str, name: str):
 def closest(name: str, valid, what: str, arg: str, tail: str = "") -> None:
     """Raise InputError for an unknown ``name``, with a "did you mean" when one is close
     (the one rule of scenario and sweep files too: :func:`armtrack._validate.unknown_name`)."""
-    from armtrack._validate import unknown_name
+    from armtrack._validate import check_workers, unknown_name
 
     raise InputError(unknown_name(arg, what, name, valid) + (" " + tail if tail else ""))
 
