@@ -309,7 +309,7 @@ def float_list(text: str, name: str):
 def closest(name: str, valid, what: str, arg: str, tail: str = "") -> None:
     """Raise InputError for an unknown ``name``, with a "did you mean" when one is close
     (the one rule of scenario and sweep files too: :func:`armtrack._validate.unknown_name`)."""
-    from armtrack._validate import check_workers, unknown_name
+    from armtrack._validate import unknown_name
 
     raise InputError(unknown_name(arg, what, name, valid) + (" " + tail if tail else ""))
 
