@@ -105,15 +105,44 @@ def test_the_probe_sees_a_heavy_import_when_there_is_one(tmp_path):
     assert "pinocchio" in heavy and "scipy" not in heavy and "matplotlib" not in heavy
 
 
-@pytest.mark.xfail(strict=True, reason="a sweep or tune file is validated by armtrack.studies.sweep, which imports "
-                   "scipy and resolves the base scenario (Pinocchio) before it checks the rest; not yet split")
 @pytest.mark.parametrize("command, example", [("sweep", "sweep_gains.toml"), ("tune", "tune_friction_step.toml")])
-def test_a_sweep_or_tune_file_mistake_before_any_heavy_import(tmp_path, command, example):
+@pytest.mark.parametrize("mistake, message", [
+    ("\nbogus_key = 1\n", "bogus_key: unknown key"),
+    ("\nname = 3\n", "name: must be a string, got 3"),
+])
+def test_a_sweep_or_tune_file_mistake_before_any_heavy_import(tmp_path, command, example, mistake, message):
+    import re
+
     text = (EXAMPLES / example).read_text()
-    (tmp_path / example).write_text(text + "\nbogus_key = 1\n")
+    if "name = " in mistake:
+        text = re.sub(r"^name = .*$", "", text, count=1, flags=re.M)
+    (tmp_path / example).write_text(mistake.lstrip("\n") + text)  # top level: before the first table
     rc, err, heavy = _first_mistake(tmp_path, [command, example, "--out", "o"])
-    assert rc == 2 and err.count("\n") == 1, err
+    assert rc == 2 and err.count("\n") == 1 and message in err, err
     assert heavy == [], f"imported {heavy} before refusing: {err}"
+
+
+@pytest.mark.parametrize("command, example", [("sweep", "sweep_gains.toml"), ("tune", "tune_friction_step.toml")])
+def test_a_missing_base_scenario_is_named_before_any_heavy_import(tmp_path, command, example):
+    import re
+
+    text = re.sub(r'^base = ".*"$', 'base = "no_such_scenario.toml"', (EXAMPLES / example).read_text(), flags=re.M)
+    (tmp_path / example).write_text(text)
+    rc, err, heavy = _first_mistake(tmp_path, [command, example, "--out", "o"])
+    assert rc == 2 and "base: scenario file" in err and "no_such_scenario.toml" in err, err
+    assert heavy == [], heavy
+
+
+@pytest.mark.parametrize("command, example", [("sweep", "sweep_gains.toml"), ("tune", "tune_friction_step.toml")])
+def test_the_full_parse_says_the_same_as_the_first_check(tmp_path, command, example):
+    from armtrack.studies import Sweep, SweepError, TuneError, TuneSpec
+
+    (tmp_path / example).write_text("bogus_key = 1\n" + (EXAMPLES / example).read_text())
+    parse, error = (Sweep.from_toml, SweepError) if command == "sweep" else (TuneSpec.from_toml, TuneError)
+    with pytest.raises(error) as full:
+        parse(tmp_path / example)
+    rc, err, _ = _first_mistake(tmp_path, [command, example, "--out", "o"])
+    assert str(full.value) in err
 
 
 def test_the_light_robot_names_are_the_robot_packages():

@@ -40,6 +40,9 @@ def sweep_text(v) -> str:
 
 def run_sweep(args) -> int:
     check_executor_options(args)
+    from armtrack.studies.filecheck import check_sweep_file
+
+    check_sweep_file(args.sweep)  # its top level, before numba, scipy or Pinocchio loads
     from armtrack.studies import Sweep, run
 
     sweep = Sweep.from_toml(args.sweep)

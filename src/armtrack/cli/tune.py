@@ -92,6 +92,9 @@ def run_tune(args) -> int:
     check_executor_options(args)
     if args.trials is not None and args.trials < 1:
         raise InputError(f"--trials: must be >= 1, got {args.trials}")
+    from armtrack.studies.filecheck import check_tune_file
+
+    check_tune_file(args.tune)  # its top level, before numba, scipy, Pinocchio or Optuna loads
     try:
         import optuna
     except ImportError:

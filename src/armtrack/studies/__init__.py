@@ -74,12 +74,17 @@ A run lost with its worker, the pool or the scheduler is never stored as the con
 failure (see :mod:`armtrack.studies.coordinator`, the one loop of sweeps, tunes and ``reproduce``).
 """
 
-from armtrack.studies.execute import SweepSummary, dask_executor, run, warm_worker
-from armtrack.studies.results import Results, load_results
-from armtrack.studies.store import RunRecord, RunStore, StoreBusyError, StoreError
-from armtrack.studies.sweep import RunSpec, Sweep, SweepError
-from armtrack.studies.tunefile import TuneError, TuneSpec
-from armtrack.studies.tuning import tune
+from armtrack._lazy import attach
+
+# Each name is imported from its module on first use: a sweep or tune file's first check
+# (armtrack.studies.filecheck) runs before numba, scipy or Pinocchio is imported.
+__getattr__, __dir__ = attach(__name__, {
+    "SweepSummary": "execute", "dask_executor": "execute", "run": "execute", "warm_worker": "execute",
+    "Results": "results", "load_results": "results",
+    "RunRecord": "store", "RunStore": "store", "StoreBusyError": "store", "StoreError": "store",
+    "RunSpec": "sweep", "Sweep": "sweep", "SweepError": "filecheck", "TuneError": "filecheck",
+    "TuneSpec": "tunefile", "tune": "tuning",
+})
 
 __all__ = [
     "Results", "RunRecord", "RunSpec", "RunStore", "StoreBusyError", "StoreError", "Sweep", "SweepError", "SweepSummary",

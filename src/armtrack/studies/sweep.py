@@ -23,6 +23,7 @@ from armtrack._validate import did_you_mean, unknown_name
 from armtrack.errors import ArmtrackError, InputError
 from armtrack.scenario import SHARED_GAINS, parse_scenario, resolve
 from armtrack.scenario.metrics import MetricSpec, resolve_specs
+from armtrack.studies.filecheck import SweepError, check_sweep_top
 from armtrack.studies.sweepfile import Distribution, MetricEntry, MonteCarloModel, _fmt
 
 __all__ = ["Sweep", "SweepError", "RunSpec", "SCHEMA_VERSION", "MC_PARAMETERS", "file_digests", "plain"]
@@ -54,10 +55,6 @@ MC_PARAMETERS = {
     "reference_waypoints": 9,
 }
 _AXES = {"x": 0, "y": 1, "z": 2}
-
-
-class SweepError(InputError):
-    """A sweep file is invalid; the message names the key path and the value."""
 
 
 # ------------------------------------------------------------------------------ helpers
@@ -221,17 +218,9 @@ class Sweep:
         """Validate a sweep given as a dict (the contents of a sweep TOML file)."""
         from armtrack.scenario import ScenarioError
 
-        if not isinstance(data, dict):
-            raise SweepError(f"sweep: expected a table, got {type(data).__name__}")
-        allowed = {"name", "base", "controllers", "overrides", "grid", "monte_carlo", "metrics", "series"}
-        for key in data:
-            if key not in allowed:
-                tip = did_you_mean(key, sorted(allowed)) or f"; valid keys: {', '.join(sorted(allowed))}"
-                raise SweepError(f"{key}: unknown key{tip}")
+        check_sweep_top(data)
         base_dir = Path(base_dir) if base_dir is not None else None
         name = data.get("name", "")
-        if not isinstance(name, str):
-            raise SweepError(f"name: must be a string, got {name!r}")
         series = data.get("series", False)
         if not isinstance(series, bool):
             raise SweepError(f"series: must be true or false, got {series!r}")

@@ -15,20 +15,14 @@ from pydantic import Field, ValidationError, model_validator
 
 from armtrack import control
 from armtrack._schema import StrictModel
-from armtrack.errors import InputError
 from armtrack.scenario import SHARED_GAINS
+from armtrack.studies.filecheck import TuneError, check_tune_top, tune_did_you_mean
 from armtrack.studies.sweep import Sweep, SweepError, canonical_json
 
 __all__ = ["TuneError", "TuneSpec", "ParamRange", "AGGREGATES", "SAMPLERS"]
 
 AGGREGATES = ("mean", "p95", "worst")
 SAMPLERS = ("tpe", "cmaes")
-_TOP_KEYS = ("name", "base", "sweep", "controllers", "overrides", "monte_carlo", "metrics", "objective",
-             "constraints", "budget", "sampler", "search", "seed", "draws", "validation_draws", "validation_seed")
-
-
-class TuneError(InputError):
-    """A tune file is invalid; the message names the key path and the value."""
 
 
 
@@ -67,17 +61,12 @@ class SamplerModel(StrictModel):
     penalty: float | None = Field(default=None, gt=0)
 
 
-def _did_you_mean(key: str, valid) -> str:
-    hint = difflib.get_close_matches(key, sorted(valid), n=1)
-    return f" (did you mean '{hint[0]}'?)" if hint else f"; valid: {', '.join(sorted(valid))}"
-
-
 def _model(cls, data, where: str):
     if not isinstance(data, dict):
         raise TuneError(f"{where}: must be a table, got {data!r}")
     for key in data:
         if key not in cls.model_fields:
-            raise TuneError(f"{where}.{key}: unknown key{_did_you_mean(key, cls.model_fields)}")
+            raise TuneError(f"{where}.{key}: unknown key{tune_did_you_mean(key, cls.model_fields)}")
     try:
         return cls.model_validate(data)
     except ValidationError as exc:
@@ -151,7 +140,7 @@ class TuneSpec:
     @classmethod
     def from_dict(cls, data: dict, base_dir: Path | None = None) -> "TuneSpec":
         """Validate a tune file given as a dict."""
-        name = _checked_top(data)
+        name = check_tune_top(data)
         base_dir = Path(base_dir) if base_dir is not None else None
         sweep, draws, vdraws, vseed, vmc = _plants(data, base_dir, name)
         ctrls = sweep.controllers
@@ -217,7 +206,7 @@ def _param(c: str, key: str, v, sweep: Sweep) -> ParamRange:
     head, _, rest = key.partition(".")
     if head == "gains":
         if rest not in SHARED_GAINS:
-            raise TuneError(f"{where}: unknown shared gain{_did_you_mean(rest, control.gains_used(c))}")
+            raise TuneError(f"{where}: unknown shared gain{tune_did_you_mean(rest, control.gains_used(c))}")
         if rest == "tau_limit":
             raise TuneError(f"{where}: tau_limit is the drives' limit, not a gain to tune")
         used = control.gains_used(c)
@@ -229,7 +218,7 @@ def _param(c: str, key: str, v, sweep: Sweep) -> ParamRange:
         if rest in SHARED_GAINS:
             raise TuneError(f"{where}: {rest} is a shared gain; write \"gains.{rest}\"")
         if rest not in own:
-            raise TuneError(f"{where}: {c} has no parameter {rest!r}{_did_you_mean(rest, own)}")
+            raise TuneError(f"{where}: {c} has no parameter {rest!r}{tune_did_you_mean(rest, own)}")
     r = _model(ParamRange, v, where)
     for end in ("low", "high"):
         d = sweep.spec_at(c, {key: getattr(r, end)}, 0).scenario_dict
@@ -242,23 +231,6 @@ def _param(c: str, key: str, v, sweep: Sweep) -> ParamRange:
 
 
 # ------------------------------------------------------------------ TuneSpec.from_dict's steps
-def _checked_top(data) -> str:
-    """The tune file's top level: a table of known keys, its name, its integer counts."""
-    if not isinstance(data, dict):
-        raise TuneError(f"tune: expected a table, got {type(data).__name__}")
-    for key in data:
-        if key not in _TOP_KEYS:
-            raise TuneError(f"{key}: unknown key{_did_you_mean(key, _TOP_KEYS)}")
-    name = data.get("name", "")
-    if not isinstance(name, str):
-        raise TuneError(f"name: must be a string, got {name!r}")
-    for key in ("seed", "draws", "validation_draws", "validation_seed"):
-        v = data.get(key)
-        if v is not None and (not isinstance(v, int) or isinstance(v, bool) or v < (1 if "draws" in key else 0)):
-            raise TuneError(f"{key}: must be an integer >= {1 if 'draws' in key else 0}, got {v!r}")
-    return name
-
-
 def _plants_table(data: dict, base_dir: Path | None) -> dict:
     """The sweep table of the tuning plants: a sweep file's base / Monte Carlo / metrics, or
     the tune file's base, the tune file's own keys winning."""
@@ -372,7 +344,7 @@ def _constraints(data: dict, names: set):
             continue
         if key not in names:
             raise TuneError(f"constraints.{key}: unknown key; a cap is a metric name"
-                            + _did_you_mean(key, ["status_ok", *(x for x in names if '.j' not in x)]))
+                            + tune_did_you_mean(key, ["status_ok", *(x for x in names if '.j' not in x)]))
         if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
             raise TuneError(f"constraints.{key}: a cap must be a finite number >= 0, got {v!r}")
         caps[key] = float(v)
