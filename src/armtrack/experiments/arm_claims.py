@@ -26,8 +26,7 @@ from typing import Any, Callable
 from armtrack.experiments import claims as C
 from armtrack.experiments import verdicts as V
 from armtrack.experiments import published
-from armtrack.experiments.claims import View
-from armtrack.experiments.verdicts import Decision
+from armtrack.experiments.verdicts import Decision, View
 from armtrack.sim.result import RunStatus
 
 __all__ = ["ARM_CLAIMS", "JOINT_READINGS", "RECOVERY_THRESHOLDS_RAD", "APPROX_BANDS_NM", "ArmClaim",
@@ -229,7 +228,7 @@ def _label(alt: dict) -> str:
     if "approx_band_nm" in alt:
         parts.append(f"band ±{alt['approx_band_nm']:g} N·m")
     if rest:
-        parts.append(C.alt_label(rest))
+        parts.append(V.alt_label(rest))
     return ", ".join(parts)
 
 
@@ -264,7 +263,7 @@ def _evidence(claim: ArmClaim, views: list[dict], n_joints: int) -> tuple[str, .
         vals = {c: [math.inf if x[c].get(name) is None else x[c][name] for x in views if x.get(c) is not None]
                 for c in who}
         med.append(f"j{k} " + ", ".join(f"{published.paper_name(c)} {_med(xs)}" for c, xs in vals.items()))
-    return (f"Holds per joint ({C.alt_label(default) if default else 'the rule as stated'}), draws where it holds: "
+    return (f"Holds per joint ({V.alt_label(default) if default else 'the rule as stated'}), draws where it holds: "
             + ", ".join(parts) + ".",
             f"Medians over draws of {metric} by joint: " + "; ".join(med) + ".")
 

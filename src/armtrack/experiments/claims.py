@@ -17,20 +17,18 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Callable
+from typing import Callable
 
 from armtrack.experiments import published
 
-if TYPE_CHECKING:  # the typed results import ClaimResult from here
-    from armtrack.experiments.results import Results
 
 __all__ = [
     "MAGNITUDE_FACTOR", "ORDER_TOLERANCE_REL", "ACC_JUMP_TOL", "BAND_STATS", "CONVERGENCE_THRESHOLDS_RAD",
     "RECOVERY_THRESHOLDS_RAD", "RECOVERY_WINDOW_S", "IK_BRANCHES", "BOUND_READINGS", "SENSITIVITY_STATS",
     "APPROX_WINDOWS", "CONFIDENCE_LEVEL", "SHARE_CONFIRMED", "SHARE_REJECTED", "MIN_DRAWS", "PAPER", "EXTENSION",
     "CONFIRMED", "NOT_CONFIRMED", "INCONCLUSIVE", "CANNOT_FAIL", "NOT_JUDGED", "VERDICTS", "HOLDS", "FAILS",
-    "UNDECIDED", "Claim", "View", "CLAIMS", "AXES", "magnitude_rule_text", "recovery_window_s", "alt_label",
-    "axis_values", "fmt", "tag", "lt",
+    "UNDECIDED", "Claim", "CLAIMS", "AXES", "magnitude_rule_text", "recovery_window_s", "fmt", "tag", "lt",
+    "within_bound", "at_magnitude",
 ]
 
 # ----------------------------------------------------------------------------- constants
@@ -211,66 +209,6 @@ AXES = {
 }
 
 
-def axis_values(axis: str, d: Results) -> tuple:
-    if axis == "spacing_cm":
-        return tuple(d.spacing_study.spacings_cm)
-    return AXES[axis][1]
-
-
-def alt_label(alt: dict) -> str:
-    parts = []
-    for k, v in alt.items():
-        if k == "spacing_cm":
-            parts.append(f"{v:g} cm spacing")
-        elif k == "band_stat":
-            parts.append(f"band = {v}")
-        elif k == "threshold_rad":
-            parts.append(f"threshold {tag(v)} rad")
-        elif k == "recovery_rad":
-            parts.append(f"recovery within {tag(v)} rad")
-        elif k == "bound_reading":
-            parts.append("bounds strict" if v == "strict" else f"bounds with {_g(BOUND_READINGS[v])}× slack")
-        elif k == "sens_stat":
-            parts.append(f"settings compared by {v}")
-        elif k == "approx_window":
-            parts.append(f"|F − F̂| {v}")
-        else:
-            parts.append(str(v))
-    return ", ".join(parts) or "the rule as stated"
-
-
-# ----------------------------------------------------------------------------- views
-class View:
-    """The numbers a rule reads under one alternative (and one draw): ``m(who, metric)``
-    resolves our generic metric names (``band``, ``convergence_time_s``...) to the stored
-    one the alternative picks."""
-
-    def __init__(self, values: dict, alt: dict):
-        self.values, self.alt = values, alt
-
-    def name(self, metric: str) -> str:
-        head, dot, joint = metric.partition(".")
-        if head == "band":
-            head = BAND_STATS[self.alt.get("band_stat", "max")]
-        elif head == "convergence_time_s":
-            head = f"convergence_time_s@{tag(self.alt.get('threshold_rad', 1e-3))}"
-        elif head == "recovery_s":
-            head = f"recovery_s@{tag(self.alt.get('recovery_rad', 5e-6))}"
-        elif head == "approx_error":
-            head = APPROX_WINDOWS[self.alt.get("approx_window", "from 1 s")]
-        return head + dot + joint
-
-    def bound(self, ours, bound) -> bool | None:
-        """``ours`` within a bound the paper states, as the alternative reads bounds."""
-        return within_bound(ours, bound, BOUND_READINGS[self.alt.get("bound_reading", "2× the bound")])
-
-    def m(self, who, metric: str):
-        v = self.values.get(who)
-        if v is None:
-            return None
-        return v.get(self.name(metric))
-
-
 # ----------------------------------------------------------------------------- the table
 @dataclass(frozen=True, kw_only=True)
 class Claim:
@@ -284,10 +222,10 @@ class Claim:
     kind : :data:`PAPER` or :data:`EXTENSION`
     experiment : ``rectangle`` | ``sensitivity`` | ``friction_step`` | ``load_change``
     metrics : the metrics the rule reads (our generic names)
-    rule : ``View -> bool | None`` (None: a number it needs is missing)
+    rule : ``verdicts.View -> bool | None`` (None: a number it needs is missing)
     rule_text : ``() -> str``, generated from the constants ``rule`` uses
     alternatives : axes of :data:`AXES` the claim is re-decided over
-    numbers : ``View -> {label: value}``, what the page shows beside the paper's
+    numbers : ``verdicts.View -> {label: value}``, what the page shows beside the paper's
     paper : ``{label: the paper's number}`` for the same labels
     cannot_fail : why the rule cannot fail by construction ("" if it can)
     """

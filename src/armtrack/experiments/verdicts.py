@@ -26,16 +26,16 @@ import numpy as np
 
 from armtrack.experiments import published
 from armtrack.experiments.claims import (
-    AXES, CANNOT_FAIL, CLAIMS, CONFIDENCE_LEVEL, CONFIRMED, CONVERGENCE_THRESHOLDS_RAD, DRAWN, FAILS,
+    APPROX_WINDOWS, AXES, BAND_STATS, BOUND_READINGS, within_bound, CANNOT_FAIL, CLAIMS, CONFIDENCE_LEVEL, CONFIRMED, CONVERGENCE_THRESHOLDS_RAD, DRAWN, FAILS,
     FRICTION_BAND_FROM_S, HOLDS, INCONCLUSIVE, MIN_DRAWS, NOT_CONFIRMED, NOT_JUDGED, ORDER_TOLERANCE_REL, PAPER,
     PLANNERS, RECOVERY_THRESHOLDS_RAD, RECOVERY_WINDOW_S, SENSITIVITY_BAND_FROM_S, SHARE_CONFIRMED,
-    SHARE_REJECTED, UNDECIDED, VERDICTS, Claim, View, alt_label, axis_values, fmt, tag)
+    SHARE_REJECTED, UNDECIDED, VERDICTS, Claim, fmt, tag)
 from armtrack.sim.result import RunStatus
 
 if TYPE_CHECKING:  # the typed results import ClaimResult from here
     from armtrack.experiments.results import Results
 
-__all__ = ["Outcome", "Number", "Decision", "ClaimResult", "share_interval", "median_interval",
+__all__ = ["View", "alt_label", "axis_values", "Outcome", "Number", "Decision", "ClaimResult", "share_interval", "median_interval",
            "decision_rule_text", "draws_power_text", "outcome", "decide", "numbers", "judge", "count", "as_dicts"]
 
 _FR = published.fnn_response()
@@ -106,6 +106,67 @@ def draws_power_text(n: int) -> str:
             f"true for 90 % of plants is confirmed only with probability {p90:.2f} (99 %: {p99:.2f}), so "
             "inconclusive says the draws are too few to tell, not that the claim is false.")
 
+
+
+# ----------------------------------------------------------------------------- views
+def axis_values(axis: str, d: Results) -> tuple:
+    if axis == "spacing_cm":
+        return tuple(d.spacing_study.spacings_cm)
+    return AXES[axis][1]
+
+
+def alt_label(alt: dict) -> str:
+    parts = []
+    for k, v in alt.items():
+        if k == "spacing_cm":
+            parts.append(f"{v:g} cm spacing")
+        elif k == "band_stat":
+            parts.append(f"band = {v}")
+        elif k == "threshold_rad":
+            parts.append(f"threshold {tag(v)} rad")
+        elif k == "recovery_rad":
+            parts.append(f"recovery within {tag(v)} rad")
+        elif k == "bound_reading":
+            parts.append("bounds strict" if v == "strict" else f"bounds with {BOUND_READINGS[v]:g}× slack")
+        elif k == "sens_stat":
+            parts.append(f"settings compared by {v}")
+        elif k == "approx_window":
+            parts.append(f"|F − F̂| {v}")
+        else:
+            parts.append(str(v))
+    return ", ".join(parts) or "the rule as stated"
+
+
+# ----------------------------------------------------------------------------- views
+class View:
+    """The numbers a rule reads under one alternative (and one draw): ``m(who, metric)``
+    resolves our generic metric names (``band``, ``convergence_time_s``...) to the stored
+    one the alternative picks."""
+
+    def __init__(self, values: dict, alt: dict):
+        self.values, self.alt = values, alt
+
+    def name(self, metric: str) -> str:
+        head, dot, joint = metric.partition(".")
+        if head == "band":
+            head = BAND_STATS[self.alt.get("band_stat", "max")]
+        elif head == "convergence_time_s":
+            head = f"convergence_time_s@{tag(self.alt.get('threshold_rad', 1e-3))}"
+        elif head == "recovery_s":
+            head = f"recovery_s@{tag(self.alt.get('recovery_rad', 5e-6))}"
+        elif head == "approx_error":
+            head = APPROX_WINDOWS[self.alt.get("approx_window", "from 1 s")]
+        return head + dot + joint
+
+    def bound(self, ours, bound) -> bool | None:
+        """``ours`` within a bound the paper states, as the alternative reads bounds."""
+        return within_bound(ours, bound, BOUND_READINGS[self.alt.get("bound_reading", "2× the bound")])
+
+    def m(self, who, metric: str):
+        v = self.values.get(who)
+        if v is None:
+            return None
+        return v.get(self.name(metric))
 
 
 # ----------------------------------------------------------------------------- results
