@@ -14,10 +14,16 @@ from armtrack.experiments import claims as C
 from armtrack.experiments.arm_claims import AXES, JOINT_READINGS, RECOVERY_THRESHOLDS_RAD
 from armtrack.report.html_parts import Raw, badge, e, name, ours, static_figure, status_cell, table
 
-__all__ = ["section", "figure_stems", "ROBOT_NAMES"]
+__all__ = ["section", "figure_stems", "afnnc_gains_words", "ROBOT_NAMES"]
 
 #: How the page names each arm.
 ROBOT_NAMES = {"puma560": "PUMA 560", "ur5": "UR5", "panda": "Franka Emika Panda"}
+
+
+def afnnc_gains_words(exp: dict) -> str:
+    """How AFNNC's gains on one arm's experiment are said: tuned, or the scenario's own."""
+    return ("AFNNC at the scenario's own gains: no feasible tuned trial" if "afnnc" in exp["untuned"]
+            else "AFNNC at its tuned gains")
 
 
 def figure_stems(arm: str) -> dict:
@@ -136,8 +142,8 @@ def _arm(arm: str, a: dict, d: dict) -> str:
     for stem, cap in figure_stems(arm).items():
         out.append(static_figure(stem, cap))
     if a.get("animation"):
-        out.append(f'<p><a href="{e(a["animation"])}">The load change animated on the {e(who)}</a> (AFNNC at its '
-                   "tuned gains, nominal plant; its own page).</p>")
+        out.append(f'<p><a href="{e(a["animation"])}">The load change animated on the {e(who)}</a> '
+                   f"({e(afnnc_gains_words(ld))}, nominal plant; its own page).</p>")
     out.append(_gains(arm, a, d["tuned"]["meta"]))
     out.extend(_claim(arm, c) for c in a["claims"])
     return "".join(out)

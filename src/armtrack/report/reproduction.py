@@ -118,8 +118,8 @@ def _arm_animations(folder: Path, rep: Reproduction) -> None:
         path = folder / a["animation"]
         path.parent.mkdir(parents=True, exist_ok=True)
         animate_result(robots.load(arm), res, path,
-                       title=f"Load change on the {arms_page.ROBOT_NAMES.get(arm, arm)} (AFNNC at its tuned gains): "
-                             "the arm, its tool path and |e|(t)")
+                       title=f"Load change on the {arms_page.ROBOT_NAMES.get(arm, arm)} "
+                             f"({arms_page.afnnc_gains_words(a['load_change'])}), the arm, its tool path and |e|(t)")
 
 
 def write_report(folder, rep: Reproduction, executor=None) -> Path:
