@@ -163,19 +163,26 @@ def sensitivity_figure(stem: str, panels: list, folder) -> str:
 
 
 # ----------------------------------------------------------------------------- friction, load
-def fig9_friction(runs: dict, events: list, folder) -> str:
-    t_event = min(e["time_s"] for e in events)
-    marks = _marks(runs)
-    fig, axes = _figure(2, 1, figsize=(8, 6), sharex=True)
+def _errors_from(axes, runs: dict, t_from: float, *, lw: float) -> list:
+    """Each run's per-bin max of |e| from ``t_from`` on, one joint per axis; the envelopes
+    drawn (for the shared log limits)."""
     drawn = []
     for c, res in runs.items():
         if res is None or len(res.t) == 0:
             continue
-        mask = res.t >= t_event - 1.0
+        mask = res.t >= t_from
         t, y = _envelope(res.t[mask], res.e[mask])
         drawn.append(y)
-        for j in range(2):
-            axes[j].plot(t, _floor(y[:, j]), lw=0.9, color=controller_color(c), label=controller_label(c))
+        for j, ax in enumerate(axes):
+            ax.plot(t, _floor(y[:, j]), lw=lw, color=controller_color(c), label=controller_label(c))
+    return drawn
+
+
+def fig9_friction(runs: dict, events: list, folder) -> str:
+    t_event = min(e["time_s"] for e in events)
+    marks = _marks(runs)
+    fig, axes = _figure(2, 1, figsize=(8, 6), sharex=True)
+    drawn = _errors_from(axes, runs, t_event - 1.0, lw=0.9)
     lo, hi = _limits(drawn)
     for j in range(2):
         _label_events(axes[j], *marks)
@@ -285,15 +292,7 @@ def arm_friction(runs: dict, events: list, folder, *, stem: str, robot: str, gai
     first = next((r for r in runs.values() if r is not None and len(r.t)), None)
     n = first.e.shape[1] if first is not None else 1
     fig, axes, _bottoms = _joint_grid(n)
-    drawn = []
-    for c, res in runs.items():
-        if res is None or len(res.t) == 0:
-            continue
-        mask = res.t >= t_event - 1.0
-        t, y = _envelope(res.t[mask], res.e[mask])
-        drawn.append(y)
-        for j in range(n):
-            axes[j].plot(t, _floor(y[:, j]), lw=0.8, color=controller_color(c), label=controller_label(c))
+    drawn = _errors_from(axes, runs, t_event - 1.0, lw=0.8)
     lo, hi = _limits(drawn)
     for j, ax in enumerate(axes):
         _label_events(ax, *marks)

@@ -77,21 +77,21 @@ def _base_file(data: dict, folder: Path, error: type[InputError]) -> None:
             raise error(f"base: scenario {missing_file(bp)}")
 
 
+def _checked_file(path, name: str, error: type[InputError], check_top) -> dict:
+    p = Path(path)
+    data = read_toml(p, name, error)
+    check_top(data)
+    _base_file(data, p.parent, error)
+    return data
+
+
 def check_sweep_file(path) -> dict:
     """Read a sweep file and check its top level (and that its ``base`` file exists);
     returns its contents."""
-    p = Path(path)
-    data = read_toml(p, "sweep", SweepError)
-    check_sweep_top(data)
-    _base_file(data, p.parent, SweepError)
-    return data
+    return _checked_file(path, "sweep", SweepError, check_sweep_top)
 
 
 def check_tune_file(path) -> dict:
     """Read a tune file and check its top level (and that its ``base`` file exists);
     returns its contents."""
-    p = Path(path)
-    data = read_toml(p, "tune", TuneError)
-    check_tune_top(data)
-    _base_file(data, p.parent, TuneError)
-    return data
+    return _checked_file(path, "tune", TuneError, check_tune_top)
