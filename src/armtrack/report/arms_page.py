@@ -58,7 +58,20 @@ def _cell(c: dict) -> Raw:
         return Raw(f'{badge(c["verdict"])} <span title="{e(c["not_judged"])}">magnitude</span>')
     by = _by_joints(c["decision"])
     parts = [f'{e(j.split()[0])}: <span class="n">{e(_share(by.get(j)))}</span>' for j in JOINT_READINGS]
-    return Raw(f'<a href="#arm-{e(c["arm"])}-{e(c["id"])}">{badge(c["verdict"])}</a><br>' + "<br>".join(parts))
+    nums = [f'<span class="n">{e(x["label"].split(" ")[0])} {e(C.fmt(x["ours"]))}'
+            + (f' [{e(C.fmt(x["low"]))}, {e(C.fmt(x["high"]))}]' if x.get("low") is not None else "") + "</span>"
+            for x in _first_metric(c["decision"]["numbers"])]
+    return Raw(f'<a href="#arm-{e(c["arm"])}-{e(c["id"])}">{badge(c["verdict"])}</a><br>' + "<br>".join(parts)
+               + (f'<br><small>{"<br>".join(nums)}</small>' if nums else ""))
+
+
+def _first_metric(numbers: list) -> list:
+    """The numbers of the claim's first metric (one per controller): the labels that share
+    the first one's wording after the controller's name."""
+    if not numbers:
+        return []
+    tail = numbers[0]["label"].split(" ", 1)[-1]
+    return [x for x in numbers if x["label"].split(" ", 1)[-1] == tail]
 
 
 def _table(d: dict) -> str:
@@ -179,7 +192,9 @@ def section(d: dict) -> str:
     out.append(_table(d))
     out.append("<p>Each cell: the verdict on that arm; below it, the draws where the claim holds and the "
                f"{100 * C.CONFIDENCE_LEVEL:g} % interval of the share, on the max over joints and on every joint (the "
-               "claim's other alternatives at their defaults; every alternative is in the arm's claim below).</p>")
+               "claim's other alternatives at their defaults; every alternative is in the arm's claim below); then "
+               "the claim's first number for each controller it compares, max over joints: the median over the "
+               "draws [2.5–97.5 % range] (all its numbers are in the arm's claim below).</p>")
     for arm, a in s["arms"].items():
         out.append(_arm(arm, a, d))
     return "".join(out)
