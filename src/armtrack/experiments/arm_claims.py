@@ -293,9 +293,10 @@ def judge(exps: dict, n_joints: int, n: int, planar2: dict) -> list[ArmClaimResu
             continue
         views = _views(exps, base.experiment, n)
         untuned = [c for c in exps[base.experiment].untuned if c in {w for w, _ in claim.shown.values()} | {"afnnc"}]
+        why = exps[base.experiment].untuned
         basis = f"{n} draws at tuned gains" + (
-            f" ({', '.join(published.paper_name(c) for c in untuned)} at the scenario's own gains: no feasible "
-            "tuned trial)" if untuned else "")
+            " (" + "; ".join(f"{published.paper_name(c)} at the scenario's own gains: {why[c]}" for c in untuned) + ")"
+            if untuned else "")
         dec = _decide(claim, views, n_joints, basis)
         differs = dec.verdict != planar2.get(claim.id)
         ev = _evidence(claim, views, n_joints) if (dec.verdict != C.CONFIRMED or differs) else ()

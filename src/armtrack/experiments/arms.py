@@ -97,8 +97,7 @@ def untuned(tuned, arm: str, experiment: str) -> dict:
     have = (tuned.arms.get(arm) or {}).get(experiment) or {}
     why = ((((tuned.meta.get("arms") or {}).get(arm) or {}).get("objectives") or {}).get(experiment) or {}).get(
         "infeasible") or {}
-    return {c: f"{why.get(c, 'no tuned gains in ' + tuned.source)}: runs at the scenario's own gains"
-            for c in CONTROLLERS if c not in have}
+    return {c: why.get(c, f"no tuned gains in {tuned.source}") for c in CONTROLLERS if c not in have}
 
 
 def study_definitions(settings, tuned) -> dict[str, dict]:

@@ -354,7 +354,7 @@ class ArmExperiment:
     gains: dict[str, dict[str, Any]]
     """controller → its tuned overrides"""
     untuned: dict[str, str]
-    """controller → why it runs at the scenario's own gains (no feasible tuned trial)"""
+    """controller → why it runs at the scenario's own gains ("no feasible trial in 24", or no tuned gains)"""
     nominal: dict[str, SharedRun]
     """by controller: one run on the nominal plant (the figures and the animation)"""
     draws: dict[str, list[DrawRun]]

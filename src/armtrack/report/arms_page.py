@@ -22,8 +22,8 @@ ROBOT_NAMES = {"puma560": "PUMA 560", "ur5": "UR5", "panda": "Franka Emika Panda
 
 def afnnc_gains_words(exp: dict) -> str:
     """How AFNNC's gains on one arm's experiment are said: tuned, or the scenario's own."""
-    return ("AFNNC at the scenario's own gains: no feasible tuned trial" if "afnnc" in exp["untuned"]
-            else "AFNNC at its tuned gains")
+    why = exp["untuned"].get("afnnc")
+    return f"AFNNC at the scenario's own gains: {why}" if why else "AFNNC at its tuned gains"
 
 
 def figure_stems(arm: str) -> dict:
@@ -108,7 +108,7 @@ def _gains(arm: str, a: dict, meta: dict) -> str:
         for c, r in x["nominal"].items():
             g = x["gains"].get(c)
             gtxt = ", ".join(f"{k.split('.', 1)[1]} = {C.fmt(v)}" for k, v in g.items()) if g else \
-                x["untuned"].get(c, "the scenario's own gains")
+                f"the scenario's own gains: {x['untuned'].get(c, 'not tuned')}"
             st = x["status"].get(c)
             counts = (", ".join(f"{k.replace('_', ' ')} {v}" for k, v in st.items() if v) if st else "—")
             rows.append([Raw(e(exp.replace("_", " "))), Raw(e(name(c))), Raw(e(gtxt)),

@@ -91,9 +91,8 @@ def _arm_figure_tasks(rep: Reproduction, figs_dir: Path) -> list:
 
 
 def _gains_words(exp: dict) -> str:
-    untuned = [published.paper_name(c) for c in exp["untuned"]]
-    return "at its tuned gains" + (f" ({', '.join(untuned)} at the scenario's own: no feasible tuned trial)"
-                                   if untuned else "")
+    untuned = [f"{published.paper_name(c)} at the scenario's own: {why}" for c, why in exp["untuned"].items()]
+    return "at its tuned gains" + (f" ({'; '.join(untuned)})" if untuned else "")
 
 
 def _events(a: dict, exp: str) -> list:
