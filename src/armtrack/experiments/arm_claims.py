@@ -19,6 +19,7 @@ torques being larger). These verdicts are our extension, never in the paper's co
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from typing import Any, Callable
@@ -27,7 +28,6 @@ from armtrack.experiments import claims as C
 from armtrack.experiments import verdicts as V
 from armtrack.experiments import published
 from armtrack.experiments.verdicts import Decision, View
-from armtrack.sim.result import RunStatus
 
 __all__ = ["ARM_CLAIMS", "JOINT_READINGS", "RECOVERY_THRESHOLDS_RAD", "APPROX_BANDS_NM", "ArmClaim",
            "ArmClaimResult", "judge", "count"]
@@ -210,8 +210,7 @@ class ArmClaimResult:
 
 def _views(exps: dict, experiment: str, n: int) -> list[dict]:
     runs = exps[experiment].draws
-    ok = (RunStatus.OK, RunStatus.LIMITS_EXCEEDED)
-    return [{c: (rs[i].metrics if i < len(rs) and rs[i].status in ok else None) for c, rs in runs.items()}
+    return [{c: (rs[i].metrics if i < len(rs) and V._ok(rs[i]) else None) for c, rs in runs.items()}
             for i in range(n)]
 
 
@@ -236,8 +235,7 @@ def _decide(claim: ArmClaim, views: list[dict], n_joints: int, basis: str) -> De
     outcomes = []
     for alt in _alternatives(claim):
         o = V.outcome(alt, [claim.rule(ArmView(v, alt, n_joints)) for v in views], True)
-        outcomes.append(V.Outcome(alternative=o.alternative, label=_label(alt), share=o.share, n=o.n, k=o.k,
-                                  low=o.low, high=o.high, reading=o.reading))
+        outcomes.append(dataclasses.replace(o, label=_label(alt)))
     verdict, flips = V.decide(outcomes)
     default = {a: AXES[a][2] for a in claim.alternatives}
     numbers = V.numbers(claim, views, default, view=lambda v, a: ArmView(v, a, n_joints))

@@ -21,7 +21,6 @@ as planar2's (:data:`armtrack.experiments.reproduce.DRAW_MODEL`, seed ``DRAW_SEE
 from __future__ import annotations
 
 import copy
-import tomllib
 
 from armtrack._json import json_ready
 from armtrack.sim.result import RunStatus
@@ -53,10 +52,9 @@ def scenario_name(arm: str, experiment: str) -> str:
     return f"{arm}_{experiment}"
 
 
-def _base(arm: str, experiment: str) -> dict:
-    from armtrack.scenario import builtin_scenario_path
-
-    return tomllib.loads(builtin_scenario_path(scenario_name(arm, experiment)).read_text(encoding="utf-8"))
+def _draws(settings) -> int:
+    """Draws per controller of the section (fewer with ``--quick``)."""
+    return QUICK_DRAWS if settings.quick else settings.draws
 
 
 def _metrics(experiment: str, base: dict) -> dict:
@@ -102,13 +100,13 @@ def untuned(tuned, arm: str, experiment: str) -> dict:
 
 def study_definitions(settings, tuned) -> dict[str, dict]:
     """The arms' sweeps (the sweep-file schema of :mod:`armtrack.studies`), by name."""
-    from armtrack.experiments.reproduce import COMPARED, CONTROLLERS, DRAW_MODEL, DRAW_SEED, own_overrides
+    from armtrack.experiments.reproduce import COMPARED, CONTROLLERS, DRAW_MODEL, DRAW_SEED, _shipped, own_overrides
 
-    n = QUICK_DRAWS if settings.quick else settings.draws
+    n = _draws(settings)
     out = {}
     for arm in ARMS:
         for exp in EXPERIMENTS:
-            base = _base(arm, exp)
+            base = _shipped(scenario_name(arm, exp))
             metrics = _metrics(exp, base)
             gains = (tuned.arms.get(arm) or {}).get(exp) or {}
             for c in CONTROLLERS:
@@ -135,7 +133,7 @@ def section(settings, tuned, sweeps, results, studies_dir, series, scenarios, pl
     from armtrack.experiments.reproduce import (COMPARED, CONTROLLERS, DRAW_MODEL, DRAW_SEED, draw_runs,
                                                 load_series, resolved_toml, specs_by_run_id)
 
-    n = QUICK_DRAWS if settings.quick else settings.draws
+    n = _draws(settings)
     verdicts = {c.id: c.verdict for c in planar2_claims}
     arms = {}
     for arm in ARMS:

@@ -284,11 +284,11 @@ def _joint_grid(n: int, height_per_row: float = 1.9):
     return fig, flat[:n], bottoms
 
 
-def arm_friction(runs: dict, events: list, folder, *, stem: str, robot: str, gains: str = "at its tuned gains") -> str:
-    """Fig. 9 on another arm: |e| of every joint around the friction step, every controller
-    at its own tuned gains (per-bin max of |e|, log axis)."""
-    t_event = min(e["time_s"] for e in events)
+def arm_friction(runs: dict, folder, *, stem: str, robot: str, gains: str = "at its tuned gains") -> str:
+    """Fig. 9 on another arm: |e| of every joint around the friction step (the runs' first
+    event), every controller at its own tuned gains (per-bin max of |e|, log axis)."""
     marks = _marks(runs)
+    t_event = min((ev["time_s"] for ev in marks[0]), default=0.0)
     first = next((r for r in runs.values() if r is not None and len(r.t)), None)
     n = first.e.shape[1] if first is not None else 1
     fig, axes, _bottoms = _joint_grid(n)
@@ -306,7 +306,7 @@ def arm_friction(runs: dict, events: list, folder, *, stem: str, robot: str, gai
     return save(fig, folder, stem)
 
 
-def arm_load(runs: dict, events: list, folder, *, stem: str, robot: str, gains: str = "at its tuned gains",
+def arm_load(runs: dict, folder, *, stem: str, robot: str, gains: str = "at its tuned gains",
              band_nm: float = 2.0, t_from_s: float = 1.0) -> str:
     """Fig. 10(b) on another arm: F − F̂ of every joint for the two estimating controllers
     (per-bin min and max), from ``t_from_s`` on, the payload changes marked."""

@@ -84,24 +84,15 @@ def _arm_figure_tasks(rep: Reproduction, figs_dir: Path) -> list:
                 for exp in ("friction_step", "load_change")}
         out.append((partial(paper.arm_friction, stem=f"arm_{arm}_friction", robot=who,
                             gains=_gains_words(a["friction_step"])),
-                    (runs["friction_step"], _events(a, "friction_step"), figs_dir)))
+                    (runs["friction_step"], figs_dir)))
         out.append((partial(paper.arm_load, stem=f"arm_{arm}_load", robot=who, gains=_gains_words(a["load_change"])),
-                    (runs["load_change"], _events(a, "load_change"), figs_dir)))
+                    (runs["load_change"], figs_dir)))
     return out
 
 
 def _gains_words(exp: dict) -> str:
     untuned = [f"{published.paper_name(c)} at the scenario's own: {why}" for c, why in exp["untuned"].items()]
     return "at its tuned gains" + (f" ({'; '.join(untuned)})" if untuned else "")
-
-
-def _events(a: dict, exp: str) -> list:
-    import tomllib
-
-    from armtrack.scenario import builtin_scenario_path
-
-    stem = Path(a[exp]["scenario"]).stem
-    return tomllib.loads(builtin_scenario_path(stem).read_text(encoding="utf-8"))["events"]
 
 
 def _arm_animations(folder: Path, rep: Reproduction) -> None:
