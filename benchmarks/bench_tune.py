@@ -5,7 +5,9 @@ tuned gains give.
   trials of a few plants) on a local pool of 1 and of 2 workers, each in a fresh folder:
   trials/s, the 2-vs-1 ratio, the share of the tuning's wall time the workers were busy
   (the sum of the runs' wall times over wall time x workers; pool start-up excluded), and
-  whether both studies are identical (they must be: batches of fixed k).
+  whether both studies are identical (they must be: batches of fixed k), and the
+  coordinator's CPU time per trial (this process's, pool start-up included: the asks, tells
+  and run-store writes that share the cores with the workers).
 * Pruning: the same tune with pruning off. The bound is exact, so every trial ends the
   same and the best is the same; printed: the runs each needed.
 * From finished tunes (``--friction DIR``, ``--load DIR``, ``--panda DIR``: folders of
@@ -17,6 +19,7 @@ tuned gains give.
   best and at its shipped gains, and RMS(F − F̂) / RMS(F) after 1 s (does it learn?).
 
     python benchmarks/bench_tune.py --trials 8 --draws 4
+    python benchmarks/bench_tune.py --trials 16 --draws 4 --repeat 3   # the 2-vs-1 ratio, median of 3 pairs
     python benchmarks/bench_tune.py --skip-throughput --friction tune-friction --load tune-load
 
 The machine's load average is printed before and after: on a shared machine absolute
@@ -53,32 +56,51 @@ def _load_tune(trials: int, draws: int) -> dict:
 def _history(out: Path) -> dict:
     import optuna
 
-    storage = f"sqlite:///{out / 'tune.sqlite'}"
+    from armtrack.studies.tuning import study_storage
+
+    storage = study_storage(out)
     return {s.study_name: [(t.state.name, t.params, t.value) for t in optuna.load_study(
         study_name=s.study_name, storage=storage).get_trials() if t.state.name in ("COMPLETE", "PRUNED")]
         for s in optuna.get_all_study_summaries(storage)}
 
 
-def throughput(trials: int, draws: int) -> None:
+def _one_tune(spec, out: Path, workers: int, prune: bool) -> tuple[dict, dict]:
+    from armtrack.studies import tune
+
+    cpu0 = time.process_time()  # this process is the coordinator; the workers are the pool's
+    s = tune(spec, out, workers=workers, validate=False, prune=prune)
+    s["stats"]["coordinator_cpu_ms_per_trial"] = 1e3 * (time.process_time() - cpu0) / s["stats"]["trials"]
+    return s["stats"], _history(out)
+
+
+def throughput(trials: int, draws: int, repeat: int = 1) -> None:
+    import statistics
+
     import optuna
 
-    from armtrack.studies import TuneSpec, tune
+    from armtrack.studies import TuneSpec
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     spec = TuneSpec.from_dict(_load_tune(trials, draws))
-    rows = {}
+    rows, ratios = [], []
     with tempfile.TemporaryDirectory() as tmp:
-        for label, workers, prune in (("1 worker", 1, True), ("2 workers", 2, True), ("2 workers, no pruning", 2, False)):
-            out = Path(tmp) / label.replace(" ", "_").replace(",", "")
-            s = tune(spec, out, workers=workers, validate=False, prune=prune)
-            rows[label] = (s["stats"], _history(out))
+        # 1 and 2 workers alternated, each pair in a row: a burst of load falls on one pair
+        for i in range(repeat):
+            pair = [(f"1 worker #{i + 1}", _one_tune(spec, Path(tmp) / f"w1_{i}", 1, True)),
+                    (f"2 workers #{i + 1}", _one_tune(spec, Path(tmp) / f"w2_{i}", 2, True))]
+            ratios.append(pair[1][1][0]["trials_per_s"] / pair[0][1][0]["trials_per_s"])
+            rows += pair
+        rows.append(("2 workers, no pruning", _one_tune(spec, Path(tmp) / "nop", 2, False)))
     print(f"tune of the load change, {len(spec.controllers)} controllers x {trials} trials x {draws} plants, batch 4:")
-    for label, (st, _) in rows.items():
+    for label, (st, _) in rows:
         print(f"  {label:<22} {st['trials_per_s']:.2f} trials/s, {st['runs']} runs, busy {100 * st['busy_share']:.0f} %, "
-              f"wall {st['wall_s']:.1f} s, saved by pruning {st['runs_saved_by_pruning']}")
-    one, two, nop = (rows[k] for k in rows)
-    print(f"  2-vs-1 workers: {two[0]['trials_per_s'] / one[0]['trials_per_s']:.2f}x;"
-          f" studies identical for 1 and 2 workers: {one[1] == two[1]}; with and without pruning: {two[1] == nop[1]}")
+              f"wall {st['wall_s']:.1f} s, saved by pruning {st['runs_saved_by_pruning']}, coordinator CPU "
+              f"{st['coordinator_cpu_ms_per_trial']:.0f} ms/trial")
+    histories = [h for _, (_, h) in rows]
+    one, two, nop = rows[0][1], rows[1][1], rows[-1][1]
+    print(f"  2-vs-1 workers: {', '.join(f'{r:.2f}x' for r in ratios)} (median {statistics.median(ratios):.2f}x);"
+          f" studies identical for every run: {all(h == histories[0] for h in histories)};"
+          f" with and without pruning: {two[1] == nop[1]}")
     print(f"  pruning: {two[0]['runs']} runs instead of {nop[0]['runs']} for the same best "
           f"({100 * (1 - two[0]['runs'] / nop[0]['runs']):.0f} % fewer)")
 
@@ -147,6 +169,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--trials", type=int, default=8)
     ap.add_argument("--draws", type=int, default=4)
+    ap.add_argument("--repeat", type=int, default=1, help="pairs of 1- and 2-worker tunes, alternated")
     ap.add_argument("--skip-throughput", action="store_true")
     ap.add_argument("--friction", metavar="DIR")
     ap.add_argument("--load", metavar="DIR")
@@ -155,7 +178,7 @@ def main() -> None:
     print(f"load average before: {os.getloadavg()}")
     t0 = time.perf_counter()
     if not a.skip_throughput:
-        throughput(a.trials, a.draws)
+        throughput(a.trials, a.draws, a.repeat)
     if a.friction:
         friction(a.friction)
     if a.load:

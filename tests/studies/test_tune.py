@@ -6,7 +6,6 @@ import json
 import math
 import os
 import signal
-import sqlite3
 import subprocess
 import sys
 import time
@@ -20,7 +19,7 @@ optuna = pytest.importorskip("optuna")
 
 from armtrack.errors import InfrastructureError  # noqa: E402
 from armtrack.studies import TuneError, TuneSpec, load_results, tune  # noqa: E402
-from armtrack.studies.tuning import TuneBusyError, _advance, _lock, _Trial, aggregate  # noqa: E402
+from armtrack.studies.tuning import STUDY_FILE, TuneBusyError, _advance, _lock, _Trial, aggregate, study_storage  # noqa: E402
 
 from conftest import short_base  # noqa: E402
 
@@ -43,9 +42,20 @@ def tiny(**extra) -> dict:
 
 
 def history(out: Path, c: str) -> list:
-    study = optuna.load_study(study_name=c, storage=f"sqlite:///{out / 'tune.sqlite'}")
+    study = optuna.load_study(study_name=c, storage=study_storage(out))
     return [(t.state.name, t.params, t.value, t.user_attrs.get("outcome"))
             for t in study.get_trials() if t.state.name in ("COMPLETE", "PRUNED")]
+
+
+def told(out: Path) -> int:
+    """Finished (complete or pruned) trials of every study in ``out`` so far (0 before the
+    journal exists): read while a coordinator may be appending to it."""
+    if not (out / STUDY_FILE).exists():
+        return 0
+    storage = study_storage(out)
+    return sum(len(optuna.load_study(study_name=s.study_name, storage=storage).get_trials(
+        deepcopy=False, states=(optuna.trial.TrialState.COMPLETE, optuna.trial.TrialState.PRUNED)))
+        for s in optuna.get_all_study_summaries(storage))
 
 
 # ------------------------------------------------------------------------------ validation
@@ -148,7 +158,7 @@ def test_every_run_is_stored_with_its_trial_and_sweep_report_reads_it(one_worker
     res = load_results(out)
     assert {r.controller for r in res} == {"ctc"} and all("trial" in r.params for r in res)
     best = summary["controllers"]["ctc"]["best"]
-    study = optuna.load_study(study_name="ctc", storage=f"sqlite:///{out / 'tune.sqlite'}")
+    study = optuna.load_study(study_name="ctc", storage=study_storage(out))
     ids = study.trials[best["trial"]].user_attrs["run_ids"]
     by_id = {r.run_id: r for r in res}
     vals = [by_id[i].metrics["band_rad"] for i in ids]
@@ -241,11 +251,7 @@ def test_kill_9_of_the_coordinator_then_a_rerun_meets_the_budget_exactly(one_wor
         deadline = time.time() + 120
         while time.time() < deadline:  # kill once 3 of 6 trials are told (mid-batch: batches are of 2)
             time.sleep(0.05)
-            try:
-                with sqlite3.connect(f"file:{out / 'tune.sqlite'}?mode=ro", uri=True) as db:
-                    n = db.execute("SELECT COUNT(*) FROM trials WHERE state IN ('COMPLETE', 'PRUNED')").fetchone()[0]
-            except sqlite3.Error:
-                continue
+            n = told(out)
             if n >= 3:
                 break
         os.kill(p.pid, signal.SIGKILL)
@@ -457,7 +463,7 @@ def test_a_trial_cut_after_its_tags_is_failed_not_pruned_and_its_runs_name_its_s
         one_worker, tmp_path, monkeypatch):
     out = tmp_path / "o"
     _cut_at_first_pruned_tell(monkeypatch, out)
-    running = [t for t in optuna.load_study(study_name="ctc", storage=f"sqlite:///{out / 'tune.sqlite'}").trials
+    running = [t for t in optuna.load_study(study_name="ctc", storage=study_storage(out)).trials
                if t.state.name == "RUNNING"]
     tagged = [t for t in running if "outcome" in t.user_attrs]
     # the cut landed there: the first trial told PRUNED, tagged "pruned" or "infeasible"
@@ -468,7 +474,7 @@ def test_a_trial_cut_after_its_tags_is_failed_not_pruned_and_its_runs_name_its_s
     summary = tune(TuneSpec.from_dict(tiny()), out, workers=1, validate=False,
                    notice=lambda kind, info: notices.append((kind, info)))
     assert notices[0][0] == "resume" and notices[0][1]["cut_short"] == len(running)
-    study = optuna.load_study(study_name="ctc", storage=f"sqlite:///{out / 'tune.sqlite'}")
+    study = optuna.load_study(study_name="ctc", storage=study_storage(out))
     by_number = {t.number: t for t in study.trials}
     failed = [t for t in study.trials if t.state.name == "FAIL"]
     assert [t.number for t in failed] == [t.number for t in running]
@@ -495,7 +501,7 @@ def test_a_store_cut_twice_names_the_last_successor(tmp_path, monkeypatch):
     _cut_at_first_pruned_tell(monkeypatch, out)
     _cut_at_first_pruned_tell(monkeypatch, out)  # the copy is cut again at the same place
     tune(TuneSpec.from_dict(tiny()), out, workers=1, validate=False)
-    study = optuna.load_study(study_name="ctc", storage=f"sqlite:///{out / 'tune.sqlite'}")
+    study = optuna.load_study(study_name="ctc", storage=study_storage(out))
     failed = {t.number for t in study.trials if t.state.name == "FAIL"}
     chain = _successors(study)
     assert len(failed) >= 3 and set(chain) == failed and not set(chain.values()) & failed

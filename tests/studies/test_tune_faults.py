@@ -15,6 +15,7 @@ optuna = pytest.importorskip("optuna")
 
 from armtrack.errors import InfrastructureError  # noqa: E402
 from armtrack.studies import TuneSpec, load_results, tune  # noqa: E402
+from armtrack.studies.tuning import study_storage  # noqa: E402
 
 pytestmark = pytest.mark.usefixtures("deadline")
 optuna.logging.set_verbosity(optuna.logging.WARNING)
@@ -38,7 +39,7 @@ def spec_data(trials: int = 6) -> dict:
 
 
 def history(out) -> list:
-    study = optuna.load_study(study_name="ctc", storage=f"sqlite:///{out / 'tune.sqlite'}")
+    study = optuna.load_study(study_name="ctc", storage=study_storage(out))
     return [(t.number, t.state.name, t.params, t.value, t.user_attrs.get("outcome"))
             for t in study.get_trials() if t.state.name in ("COMPLETE", "PRUNED")]
 
@@ -58,7 +59,7 @@ def as_undisturbed(out, reference: dict) -> bool:
     other stored run too, and nothing failed. (Which draws of a trial that a draw prunes
     also ran depends on the timing; they are stored, not used.)"""
     stored = runs(out)
-    study = optuna.load_study(study_name="ctc", storage=f"sqlite:///{out / 'tune.sqlite'}")
+    study = optuna.load_study(study_name="ctc", storage=study_storage(out))
     used = {i for t in study.get_trials() if t.state.name in ("COMPLETE", "PRUNED") for i in t.user_attrs["run_ids"]}
     return used <= stored.keys() & reference.keys() and all(stored[k] == reference.get(k, stored[k]) for k in stored) \
         and all(v[0] != "failed" for v in stored.values())
@@ -196,7 +197,7 @@ def test_a_run_that_kills_its_worker_three_times_is_a_failed_draw_of_an_infeasib
     h = history(tmp_path)
     assert len(h) == 6 and h[:1] == reference[0][:1]  # the budget is met; the base trial as undisturbed
     assert h[1][2] == reference[0][1][2] and h[1][1:] != reference[0][1][1:]
-    study = optuna.load_study(study_name="ctc", storage=f"sqlite:///{tmp_path / 'tune.sqlite'}")
+    study = optuna.load_study(study_name="ctc", storage=study_storage(tmp_path))
     t1 = study.trials[1]
     assert t1.user_attrs["outcome"] == "infeasible" and t1.user_attrs["reason"].startswith(
         "draw 0: failed (worker died running it ×3")

@@ -1,11 +1,11 @@
-"""A tune folder is data: resuming a CMA-ES tune unpickles nothing from ``tune.sqlite``
+"""A tune folder is data: resuming a CMA-ES tune unpickles nothing from ``tune.journal``
 (its state is rebuilt from the stored trials), kill -9 then a re-run gives the undisturbed
 study, and a folder of an older store format is refused naming its version."""
 
+import json
 import os
 import pickle
 import signal
-import sqlite3
 import subprocess
 import sys
 import time
@@ -18,9 +18,9 @@ pytest.importorskip("cmaes")
 
 from armtrack.studies import TuneSpec, tune  # noqa: E402
 from armtrack.studies.store import StoreError  # noqa: E402
-from armtrack.studies.tuning import STUDY_DB, TUNE_FORMAT  # noqa: E402
+from armtrack.studies.tuning import STUDY_FILE, TUNE_FORMAT, study_storage  # noqa: E402
 
-from test_tune import history, tiny  # noqa: E402
+from test_tune import history, tiny, told  # noqa: E402
 
 optuna.logging.set_verbosity(optuna.logging.WARNING)
 
@@ -53,16 +53,23 @@ class _Payload:
 
 def _plant(out: Path, marker: Path) -> int:
     """Put the payload where Optuna's CmaEsSampler looks for its pickled optimizer (and in
-    every other attribute table of every trial); returns how many trials got it."""
+    the user attributes) of every complete trial, as operations of the journal just before
+    each trial's completion; returns how many trials got it."""
+    from optuna.storages.journal._storage import JournalOperation  # the journal's op codes (test only)
+
     blob = pickle.dumps(_Payload(marker)).hex()
-    with sqlite3.connect(out / STUDY_DB) as db:
-        ids = [r[0] for r in db.execute("SELECT trial_id FROM trials WHERE state = 'COMPLETE'")]
-        for tid in ids:
-            for table in ("trial_system_attributes", "trial_user_attributes"):
-                db.execute(f"INSERT OR REPLACE INTO {table} (trial_id, key, value_json) VALUES (?, ?, ?)",
-                           (tid, "cma:optimizer:0", f'"{blob}"'))
-    db.close()
-    return len(ids)
+    lines, n = [], 0
+    for line in (out / STUDY_FILE).read_text().splitlines():
+        log = json.loads(line)
+        if log["op_code"] == JournalOperation.SET_TRIAL_STATE_VALUES and log["state"] == 1:  # COMPLETE
+            for op, key in ((JournalOperation.SET_TRIAL_SYSTEM_ATTR, "system_attr"),
+                            (JournalOperation.SET_TRIAL_USER_ATTR, "user_attr")):
+                lines.append(json.dumps({"op_code": int(op), "worker_id": log["worker_id"], "trial_id": log["trial_id"],
+                                         key: {"cma:optimizer:0": blob}}))
+            n += 1
+        lines.append(line)
+    (out / STUDY_FILE).write_text("\n".join(lines) + "\n")
+    return n
 
 
 def test_the_rebuilt_state_has_told_the_first_population(undisturbed):
@@ -70,7 +77,7 @@ def test_the_rebuilt_state_has_told_the_first_population(undisturbed):
 
     h = history(undisturbed, "ctc")
     assert len(h) == TRIALS and all(x[0] == "COMPLETE" for x in h)
-    study = optuna.load_study(study_name="ctc", storage=f"sqlite:///{undisturbed / STUDY_DB}")
+    study = optuna.load_study(study_name="ctc", storage=study_storage(undisturbed))
     trials = study.get_trials()
     s = RebuiltCmaEs(TuneSpec.from_dict(cma()).search["ctc"], seed=1)
     assert s.rebuild(trials[:5]).generation == 0 and s.rebuild(trials[:6]).generation == 1
@@ -103,11 +110,7 @@ def test_kill_9_of_a_cma_es_tune_then_a_rerun_gives_the_undisturbed_study(undist
         deadline = time.time() + 180
         while time.time() < deadline:  # kill after the generation is told: 8 of 10 (mid-batch of 2)
             time.sleep(0.05)
-            try:
-                with sqlite3.connect(f"file:{out / STUDY_DB}?mode=ro", uri=True) as db:
-                    n = db.execute("SELECT COUNT(*) FROM trials WHERE state IN ('COMPLETE', 'PRUNED')").fetchone()[0]
-            except sqlite3.Error:
-                continue
+            n = told(out)
             if n >= 8:
                 break
         os.kill(p.pid, signal.SIGKILL)
@@ -123,7 +126,21 @@ def test_kill_9_of_a_cma_es_tune_then_a_rerun_gives_the_undisturbed_study(undist
     assert history(out, "ctc") == history(undisturbed, "ctc")
 
 
-def test_a_tune_folder_of_an_older_format_is_refused_naming_its_version(tmp_path, capsys):
+def _old_sqlite_store(out: Path, version) -> None:
+    """``out/tune.sqlite`` as armtrack wrote it before version 3: Optuna's RDB storage,
+    study ``ctc`` with the user attribute ``format_version`` (none before version 2)."""
+    storage = optuna.storages.RDBStorage(f"sqlite:///{out / 'tune.sqlite'}")
+    study = optuna.create_study(study_name="ctc", storage=storage)
+    if version is not None:
+        study.set_user_attr("format_version", version)
+    storage.engine.dispose()
+
+
+@pytest.mark.parametrize("version, found, why", [
+    (None, 1, "since version 2 CMA-ES's state is rebuilt from the stored trials"),
+    (2, 2, f"since version 3 the studies are in Optuna's journal file {STUDY_FILE}, not in tune.sqlite"),
+])
+def test_a_tune_sqlite_of_an_older_armtrack_is_refused_naming_its_version(tmp_path, capsys, version, found, why):
     import tomli_w
 
     from armtrack.cli import main
@@ -132,17 +149,56 @@ def test_a_tune_folder_of_an_older_format_is_refused_naming_its_version(tmp_path
     f, out = tmp_path / "cma.toml", tmp_path / "old"
     f.write_text(tomli_w.dumps(toml_safe(cma())))
     cmd = ["tune", str(f), "--out", str(out), "--workers", "1", "--no-figures", "--trials"]
-    assert main(cmd + ["1"]) == 0
-    with sqlite3.connect(out / STUDY_DB) as db:  # a store written before the format was recorded
-        db.execute("DELETE FROM study_user_attributes WHERE key = 'format_version'")
-    db.close()
+    assert main(cmd + ["1"]) == 0  # the folder as a tune leaves it, its studies then as an older armtrack kept them
+    (out / STUDY_FILE).unlink()
+    _old_sqlite_store(out, version)
+    before = {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()}
     capsys.readouterr()
     assert main(cmd + ["2"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and err.startswith(
-        f"armtrack: error: {out / STUDY_DB}: tune store format version 1, this armtrack reads version {TUNE_FORMAT} "
-        "(since version 2 CMA-ES's state is rebuilt from the stored trials")
+        f"armtrack: error: {out / 'tune.sqlite'}: tune store format version {found}, this armtrack reads version "
+        f"{TUNE_FORMAT} ({why}")
     assert err.endswith("); use another --out folder\n")
-    with pytest.raises(StoreError, match="tune store format version 1"):
+    with pytest.raises(StoreError, match=f"tune store format version {found}"):
         tune(TuneSpec.from_dict(cma(2)), out, workers=1, validate=False)
-    assert len(history(out, "ctc")) == 1  # nothing was read into it or added
+    assert {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()} == before  # nothing added or changed
+
+
+def test_a_journal_study_of_another_format_is_refused_naming_its_version(tmp_path, capsys):
+    import tomli_w
+
+    from armtrack.cli import main
+    from armtrack.scenario.core import toml_safe
+
+    f, out = tmp_path / "cma.toml", tmp_path / "other"
+    f.write_text(tomli_w.dumps(toml_safe(cma())))
+    cmd = ["tune", str(f), "--out", str(out), "--workers", "1", "--no-figures", "--trials"]
+    assert main(cmd + ["1"]) == 0
+    first = json.loads((out / STUDY_FILE).read_text().splitlines()[0])  # the study's creation
+    with open(out / STUDY_FILE, "a") as fh:  # the study as another armtrack recorded it
+        fh.write(json.dumps({"op_code": 2, "worker_id": first["worker_id"], "study_id": 0,
+                             "user_attr": {"format_version": 99}}) + "\n")
+    capsys.readouterr()
+    assert main(cmd + ["2"]) == 2
+    err = capsys.readouterr().err
+    assert err == (f"armtrack: error: {out / STUDY_FILE}: tune store format version 99, this armtrack reads version "
+                   f"{TUNE_FORMAT} (written by another armtrack); use another --out folder\n")
+    assert len(history(out, "ctc")) == 1  # nothing was added
+
+
+def test_a_file_that_is_not_a_journal_is_refused_in_one_line(tmp_path, capsys):
+    import tomli_w
+
+    from armtrack.cli import main
+    from armtrack.scenario.core import toml_safe
+
+    f, out = tmp_path / "cma.toml", tmp_path / "garbage"
+    f.write_text(tomli_w.dumps(toml_safe(cma())))
+    cmd = ["tune", str(f), "--out", str(out), "--workers", "1", "--no-figures", "--trials"]
+    assert main(cmd + ["1"]) == 0
+    (out / STUDY_FILE).write_text("this is not JSON\n{}\n")
+    capsys.readouterr()
+    assert main(cmd + ["2"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith(f"armtrack: error: {out / STUDY_FILE}: not a readable Optuna journal")

@@ -10,6 +10,7 @@ import pytest
 optuna = pytest.importorskip("optuna")
 
 from armtrack.studies import TuneSpec, tune  # noqa: E402
+from armtrack.studies.tuning import study_storage  # noqa: E402
 
 from conftest import short_base  # noqa: E402
 
@@ -30,7 +31,7 @@ def _spec(event_s: float) -> dict:
 
 def _proposals(spec: TuneSpec, out) -> list[dict]:
     tune(spec, out, workers=1, validate=False)
-    study = optuna.load_study(study_name="ctc", storage=f"sqlite:///{out / 'tune.sqlite'}")
+    study = optuna.load_study(study_name="ctc", storage=study_storage(out))
     return [t.params for t in sorted(study.get_trials(), key=lambda t: t.number)]
 
 

@@ -16,7 +16,7 @@ from armtrack.progress import Progress, clock
 def add_parser(sub) -> None:
     s = sub.add_parser("tune", help="tune each controller's gains (Optuna) on the study engine; resumable")
     s.add_argument("tune", help="tune TOML file (see examples/tune_friction_step.toml)")
-    s.add_argument("--out", required=True, help="output folder (tune.sqlite, runs.sqlite; re-running resumes)")
+    s.add_argument("--out", required=True, help="output folder (tune.journal, runs.sqlite; re-running resumes)")
     add_executor_options(s)
     s.add_argument("--trials", type=int, metavar="N", help="finished trials per controller (default: the file's budget)")
     s.add_argument("--wait", action="store_true",

@@ -10,7 +10,7 @@ definition), the budget
 best lies on the edge of its box; absent when none does). ``meta.placeholder
 = true`` marks a file that holds the shipped gains, not tuned ones. ``[meta.studies.
 <experiment>.<controller>]`` records how each study got to its best: ``best_trial``
-(the Optuna trial number of the best, in ``tune.sqlite``) and ``best_so_far`` (the best
+(the Optuna trial number of the best, in ``tune.journal``) and ``best_so_far`` (the best
 feasible value of the objective after each finished trial, in trial order; ``inf``
 before the first feasible one); :func:`convergence` reads it.
 

@@ -74,14 +74,14 @@ def write_figures(out_dir, report_dir=None) -> list[Path]:
     import optuna
     from optuna.visualization.matplotlib import plot_slice
 
-    from armtrack.studies.tuning import STUDY_DB
+    from armtrack.studies.tuning import study_storage
 
     out = Path(out_dir)
     rep = Path(report_dir) if report_dir else out / "report"
     rep.mkdir(parents=True, exist_ok=True)
     summary = json.loads((out / "tune_summary.json").read_text(encoding="utf-8"))
     written = [plot_convergence(summary, rep / "convergence.png"), plot_importances(summary, rep / "importances.png")]
-    storage = f"sqlite:///{(out / STUDY_DB).resolve()}"
+    storage = study_storage(out)
     for c in summary["controllers"]:
         study = optuna.load_study(study_name=c, storage=storage)
         trials = study.get_trials(deepcopy=False)

@@ -83,10 +83,10 @@ __getattr__, __dir__ = attach(__name__, {
     "Results": "results", "load_results": "results",
     "RunRecord": "store", "RunStore": "store", "StoreBusyError": "store", "StoreError": "store",
     "RunSpec": "sweep", "Sweep": "sweep", "SweepError": "filecheck", "TuneError": "filecheck",
-    "TuneSpec": "tunefile", "tune": "tuning",
+    "TuneSpec": "tunefile", "tune": "tuning", "study_storage": "tuning",
 })
 
 __all__ = [
     "Results", "RunRecord", "RunSpec", "RunStore", "StoreBusyError", "StoreError", "Sweep", "SweepError", "SweepSummary",
-    "TuneError", "TuneSpec", "dask_executor", "load_results", "run", "tune", "warm_worker",
+    "TuneError", "TuneSpec", "dask_executor", "load_results", "run", "study_storage", "tune", "warm_worker",
 ]

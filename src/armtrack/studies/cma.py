@@ -2,7 +2,7 @@
 
 Optuna's ``CmaEsSampler`` keeps its optimizer pickled in the trials' system attributes of
 the storage and unpickles it to go on, so resuming a tune folder would run whatever a
-crafted ``tune.sqlite`` holds. This sampler stores nothing: at the first ask of a batch it
+crafted study file holds. This sampler stores nothing: at the first ask of a batch it
 builds a :class:`cmaes.CMA` (the package Optuna's sampler drives) in the unit cube of the
 box (log scale for ``log`` ranges), mean at the centre and step 1/6 as Optuna's, tells it
 the study's complete trials in trial order, a population at a time (a partial last

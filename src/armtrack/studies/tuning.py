@@ -1,7 +1,7 @@
 """Robust gain tuning on the study engine: each controller at its own best.
 
 The coordinating process owns one Optuna study per controller (ask/tell), stored in
-``DIR/tune.sqlite`` (Optuna's RDB storage), and is a work of the one coordinator
+``DIR/tune.journal`` (Optuna's journal file storage), and is a work of the one coordinator
 (:mod:`armtrack.studies.coordinator`: ask a batch, its draws run, tell); the workers only
 run scenarios, exactly as a sweep's do, and every run is committed to ``DIR/runs.sqlite`` (a run store of kind
 ``tune``, each run with the trial that made it), so ``armtrack sweep-report DIR`` works.
@@ -74,9 +74,12 @@ machines are gone (the pool broke, the Dask scheduler was lost, no Dask worker f
 
 Outputs
 -------
-``DIR/tune.sqlite``: one Optuna study per controller (its user attribute
-``format_version`` is :data:`TUNE_FORMAT`; a store of another version is refused, naming
-it); a finished trial holds its draws'
+``DIR/tune.journal``: one Optuna study per controller, in Optuna's journal file storage
+(one JSON operation per line, appended and synced; read it with :func:`study_storage`,
+``optuna.storages.JournalStorage(optuna.storages.journal.JournalFileBackend(path))`` or
+``optuna-dashboard DIR/tune.journal``). Each study's user attribute ``format_version`` is
+:data:`TUNE_FORMAT`; a store of another version (a ``tune.sqlite`` of armtrack before
+version 3 among them) is refused, naming it. A finished trial holds its draws'
 values as intermediate values (step = draw index; inf: the draw gave no value) up to
 the draw that decided it, and the user attributes ``run_ids`` (those draws' runs),
 ``outcome`` (``complete``, ``pruned`` or ``infeasible``), ``reason`` (why it was cut)
@@ -110,16 +113,20 @@ from armtrack.studies.store import FolderLock, RunStore, StoreError
 from armtrack.studies.sweep import SCHEMA_VERSION
 from armtrack.studies.tunefile import TuneSpec
 
-__all__ = ["tune", "run_points", "aggregate", "TuneBusyError", "STUDY_DB", "TUNE_FORMAT", "LEGEND"]
+__all__ = ["tune", "run_points", "aggregate", "study_storage", "TuneBusyError", "STUDY_FILE", "TUNE_FORMAT", "LEGEND"]
 
-STUDY_DB = "tune.sqlite"
+#: The studies' file in a tune folder (Optuna's journal file storage).
+STUDY_FILE = "tune.journal"
+#: The studies' file of tune stores before version 3 (Optuna's RDB storage on SQLite).
+_OLD_STUDY_DB = "tune.sqlite"
 _LOCK = ".tune.lock"
-#: Version of what ``tune.sqlite`` holds (each study's ``format_version``; none: version 1).
-TUNE_FORMAT = 2
+#: Version of what the studies' file holds (each study's ``format_version``; none: version 1).
+TUNE_FORMAT = 3
 #: Why each version's tune stores cannot be resumed by the next (quoted when one is refused).
 TUNE_FORMAT_CHANGES = {
     2: "since version 2 CMA-ES's state is rebuilt from the stored trials, not from the pickles of it that Optuna's "
        "sampler stored, which armtrack never unpickles",
+    3: f"since version 3 the studies are in Optuna's journal file {STUDY_FILE}, not in {_OLD_STUDY_DB}",
 }
 
 #: What each count and value of a controller in ``tune_summary.json`` (its ``legend``) and
@@ -275,7 +282,7 @@ def _sampler(spec: TuneSpec, c: str, finished: int):
 
 
 def _format_refusal(path: Path, found) -> StoreError:
-    if isinstance(found, int) and found < TUNE_FORMAT:
+    if isinstance(found, int) and not isinstance(found, bool) and found < TUNE_FORMAT:
         why = "; ".join(TUNE_FORMAT_CHANGES[v] for v in sorted(TUNE_FORMAT_CHANGES) if found < v <= TUNE_FORMAT)
     else:
         why = "written by another armtrack"
@@ -283,40 +290,49 @@ def _format_refusal(path: Path, found) -> StoreError:
                       "use another --out folder")
 
 
-def _storage(out: Path):
-    """Optuna's RDB storage on ``out/tune.sqlite`` in WAL mode with ``synchronous =
-    NORMAL``: a commit does not wait for the disk (several times fewer milliseconds per
-    trial); a killed process loses nothing, a power cut at most the last commits."""
-    import sqlite3
+def study_storage(out):
+    """Optuna's journal file storage on ``out/tune.journal`` (created if missing): the
+    studies of the tune in folder ``out``, one per controller, for ``optuna.load_study``.
 
+    A JSON file of operations, appended and synced one by one and replayed in memory, so
+    the coordinator's asks and tells cost a fraction of what Optuna's SQLite storage does
+    (``benchmarks/bench_tune.py``); nothing in it is unpickled (the file backend keeps no
+    snapshot)."""
     import optuna
-    from sqlalchemy import event
+    from optuna.storages.journal import JournalFileBackend
 
-    path = (out / STUDY_DB).resolve()
-    with sqlite3.connect(path) as db:
-        db.execute("PRAGMA journal_mode = WAL")
-    db.close()
-    storage = optuna.storages.RDBStorage(f"sqlite:///{path}", engine_kwargs={"connect_args": {"timeout": 30}})
-
-    def _normal(dbapi_con, _record):
-        dbapi_con.execute("PRAGMA synchronous = NORMAL")
-
-    event.listen(storage.engine, "connect", _normal)
-    storage.engine.dispose()  # connections made before the listener
-    return storage
+    return optuna.storages.JournalStorage(JournalFileBackend(str((Path(out) / STUDY_FILE).resolve())))
 
 
-def _close_storage(storage, out: Path) -> None:
-    """Checkpoint and leave ``tune.sqlite`` in rollback-journal mode (no -wal/-shm files)."""
+def _writer_storage(out: Path):
+    """:func:`study_storage` for the coordinator holding the folder's lock. Optuna's file
+    lock (a symlink beside the journal) is only ever taken by a writer, and this is the one
+    writer: a lock left by a killed coordinator is removed, not waited out."""
+    Path(out, STUDY_FILE + ".lock").unlink(missing_ok=True)
+    try:
+        return study_storage(out)
+    except (ValueError, KeyError, TypeError) as exc:  # a line that is not one of Optuna's operations
+        raise StoreError(f"{Path(out) / STUDY_FILE}: not a readable Optuna journal ({exc}); use another --out folder") from exc
+
+
+def _refuse_old_store(out: Path) -> None:
+    """Refuse a folder whose studies are in a store of version < 3 (``tune.sqlite``),
+    naming its version (read with sqlite3, read-only: nothing is added to it)."""
     import sqlite3
 
-    storage.engine.dispose()
+    old = out / _OLD_STUDY_DB
+    if not old.exists():
+        return
+    found = 1
     try:
-        with sqlite3.connect(out / STUDY_DB) as db:
-            db.execute("PRAGMA journal_mode = DELETE")
+        with sqlite3.connect(f"{old.resolve().as_uri()}?mode=ro", uri=True) as db:
+            row = db.execute("SELECT value_json FROM study_user_attributes WHERE key = 'format_version'").fetchone()
         db.close()
-    except sqlite3.OperationalError:  # a reader still has it open: it stays in WAL mode
-        pass
+        if row is not None:
+            found = json.loads(row[0])
+    except (sqlite3.Error, ValueError):
+        found = "unreadable"
+    raise _format_refusal(old, found)
 
 
 def _finished(study) -> list:
@@ -351,6 +367,7 @@ def _open_folder(spec: TuneSpec, out, wait: bool):
     out.mkdir(parents=True, exist_ok=True)
     lock = _lock(out, wait)
     try:
+        _refuse_old_store(out)
         store = RunStore(out, spec.hash, sweep=spec.sweep.normalized(), schema_version=SCHEMA_VERSION,
                          base_dir=spec.sweep.base_dir, files=file_digests(spec.sweep.files), wait=wait,
                          study="tune")
@@ -420,11 +437,11 @@ def tune(spec: TuneSpec, out, executor=None, *, workers: int | None = None, tria
     budget = trials or spec.trials
     t_start = time.perf_counter()
     out, lock, store = _open_folder(spec, out, wait)
-    where = storage = None
+    where = None
     try:
         where = machines(executor, workers)  # an own pool's workers are started and warm: the busy share's clock
         n_workers = where.workers
-        storage = _storage(out)
+        storage = _writer_storage(out)
         ctls, resumed = _open_studies(spec, out, storage, store, spec.batch_size or 2 * n_workers)
         stats = {"trials": 0, "runs": 0, "reused": 0, "retried": 0, "busy_s": 0.0, "runs_saved_by_pruning": 0}
         t_tune = time.perf_counter()
@@ -448,8 +465,6 @@ def tune(spec: TuneSpec, out, executor=None, *, workers: int | None = None, tria
     finally:
         if where is not None:
             where.close()
-        if storage is not None:
-            _close_storage(storage, out)
         store.close()
         lock.close()
 
@@ -479,9 +494,9 @@ def _open_studies(spec: TuneSpec, out: Path, storage, store: RunStore, k: int) -
             study.set_user_attr("tune_hash", spec.hash)
             study.set_user_attr("batch_size", k)
         elif attrs["tune_hash"] != spec.hash:
-            raise StoreError(f"{out / STUDY_DB}: holds another tune's study {c!r}; use another --out folder")
+            raise StoreError(f"{out / STUDY_FILE}: holds another tune's study {c!r}; use another --out folder")
         elif attrs.get("format_version", 1) != TUNE_FORMAT:
-            raise _format_refusal(out / STUDY_DB, attrs.get("format_version", 1))
+            raise _format_refusal(out / STUDY_FILE, attrs.get("format_version", 1))
         k_c = int(study.user_attrs["batch_size"])
         asking = study.user_attrs.get("asking")
         resumed[c] = _fail_cut_trials(study, storage, asking)
