@@ -7,6 +7,7 @@ Lives at the base so that every layer's long work can report through it (the com
 
 from __future__ import annotations
 
+import bisect
 import sys
 import time
 from dataclasses import dataclass, field
@@ -66,10 +67,15 @@ class Progress:
     studies, each start once; a stage that reports nothing new adds no line), one at every
     tenth of the work, one at the end.
 
-    The ETA is the time left at the rate of the work completed since the count's first
-    report (not since the bar was made: compiling kernels, starting a pool, runs stored
-    by an earlier session are not work done at this rate). A new count (another total,
-    or ``done`` going back) starts again: its tenths, its rate, its end.
+    The ETA is the time left at the rate of the latter half of the work done so far in
+    this count: from the report where half of it was done to now. Not since the bar was
+    made (compiling kernels, starting a pool, runs stored by an earlier session are not
+    work done at this rate), and not since the count's first report either: a slow start
+    (``reproduce``'s IK grids, seconds each, before its studies' runs) weighs less as the
+    work goes on. The work is the ``fraction`` reported, which a caller may weigh apart
+    from the count shown (``reproduce`` weighs each run by its cost); :meth:`update`
+    reports ``done / total``. A new count (another total, or ``done`` going back) starts
+    again: its tenths, its rate, its end.
 
     Parameters
     ----------
@@ -91,7 +97,9 @@ class Progress:
         self.open = False  # a terminal frame is drawn and its line not ended
         self.finished = False  # the current count reached its end
         self._total = None  # the current count's total
-        self._start: tuple[float, float] | None = None  # (done, time) of the count's first report
+        self._start: tuple[float, float] | None = None  # (fraction, time) of the count's first report
+        self._done_at: list[float] = []  # the fraction done at each report of the count, and its time
+        self._time_at: list[float] = []
         self._last = None  # done of the last report
         self._printed = None  # done of the last line written (pipe)
         self._tenth = -1
@@ -128,8 +136,12 @@ class Progress:
         size = total if total is not None else 1.0
         progress = done if done is not None else fraction
         if self._start is None or size != self._total or progress < self._last:  # a new count
-            self._start, self._total, self._tenth, self.finished = (progress, now), size, -1, False
+            self._start, self._total, self._tenth, self.finished = (fraction, now), size, -1, False
+            self._done_at, self._time_at = [], []
         self._last = progress
+        if not self._done_at or fraction > self._done_at[-1]:
+            self._done_at.append(fraction)
+            self._time_at.append(now)
         # a stage is announced by the first line that shows it with something new
         new_stage = stage is not None and stage not in self._seen
         if stage is not None:
@@ -143,9 +155,12 @@ class Progress:
                 return
         elif not (end or tenth > self._tenth or (new_stage and progress != self._printed)):
             return
-        d0, t_start = self._start
-        rate = (progress - d0) / (now - t_start) if progress > d0 and now > t_start else 0.0
-        eta = (size - progress) / rate if rate > 0 and not end else None
+        # the rate of the fraction (the work, which the caller may weigh unlike the count)
+        # since the last report at or before half of the count's work done so far
+        i = max(bisect.bisect_right(self._done_at, self._start[0] + (fraction - self._start[0]) / 2) - 1, 0)
+        f_half, t_half = self._done_at[i], self._time_at[i]
+        rate = (fraction - f_half) / (now - t_half) if fraction > f_half and now > t_half else 0.0
+        eta = (1.0 - fraction) / rate if rate > 0 and not end else None
         view = ProgressView(fraction, done, total, self._stage, now - self.t0, eta, self.tty, info)
         words = self.text(view)
         if self.tty:

@@ -99,3 +99,30 @@ def test_stages_that_start_together_with_nothing_done_print_one_line(monkeypatch
     assert out.getvalue().splitlines() == ["reproduce: 0% study 0 0/639"]
     bar(1 / 639, stage="study 5", done=1, total=639)
     assert out.getvalue().splitlines()[-1].startswith("reproduce: 0% study 5 1/639")
+
+
+def test_the_eta_forgets_a_slow_start_of_the_work(monkeypatch):
+    """reproduce's first units are its rectangle's IK grids, seconds each, while the
+    studies' runs that follow end at 10 per second: from a tenth of the work on, the ETA is
+    the time really left (within 1.5x), not the slow start spread over the rest."""
+    import time
+
+    clock = Clock()
+    monkeypatch.setattr(time, "perf_counter", clock)
+    out = io.StringIO()
+    bar = Progress("reproduce", delay_s=0.0, stream=out)
+    total, slow, etas = 639, 12, {}
+    ends = [0.7 * k for k in range(slow + 1)]  # 12 units of 0.7 s each (two workers, IK grids)
+    ends += [ends[-1] + (k - slow) / 10.0 for k in range(slow + 1, total + 1)]
+    for done, t in enumerate(ends):
+        clock.t = t
+        bar(done / total, stage="draws", done=done, total=total)
+    for line in out.getvalue().splitlines():
+        done = int(line.split("/")[0].split()[-1])
+        if total // 10 <= done < total:
+            m, s = line.split(", ETA ")[1].split(":")
+            etas[done] = 60 * int(m) + int(s)
+    assert len(etas) == 9, out.getvalue()
+    for done, eta in etas.items():
+        left = ends[-1] - ends[done]
+        assert left / 1.5 <= eta <= 1.5 * left, (done, eta, left)

@@ -154,7 +154,7 @@ def _run_pipeline(R, stage: Path, args, bar):
         if getattr(args, "retune", False):
             _retune(stage / "studies", pool, args, bar)
         rep = R.run(stage / "studies", settings, executor=pool, workers=args.workers,
-                    progress=lambda done, total, where: bar(done / max(total, 1), stage=where, done=done, total=total))
+                    progress=lambda done, total, where, fraction: bar(fraction, stage=where, done=done, total=total))
         bar(1.0, stage="report")
         bar.end()
         t_report = time.perf_counter()

@@ -389,25 +389,36 @@ class Reproduction:
 
 class _Tally:
     """One count over every unit of work (rectangle runs and study runs), for the progress
-    callback, which gets ``(done, total, stage)``, the stage that last advanced (it prints
-    nothing: the command's :class:`armtrack.progress.Progress` does)."""
+    callback, which gets ``(done, total, stage, fraction)``: the units done and in all,
+    the stage that last advanced, and the share of the work done, each study's runs
+    weighted by their cost (:attr:`armtrack.studies.Sweep.run_cost`: the quick mode's
+    short sensitivity runs, the arms' longer ones) and a rectangle job as a mean run (it
+    prints nothing: the command's :class:`armtrack.progress.Progress` does)."""
 
-    def __init__(self, total: int, callback: Callable[[int, int, str], None] | None):
-        self.total, self.done, self._cb, self._lock = total, 0, callback, threading.Lock()
+    def __init__(self, rect_jobs: int, sweeps: dict, callback: Callable[[int, int, str, float], None] | None):
+        self.cost = {name: sw.run_cost for name, sw in sweeps.items()}
+        n_runs = sum(len(sw) for sw in sweeps.values())
+        self.rect_cost = sum(self.cost[n] * len(sw) for n, sw in sweeps.items()) / max(n_runs, 1)
+        self.total = rect_jobs + n_runs
+        self.work_total = rect_jobs * self.rect_cost + sum(self.cost[n] * len(sw) for n, sw in sweeps.items())
+        self.done, self.work, self._cb, self._lock = 0, 0.0, callback, threading.Lock()
         self._study_done: dict[str, int] = {}
 
     def _emit(self, stage: str):
         if self._cb:
-            self._cb(self.done, self.total, stage)
+            self._cb(self.done, self.total, stage, min(self.work / self.work_total, 1.0) if self.work_total else 1.0)
 
     def step(self, n: int = 1, stage: str = "rectangle"):
         with self._lock:
             self.done += n
+            self.work += n * self.rect_cost
             self._emit(stage)
 
     def reset_study(self, name: str):
         with self._lock:
-            self.done -= self._study_done.pop(name, 0)
+            n = self._study_done.pop(name, 0)
+            self.done -= n
+            self.work -= n * self.cost[name]
 
     def study(self, name: str):
         def cb(done, failed, total):
@@ -415,6 +426,7 @@ class _Tally:
                 prev = self._study_done.get(name, 0)
                 self._study_done[name] = done
                 self.done += done - prev
+                self.work += (done - prev) * self.cost[name]
                 self._emit("other arms" if name.startswith("arms_") else name.replace("_", " "))
         return cb
 
@@ -446,7 +458,9 @@ def run(
     settings : Settings
     workers : int, optional, processes of the local pool (default: cores, at most 4)
     executor : concurrent.futures.Executor, optional, used instead of a local pool
-    progress : callable ``(done, total, stage)``, optional, one bar over all the work
+    progress : callable ``(done, total, stage, fraction)``, optional, one bar over all the work
+        (units done and in all, the stage that last advanced, the share of the work done
+        with each run weighted by its cost; see ``_Tally``)
 
     Returns
     -------
@@ -468,7 +482,7 @@ def run(
         defs.update(arms.study_definitions(settings, tuned))
     sweeps = {name: Sweep.from_dict(copy.deepcopy(d), base_dir=None) for name, d in defs.items()}
     rect_jobs = [(b, sp) for b in C.IK_BRANCHES for sp in settings.spacings_cm]
-    bar = _Tally(len(rect_jobs) + sum(len(sw) for sw in sweeps.values()), progress)
+    bar = _Tally(len(rect_jobs), sweeps, progress)
     own = executor is None
     pool = make_executor(workers) if own else executor
     try:

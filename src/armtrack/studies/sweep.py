@@ -437,6 +437,14 @@ class Sweep:
         return self.n_draws * sum(len(self.grid_points(c)) for c in self.controllers)
 
     @property
+    def run_cost(self) -> float:
+        """A run's work, for progress and its ETA: the base's simulated steps (duration over
+        the control step, times the substeps) times its joints (the dynamics' cost per
+        step grows about linearly with them). A unit, not seconds."""
+        b = self.base
+        return b["duration_s"] / b["control_dt_s"] * b["substeps"] * self._nominal["n"]
+
+    @property
     def primary(self) -> str:
         """Name of the metric that ranks runs (lower is better)."""
         return self.metrics["primary"]
