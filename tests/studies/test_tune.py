@@ -542,6 +542,28 @@ def test_a_resume_says_what_it_found_and_the_bests_are_told(tmp_path):
     assert [i for k, i in notices if k == "best"][-1]["value"] == s["controllers"]["ctc"]["best"]["in_sample"]
 
 
+def test_a_journal_lock_left_by_a_killed_coordinator_is_not_waited_out(tmp_path, monkeypatch):
+    """Optuna's journal lock (a symlink beside ``tune.journal``) held when the coordinator
+    was killed: the next tune holds the folder's own lock, so the journal's is stale and
+    removed at once; Optuna would sleep through a 30 s grace period before taking it."""
+    from optuna.storages.journal import JournalFileSymlinkLock
+
+    out, lock = tmp_path / "o", tmp_path / "o" / (STUDY_FILE + ".lock")
+    tune(TuneSpec.from_dict(tiny()), out, workers=1, trials=2, validate=False)
+    os.symlink(out / STUDY_FILE, lock)
+    acquire, waited = JournalFileSymlinkLock.acquire, []
+
+    def acquire_free(self):
+        waited.append(os.path.lexists(lock))  # taken while the old one is there: a wait
+        return acquire(self)
+
+    monkeypatch.setattr(JournalFileSymlinkLock, "acquire", acquire_free)
+    s = tune(TuneSpec.from_dict(tiny()), out, workers=1, trials=3, validate=False)
+    assert waited and not any(waited)
+    assert sum(s["controllers"]["ctc"]["trials"][k] for k in ("complete", "pruned", "infeasible")) == 3
+    assert not os.path.lexists(lock)
+
+
 def test_the_progress_line_gives_an_eta_the_best_so_far_and_the_resume(monkeypatch):
     import io
 
