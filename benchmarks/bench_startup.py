@@ -42,6 +42,16 @@ ROOT = Path(__file__).resolve().parents[1]
 EXAMPLE = str(ROOT / "examples" / "planar2_load_change.toml")
 
 
+def _env(**extra) -> dict:
+    """This environment for the measured commands, without ``PYTHONDONTWRITEBYTECODE``: a
+    user's warm start has armtrack's bytecode cached (``pip install`` compiles it, and a
+    source checkout writes it on its first run); with it set every run would compile
+    armtrack's modules from source again."""
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+    env.update(extra)
+    return env
+
+
 def _wall(argv, env) -> float:
     t0 = time.perf_counter()
     subprocess.run(argv, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, check=True)
@@ -58,7 +68,7 @@ def startup(rounds: int, src: str | None) -> None:
     with tempfile.TemporaryDirectory() as tmp:
         for name, args in commands.items():
             cache = tempfile.mkdtemp(dir=tmp)
-            env = dict(os.environ, NUMBA_CACHE_DIR=cache, MPLBACKEND="Agg")
+            env = _env(NUMBA_CACHE_DIR=cache, MPLBACKEND="Agg")
             if src:
                 env["PYTHONPATH"] = src
             argv = [sys.executable, "-m", "armtrack.cli"] + [a.format(out=f"{tmp}/out") for a in args]
@@ -106,7 +116,7 @@ print(f"whole simulate, one process: {wall:.2f} s")
 
 def compile_profile() -> None:
     with tempfile.TemporaryDirectory() as tmp:
-        env = dict(os.environ, NUMBA_CACHE_DIR=tmp + "/cache", MPLBACKEND="Agg")
+        env = _env(NUMBA_CACHE_DIR=tmp + "/cache", MPLBACKEND="Agg")
         subprocess.run([sys.executable, "-c", _PROFILE, EXAMPLE, tmp + "/out"], env=env, check=True,
                        stderr=subprocess.DEVNULL)
 
@@ -159,7 +169,7 @@ def phases(rounds: int, src: str | None) -> None:
     docstring), and the whole command's wall time."""
     load0 = os.getloadavg()
     with tempfile.TemporaryDirectory() as tmp:
-        env = dict(os.environ, MPLBACKEND="Agg")
+        env = _env(MPLBACKEND="Agg")
         if src:
             env["PYTHONPATH"] = src
         argv = [sys.executable, "-m", "armtrack.cli", "simulate", EXAMPLE, "--out", f"{tmp}/out", "--force"]
