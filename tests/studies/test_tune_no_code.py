@@ -202,3 +202,32 @@ def test_a_file_that_is_not_a_journal_is_refused_in_one_line(tmp_path, capsys):
     assert main(cmd + ["2"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and err.startswith(f"armtrack: error: {out / STUDY_FILE}: not a readable Optuna journal")
+
+
+def test_reproduce_retune_tunes_an_older_format_folder_of_its_own_report_afresh(tmp_path, monkeypatch):
+    """``reproduce --retune`` owns ``DIR/studies/tune_<experiment>/``: one an older armtrack
+    left (its studies in ``tune.sqlite``) is tuned afresh, as the report's studies are, not
+    refused as ``armtrack tune`` refuses a folder of its user's."""
+    import types
+
+    import tomli_w
+
+    from armtrack.cli import reproduce as cli_reproduce
+    from armtrack.experiments import tuned
+    from armtrack.scenario.core import toml_safe
+
+    f = tmp_path / "cma.toml"
+    f.write_text(tomli_w.dumps(toml_safe(cma(2))))
+    studies = tmp_path / "studies"
+    old = studies / "tune_x"
+    tune(TuneSpec.from_dict(cma(1)), old, workers=1, validate=False)
+    (old / STUDY_FILE).unlink()
+    _old_sqlite_store(old, 2)
+    monkeypatch.setattr(tuned, "TUNE_FILES", ("x",))
+    monkeypatch.setattr(tuned, "tune_file", lambda exp: f)
+    monkeypatch.setattr(tuned, "build", lambda dirs, command: {"dirs": dirs})
+    monkeypatch.setattr(tuned, "write", lambda path, data: data)
+    args = types.SimpleNamespace(workers=1, arms=False)
+    assert cli_reproduce._retune(studies, None, args, lambda *a, **k: None) == {"dirs": {"x": old}}
+    assert not (old / "tune.sqlite").exists()
+    assert len(history(old, "ctc")) == 2

@@ -174,15 +174,28 @@ def _retune(studies: Path, pool, args, bar) -> Path:
     except ImportError:
         raise InputError("--retune needs Optuna: pip install 'armtrack[tune]'") from None
     from armtrack.experiments import tuned
-    from armtrack.studies import TuneSpec, tune
+    from armtrack.studies import StoreError, TuneSpec, tune
+    from armtrack.studies.tuning import TuneBusyError
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     studies.mkdir(parents=True, exist_ok=True)
 
     def one(path, out, label):
-        tune(TuneSpec.from_toml(path), out, pool, workers=args.workers,
-             progress=lambda done, total, where: bar(done / max(total, 1), stage=f"retune {label}: {where}",
-                                                     done=done, total=total))
+        spec = TuneSpec.from_toml(path)
+
+        def run():
+            tune(spec, out, pool, workers=args.workers,
+                 progress=lambda done, total, where: bar(done / max(total, 1), stage=f"retune {label}: {where}",
+                                                         done=done, total=total))
+        try:
+            run()
+        except TuneBusyError:
+            raise  # another process tunes into it: its work is never deleted
+        except StoreError:
+            # a tune of an older store format or of another tune file (an older armtrack's
+            # report): the report owns it, so it is tuned afresh, as its studies are
+            shutil.rmtree(out)
+            run()
 
     dirs = {}
     for exp in tuned.TUNE_FILES:
