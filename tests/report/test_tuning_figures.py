@@ -1,4 +1,5 @@
-"""The tune figures' log-axis ticks: few, inside the axis, readable at any box width."""
+"""The tune figures: log-axis ticks few, inside the axis, readable at any box width; the slice
+plot's title inside the figure for any number of parameters."""
 
 import pytest
 
@@ -15,3 +16,32 @@ def test_a_log_axis_gets_two_to_four_ticks_inside_it(lo, hi):
 def test_round_values_are_preferred_where_the_axis_holds_them():
     assert _log_ticks(0.5, 3.0) == [0.5, 1.0, 2.0]
     assert _log_ticks(800.0, 3e5) == [1e3, 1e4, 1e5]
+
+
+@pytest.mark.parametrize("n_params", [1, 2, 5])
+def test_the_slice_figures_title_fits_inside_it_for_any_number_of_parameters(n_params):
+    """Optuna sizes the slice plot by its parameters: a title on one line ran past both
+    edges of a figure of two."""
+    optuna = pytest.importorskip("optuna")
+    from armtrack.report.tuning import slice_figure
+
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    study = optuna.create_study(sampler=optuna.samplers.RandomSampler(seed=0))
+    dists = {f"gains.k{i}": optuna.distributions.FloatDistribution(1.0, 100.0, log=True) for i in range(n_params)}
+    for _ in range(3):
+        t = study.ask(dists)
+        study.tell(t, sum(t.params.values()))
+    fig = slice_figure(study, "pd")
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    (title,) = [t for t in fig.texts if "objective against each parameter" in t.get_text()]
+    box = title.get_window_extent(renderer)
+    assert 0 <= box.x0 and box.x1 <= fig.bbox.x1 and box.y1 <= fig.bbox.y1
+    assert "3 of 3 trials complete" in title.get_text()
+
+
+def test_no_slice_figure_without_a_complete_trial():
+    optuna = pytest.importorskip("optuna")
+    from armtrack.report.tuning import slice_figure
+
+    assert slice_figure(optuna.create_study(), "pd") is None

@@ -69,10 +69,38 @@ def _log_ticks(lo: float, hi: float, most: int = 4) -> list[float]:
     return ticks
 
 
+def slice_figure(study, name: str):
+    """Optuna's slice plot of ``study`` (controller ``name``): the objective against each
+    parameter, with readable log ticks and a title that fits; None without a complete trial."""
+    import optuna
+    from optuna.visualization.matplotlib import plot_slice
+
+    trials = study.get_trials(deepcopy=False)
+    complete = sum(t.state == optuna.trial.TrialState.COMPLETE for t in trials)
+    if not complete:
+        return None
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # optuna's matplotlib backend is "experimental"
+        ax = plot_slice(study)
+    axes = list(ax.flat) if hasattr(ax, "flat") else [ax]
+    for a in axes:  # a few readable ticks (optuna's log axes label overlapping minor ticks)
+        if a.get_xscale() == "log":
+            a.set_xticks(_log_ticks(*a.get_xlim()))
+            a.xaxis.set_major_formatter(FuncFormatter(lambda x, _: f"{x:.3g}"))
+            a.xaxis.set_minor_formatter(NullFormatter())
+        else:
+            a.xaxis.set_major_locator(MaxNLocator(4))
+    fig = axes[0].get_figure()
+    finished = sum(t.state in (optuna.trial.TrialState.COMPLETE, optuna.trial.TrialState.PRUNED) for t in trials)
+    # two lines: one would run past the edges of a figure of one or two parameters
+    fig.suptitle(f"{name}: objective against each parameter\n({complete} of {finished} trials complete; "
+                 "pruned and infeasible ones have no value)", fontsize="medium")
+    return fig
+
+
 def write_figures(out_dir, report_dir=None) -> list[Path]:
     """Every figure of the tune in ``out_dir`` into ``report_dir`` (default ``out_dir/report``)."""
     import optuna
-    from optuna.visualization.matplotlib import plot_slice
 
     from armtrack.studies.tuning import study_storage
 
@@ -83,25 +111,7 @@ def write_figures(out_dir, report_dir=None) -> list[Path]:
     written = [plot_convergence(summary, rep / "convergence.png"), plot_importances(summary, rep / "importances.png")]
     storage = study_storage(out)
     for c in summary["controllers"]:
-        study = optuna.load_study(study_name=c, storage=storage)
-        trials = study.get_trials(deepcopy=False)
-        complete = sum(t.state == optuna.trial.TrialState.COMPLETE for t in trials)
-        if not complete:
-            continue
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")  # optuna's matplotlib backend is "experimental"
-            ax = plot_slice(study)
-        axes = list(ax.flat) if hasattr(ax, "flat") else [ax]
-        for a in axes:  # a few readable ticks (optuna's log axes label overlapping minor ticks)
-            if a.get_xscale() == "log":
-                a.set_xticks(_log_ticks(*a.get_xlim()))
-                a.xaxis.set_major_formatter(FuncFormatter(lambda x, _: f"{x:.3g}"))
-                a.xaxis.set_minor_formatter(NullFormatter())
-            else:
-                a.xaxis.set_major_locator(MaxNLocator(4))
-        fig = axes[0].get_figure()
-        finished = sum(t.state in (optuna.trial.TrialState.COMPLETE, optuna.trial.TrialState.PRUNED) for t in trials)
-        fig.suptitle(f"{c}: objective against each parameter ({complete} of {finished} trials complete; "
-                     "pruned and infeasible ones have no value)")
-        written.append(_save(fig, rep / f"slice_{c}.png"))
+        fig = slice_figure(optuna.load_study(study_name=c, storage=storage), c)
+        if fig is not None:
+            written.append(_save(fig, rep / f"slice_{c}.png"))
     return written
