@@ -45,3 +45,18 @@ def test_no_slice_figure_without_a_complete_trial():
     from armtrack.report.tuning import slice_figure
 
     assert slice_figure(optuna.create_study(), "pd") is None
+
+
+def test_the_convergence_shows_a_controller_whose_one_feasible_trial_is_the_last(monkeypatch, tmp_path):
+    from armtrack.report import tuning
+
+    figs = []
+    monkeypatch.setattr(tuning, "_save", lambda fig, path: figs.append(fig) or path)
+    summary = {"tune": "t", "objective": {"aggregate": "mean", "metric": "band_rad"}, "controllers": {
+        "pd": {"convergence": [[1, 0, None], [2, 1, 8e-3]]},
+        "ntsm": {"convergence": [[1, 0, 3e-4], [2, 1, 2e-4], [3, 2, 2e-4], [4, 3, 2e-4]]}}}
+    tuning.plot_convergence(summary, tmp_path / "c.png")
+    lines = {ln.get_label(): ln for ln in figs[0].axes[0].get_lines()}
+    pd, ntsm = lines["pd"], lines["ntsm"]
+    assert pd.get_marker() == "o" and list(pd.get_xdata()) == [2] and list(pd.get_ydata()) == [8e-3]
+    assert list(ntsm.get_xdata()) == [1, 2, 3, 4] and list(ntsm.get_ydata()) == [3e-4, 2e-4, 2e-4, 2e-4]

@@ -23,13 +23,18 @@ def plot_convergence(summary: dict, path) -> Path:
     for c, e in summary["controllers"].items():
         pts = [(i, v) for i, _, v in e["convergence"] if v is not None]
         if pts:
-            ax.step([p[0] for p in pts], [p[1] for p in pts], where="post", label=c)
+            xs, ys = [p[0] for p in pts], [p[1] for p in pts]
+            if e["convergence"][-1][0] > xs[-1]:  # the best so far holds to the last finished trial
+                xs, ys = xs + [e["convergence"][-1][0]], ys + [ys[-1]]
+            # a mark at each value: a best found at the last trial is a point, not a line
+            ax.step(xs, ys, where="post", label=c, marker="o", markersize=3, markevery=list(range(len(pts))))
     ax.set_xlabel("finished trials")
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))
     obj = summary["objective"]
     ax.set_ylabel(f"best {obj['aggregate']} of {obj['metric']}")
     if any(ln.get_ydata().size for ln in ax.get_lines()):
         ax.set_yscale("log")
-        ax.legend(loc="upper right", fontsize=8)
+        ax.legend(loc="best", fontsize=8)  # not over a line's last point
     ax.grid(True, which="both", alpha=0.3)
     ax.set_title(f"{summary['tune'] or 'tune'}: convergence")
     fig.tight_layout()
