@@ -649,3 +649,20 @@ def test_tune_wait_on_a_folder_being_tuned_resumes_after_it_and_says_what_it_fou
     assert second.returncode == 0, second.stderr
     assert "tune: resuming: 8 of 8 trials stored, nothing to do but the evaluation" in second.stderr
     assert "infeas." in second.stdout.splitlines()[1] and len(history(out, "ctc")) == 8
+
+
+def test_importances_need_two_complete_trials():
+    """One complete trial ranks nothing (Optuna then gives every parameter the same share):
+    no importances, and the figure says too few."""
+    from armtrack.studies.tuning import _importances
+
+    study = optuna.create_study(sampler=optuna.samplers.RandomSampler(seed=0))
+    dists = {"a": optuna.distributions.FloatDistribution(0.0, 1.0), "b": optuna.distributions.FloatDistribution(0.0, 1.0)}
+    t = study.ask(dists)
+    study.tell(t, t.params["a"])
+    assert _importances(study) is None
+    for _ in range(20):
+        t = study.ask(dists)
+        study.tell(t, t.params["a"])  # the objective reads a alone
+    imp = _importances(study)
+    assert set(imp) == {"a", "b"} and imp["a"] > imp["b"]

@@ -48,11 +48,12 @@ def plot_importances(summary: dict, path) -> Path:
     for ax, (c, imp) in zip(axes[0], rows):
         keys = list(imp)
         ax.barh(keys, [imp[k] for k in keys])
-        ax.set_title(c)
+        n = ((summary["controllers"][c].get("trials") or {}).get("complete"))
+        ax.set_title(c if n is None else f"{c} ({n} complete trials)", fontsize="medium")
         ax.set_xlim(0, 1)
         ax.tick_params(axis="y", labelsize=7)
     if not rows:
-        axes[0][0].text(0.5, 0.5, "too few complete trials", ha="center", va="center")
+        axes[0][0].text(0.5, 0.5, "too few complete trials (two at least)", ha="center", va="center")
         axes[0][0].set_axis_off()
     fig.suptitle("parameter importances (PED-ANOVA)")
     fig.tight_layout()

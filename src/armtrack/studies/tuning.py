@@ -767,10 +767,15 @@ def _summarize(spec: TuneSpec, ctls, budget: int, stats: dict) -> dict:
 
 
 def _importances(study) -> dict | None:
+    """PED-ANOVA importances of the study's parameters, or None with fewer than two
+    complete trials (one value ranks nothing: Optuna then gives every parameter the same
+    share)."""
     import warnings
 
     import optuna
 
+    if len(study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.COMPLETE,))) < 2:
+        return None
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
