@@ -208,12 +208,6 @@ class ArmClaimResult:
     evidence: tuple[str, ...]
 
 
-def _views(exps: dict, experiment: str, n: int) -> list[dict]:
-    runs = exps[experiment].draws
-    return [{c: (rs[i].metrics if i < len(rs) and V._ok(rs[i]) else None) for c, rs in runs.items()}
-            for i in range(n)]
-
-
 def _alternatives(claim: ArmClaim) -> list[dict]:
     import itertools
 
@@ -289,7 +283,7 @@ def judge(exps: dict, n_joints: int, n: int, planar2: dict) -> list[ArmClaimResu
             out.append(ArmClaimResult(**common, rule=base.rule_text(), verdict=C.NOT_JUDGED, decision=None,
                                       not_judged=claim.not_judged, evidence=()))
             continue
-        views = _views(exps, base.experiment, n)
+        views = V.draw_views(exps[base.experiment].draws, n)
         untuned = [c for c in exps[base.experiment].untuned if c in {w for w, _ in claim.shown.values()} | {"afnnc"}]
         why = exps[base.experiment].untuned
         basis = f"{n} draws at tuned gains" + (

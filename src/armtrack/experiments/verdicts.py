@@ -36,7 +36,7 @@ if TYPE_CHECKING:  # the typed results import ClaimResult from here
     from armtrack.experiments.results import Results
 
 __all__ = ["View", "alt_label", "axis_values", "Outcome", "Number", "Decision", "ClaimResult", "share_interval", "median_interval",
-           "decision_rule_text", "draws_power_text", "outcome", "decide", "numbers", "judge", "count", "as_dicts"]
+           "decision_rule_text", "draws_power_text", "draw_views", "outcome", "decide", "numbers", "judge", "count", "as_dicts"]
 
 _FR = published.fnn_response()
 
@@ -297,6 +297,13 @@ def _ok(rec) -> bool:
     return rec.status in (RunStatus.OK, RunStatus.LIMITS_EXCEEDED)
 
 
+def draw_views(runs: dict, n: int) -> list[dict]:
+    """``{controller: metrics}`` of each of ``n`` draws from ``runs`` (controller → its
+    draws' records), None for a draw missing or ending otherwise than ok or over a limit."""
+    return [{c: (rs[i].metrics if i < len(rs) and _ok(rs[i]) else None) for c, rs in runs.items()}
+            for i in range(n)]
+
+
 def _experiment_views(claim: Claim, d: Results, alt: dict, variant: str) -> list[dict] | None:
     """The values one rule reads under ``alt``: a list (one per draw; one for a single run).
     ``variant`` "tuned" reads the draws, "shared" the single run beside them (the shared
@@ -318,10 +325,7 @@ def _experiment_views(claim: Claim, d: Results, alt: dict, variant: str) -> list
     if variant == "shared":
         return [{c: (r.metrics if _ok(r) else None) for c, r in getattr(d, exp).runs.items()}]
     runs = getattr(d.draws, exp).runs
-    if not runs:
-        return None
-    return [{c: (rs[i].metrics if i < len(rs) and _ok(rs[i]) else None) for c, rs in runs.items()}
-            for i in range(n)]
+    return draw_views(runs, n) if runs else None
 
 
 def numbers(claim: Claim, views: list[dict], alt: dict, view: Callable = View) -> tuple:
