@@ -97,9 +97,8 @@ class Progress:
         self.open = False  # a terminal frame is drawn and its line not ended
         self.finished = False  # the current count reached its end
         self._total = None  # the current count's total
-        self._start: tuple[float, float] | None = None  # (fraction, time) of the count's first report
-        self._done_at: list[float] = []  # the fraction done at each report of the count, and its time
-        self._time_at: list[float] = []
+        self._done_at: list[float] = []  # the fraction done at each report of the count (none: no count yet)
+        self._time_at: list[float] = []  # and the time of each
         self._last = None  # done of the last report
         self._printed = None  # done of the last line written (pipe)
         self._tenth = -1
@@ -135,8 +134,8 @@ class Progress:
         now = time.perf_counter()
         size = total if total is not None else 1.0
         progress = done if done is not None else fraction
-        if self._start is None or size != self._total or progress < self._last:  # a new count
-            self._start, self._total, self._tenth, self.finished = (fraction, now), size, -1, False
+        if not self._done_at or size != self._total or progress < self._last:  # a new count
+            self._total, self._tenth, self.finished = size, -1, False
             self._done_at, self._time_at = [], []
         self._last = progress
         if not self._done_at or fraction > self._done_at[-1]:
@@ -157,7 +156,8 @@ class Progress:
             return
         # the rate of the fraction (the work, which the caller may weigh unlike the count)
         # since the last report at or before half of the count's work done so far
-        i = max(bisect.bisect_right(self._done_at, self._start[0] + (fraction - self._start[0]) / 2) - 1, 0)
+        f0 = self._done_at[0]
+        i = max(bisect.bisect_right(self._done_at, f0 + (fraction - f0) / 2) - 1, 0)
         f_half, t_half = self._done_at[i], self._time_at[i]
         rate = (fraction - f_half) / (now - t_half) if fraction > f_half and now > t_half else 0.0
         eta = (1.0 - fraction) / rate if rate > 0 and not end else None

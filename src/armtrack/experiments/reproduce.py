@@ -398,9 +398,10 @@ class _Tally:
     def __init__(self, rect_jobs: int, sweeps: dict, callback: Callable[[int, int, str, float], None] | None):
         self.cost = {name: sw.run_cost for name, sw in sweeps.items()}
         n_runs = sum(len(sw) for sw in sweeps.values())
-        self.rect_cost = sum(self.cost[n] * len(sw) for n, sw in sweeps.items()) / max(n_runs, 1)
+        runs_work = sum(self.cost[n] * len(sw) for n, sw in sweeps.items())
+        self.rect_cost = runs_work / max(n_runs, 1)
         self.total = rect_jobs + n_runs
-        self.work_total = rect_jobs * self.rect_cost + sum(self.cost[n] * len(sw) for n, sw in sweeps.items())
+        self.work_total = rect_jobs * self.rect_cost + runs_work
         self.done, self.work, self._cb, self._lock = 0, 0.0, callback, threading.Lock()
         self._study_done: dict[str, int] = {}
 
