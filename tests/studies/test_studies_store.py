@@ -226,3 +226,27 @@ def test_an_older_schema_is_refused_with_the_reason(tmp_path):
                 f"{tmp_path / 'runs.sqlite'}: run store schema version 3, this armtrack reads version 4 (since "
                 "version 4 a store records the sha256 of the robot files its runs read and keeps no run lost to a "
                 "worker, the pool or the scheduler as a failure); re-run `armtrack sweep` into another --out folder")
+
+
+def test_a_folder_the_caller_owns_is_run_afresh_on_another_store_but_never_when_busy(tmp_path):
+    from armtrack.studies.store import StoreBusyError, StoreError, run_owned
+    from armtrack.studies.tuning import TuneBusyError
+
+    folder, calls, resets = tmp_path / "study", [], []
+    folder.mkdir()
+    (folder / "old").write_text("x")
+
+    def run():
+        calls.append(sorted(p.name for p in folder.iterdir()) if folder.exists() else None)
+        if len(calls) == 1:
+            raise StoreError("holds another version")
+        return "done"
+
+    assert run_owned(run, folder, reset=lambda: resets.append(1)) == "done"
+    assert calls == [["old"], None] and resets == [1]  # deleted, reset, run again
+    for busy in (StoreBusyError("held by pid 1"), TuneBusyError("held by pid 1")):
+        def held():
+            raise busy
+        with pytest.raises(StoreBusyError):
+            run_owned(held, folder.parent)
+        assert folder.parent.exists()  # never deleted

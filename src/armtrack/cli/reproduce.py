@@ -174,28 +174,19 @@ def _retune(studies: Path, pool, args, bar) -> Path:
     except ImportError:
         raise InputError("--retune needs Optuna: pip install 'armtrack[tune]'") from None
     from armtrack.experiments import tuned
-    from armtrack.studies import StoreError, TuneSpec, tune
-    from armtrack.studies.tuning import TuneBusyError
+    from armtrack.studies import TuneSpec, tune
+    from armtrack.studies.store import run_owned
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     studies.mkdir(parents=True, exist_ok=True)
 
     def one(path, out, label):
         spec = TuneSpec.from_toml(path)
-
-        def run():
-            tune(spec, out, pool, workers=args.workers,
-                 progress=lambda done, total, where: bar(done / max(total, 1), stage=f"retune {label}: {where}",
-                                                         done=done, total=total))
-        try:
-            run()
-        except TuneBusyError:
-            raise  # another process tunes into it: its work is never deleted
-        except StoreError:
-            # a tune of an older store format or of another tune file (an older armtrack's
-            # report): the report owns it, so it is tuned afresh, as its studies are
-            shutil.rmtree(out)
-            run()
+        # the report owns its tune folders: an older armtrack's (tune.sqlite) is tuned afresh
+        run_owned(lambda: tune(spec, out, pool, workers=args.workers,
+                               progress=lambda done, total, where: bar(done / max(total, 1),
+                                                                       stage=f"retune {label}: {where}",
+                                                                       done=done, total=total)), out)
 
     dirs = {}
     for exp in tuned.TUNE_FILES:

@@ -515,12 +515,11 @@ def _checked_inputs(settings: Settings):
 
 def _run_all(settings, rect_jobs, sweeps, studies_dir, pool, workers, bar, t_all) -> tuple[dict, dict]:
     """The rectangle jobs and every study on one pool: ``(rectangle results, wall times)``."""
-    import shutil
     import time
     from concurrent.futures import ThreadPoolExecutor
 
-    from armtrack.studies import StoreBusyError, StoreError
     from armtrack.studies import run as run_sweep
+    from armtrack.studies.store import run_owned
 
     wall: dict = {}
     # rectangle work first: it runs in the pool while the studies are fed to it
@@ -538,16 +537,8 @@ def _run_all(settings, rect_jobs, sweeps, studies_dir, pool, workers, bar, t_all
 
     def one(name, sw):
         t0 = time.perf_counter()
-        try:
-            run_sweep(sw, studies_dir / name, executor=pool, workers=workers or 2, progress=bar.study(name))
-        except StoreBusyError:
-            raise  # another process writes into it: its work is never deleted
-        except StoreError:
-            # a store of another version of this study (e.g. an older armtrack): the
-            # report owns it, so it is run afresh rather than mixed or refused
-            shutil.rmtree(studies_dir / name)
-            bar.reset_study(name)
-            run_sweep(sw, studies_dir / name, executor=pool, workers=workers or 2, progress=bar.study(name))
+        run_owned(lambda: run_sweep(sw, studies_dir / name, executor=pool, workers=workers or 2,
+                                    progress=bar.study(name)), studies_dir / name, reset=lambda: bar.reset_study(name))
         return time.perf_counter() - t0, time.perf_counter() - t_all
 
     # every study feeds the one pool at once (one thread each waits on its own runs),

@@ -29,7 +29,7 @@ from armtrack._json import json_ready
 from armtrack.errors import InputError
 from armtrack.sim.result import RunStatus
 
-__all__ = ["RunStore", "StoreError", "StoreBusyError", "RunRecord", "FolderLock", "STATUSES", "DB_NAME", "LOCK_NAME"]
+__all__ = ["RunStore", "StoreError", "StoreBusyError", "run_owned", "RunRecord", "FolderLock", "STATUSES", "DB_NAME", "LOCK_NAME"]
 
 DB_NAME = "runs.sqlite"
 LOCK_NAME = ".lock"
@@ -60,6 +60,25 @@ class StoreError(InputError):
 
 class StoreBusyError(StoreError):
     """Another coordinator (named by its PID and host) is writing into the store."""
+
+
+def run_owned(run, folder, reset=None):
+    """``run()`` on a study folder its caller owns (``reproduce``'s studies and tunes): if
+    the folder holds a store of another version or another study (:class:`StoreError`, an
+    older armtrack's), it is deleted, ``reset()`` called, and ``run()`` again, rather than
+    mixed or refused. A folder another process writes into (:class:`StoreBusyError`) is
+    never deleted: that error goes on."""
+    import shutil
+
+    try:
+        return run()
+    except StoreBusyError:
+        raise
+    except StoreError:
+        shutil.rmtree(folder)
+        if reset is not None:
+            reset()
+        return run()
 
 
 @dataclass(frozen=True)

@@ -109,7 +109,7 @@ from armtrack.errors import InputError
 from armtrack.sim.result import RunStatus
 from armtrack.studies.coordinator import Coordinator, Task, machines, worker_sweep
 from armtrack.studies.execute import run_one
-from armtrack.studies.store import FolderLock, RunStore, StoreError
+from armtrack.studies.store import FolderLock, RunStore, StoreBusyError, StoreError
 from armtrack.studies.sweep import SCHEMA_VERSION
 from armtrack.studies.tunefile import TuneSpec
 
@@ -142,7 +142,7 @@ LEGEND = {
 }
 
 
-class TuneBusyError(StoreError):
+class TuneBusyError(StoreBusyError):
     """Another tune coordinator is writing to this folder."""
 
 
