@@ -4,6 +4,7 @@ the seed kept apart from the draws', a changed objective definition flagged, and
 
 import json
 import math
+import re
 import tomllib
 from types import SimpleNamespace
 
@@ -177,6 +178,45 @@ def test_retune_re_derives_the_data_from_the_tune_files(tmp_path, monkeypatch):
         assert conv.best_trial == s["controllers"]["ctc"]["best"]["trial"] and conv.trials == 2
         assert conv.best_so_far == tuple(row[2] for row in s["controllers"]["ctc"]["convergence"])
         assert conv.best_so_far[-1] == s["controllers"]["ctc"]["best"]["in_sample"]
+
+
+def test_the_report_of_reproduce_retune_counts_its_verdicts_at_the_re_derived_gains(tmp_path, monkeypatch):
+    """``--retune`` writes ``studies/tuned_gains.toml``; the report must be computed with
+    those gains (not the package's) and say where they came from."""
+    from importlib import resources
+
+    from armtrack.cli import reproduce as cli_reproduce
+
+    text = resources.files("armtrack.experiments").joinpath(tuned.DATA_FILE).read_text(encoding="utf-8")
+    retuned = tmp_path / "made" / tuned.DATA_FILE
+    retuned.parent.mkdir()
+    made, n = re.subn(r'(\[friction_step\.smc\]\n"gains\.kd" = )[^\n]+', r"\g<1>123.25", text)
+    assert n == 1
+    retuned.write_text(made)
+    monkeypatch.setattr(cli_reproduce, "_retune", lambda studies, pool, args, bar: retuned)
+    seen = {}
+
+    def fake_run(studies_dir, settings, *, tuned=None, **kw):
+        seen["settings"], seen["tuned"] = settings, tuned
+        raise KeyboardInterrupt  # enough: what the report would be computed with is known
+
+    monkeypatch.setattr(R, "run", fake_run)
+    args = SimpleNamespace(quick=True, tuned_gains=None, arms=False, workers=1, retune=True)
+    with pytest.raises(KeyboardInterrupt):
+        cli_reproduce._run_pipeline(R, tmp_path / "stage", args, lambda *a, **k: None)
+    got = seen["tuned"]
+    assert got is not None and got.overrides["friction_step"]["smc"]["gains.kd"] == 123.25
+    assert got.source == seen["settings"].tuned_gains == "studies/tuned_gains.toml"
+
+
+def test_retune_and_tuned_gains_together_are_refused_in_one_line(tmp_path, capsys):
+    from armtrack.cli import main
+
+    assert main(["reproduce", "--quick", "--retune", "--tuned-gains", str(tmp_path / "t.toml"),
+                 "--out", str(tmp_path / "r")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--retune" in err and "--tuned-gains" in err
+    assert not (tmp_path / "r").exists()
 
 
 def test_a_best_on_the_edge_of_its_box_is_recorded_with_the_budget(tmp_path):

@@ -43,7 +43,8 @@ def add_parser(sub) -> None:
                    "re-decided on the PUMA 560, the UR5 and the Panda at their tuned gains (about 5 min more)")
     s.add_argument("--open", action="store_true", help="open the report in a browser when done")
     s.add_argument("--retune", action="store_true", help="re-derive each controller's tuned gains with the shipped tune "
-                   "files into DIR/studies/ (tune_<experiment>/, tuned_gains.toml; long, resumable; needs armtrack[tune])")
+                   "files into DIR/studies/ (tune_<experiment>/, tuned_gains.toml) and count the verdicts at them "
+                   "(long, resumable; needs armtrack[tune])")
     s.add_argument("--force", action="store_true", help="write into an existing folder that is not an armtrack "
                    "report, or replace a full report by a --quick one")
     s.set_defaults(func=run)
@@ -52,6 +53,8 @@ def add_parser(sub) -> None:
 def run(args) -> int:
     t0 = time.perf_counter()
     check_workers(args.workers, "--workers")
+    if getattr(args, "retune", False) and getattr(args, "tuned_gains", None) is not None:
+        raise InputError("--retune, --tuned-gains: --retune re-derives the gains the report uses; give one of them")
     out = Path(args.out or (DEFAULT_OUT_QUICK if args.quick else DEFAULT_OUT))
     command = "reproduce --quick" if args.quick else "reproduce"  # the folder's owner, --arms or not
     held = marker_command(out) if out.is_dir() else None
@@ -151,9 +154,17 @@ def _run_pipeline(R, stage: Path, args, bar):
                           arms=getattr(args, "arms", False))
     pool = R.make_executor(args.workers)
     try:
-        if getattr(args, "retune", False):
-            _retune(stage / "studies", pool, args, bar)
-        rep = R.run(stage / "studies", settings, executor=pool, workers=args.workers,
+        tuned = None
+        if getattr(args, "retune", False):  # the report counts its verdicts at the gains it re-derived
+            import dataclasses
+
+            from armtrack.experiments import tuned as tuned_mod
+
+            path = _retune(stage / "studies", pool, args, bar)
+            label = f"studies/{path.name}"  # where it is in the report folder (``stage`` is renamed)
+            settings = dataclasses.replace(settings, tuned_gains=label)
+            tuned = dataclasses.replace(tuned_mod.load(path, R.COMPARED), source=label)
+        rep = R.run(stage / "studies", settings, executor=pool, workers=args.workers, tuned=tuned,
                     progress=lambda done, total, where, fraction: bar(fraction, stage=where, done=done, total=total))
         bar(1.0, stage="report")
         bar.end()

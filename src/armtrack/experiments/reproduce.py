@@ -450,6 +450,7 @@ def run(
     workers: int | None = None,
     executor: Executor | None = None,
     progress: Callable[[int, int, str], None] | None = None,
+    tuned=None,
 ) -> Reproduction:
     """Run the whole evaluation; studies are stored (and resumed) under ``studies_dir``.
 
@@ -462,6 +463,8 @@ def run(
     progress : callable ``(done, total, stage, fraction)``, optional, one bar over all the work
         (units done and in all, the stage that last advanced, the share of the work done
         with each run weighted by its cost; see ``_Tally``)
+    tuned : armtrack.experiments.tuned.TunedGains, optional, gains already read (the
+        report names its ``source``), in place of reading ``settings.tuned_gains``
 
     Returns
     -------
@@ -473,7 +476,7 @@ def run(
 
     check_workers(workers)
     studies_dir = Path(studies_dir)
-    tuned = _checked_inputs(settings)
+    tuned = _checked_inputs(settings, tuned)
     studies_dir.mkdir(parents=True, exist_ok=True)
     t_all = time.perf_counter()
     defs = study_definitions(settings, tuned)
@@ -500,13 +503,14 @@ def run(
     return rep
 
 
-def _checked_inputs(settings: Settings):
-    """The settings checked, and the tuned gains they name."""
+def _checked_inputs(settings: Settings, tuned=None):
+    """The settings checked, and the tuned gains they name (or ``tuned``, read already)."""
     from armtrack.experiments import tuned as tuned_mod
 
     if not (isinstance(settings.draws, int) and settings.draws >= 1):
         raise InputError(f"draws: must be an integer >= 1, got {settings.draws!r}")
-    tuned = tuned_mod.load(settings.tuned_gains, COMPARED)
+    if tuned is None:
+        tuned = tuned_mod.load(settings.tuned_gains, COMPARED)
     if tuned.seed == DRAW_SEED:
         raise InputError(f"tuned gains: {tuned.source}: meta.seed = {tuned.seed} is the draws' seed; the draws must "
                          "be disjoint from the tuner's, so tune with another seed")
