@@ -40,6 +40,60 @@ def test_the_slice_figures_title_fits_inside_it_for_any_number_of_parameters(n_p
     assert "3 of 3 trials complete" in title.get_text()
 
 
+def _study_with_long_ticks(optuna, n_params: int, pruned=(1,)):
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    study = optuna.create_study(sampler=optuna.samplers.RandomSampler(seed=0))
+    dists = {f"gains.k{i}": optuna.distributions.FloatDistribution(1.0, 100.0, log=True) for i in range(n_params)}
+    for i in range(4):
+        t = study.ask(dists)
+        if i in pruned:
+            study.tell(t, state=optuna.trial.TrialState.PRUNED)
+        else:  # values near 8e-3 apart by 1e-5: tick labels as long as a real band's ("0.0086")
+            study.tell(t, 8.2e-3 + 1e-5 * i)
+    return study
+
+
+@pytest.mark.parametrize("n_params", [1, 2, 5])
+def test_every_label_of_the_slice_figure_is_inside_it_and_the_y_axis_names_the_objective(n_params):
+    """With a real band's tick labels, Optuna's "Objective Value" was cut at the left edge."""
+    optuna = pytest.importorskip("optuna")
+    from armtrack.report.tuning import slice_figure
+
+    fig = slice_figure(_study_with_long_ticks(optuna, n_params), "pd", objective="mean of band_rad")
+    fig.canvas.draw()
+    r = fig.canvas.get_renderer()
+    plots = [a for a in fig.axes if a.get_label() != "<colorbar>"]
+    assert plots[0].get_ylabel() == "mean of band_rad"
+    for a in fig.axes:  # what is drawn of each panel and of the colour bar: labels, ticks
+        box = a.get_tightbbox(r)
+        assert box.x0 >= 0 and box.x1 <= fig.bbox.x1 and box.y0 >= 0, (a.get_label(), a.get_xlabel(), box)
+    (bar,) = [a for a in fig.axes if a.get_label() == "<colorbar>"]
+    assert all(a.get_position().x1 < bar.get_position().x0 for a in plots)  # beside the panels, not over one
+
+
+def test_the_slice_figure_colours_a_trial_alike_in_every_panel_visibly_with_whole_trial_ticks():
+    """Each panel had its own colour scale (one complete trial: white in one panel, blue in
+    the next, on a colour bar from 0.9 to 1.1), and the first trial was white on grey."""
+    optuna = pytest.importorskip("optuna")
+    import numpy as np
+
+    from armtrack.report.tuning import slice_figure
+
+    for pruned in ((1,), (0, 2, 3)):  # three complete trials; one (trial 1)
+        fig = slice_figure(_study_with_long_ticks(optuna, 2, pruned), "pd")
+        fig.canvas.draw()
+        plots = [a for a in fig.axes if a.get_label() != "<colorbar>"]
+        colours = []
+        for a in plots:
+            (sc,) = [c for c in a.collections if c.get_array() is not None]
+            colours.append(np.asarray(sc.get_facecolors()))
+            assert np.asarray(sc.get_facecolors())[:, :3].min(axis=1).max() < 0.85  # not white on the grey
+        assert all(np.array_equal(colours[0], c) for c in colours[1:])
+        (bar,) = [a for a in fig.axes if a.get_label() == "<colorbar>"]
+        ticks = [float(t) for t in bar.get_yticks() if bar.get_ylim()[0] <= t <= bar.get_ylim()[1]]
+        assert ticks and all(t == int(t) for t in ticks)
+
+
 def test_no_slice_figure_without_a_complete_trial():
     optuna = pytest.importorskip("optuna")
     from armtrack.report.tuning import slice_figure

@@ -75,20 +75,36 @@ def _log_ticks(lo: float, hi: float, most: int = 4) -> list[float]:
     return ticks
 
 
-def slice_figure(study, name: str):
-    """Optuna's slice plot of ``study`` (controller ``name``): the objective against each
-    parameter, with readable log ticks and a title that fits; None without a complete trial."""
+def slice_figure(study, name: str, objective: str | None = None):
+    """Optuna's slice plot of ``study`` (controller ``name``): the objective (its y label
+    ``objective``) against each parameter, with readable log ticks, one colour scale of
+    whole trial numbers for every panel and a title that fits; None without a complete trial."""
+    import numpy as np
     import optuna
+    from matplotlib.colors import ListedColormap, Normalize
     from optuna.visualization.matplotlib import plot_slice
 
     trials = study.get_trials(deepcopy=False)
-    complete = sum(t.state == optuna.trial.TrialState.COMPLETE for t in trials)
+    numbers = [t.number for t in trials if t.state == optuna.trial.TrialState.COMPLETE]
+    complete = len(numbers)
     if not complete:
         return None
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # optuna's matplotlib backend is "experimental"
         ax = plot_slice(study)
     axes = list(ax.flat) if hasattr(ax, "flat") else [ax]
+    # one scale for every panel (optuna's own gives a lone trial another colour in each), its
+    # lightest end still visible on the grey background
+    norm = Normalize(vmin=min(numbers) - 0.5, vmax=max(numbers) + 0.5)
+    cmap = ListedColormap(plt.get_cmap("Blues")(np.linspace(0.3, 1.0, 256)))
+    scatters = [c for a in axes for c in a.collections if c.get_array() is not None]
+    for c in scatters:
+        c.set_cmap(cmap)
+        c.set_norm(norm)
+    for bar in {id(c.colorbar): c.colorbar for c in scatters if c.colorbar is not None}.values():
+        bar.locator = MaxNLocator(integer=True, min_n_ticks=1)  # whole trial numbers, even for one trial
+    if objective:
+        axes[0].set_ylabel(objective)
     for a in axes:  # a few readable ticks (optuna's log axes label overlapping minor ticks)
         if a.get_xscale() == "log":
             a.set_xticks(_log_ticks(*a.get_xlim()))
@@ -101,7 +117,22 @@ def slice_figure(study, name: str):
     # two lines: one would run past the edges of a figure of one or two parameters
     fig.suptitle(f"{name}: objective against each parameter\n({complete} of {finished} trials complete; "
                  "pruned and infeasible ones have no value)", fontsize="medium")
+    _inside_left(fig)
     return fig
+
+
+def _inside_left(fig) -> None:
+    """Move the panels right until every label clears the figure's left edge (optuna's fixed
+    margins cut a y label behind long tick labels)."""
+    fig.canvas.draw()
+    r = fig.canvas.get_renderer()
+    left = min(a.get_tightbbox(r).x0 for a in fig.axes)
+    pad = 4.0  # pixels
+    if left < pad:  # x -> shift + x (1 - shift) for every axes: the colour bar stays beside the panels
+        shift = (pad - left) / fig.bbox.width
+        for a in fig.axes:
+            x0, y0, w, h = a.get_position().bounds
+            a.set_position([shift + x0 * (1 - shift), y0, w * (1 - shift), h])
 
 
 def write_figures(out_dir, report_dir=None) -> list[Path]:
@@ -117,7 +148,8 @@ def write_figures(out_dir, report_dir=None) -> list[Path]:
     written = [plot_convergence(summary, rep / "convergence.png"), plot_importances(summary, rep / "importances.png")]
     storage = study_storage(out)
     for c in summary["controllers"]:
-        fig = slice_figure(optuna.load_study(study_name=c, storage=storage), c)
+        obj = summary["objective"]
+        fig = slice_figure(optuna.load_study(study_name=c, storage=storage), c, f"{obj['aggregate']} of {obj['metric']}")
         if fig is not None:
             written.append(_save(fig, rep / f"slice_{c}.png"))
     return written
