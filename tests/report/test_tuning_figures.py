@@ -16,6 +16,8 @@ def test_a_log_axis_gets_two_to_four_ticks_inside_it(lo, hi):
 def test_round_values_are_preferred_where_the_axis_holds_them():
     assert _log_ticks(0.5, 3.0) == [0.5, 1.0, 2.0]
     assert _log_ticks(800.0, 3e5) == [1e3, 1e4, 1e5]
+    # five 1-2-5 values but one decade: thinned round values, not three odd ones (0.00035, 0.0014)
+    assert _log_ticks(1.9e-4, 9.3e-3) == [2e-4, 1e-3, 5e-3]
 
 
 @pytest.mark.parametrize("n_params", [1, 2, 5])
@@ -114,3 +116,32 @@ def test_the_convergence_shows_a_controller_whose_one_feasible_trial_is_the_last
     pd, ntsm = lines["pd"], lines["ntsm"]
     assert pd.get_marker() == "o" and list(pd.get_xdata()) == [2] and list(pd.get_ydata()) == [8e-3]
     assert list(ntsm.get_xdata()) == [1, 2, 3, 4] and list(ntsm.get_ydata()) == [3e-4, 2e-4, 2e-4, 2e-4]
+
+
+def test_the_tune_figures_name_each_controller_they_cannot_show(monkeypatch, tmp_path):
+    """A controller without a feasible trial had no line and no word in the convergence
+    figure (as if it had not been tuned); one with too few complete trials, no panel of
+    importances and no word either."""
+    from armtrack.report import tuning
+
+    figs = []
+    monkeypatch.setattr(tuning, "_save", lambda fig, path: figs.append(fig) or path)
+    summary = {"tune": "t", "objective": {"aggregate": "mean", "metric": "band_rad"}, "controllers": {
+        **{c: {"convergence": [[1, 0, None], [2, 1, None]], "trials": {"complete": 0}}
+           for c in ("afnnc", "rbf", "smc", "ctc")},
+        "pd": {"convergence": [[1, 0, None], [2, 1, 8e-3]], "trials": {"complete": 1}},
+        "ntsm": {"convergence": [[1, 0, 3e-4], [2, 1, 2e-4]], "trials": {"complete": 2},
+                 "importances": {"gains.kd": 0.7, "gains.lam": 0.3}}}}
+    tuning.plot_convergence(summary, tmp_path / "c.png")
+    tuning.plot_importances(summary, tmp_path / "i.png")
+    conv, imp = figs
+    words = " ".join(t.get_text() for t in [*conv.texts, *(a.title for a in conv.axes)])
+    assert "no feasible trial: afnnc" in words and "pd" not in words.split("no feasible trial")[1]
+    words = " ".join(t.get_text() for t in [*imp.texts, *(a.title for a in imp.axes)])
+    assert "too few complete trials" in words and "afnnc" in words and "pd" in words
+    for fig in figs:  # and the titles saying so fit in their figures
+        fig.canvas.draw()
+        r = fig.canvas.get_renderer()
+        for t in [*fig.texts, *(a.title for a in fig.axes)]:
+            box = t.get_window_extent(r)
+            assert box.x0 >= 0 and box.x1 <= fig.bbox.x1 and box.y1 <= fig.bbox.y1, t.get_text()

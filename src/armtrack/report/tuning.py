@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import math
+import textwrap
 import warnings
 from pathlib import Path
 
@@ -34,9 +35,14 @@ def plot_convergence(summary: dict, path) -> Path:
     ax.set_ylabel(f"best {obj['aggregate']} of {obj['metric']}")
     if any(ln.get_ydata().size for ln in ax.get_lines()):
         ax.set_yscale("log")
+        ax.set_yticks(_log_ticks(*ax.get_ylim()))  # a few labels: the minor ones ran into the axis label
+        ax.yaxis.set_major_formatter(FuncFormatter(lambda y, _: f"{y:.3g}"))
+        ax.yaxis.set_minor_formatter(NullFormatter())
         ax.legend(loc="best", fontsize=8)  # not over a line's last point
     ax.grid(True, which="both", alpha=0.3)
-    ax.set_title(f"{summary['tune'] or 'tune'}: convergence")
+    unseen = [c for c, e in summary["controllers"].items() if all(v is None for _, _, v in e["convergence"])]
+    ax.set_title(f"{summary['tune'] or 'tune'}: convergence" + (
+        f"\n(no feasible trial: {', '.join(unseen)})" if unseen else ""), fontsize="medium" if unseen else None)
     fig.tight_layout()
     return _save(fig, path)
 
@@ -55,7 +61,12 @@ def plot_importances(summary: dict, path) -> Path:
     if not rows:
         axes[0][0].text(0.5, 0.5, "too few complete trials (two at least)", ha="center", va="center")
         axes[0][0].set_axis_off()
-    fig.suptitle("parameter importances (PED-ANOVA)")
+    few = [c for c, e in summary["controllers"].items() if not e.get("importances")]
+    line = f"too few complete trials (two at least): {', '.join(few)}" if few and rows else ""
+    # wrapped to the figure's width (about 7 pixels a character at this size)
+    fig.suptitle("\n".join(["parameter importances (PED-ANOVA)",
+                            *textwrap.wrap(line, int(fig.get_figwidth() * fig.dpi / 7.5))]),
+                 fontsize="medium" if line else None)
     fig.tight_layout()
     return _save(fig, path)
 
@@ -64,10 +75,13 @@ def _log_ticks(lo: float, hi: float, most: int = 4) -> list[float]:
     """At most ``most`` ticks in [lo, hi] at 1-2-5 × 10^k (thinned to decades over a wide
     range), or, over less than a factor 5, three ticks evenly spaced in log."""
     e0, e1 = math.floor(math.log10(lo)), math.ceil(math.log10(hi))
-    for subs in ((1.0, 2.0, 5.0), (1.0,)):
-        ticks = [m * 10.0 ** e for e in range(e0, e1 + 1) for m in subs if lo <= m * 10.0 ** e <= hi]
-        if len(ticks) <= most:
-            break
+
+    def at(subs):
+        return [m * 10.0 ** e for e in range(e0, e1 + 1) for m in subs if lo <= m * 10.0 ** e <= hi]
+
+    ticks = at((1.0, 2.0, 5.0))
+    if len(ticks) > most and len(at((1.0,))) >= 2:
+        ticks = at((1.0,))
     if len(ticks) > most:
         ticks = ticks[::math.ceil(len(ticks) / most)]
     if len(ticks) < 2:
