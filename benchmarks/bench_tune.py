@@ -7,7 +7,10 @@ tuned gains give.
   (the sum of the runs' wall times over wall time x workers; pool start-up excluded), and
   whether both studies are identical (they must be: batches of fixed k), and the
   coordinator's CPU time per trial (this process's, pool start-up included: the asks, tells
-  and run-store writes that share the cores with the workers).
+  and run-store writes that share the cores with the workers). The ratio is then taken
+  apart into its factors (a run's time with two at once against one, the busy shares, the
+  runs each needed), beside the machine's own ceiling: the same runs without the tuner, one
+  at a time and two at once on a warm pool (``machine_ceiling``).
 * Pruning: the same tune with pruning off. The bound is exact, so every trial ends the
   same and the best is the same; printed: the runs each needed.
 * From finished tunes (``--friction DIR``, ``--load DIR``, ``--panda DIR``: folders of
@@ -73,6 +76,36 @@ def _one_tune(spec, out: Path, workers: int, prune: bool) -> tuple[dict, dict]:
     return s["stats"], _history(out)
 
 
+def machine_ceiling(spec, n: int = 8) -> tuple[float, float]:
+    """The same kind of runs without the tuner, on a warm pool of 2: ``n`` one at a time,
+    then ``n`` two at a time; each run's own wall time, mean [s], ``(alone, two at once)``.
+    Two workers can give at most 2 x alone / two-at-once trials/s against one: the rest of
+    the gap to 2x is this machine's, not the coordinator's."""
+    import math
+    import statistics
+    from concurrent.futures import wait
+
+    from armtrack.studies.coordinator import process_pool
+    from armtrack.studies.tuning import run_points
+
+    c = spec.controllers[0]
+    point = {k: math.sqrt(r.low * r.high) if r.log else 0.5 * (r.low + r.high) for k, r in spec.search[c].items()}
+    sweep_json = json.dumps(spec.sweep.normalized())
+    base = str(spec.sweep.base_dir) if spec.sweep.base_dir else None
+    items = [(c, point, d % spec.draws, spec.sweep.spec_at(c, point, d % spec.draws).run_id) for d in range(n)]
+    args = lambda item: (sweep_json, [item], spec.sweep.metrics["named"], base)  # noqa: E731
+    pool = process_pool(2, controllers=(c,))
+    try:
+        wait([pool.submit(run_points, *args(it)) for it in items[:2]])  # each worker's model and sweep built
+        alone = [pool.submit(run_points, *args(it)).result()[0]["wall_s"] for it in items]
+        both = []
+        for a in range(0, n, 2):
+            both += [f.result()[0]["wall_s"] for f in [pool.submit(run_points, *args(it)) for it in items[a:a + 2]]]
+    finally:
+        pool.shutdown()
+    return statistics.mean(alone), statistics.mean(both)
+
+
 def throughput(trials: int, draws: int, repeat: int = 1) -> None:
     import statistics
 
@@ -85,17 +118,28 @@ def throughput(trials: int, draws: int, repeat: int = 1) -> None:
     rows, ratios = [], []
     with tempfile.TemporaryDirectory() as tmp:
         # 1 and 2 workers alternated, each pair in a row: a burst of load falls on one pair
+        ceilings = []
         for i in range(repeat):
             pair = [(f"1 worker #{i + 1}", _one_tune(spec, Path(tmp) / f"w1_{i}", 1, True)),
                     (f"2 workers #{i + 1}", _one_tune(spec, Path(tmp) / f"w2_{i}", 2, True))]
             ratios.append(pair[1][1][0]["trials_per_s"] / pair[0][1][0]["trials_per_s"])
             rows += pair
+            ceilings.append(machine_ceiling(spec))
         rows.append(("2 workers, no pruning", _one_tune(spec, Path(tmp) / "nop", 2, False)))
     print(f"tune of the load change, {len(spec.controllers)} controllers x {trials} trials x {draws} plants, batch 4:")
     for label, (st, _) in rows:
         print(f"  {label:<22} {st['trials_per_s']:.2f} trials/s, {st['runs']} runs, busy {100 * st['busy_share']:.0f} %, "
-              f"wall {st['wall_s']:.1f} s, saved by pruning {st['runs_saved_by_pruning']}, coordinator CPU "
-              f"{st['coordinator_cpu_ms_per_trial']:.0f} ms/trial")
+              f"wall {st['wall_s']:.1f} s, {1e3 * st['busy_s'] / st['runs']:.0f} ms/run, saved by pruning "
+              f"{st['runs_saved_by_pruning']}, coordinator CPU {st['coordinator_cpu_ms_per_trial']:.0f} ms/trial")
+    # trials/s = trials x busy x workers / (runs x time per run): the ratio, factor by factor
+    print("  2-vs-1, factor by factor (2 x time per run x busy x runs, 1-worker over 2-worker):")
+    for i in range(repeat):
+        one, two = rows[2 * i][1][0], rows[2 * i + 1][1][0]
+        slow = (two["busy_s"] / two["runs"]) / (one["busy_s"] / one["runs"])
+        alone, both = ceilings[i]
+        print(f"    pair {i + 1}: {ratios[i]:.2f}x = 2 / {slow:.3f} (a run's time) x {two['busy_share'] / one['busy_share']:.3f}"
+              f" (busy) x {one['runs'] / two['runs']:.3f} (runs); the same runs without the tuner: "
+              f"{1e3 * alone:.0f} ms alone, {1e3 * both:.0f} ms two at once, ceiling {2 * alone / both:.2f}x")
     histories = [h for _, (_, h) in rows]
     one, two, nop = rows[0][1], rows[1][1], rows[-1][1]
     print(f"  2-vs-1 workers: {', '.join(f'{r:.2f}x' for r in ratios)} (median {statistics.median(ratios):.2f}x);"
