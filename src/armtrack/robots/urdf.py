@@ -6,6 +6,12 @@ What :func:`from_urdf` does, in order:
    A ``continuous`` joint is read as a revolute joint without position limits (±inf), so
    that it keeps one angle (Pinocchio would represent it by ``(cos θ, sin θ)``); the
    ``<mimic>`` elements are read from the XML (Pinocchio ignores them).
+   Before that, every link's ``<inertial>`` must be physical (a finite
+   mass ``>= 0``, 0 for a massless link such as a tool frame; a finite inertia tensor with
+   principal moments ``>= 0`` obeying the triangle inequality, to 0.1 % of the largest) and
+   every revolute, continuous or prismatic joint's ``<axis xyz>`` a nonzero vector (it is
+   normalized, as the URDF specification says); after locking, every chain joint must move
+   a mass > 0 (its link with the links fixed to it and the locked bodies below it).
 2. **Pick the actuated chain.** With ``joints=`` the chain is exactly those joints, base to
    tip. Else, with ``tool_frame=``, it is the movable joints on the path from the base to
    that frame (no name pattern locks any of them); a name shared by a joint and a link
@@ -195,6 +201,110 @@ def _number(elem: ET.Element, key: str, default: float, p: Path, what: str) -> f
     if not np.isfinite(v):
         raise InputError(f"path: {what} {key}={text!r} must be a finite number in URDF '{p}'")
     return v
+
+
+# ------------------------------------------------------------------ inertials, axes
+#: Tolerance of the inertia check, relative to the link's largest principal moment: CAD
+#: exports round their moments (a flat plate's ``izz = ixx + iyy`` printed to 4 digits).
+_INERTIA_RTOL = 1e-3
+#: An axis shorter than this cannot be normalized meaningfully (urdfdom leaves ``1e-200 0 0`` as is).
+_AXIS_MIN_LENGTH = 1e-9
+_INERTIA_KEYS = ("ixx", "ixy", "ixz", "iyy", "iyz", "izz")
+
+
+def _finite(text: str | None) -> float | None:
+    """``float(text)`` if it is a finite number, else None."""
+    try:
+        v = float(text)
+    except (TypeError, ValueError):
+        return None
+    return v if np.isfinite(v) else None
+
+
+def _check_inertials(root: ET.Element, p: Path) -> None:
+    """Refuse a link whose ``<inertial>`` is not physical, before Pinocchio reads it.
+
+    A mass must be a finite number ``>= 0`` (0, like no ``<inertial>``, is a massless link:
+    a tool frame or ROS' ``world``; :func:`_check_moving_masses` then asks every moving
+    body for a mass > 0). The rotational inertia must be finite with principal moments
+    ``>= 0`` and each at most the sum of the other two (triangle inequality), within
+    :data:`_INERTIA_RTOL` of the largest moment; all six entries must be given. urdfdom
+    only warns about a non-finite mass or a missing or non-finite moment and Pinocchio
+    then loads the link as massless or as a point mass; a negative or impossible one it
+    loads as given.
+    """
+    for link in root.findall("link"):
+        inertial = link.find("inertial")
+        if inertial is None:
+            continue
+        where = f"path: link {link.get('name')!r}:"
+        mass = inertial.find("mass")
+        if mass is None or mass.get("value") is None:  # urdfdom would warn and drop the <inertial>
+            raise InputError(f"{where} <inertial> must hold <mass value=...> (0 for a massless link) in URDF '{p}'")
+        text = mass.get("value")
+        m = _finite(text)
+        if m is None:
+            raise InputError(f"{where} <mass> value={text!r} must be a finite number in URDF '{p}'")
+        if m < 0:
+            raise InputError(f"{where} <mass> value={text!r} must be >= 0 kg (0 for a massless link) in URDF '{p}'")
+        inertia = inertial.find("inertia")
+        if inertia is None:  # urdfdom would warn and load a point mass
+            raise InputError(f"{where} <inertial> must hold <inertia ixx=... izz=...> (zeros for a point mass) in URDF '{p}'")
+        missing = [key for key in _INERTIA_KEYS if inertia.get(key) is None]
+        if missing:  # urdfdom would warn and load a point mass
+            raise InputError(f"{where} <inertia> must give {', '.join(_INERTIA_KEYS)}; {', '.join(missing)} "
+                             f"{'is' if len(missing) == 1 else 'are'} missing in URDF '{p}'")
+        v = {}
+        for key in _INERTIA_KEYS:
+            v[key] = _finite(inertia.get(key))
+            if v[key] is None:
+                raise InputError(f"{where} <inertia> {key}={inertia.get(key)!r} must be a finite number in URDF '{p}'")
+        tensor = np.array([[v["ixx"], v["ixy"], v["ixz"]], [v["ixy"], v["iyy"], v["iyz"]], [v["ixz"], v["iyz"], v["izz"]]])
+        moments = np.linalg.eigvalsh(tensor)  # ascending
+        tol = _INERTIA_RTOL * float(np.abs(moments).max())
+        if moments[0] < -tol or moments[0] + moments[1] < moments[2] - tol:
+            given = " ".join(f"{key}={inertia.get(key)!r}" for key in _INERTIA_KEYS)
+            raise InputError(
+                f"{where} <inertia> {given} is not a physical inertia: principal moments "
+                f"({', '.join(f'{x:.6g}' for x in moments)}) kg·m² must be >= 0 with each at most the sum of "
+                f"the other two, in URDF '{p}'"
+            )
+
+
+def _check_axes(root: ET.Element, p: Path) -> None:
+    """Refuse a revolute, continuous or prismatic joint whose ``<axis xyz>`` is not three
+    finite numbers or is (nearly) the zero vector. A nonzero axis of any length is
+    normalized, as the URDF specification says and urdfdom does."""
+    for j in root.findall("joint"):
+        axis = j.find("axis")
+        if j.get("type") not in ("revolute", "continuous", "prismatic") or axis is None or axis.get("xyz") is None:
+            continue  # no <axis>: (1, 0, 0)
+        text = axis.get("xyz")
+        parts = [_finite(t) for t in text.split()]
+        where = f"path: joint {j.get('name')!r}: <axis> xyz={text!r}"
+        if len(parts) != 3 or any(x is None for x in parts):
+            raise InputError(f"{where} must be three finite numbers in URDF '{p}'")
+        length = float(np.linalg.norm(parts))
+        if not length >= _AXIS_MIN_LENGTH:
+            raise InputError(
+                f"{where} must be a nonzero vector (its length is {length:.3g}; it is normalized to 1) in URDF '{p}'"
+            )
+
+
+def _check_moving_masses(full: pin.Model, reduced: pin.Model, chain: list[int], p: Path) -> None:
+    """Refuse a chain joint that moves no mass at all: nothing in its subtree (its child
+    link, the links fixed to it, the locked joints' bodies and the joints beyond it, as
+    Pinocchio merges them) has any. A massless link between two joints is fine (a gimbal's
+    middle link): the joints beyond carry the mass the first one moves."""
+    for k in range(1, reduced.njoints):
+        mass = sum(float(reduced.inertias[i].mass) for i in reduced.subtrees[k])
+        if not mass > 0.0:
+            j = chain[k - 1]
+            raise InputError(
+                f"path: link {_child_link(full, j)!r} (moved by joint {full.names[j]!r}): mass must be > 0 kg, "
+                f"got {mass:.6g} (with every link it moves); give it an <inertial> "
+                f"with <mass value> > 0 in URDF '{p}'"
+            )
 
 
 def _mimics(root: ET.Element, p: Path) -> dict[str, tuple[str, float, float]]:
@@ -552,13 +662,16 @@ def from_urdf(path, tool_frame: str | None = None, joints=None, locked=None, *, 
         Missing/unparsable file; a floating base or several branches without ``joints=``;
         unknown joint or frame names; a chain joint that is floating or planar; a mimic
         joint in the chain, or outside it with its leader in the chain and no ``locked=``
-        value; zero or missing limits (naming the joint).
+        value; zero or missing limits (naming the joint); a link's negative, non-finite or
+        missing mass or impossible inertia tensor, a chain joint moving no mass, or a zero
+        joint axis (naming the link or joint and the value).
     """
     p, mimics, continuous, full = _read_model(path)
     notes: list[str] = []
     chain, why, tool_fid = _choose_chain(full, joints, tool_frame, p, mimics, notes)
     chain_names = [full.names[j] for j in chain]
     locked, lock_ids, q_ref, reduced = _reduce(full, chain, chain_names, locked, mimics, p)
+    _check_moving_masses(full, reduced, chain, p)
     limits, origins = _set_limits(full, reduced, chain_names, continuous, limits, limits_file, p)
     tool_name, tool = _tool(full, reduced, chain, chain_names, tool_frame, tool_fid, p)
     reduced.gravity = pin.Motion(np.array([0.0, 0.0, -9.81]), np.zeros(3))
@@ -591,6 +704,8 @@ def _read_model(path):
     if root is None:  # not XML: Pinocchio's parser says why, in its words
         _parse(p)
         raise InputError(f"path: cannot parse URDF '{p}': not an XML file")
+    _check_inertials(root, p)
+    _check_axes(root, p)
     mimics = _mimics(root, p)
     text, continuous = _continuous_as_revolute(root)
     model = _parse(p, text) if continuous else _parse(p)
