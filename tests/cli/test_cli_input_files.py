@@ -68,10 +68,10 @@ def test_plan_with_a_huge_duration_is_one_line(tmp_path, capsys):
     assert not out.exists()
 
 
-@pytest.mark.parametrize("dt", ["0", "-1", "nan", "inf"])
-def test_bad_dt_is_named(tmp_path, capsys, dt):
+@pytest.mark.parametrize("dt, rule", [("0", "> 0"), ("-1", "> 0"), ("nan", "finite"), ("inf", "finite")])
+def test_bad_dt_is_named(tmp_path, capsys, dt, rule):
     code, _, err, out = plan(capsys, tmp_path, b"0,0\n0.5,-0.3\n1,0\n", "--dt", dt)
-    assert code == 2 and err.startswith("armtrack: error: --dt: must be > 0, got "), err
+    assert code == 2 and err.startswith(f"armtrack: error: --dt: must be {rule}, got "), err
 
 
 def _ascii_env():

@@ -75,16 +75,21 @@ def test_where_the_robot_publishes_no_acceleration_limit_the_hint_asks_for_one(t
     assert "; --time-optimal with --max-acceleration keeps positions inside" in err
 
 
-def test_allow_limit_violation_writes_it_with_a_warning(tmp_path, capsys, waypoints):
-    code, out, err = run(capsys, *plan_args(tmp_path, waypoints, "--allow-limit-violation", "--ros-bag",
-                                            tmp_path / "bag", "--save", tmp_path / "p.json"))
+def test_allow_limit_violation_writes_its_samples_with_a_warning_and_nothing_a_robot_executes(
+        tmp_path, capsys, waypoints):
+    code, out, err = run(capsys, *plan_args(tmp_path, waypoints, "--allow-limit-violation"))
     assert code == 0, err
     warning = [ln for ln in err.splitlines() if ln.startswith("armtrack: warning:")]
     assert len(warning) == 1 and "joint 6 (panda_joint6)" in warning[0] and "5.19119 rad" in warning[0]
     assert "(allowed by --allow-limit-violation)" in warning[0]
     q = np.loadtxt(tmp_path / "p.csv", delimiter=",", skiprows=1)[:, 1:8]
     assert q[:, 5].max() > 5.19  # the curve as planned, not clipped
-    assert (tmp_path / "bag" / "metadata.yaml").is_file() and (tmp_path / "p.json").is_file()
+    (tmp_path / "p.csv").unlink()
+    code, out, err = run(capsys, *plan_args(tmp_path, waypoints, "--allow-limit-violation", "--ros-bag",
+                                            tmp_path / "bag", "--save", tmp_path / "p.json"))
+    assert code == 2 and err.startswith("armtrack: error: --save: not written from a plan outside the robot's limits")
+    assert "5.19119 rad" in err and len(err.strip().splitlines()) == 1
+    assert not any(tmp_path.glob("p.*")) and not (tmp_path / "bag").exists()
 
 
 def test_time_optimal_keeps_the_same_waypoints_inside(tmp_path, capsys, waypoints):

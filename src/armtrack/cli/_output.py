@@ -112,21 +112,47 @@ def check_folder_target(path, command: str, *, force: bool = False, arg: str = "
     return t
 
 
+class StagedFiles:
+    """A command's files (or new folders), each written in a temporary folder beside its
+    target, then all renamed into place by :meth:`commit`: an error or Ctrl-C before it,
+    in any writer, leaves every previous file whole and nothing temporary behind. An
+    ``OSError`` names the option and the file the user gave, not a temporary one."""
+
+    def __init__(self):
+        self._staged: list[tuple[Path, Path]] = []  # (temporary folder, target)
+
+    def __enter__(self):
+        return self
+
+    def add(self, path, writer, arg: str = "--out", *, folder: bool = False) -> Path:
+        """Stage ``path`` (a new folder with ``folder``), written by ``writer(tmp_path)``."""
+        path = Path(path)
+        if not folder:
+            check_file_target(path, arg)
+        try:
+            tmp = Path(tempfile.mkdtemp(dir=path.parent, prefix=f".{path.name}."))
+            self._staged.append((tmp, path))
+            writer(tmp / path.name)
+        except OSError as exc:
+            raise InputError(f"{arg}: cannot write {str(path)!r} ({exc.strerror or exc})") from None
+        return path
+
+    def commit(self) -> None:
+        for tmp, path in self._staged:
+            os.replace(tmp / path.name, path)
+
+    def __exit__(self, *exc) -> None:
+        for tmp, _ in self._staged:
+            shutil.rmtree(tmp, ignore_errors=True)
+
+
 def write_atomic(path, writer, arg: str = "--out") -> Path:
-    """Write a file through a temporary file in the same folder, then rename it into place:
+    """Write a file through a temporary one beside it, then rename it into place:
     ``writer(tmp_path)`` writes; an error or Ctrl-C leaves the previous file whole."""
-    path = Path(path)
-    check_file_target(path, arg)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=path.suffix)
-    os.close(fd)
-    try:
-        writer(Path(tmp))
-        _usual_mode(tmp, 0o666)
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-    return path
+    with StagedFiles() as files:
+        files.add(path, writer, arg)
+        files.commit()
+    return Path(path)
 
 
 def check_disk(size_bytes: float, what: str, path, arg: str = "--out") -> None:

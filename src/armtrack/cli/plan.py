@@ -3,15 +3,12 @@ figure, exact JSON and ROS 2 outputs."""
 
 from __future__ import annotations
 
-import os
-import shutil
 import sys
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
-from armtrack.cli._output import check_file_target, check_memory, write_atomic
+from armtrack.cli._output import StagedFiles, check_file_target, check_memory
 from armtrack.cli._shared import add_urdf_options, closest, float_list, robot_of
 from armtrack.errors import ArmtrackError, InputError
 
@@ -21,14 +18,15 @@ def add_parser(sub) -> None:
     s.add_argument("--robot", required=True, help="built-in robot name ({robots}) or URDF path")
     add_urdf_options(s)
     s.add_argument("--waypoints", required=True, help="CSV: one waypoint per row (joint angles [rad], or x,y,z [m] with --cartesian)")
-    s.add_argument("--method", default="bspline5", help="planner, one of: {planners}")
+    s.add_argument("--method", help="planner, one of: {planners} (default: bspline5)")
     s.add_argument("--times", help="comma-separated waypoint times [s]; default: from --max-velocity")
     s.add_argument("--max-velocity", help="comma-separated max joint speeds [rad/s] (one for all joints, or one per joint): "
                    "waypoint times are chosen so that the planned peak |dq| of every joint is within them")
-    s.add_argument("--speed-fraction", type=float, default=0.5, help="without --max-velocity and --times: cap every joint's "
-                   "planned peak |dq| at this fraction of the robot's velocity limit")
-    s.add_argument("--allow-limit-violation", action="store_true", help="write a plan that exceeds the robot's "
-                   "velocity limits or leaves its position limits between waypoints (with a warning) instead of refusing it")
+    s.add_argument("--speed-fraction", type=float, help="without --max-velocity and --times: cap every joint's "
+                   "planned peak |dq| at this fraction of the robot's velocity limit (default: 0.5)")
+    s.add_argument("--allow-limit-violation", action="store_true", help="write the samples (--out, --plot) of a plan "
+                   "that exceeds the robot's velocity limits or leaves its position limits between waypoints, with a "
+                   "warning, instead of refusing it; what a robot executes (--save, --ros-yaml, --ros-bag) is still refused")
     s.add_argument("--cartesian", action="store_true", help="waypoints are tool positions x,y,z [m] or poses "
                    "(x,y,z,qx,qy,qz,qw or x,y,z,roll,pitch,yaw [rad] by header), mapped through IK")
     s.add_argument("--continuous", default="shortest", choices=("shortest", "as-given"),
@@ -75,10 +73,26 @@ def check_outputs(args) -> None:
         if bag.exists():
             raise InputError(f"--ros-bag: must name a new folder (a bag is written into a new folder), got existing {args.ros_bag!r}")
         check_file_target(bag, "--ros-bag")
-    if not (np.isfinite(args.speed_fraction) and args.speed_fraction > 0):
-        raise InputError(f"--speed-fraction: must be > 0, got {args.speed_fraction!r}")
-    if not (np.isfinite(args.dt) and args.dt > 0):
-        raise InputError(f"--dt: must be > 0, got {args.dt!r}")
+    from armtrack._validate import check_scalar
+
+    if args.speed_fraction is not None:
+        check_scalar(args.speed_fraction, "--speed-fraction", gt=0)
+    check_scalar(args.dt, "--dt", gt=0)
+    _check_distinct_files(args)
+
+
+def _check_distinct_files(args) -> None:
+    """No file is two of the command's files (the waypoints overwritten by the samples, or
+    the JSON written over the CSV)."""
+    seen: dict = {}
+    for value, flag in ((args.waypoints, "--waypoints"), (args.out, "--out"), (args.plot, "--plot"),
+                        (args.save, "--save"), (args.ros_yaml, "--ros-yaml"), (args.ros_bag, "--ros-bag")):
+        if value is None:
+            continue
+        key = Path(value).resolve()
+        if key in seen:
+            raise InputError(f"{flag}: {value!r} is also {seen[key]}; give each its own file")
+        seen[key] = flag
 
 
 def read_waypoints(args, robot, tool=None) -> np.ndarray:
@@ -113,7 +127,7 @@ def check_options(args) -> None:
 
     check_outputs(args)
     _robot_names.check_name(args.robot, "--robot")
-    if args.method not in METHODS + PROFILES:
+    if args.method is not None and args.method not in METHODS + PROFILES:
         closest(args.method, METHODS + PROFILES, "planner", "--method")
     if args.degrees and not (args.cartesian or args.cartesian_line):
         raise InputError("--degrees: reads roll, pitch and yaw of --cartesian or --cartesian-line poses, "
@@ -122,10 +136,24 @@ def check_options(args) -> None:
                        (args.max_acceleration, "--max-acceleration"), (args.max_jerk, "--max-jerk"), (args.q0, "--q0")):
         if text is not None:
             float_list(text, flag)
+    if args.speed_fraction is not None:
+        for given, flag in ((args.times, "--times"), (args.max_velocity, "--max-velocity"),
+                            (args.time_optimal, "--time-optimal")):
+            if given:
+                raise InputError(f"--speed-fraction: caps the speeds only where {flag} does not set them; "
+                                 f"give one of --speed-fraction and {flag}")
     if args.cartesian_line:
         from armtrack.cli.plan_cartesian import check_line_options
 
         check_line_options(args)
+    else:
+        from armtrack.cli.plan_cartesian import LINE_ONLY
+
+        for flag, dest in LINE_ONLY:
+            if getattr(args, dest) is not None:
+                raise InputError(f"{flag}: used only with --cartesian-line, got {getattr(args, dest)!r}")
+    args.method = args.method or "bspline5"
+    args.speed_fraction = 0.5 if args.speed_fraction is None else args.speed_fraction
 
 
 def run(args) -> int:
@@ -183,30 +211,41 @@ def run(args) -> int:
             raise InputError("--max-velocity" + str(exc)[len("max_velocity"):]) from None
         raise InputError(f"--speed-fraction: {args.speed_fraction!r} of the robot's velocity limits is too small "
                          f"to plan: {exc}") from None
-    over_limits = []
+    collision = write_outputs(args, traj, robot, "--speed-fraction, --max-velocity, --times")
+    m = traj.measures()
+    print(f"{args.method}: {len(traj.times)} waypoints, {traj.duration:.6g} s, {robot.dof} joints -> {args.out}; {collision}")
+    print("joint  max|v| [rad/s]  max|a| [rad/s²]  max|jerk| [rad/s³]  ∫jerk² [rad²/s⁵]")
+    for j in range(robot.dof):
+        print(f"{j + 1:>5}  {m.max_velocity[j]:14.6g}  {m.max_acceleration[j]:15.6g}  {m.max_jerk[j]:18.6g}  {m.jerk_squared_integral[j]:16.6g}")
+    return 0
+
+
+EXECUTED = (("save", "--save"), ("ros_yaml", "--ros-yaml"), ("ros_bag", "--ros-bag"))  # what a robot runs
+
+
+def check_plan_limits(args, traj, robot, slower: str) -> list:
+    """Every limit of the robot the plan leaves: refused (one line, naming what slows it:
+    ``slower``), or, with ``--allow-limit-violation``, returned to be warned of, if no file
+    a robot executes is asked for."""
+    over = []
     try:  # before anything is written: a plan the robot cannot follow is a user error
         traj.check_limits(robot.velocity_limit)
     except ArmtrackError as exc:
         if not args.allow_limit_violation:
-            raise InputError(f"{exc}; slow it down (--speed-fraction, --max-velocity, --times) "
-                             "or pass --allow-limit-violation") from None
-        over_limits.append(exc)
+            raise InputError(f"{exc}; slow it down ({slower}) or pass --allow-limit-violation") from None
+        over.append(str(exc))
     try:  # between the waypoints too (a smooth curve can overshoot them), exactly
         traj.check_position_limits(robot.position_lower, robot.position_upper, joint_names=robot.joint_names,
                                    hint=position_hint(robot))
     except ArmtrackError as exc:
         if not args.allow_limit_violation:
             raise
-        over_limits.append(exc.fact)
-    collision = write_outputs(args, traj, robot)
-    m = traj.measures()
-    print(f"{args.method}: {len(traj.times)} waypoints, {traj.duration:.6g} s, {robot.dof} joints -> {args.out}; {collision}")
-    print("joint  max|v| [rad/s]  max|a| [rad/s²]  max|jerk| [rad/s³]  ∫jerk² [rad²/s⁵]")
-    for j in range(robot.dof):
-        print(f"{j + 1:>5}  {m.max_velocity[j]:14.6g}  {m.max_acceleration[j]:15.6g}  {m.max_jerk[j]:18.6g}  {m.jerk_squared_integral[j]:16.6g}")
-    for over in over_limits:
-        print(f"armtrack: warning: {over} (allowed by --allow-limit-violation)", file=sys.stderr)
-    return 0
+        over.append(str(exc.fact))
+    for dest, flag in EXECUTED:
+        if over and getattr(args, dest) is not None:
+            raise InputError(f"{flag}: not written from a plan outside the robot's limits ({over[0]}); "
+                             "--allow-limit-violation writes only --out and --plot")
+    return over
 
 
 def position_hint(robot) -> str:
@@ -218,19 +257,18 @@ def position_hint(robot) -> str:
             "or pass --allow-limit-violation to write it anyway")
 
 
-def write_outputs(args, traj, robot) -> str:
-    """The CSV, figure, JSON and ROS outputs of a checked plan, each written whole; returns
-    what the self-collision check found, for the summary line.
+def write_outputs(args, traj, robot, slower: str) -> str:
+    """The CSV, figure, JSON and ROS outputs of a plan checked against the robot's limits
+    (:func:`check_plan_limits`, ``slower`` naming what slows it), renamed into place together
+    once all are written; returns what the self-collision check found, for the summary
+    line. Limits left with ``--allow-limit-violation`` are warned of after the files.
 
-    The JSON and ROS outputs are given the robot's position limits (unless
-    ``--allow-limit-violation``), so they refuse a curve that leaves them, whatever path
-    led here."""
+    The JSON and ROS outputs are given the robot's position limits, so they refuse a curve
+    that leaves them, whatever path led here."""
     from armtrack.planning.trajectory import MAX_SAMPLES
 
-    limits = {} if args.allow_limit_violation else dict(
-        position_lower=robot.position_lower, position_upper=robot.position_upper, hint=position_hint(robot))
-    if limits:  # before the first file is written
-        traj.check_position_limits(joint_names=robot.joint_names, **limits)
+    over = check_plan_limits(args, traj, robot, slower)
+    limits = dict(position_lower=robot.position_lower, position_upper=robot.position_upper, hint=position_hint(robot))
 
     n_samples = traj.duration / args.dt + 1
     if n_samples > MAX_SAMPLES:  # refused before any array is allocated
@@ -244,26 +282,25 @@ def write_outputs(args, traj, robot) -> str:
     from armtrack.cli.plan_collision import check_collisions
 
     collision_line = check_collisions(args, traj, robot)  # a plan through the robot itself is refused here
-    write_atomic(Path(args.out), lambda p: traj.to_csv(p, dt=args.dt))
-    if args.plot is not None:
-        from armtrack.report.figures import plot_trajectory
-
-        write_atomic(Path(args.plot), lambda p: plot_trajectory(traj, p), arg="--plot")
     from armtrack.planning.ros import joint_trajectory_yaml, write_ros_bag
 
-    if args.save is not None:
-        write_atomic(Path(args.save), lambda p: traj.save(p, joint_names=robot.joint_names, **limits), arg="--save")
-    if args.ros_yaml is not None:
-        text = joint_trajectory_yaml(traj.to_joint_trajectory(robot.joint_names, args.dt, **limits))
-        write_atomic(Path(args.ros_yaml), lambda p: p.write_text(text), arg="--ros-yaml")
+    with StagedFiles() as files:  # all written, then all renamed: a late failure loses no earlier file
+        files.add(args.out, lambda p: traj.to_csv(p, dt=args.dt), "--out")
+        if args.plot is not None:
+            from armtrack.report import figures
+
+            files.add(args.plot, lambda p: figures.plot_trajectory(traj, p), "--plot")
+        if args.save is not None:
+            files.add(args.save, lambda p: traj.save(p, joint_names=robot.joint_names, **limits), "--save")
+        if args.ros_yaml is not None:
+            text = joint_trajectory_yaml(traj.to_joint_trajectory(robot.joint_names, args.dt, **limits))
+            files.add(args.ros_yaml, lambda p: p.write_text(text), "--ros-yaml")
+        if args.ros_bag is not None:
+            files.add(args.ros_bag, lambda p: write_ros_bag(traj, p, robot.joint_names, args.dt, topic=args.topic,
+                                                            **limits), "--ros-bag", folder=True)
+        files.commit()
     if args.ros_bag is not None:
-        bag = Path(args.ros_bag)
-        # Written in a temporary sibling folder, then renamed: no half-written bag.
-        tmp = Path(tempfile.mkdtemp(dir=bag.parent if str(bag.parent) else ".", prefix=f".{bag.name}."))
-        try:
-            write_ros_bag(traj, tmp / bag.name, robot.joint_names, args.dt, topic=args.topic, **limits)
-            os.replace(tmp / bag.name, bag)
-        finally:
-            shutil.rmtree(tmp, ignore_errors=True)
         print(f"wrote ROS 2 bag {args.ros_bag} (MCAP, topic {args.topic}, {len(traj.sample(args.dt).t)} points)")
+    for fact in over:
+        print(f"armtrack: warning: {fact} (allowed by --allow-limit-violation)", file=sys.stderr)
     return collision_line

@@ -10,14 +10,21 @@ from armtrack.cli._shared import float_list
 from armtrack.errors import ArmtrackError, IKError, InputError
 
 
+MAX_STEP, JUMP_THRESHOLD_RAD = 0.005, 0.1  # the defaults of --max-step and --jump-threshold
+#: the options only --cartesian-line reads: (flag, argparse dest)
+LINE_ONLY = (("--max-step", "max_step"), ("--jump-threshold", "jump_threshold"), ("--tool-speed", "tool_speed"),
+             ("--tool-angular-speed", "tool_angular_speed"))
+
+
 def add_arguments(s) -> None:
     s.add_argument("--cartesian-line", action="store_true", help="waypoints are tool positions x,y,z [m] or poses "
                    "(x,y,z,qx,qy,qz,qw or x,y,z,roll,pitch,yaw [rad] by header): the tool moves on straight lines between "
                    "them (orientation by SLERP; positions alone keep the start orientation), IK every --max-step")
-    s.add_argument("--max-step", type=float, default=0.005, help="with --cartesian-line: largest step between IK samples "
-                   "[m of tool travel, rad of tool turn]")
-    s.add_argument("--jump-threshold", type=float, default=0.1, help="with --cartesian-line: largest change of any joint "
-                   "between two IK samples [rad]; a larger one (branch change, singularity) stops the path and nothing is written")
+    s.add_argument("--max-step", type=float, help="with --cartesian-line: largest step between IK samples "
+                   f"[m of tool travel, rad of tool turn] (default: {MAX_STEP})")
+    s.add_argument("--jump-threshold", type=float, help="with --cartesian-line: largest change of any joint "
+                   "between two IK samples [rad]; a larger one (branch change, singularity) stops the path and nothing "
+                   f"is written (default: {JUMP_THRESHOLD_RAD})")
     s.add_argument("--tool-speed", type=float, help="with --cartesian-line: largest tool speed [m/s] (default: none)")
     s.add_argument("--tool-angular-speed", type=float, help="with --cartesian-line: largest tool angular speed [rad/s] (default: none)")
     s.add_argument("--degrees", action="store_true", help="with --cartesian or --cartesian-line: roll, pitch and yaw "
@@ -37,13 +44,19 @@ def read_tool_file(args):
 
 def check_line_options(args) -> None:
     """``--cartesian-line``'s own rules, which need no robot."""
-    for given, flag in ((args.times, "--times"), (args.time_optimal, "--time-optimal"), (args.cartesian, "--cartesian")):
+    for given, flag, why in ((args.times, "--times", "it times the lines itself"),
+                             (args.time_optimal, "--time-optimal", "it times the lines itself"),
+                             (args.cartesian, "--cartesian", "it reads the same tool waypoints as lines"),
+                             (args.method, "--method", "its joints follow the lines, sampled, not a planner's curve")):
         if given:
-            raise InputError(f"{flag}: must not be given with --cartesian-line (it times the lines itself)")
-    for value, flag in ((args.tool_speed, "--tool-speed"), (args.tool_angular_speed, "--tool-angular-speed"),
-                        (args.max_step, "--max-step"), (args.jump_threshold, "--jump-threshold")):
-        if value is not None and not (np.isfinite(value) and value > 0):
-            raise InputError(f"{flag}: must be > 0, got {value!r}")
+            raise InputError(f"{flag}: must not be given with --cartesian-line ({why})")
+    from armtrack._validate import check_scalar
+
+    for flag, dest in LINE_ONLY:
+        if getattr(args, dest) is not None:
+            check_scalar(getattr(args, dest), flag, gt=0)
+    args.max_step = MAX_STEP if args.max_step is None else args.max_step
+    args.jump_threshold = JUMP_THRESHOLD_RAD if args.jump_threshold is None else args.jump_threshold
 
 
 def seed_of(args, robot) -> np.ndarray:
@@ -73,7 +86,6 @@ def run_cartesian_line(args, robot, tool=None) -> int:
     from armtrack.cli.plan_time_optimal import joint_limit_option
     from armtrack.planning.cartesian import plan_cartesian
 
-    check_line_options(args)
     vmax = joint_limit_option(args.max_velocity, "--max-velocity", robot.dof, robot.velocity_limit * args.speed_fraction)
     amax = joint_limit_option(args.max_acceleration, "--max-acceleration", robot.dof, robot.acceleration_limit)
     tool = read_tool_file(args) if tool is None else tool
@@ -103,7 +115,7 @@ def run_cartesian_line(args, robot, tool=None) -> int:
         raise InputError(f"--waypoints: {args.waypoints!r} {rows}: {stop.message}; nothing written "
                          "(change the waypoints or the tool orientation, or raise --jump-threshold)")
     robot.check_joint_positions(traj.waypoints, name="--waypoints")
-    collision = write_outputs(args, traj, robot)
+    collision = write_outputs(args, traj, robot, "--max-velocity, --speed-fraction, --tool-speed")
     m = traj.measures()
     print(f"cartesian line: {len(tool.lines)} waypoints, {len(traj.times)} IK samples (max step {args.max_step:g}), "
           f"{traj.duration:.6g} s, {robot.dof} joints -> {args.out}; {collision}")

@@ -56,7 +56,7 @@ def run_time_optimal(args, robot, Q) -> int:
         position_lower=robot.position_lower, position_upper=robot.position_upper, return_info=True,
         continuous=args.continuous,
     )
-    collision = write_outputs(args, traj, robot)
+    collision = write_outputs(args, traj, robot, "--max-velocity, --max-acceleration, --max-jerk")
     m = traj.measures()
     print(
         f"time-optimal bspline5: {len(traj.times)} waypoints, {traj.duration:.6g} s "

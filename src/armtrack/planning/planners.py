@@ -232,6 +232,9 @@ def _plan_interpolating(method, times, Q, ends, *, max_velocity, min_segment_s, 
         return plan_within_velocity(Q, max_velocity, method, v0=ends["v0"], vf=ends["vf"], a0=ends["a0"],
                                     af=ends["af"], min_segment_s=min_segment_s, position_lower=position_lower,
                                     position_upper=position_upper, joint_names=joint_names)
+    if max_velocity is not None:  # it chooses times; given times it would be ignored in silence
+        raise InputError("max_velocity: allocates the waypoint times, so it cannot be given with times "
+                         "(check a plan at given times with Trajectory.check_limits)")
     t = increasing_times(times, "times", m1)
     given = {"via": ends["via_velocities"] is not None or ends["via_accelerations"] is not None,
              "via_accelerations": ends["via_accelerations"] is not None,
