@@ -184,11 +184,12 @@ def test_simulate_diverging_run_keeps_partial_result_and_exits_1(tmp_path, capsy
 
 
 def diverging(duration_s=1.0):
-    """PD with tiny gains, no saturation, flung off at 100 rad/s: leaves the joint limits fast."""
+    """PD with tiny gains, no saturation, started near the limit at its largest speed (a
+    faster start is refused): leaves the joint limits fast."""
     d = scenario(duration_s=duration_s, events=[], controller={"name": "pd", "kp": 1e-3})
     d["gains"]["kd"] = 1e-3
     d["plant"]["saturate"] = False
-    d["initial"]["dq"] = [100.0, -100.0]
+    d["initial"] = {"q": [3.1, 0.0], "dq": [3.0, 0.0]}
     return d
 
 
@@ -219,17 +220,17 @@ def test_simulate_diverging_error_gets_its_own_line_after_a_progress_bar(tmp_pat
 def test_compare_with_a_diverging_controller_keeps_going_and_exits_1(tmp_path, capsys, progress_shown_at_once):
     d = diverging(duration_s=0.3)
     out = tmp_path / "cmp"
-    code, text, err = run(capsys, "compare", write(tmp_path, d), "--controllers", "pd,ctc", "--out", out)
+    code, text, err = run(capsys, "compare", write(tmp_path, d), "--controllers", "pd,ntsm", "--out", out)
     assert code == 1
     assert err.endswith("\n")
     lines = err.split("\n")[:-1]
     # stderr is not a terminal here: one progress line per run, no frames
     assert "\r" not in err
-    assert [ln.split(":")[0] for ln in lines[:2]] == ["pd", "ctc"]
+    assert [ln.split(":")[0] for ln in lines[:2]] == ["pd", "ntsm"]
     assert all("%" in ln for ln in lines[:2]), err
-    # then one line per diverged run (both diverge: the plant is flung off at 100 rad/s)
+    # then one line per diverged run (both diverge: the plant starts near a limit at full speed)
     assert len(lines) == 4
-    assert [ln.split(":")[2].strip() for ln in lines[2:]] == ["pd", "ctc"]
+    assert [ln.split(":")[2].strip() for ln in lines[2:]] == ["pd", "ntsm"]
     for ln in lines[2:]:
         assert ln.startswith("armtrack: error: ") and "simulation diverged at t = " in ln and "partial run kept in" in ln
     cols, rows = read_csv(out / "comparison.csv")

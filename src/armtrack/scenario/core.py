@@ -34,8 +34,11 @@ scaled with the mass) and ``com_offset_m`` (per link ``[x, y, z]`` in its joint 
 The reference must stay inside the robot's position limits on its whole curve, not only at
 the waypoints (checked exactly); a scenario that means to run one that does not says
 ``allow_limit_violation = true``, and its results then say ``reference_outside_limits``.
-Two events of one kind at one control instant, and metric windows at or after the end of
-the run, are refused.
+Two events of one kind at one control instant, metric windows that start at or after the
+end of the run or end after it, and a ``log_every`` that would leave a metric window without
+a logged sample are refused; so is an initial velocity ``initial.dq`` beyond a joint's
+velocity limit (as ``initial.q`` outside its position limits, whatever
+``allow_limit_violation`` says: that key is about the reference).
 
 Errors name the key path and the value (``controller.gamma_w: must be > 0, got -1``);
 unknown keys and names are rejected with the closest valid one suggested.
@@ -326,6 +329,7 @@ def resolve(model: ScenarioModel, base_dir: Path | None = None) -> Scenario:
     plant = _plant(model, robot.dof)
     events = _events(model, options, robot.dof)
     _check_metric_windows(model)
+    _check_log_every(model, options)
     ctrl = _scenario_controller(model, robot)
     return Scenario(model, robot, traj, ctrl, plant, tuple(events), q0, dq0, options, base_dir, outside, note)
 
@@ -428,6 +432,12 @@ def _initial(model: ScenarioModel, robot, traj):
         robot.check_joint_positions(q0[None, :], name="initial.q")
     except ArmtrackError as exc:
         raise ScenarioError(str(exc)) from None
+    vlim = robot.velocity_limit  # the run would start beyond it (and is limits_exceeded, or diverges)
+    bad = np.flatnonzero(np.abs(dq0) > vlim)
+    if bad.size:
+        j = int(bad[0])
+        raise ScenarioError(f"initial.dq[{j}]: joint {j + 1} velocity {dq0[j]:.6g} rad/s exceeds its limit "
+                            f"{vlim[j]:.6g} rad/s of robot {robot.name!r}")
     return q0, dq0
 
 
@@ -486,17 +496,69 @@ def _events(model: ScenarioModel, options: SimOptions, n: int) -> list:
     return events
 
 
+#: Slack on "ends after the run": 0.1 + 0.2 s ends with a 0.3 s run.
+_END_SLACK_S = 1e-9
+
+
 def _check_metric_windows(model: ScenarioModel) -> None:
-    """A metric window that starts at or after the end would measure nothing."""
+    """A metric window that starts at or after the end would measure nothing; one that ends
+    after it would be recorded as measured where the run never was."""
     mm = model.metrics
+    T = model.duration_s
     for key in ("steady_state_window_s", "band_window_s"):
         w = getattr(mm, key)
-        if w is not None and w[0] >= model.duration_s:
+        if w is not None and w[0] >= T:
             raise ScenarioError(f"metrics.{key}: starts at {w[0]:g} s, at or after the end of the run "
-                                f"(duration_s = {model.duration_s:g} s); must start before it, got {w!r}")
+                                f"(duration_s = {T:g} s); must start before it, got {w!r}")
+        if w is not None and w[1] > T + _END_SLACK_S:
+            raise ScenarioError(f"metrics.{key}: ends at {w[1]:g} s, after the end of the run "
+                                f"(duration_s = {T:g} s); must end by it, got {w!r}")
     if mm.settling_time_s is not None and mm.settling_time_s >= model.duration_s:
         raise ScenarioError(f"metrics.settling_time_s: {mm.settling_time_s:g} s is at or after the end of the run "
                             f"(duration_s = {model.duration_s:g} s); must be before it")
+
+
+def _metric_windows(model: ScenarioModel, options: SimOptions) -> list[tuple[str, float, float]]:
+    """``(what, start, end)`` of every window the default metrics measure (scenario.metrics)."""
+    from types import SimpleNamespace
+
+    from armtrack.scenario.metrics import default_windows, settling_time
+
+    T = options.duration_s
+    view = SimpleNamespace(model=model, options=options, events=model.events)  # what the two read
+    band_w, ss_w = default_windows(view)
+    t_settled = settling_time(view)
+    mm = model.metrics
+    out = [(f"the settled window [{t_settled:g}, {T:g}] s", t_settled, T)]
+    for what, key, w in (("band", "band_window_s", band_w), ("steady-state", "steady_state_window_s", ss_w)):
+        end = T if w[1] is None else w[1]
+        given = getattr(mm, key) is not None
+        out.append((f"{'metrics.' + key if given else 'the ' + what + ' window'} [{w[0]:g}, {end:g}] s", w[0], end))
+    for t in sorted({ev.time_s for ev in model.events if ev.time_s < T}):
+        end = min(T, t + mm.jump_span_s)
+        out.append((f"the jump window [{t:g}, {end:g}] s after the event at {t:g} s", t, end))
+    return out
+
+
+def _check_log_every(model: ScenarioModel, options: SimOptions) -> None:
+    """The window metrics are computed at the control rate from per-block reductions, a
+    block counted in a window when its logged sample is in it (armtrack.sim.metrics): a
+    window that holds no logged sample measures None. A logging period no longer than a
+    window always leaves a sample in it."""
+    L, dt = options.log_every, options.control_dt_s
+    if L == 1:
+        return
+    limits = []
+    for what, t0, t1 in _metric_windows(model, options):
+        steps = int(math.floor((t1 - t0) / dt + 1e-6))
+        if steps >= 1:  # a window shorter than one control period is not log_every's doing
+            limits.append((steps, t1 - t0, what))
+    if not limits:
+        return
+    steps, length, what = min(limits, key=lambda x: x[0])  # the first of the shortest
+    if L > steps:
+        raise ScenarioError(f"log_every: must be at most {steps} so that {what} ({length:g} s long) holds a logged "
+                            f"sample (one every log_every × control_dt_s = {L * dt:g} s), got {L}")
 
 
 def _scenario_controller(model: ScenarioModel, robot):

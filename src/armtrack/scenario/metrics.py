@@ -213,8 +213,9 @@ def resolve_specs(specs, scenario) -> tuple[MetricSpec, ...]:
     Raises
     ------
     InputError
-        For a joint the robot does not have, or a window, ``event_s`` or ``after_s`` at or
-        after the end of the scenario's run (it would measure nothing).
+        For a joint the robot does not have, a window, ``event_s`` or ``after_s`` at or
+        after the end of the scenario's run (it would measure nothing), or a window that
+        ends after it.
     """
     m = scenario.model.metrics
     band_w, ss_w = default_windows(scenario)
@@ -237,11 +238,15 @@ def resolve_specs(specs, scenario) -> tuple[MetricSpec, ...]:
 
 
 def _check_inside_run(s: MetricSpec, duration_s: float) -> None:
-    """A window, event or start at or after the run's end would only ever measure None."""
+    """A window, event or start at or after the run's end would only ever measure None; a
+    window that ends after it would be recorded as measured where the run never was."""
     end = f"at or after the end of the run (duration_s = {duration_s:g} s)"
     if s.window_s is not None and s.window_s[0] >= duration_s:
         raise InputError(f"metrics.{s.name}.window_s: starts at {s.window_s[0]:g} s, {end}; "
                          f"must start before it, got {list(s.window_s)!r}")
+    if s.window_s is not None and s.window_s[1] is not None and s.window_s[1] > duration_s + 1e-9:
+        raise InputError(f"metrics.{s.name}.window_s: ends at {s.window_s[1]:g} s, after the end of the run "
+                         f"(duration_s = {duration_s:g} s); must end by it, got {list(s.window_s)!r}")
     for key in ("event_s", "after_s"):
         v = getattr(s, key)
         if v is not None and key in KIND_KEYS.get(s.kind, ()) and v >= duration_s:

@@ -12,7 +12,7 @@ import typing
 from pathlib import Path
 from typing import Annotated, Any, Literal, Union
 
-from pydantic import BaseModel, ConfigDict, Discriminator, Field, Tag, ValidationError, field_validator
+from pydantic import BaseModel, ConfigDict, Discriminator, Field, FiniteFloat, Tag, ValidationError, field_validator
 
 from armtrack import control
 from armtrack._files import read_toml
@@ -31,6 +31,9 @@ SHARED_GAINS = ("lam", "kd", "ks", "phi", "tau_limit")
 
 Number = float
 Vector = float | list[float]
+#: A number that must be finite: a NaN compares false with every bound (``> 0`` let it
+#: pass, or called it "must be > 0"), so it is refused as "must be finite" first.
+Finite = FiniteFloat
 
 
 # The schema repeats no literal or default: each comes from the layer that owns it.
@@ -54,7 +57,7 @@ class ReferenceModel(StrictModel):
     method: Literal[METHODS] = DEFAULT_METHOD
     waypoints: list[list[float]]
     times_s: list[float] | None = None
-    segment_s: float | None = Field(default=None, gt=0)
+    segment_s: Finite | None = Field(default=None, gt=0)
     v0: list[float] | None = None
     vf: list[float] | None = None
     a0: list[float] | None = None
@@ -92,33 +95,33 @@ class ModelErrorModel(StrictModel):
 class PlantModel(StrictModel):
     coulomb_nm: Vector | None = None
     viscous_nms: Vector | None = None
-    stribeck_velocity: float = Field(default=_default(PlantSpec, "stribeck_velocity"), gt=0)
-    friction_coefficient: float = Field(default=_default(PlantSpec, "friction_coefficient"), ge=0)
-    coulomb_scale: float = Field(default=_default(PlantSpec, "coulomb_scale"), ge=0)
-    viscous_scale: float = Field(default=_default(PlantSpec, "viscous_scale"), ge=0)
+    stribeck_velocity: Finite = Field(default=_default(PlantSpec, "stribeck_velocity"), gt=0)
+    friction_coefficient: Finite = Field(default=_default(PlantSpec, "friction_coefficient"), ge=0)
+    coulomb_scale: Finite = Field(default=_default(PlantSpec, "coulomb_scale"), ge=0)
+    viscous_scale: Finite = Field(default=_default(PlantSpec, "viscous_scale"), ge=0)
     disturbance_amplitude_nm: Vector | None = None
     disturbance_frequency_rad_s: Vector | None = None
     disturbance_phase_rad: Vector | None = None
-    disturbance_scale: float = _default(PlantSpec, "disturbance_scale")
+    disturbance_scale: Finite = _default(PlantSpec, "disturbance_scale")
     disturbance_step_nm: Vector | None = None
-    payload_mass_kg: float | None = Field(default=None, ge=0)
+    payload_mass_kg: Finite | None = Field(default=None, ge=0)
     saturate: bool = _default(PlantSpec, "saturate")
     model_error: ModelErrorModel = ModelErrorModel()
 
 
 class EventModel(StrictModel):
-    time_s: float = Field(ge=0)
+    time_s: Finite = Field(ge=0)
     kind: Literal[EVENT_KINDS]  # from armtrack.sim.plant, the one place they are defined
     value: Vector  # one number; per joint for disturbance_step_nm
 
 
 class MetricsModel(StrictModel):
-    jump_span_s: float = Field(default=_arg_default(_metrics.jump_error, "span_s"), gt=0)
-    steady_state_window_s: list[float] | None = None
-    band_window_s: list[float] | None = None
-    settling_time_s: float | None = Field(default=None, ge=0)  # max |e| is taken after it
-    convergence_threshold_rad: float = Field(default=1e-3, gt=0)
-    approximation_band_nm: float = Field(default=_arg_default(_metrics.response_time, "band_nm"), gt=0)
+    jump_span_s: Finite = Field(default=_arg_default(_metrics.jump_error, "span_s"), gt=0)
+    steady_state_window_s: list[Finite] | None = None
+    band_window_s: list[Finite] | None = None
+    settling_time_s: Finite | None = Field(default=None, ge=0)  # max |e| is taken after it
+    convergence_threshold_rad: Finite = Field(default=1e-3, gt=0)
+    approximation_band_nm: Finite = Field(default=_arg_default(_metrics.response_time, "band_nm"), gt=0)
 
     @field_validator("steady_state_window_s", "band_window_s")
     @classmethod
@@ -149,11 +152,11 @@ class ScenarioModel(StrictModel):
     name: str = ""
     robot: RobotSpec
     armature_kgm2: Vector | None = None
-    duration_s: float = Field(gt=0)
-    control_dt_s: float = Field(default=_default(SimOptions, "control_dt_s"), gt=0)
+    duration_s: Finite = Field(gt=0)
+    control_dt_s: Finite = Field(default=_default(SimOptions, "control_dt_s"), gt=0)
     substeps: int = Field(default=_default(SimOptions, "substeps"), ge=1)
     log_every: int = Field(default=_default(SimOptions, "log_every"), ge=1)
-    position_margin_rad: float = Field(default=_default(SimOptions, "position_margin_rad"), ge=0)
+    position_margin_rad: Finite = Field(default=_default(SimOptions, "position_margin_rad"), ge=0)
     engine: Literal[ENGINES] = _arg_default(simulate, "engine")
     allow_limit_violation: bool = False  # run a reference that leaves the position limits
     continuous: Literal["shortest", "as_given"] = "shortest"  # continuous joints' waypoints (robots.continuous)
@@ -229,6 +232,7 @@ def _format(err: ValidationError) -> str:
         return f"{where}: required key is missing"
     msg = first["msg"]
     msg = msg.replace("Input should be", "must be").replace("Value error, ", "")
+    msg = msg.replace("must be a finite number", "must be finite")  # the project's wording (armtrack._validate)
     msg = msg.replace("greater than or equal to", ">=").replace("greater than", ">")
     return f"{where}: {msg}, got {value!r}"
 
