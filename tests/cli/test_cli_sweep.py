@@ -140,3 +140,24 @@ def test_report_of_a_partial_store_says_so(tmp_path, capsys):
     assert stdout.splitlines()[0].startswith("partial: 3 of 4 runs")
     assert "fail %  limits %" in stdout
     assert sorted(p.name for p in out.iterdir()) == [".armtrack-output", ".lock", "report", "runs.sqlite"]
+
+
+def test_sweep_report_never_writes_into_a_folder_that_is_not_its_own(tmp_path, capsys):
+    """``--out`` onto a user's folder overwrote its summary.csv with exit 0."""
+    path = _write(tmp_path, grid={"gains.lam": [30.0]})
+    out = tmp_path / "out"
+    assert run(capsys, "sweep", path, "--out", out, "--workers", "1")[0] == 0
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "summary.csv").write_text("my data\n")
+    for target in (mine, path):  # a user's folder; a file
+        code, stdout, err = run(capsys, "sweep-report", out, "--out", target, "--no-figures")
+        assert code == 2 and err.count("\n") == 1 and err.startswith("armtrack: error: --out: "), err
+    assert (mine / "summary.csv").read_text() == "my data\n"
+    code, _, err = run(capsys, "sweep-report", out, "--out", mine, "--no-figures", "--force")
+    assert code == 0, err
+    again = tmp_path / "rep"  # its own folder, written twice
+    for _ in range(2):
+        assert run(capsys, "sweep-report", out, "--out", again, "--no-figures")[0] == 0
+    assert run(capsys, "sweep-report", out, "--no-figures")[0] == 0  # the default DIR/report, twice
+    assert run(capsys, "sweep-report", out, "--no-figures")[0] == 0

@@ -26,8 +26,9 @@ def add_parsers(sub) -> None:
 
     s = sub.add_parser("sweep-report", help="summary tables, figures and worst-case scenarios of a sweep")
     s.add_argument("dir", help="a sweep's output folder")
-    s.add_argument("--out", help="report folder (default DIR/report)")
+    s.add_argument("--out", help="report folder (default DIR/report); another folder must be new or a report's")
     s.add_argument("--no-figures", action="store_true", help="tables and scenarios only")
+    add_force_option(s)
     s.set_defaults(func=run_report)
 
 
@@ -69,6 +70,8 @@ def run_report(args) -> int:
     res = load_results(args.dir)
     if not len(res):
         raise InputError(f"{args.dir}: the run store holds no finished run yet")
+    if args.out is not None:  # DIR/report is the sweep's own; any other folder must be a report's or new
+        check_folder_target(args.out, "sweep-report", force=args.force)
     out = Path(args.out) if args.out else Path(args.dir) / "report"
     written = write_report(res, out)
     if not args.no_figures:
