@@ -217,6 +217,24 @@ def test_simulate_diverging_error_gets_its_own_line_after_a_progress_bar(tmp_pat
     assert "joint 1" in lines[-1]
 
 
+def test_a_diverged_simulate_never_replaces_a_complete_earlier_run(tmp_path, capsys):
+    """A diverging re-run into a folder holding a good run replaced it with its partial run."""
+    good = scenario(duration_s=0.2)
+    out = tmp_path / "run"
+    assert run(capsys, "simulate", write(tmp_path, good), "--out", out)[0] == 0
+    before = {p.name: p.read_bytes() for p in out.iterdir()}
+    code, text, err = run(capsys, "simulate", write(tmp_path, diverging()), "--out", out)
+    assert code == 1
+    kept = tmp_path / "run.diverged"
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == before
+    assert json.loads((kept / "metrics.json").read_text())["status"] == "diverged"
+    line = [ln for ln in err.splitlines() if ln.startswith("armtrack: error: ")]
+    assert len(line) == 1 and f"partial run kept in {kept}" in line[0] and f"the complete run in {out} is kept" in line[0]
+    # a diverged run replaces a diverged one (nothing complete is lost), in place
+    assert run(capsys, "simulate", write(tmp_path, diverging()), "--out", kept)[0] == 1
+    assert not (tmp_path / "run.diverged.diverged").exists()
+
+
 def test_compare_with_a_diverging_controller_keeps_going_and_exits_1(tmp_path, capsys, progress_shown_at_once):
     d = diverging(duration_s=0.3)
     out = tmp_path / "cmp"

@@ -291,6 +291,11 @@ class OutputDir:
         if not self.target.exists():
             self._remove_created()
 
+    def redirect(self, target) -> None:
+        """Commit into ``target`` instead (checked as the first target was)."""
+        self.target = Path(target)
+        self.merge = check_out_dir(self.target, arg=self.arg)
+
     def commit(self) -> Path:
         """Put the staged output in place; returns the target folder."""
         t = self.target

@@ -6,7 +6,7 @@ import json
 import sys
 from pathlib import Path
 
-from armtrack.cli._output import OutputDir, check_out_dir, check_disk, check_memory
+from armtrack.cli._output import OutputDir, check_disk, check_memory, check_out_dir, marker_command
 from armtrack.cli._shared import Progress, add_force_option, closest, fmt_vec, load_scenario_file, status_lines
 from armtrack.cli._shared import CONTROLLER_HINT, add_import_option  # the user's modules (--import)
 
@@ -90,6 +90,10 @@ def run(args) -> int:
         result.to_csv(out / "timeseries.csv")
         plot_tracking(result, out / "tracking.png", scenario=label)
         pages = write_pages(args, sc, result, out, label)
+        kept = None
+        if not result.completed and _holds_complete_run(Path(args.out)):  # a failed re-run loses no good run
+            kept = Path(args.out)
+            out.redirect(kept.with_name(kept.name + ".diverged"))
         target = out.commit()
     w = metrics["windows_s"]
     if sc.unwrap_note is not None:
@@ -106,5 +110,15 @@ def run(args) -> int:
     print(f"  wrote {target / 'scenario.toml'}, timeseries.csv, metrics.json, tracking.png" + "".join(f", {p}" for p in pages))
     lines, code = status_lines(sc.controller.name, result, target)
     for line in lines:
-        print(line, file=sys.stderr)
+        print(line if kept is None or not line.startswith("armtrack: error: ") else
+              f"{line[:-1]}; the complete run in {kept} is kept)", file=sys.stderr)
     return code
+
+
+def _holds_complete_run(folder: Path) -> bool:
+    """``folder`` holds a run of ``simulate`` that reached its end."""
+    try:
+        status = json.loads((folder / "metrics.json").read_text(encoding="utf-8")).get("status")
+    except (OSError, ValueError, AttributeError):
+        return False
+    return marker_command(folder) == "simulate" and status in ("ok", "limits_exceeded")
