@@ -34,6 +34,8 @@ def missing_file(path) -> str:
     """``file 'x' does not exist (looked for /abs/x)``: the path as given and where it was
     looked for; a link whose target is missing says so (``ls`` lists the link)."""
     p = Path(path)
+    if p.is_dir():
+        return f"{str(path)!r} is a folder, not a file"
     where = [] if p.is_absolute() else [f"looked for {str(p.absolute())!r}"]
     if p.is_symlink():
         where.append(f"it is a link to {os.readlink(p)!r}, which does not exist")

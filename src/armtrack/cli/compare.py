@@ -39,9 +39,11 @@ def default_controllers() -> list[str]:
 def parse_controllers(text: str) -> list[str]:
     from armtrack import control
 
-    names = [c.strip() for c in text.split(",") if c.strip()]
-    if not names:
+    names = [c.strip() for c in text.split(",")]
+    if not any(names):
         raise InputError("--controllers: give at least one controller name")
+    if not all(names):
+        raise InputError(f"--controllers: name {names.index('') + 1} is empty in {text!r}")
     for c in names:
         if c not in control.names():
             closest(c, control.names(), "controller", "--controllers", CONTROLLER_HINT)

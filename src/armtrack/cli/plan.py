@@ -204,6 +204,8 @@ def run(args) -> int:
         traj = plan(times, Q, args.method, max_velocity=vmax if times is None else None,
                     max_acceleration=amax)
     except InputError as exc:
+        if str(exc).startswith("times:"):  # the option's name, not the planner's argument
+            raise InputError("--times" + str(exc)[len("times"):]) from None
         if not str(exc).startswith("max_velocity"):
             raise
         # name the option the cap came from, not the planner's argument

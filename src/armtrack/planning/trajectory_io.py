@@ -103,6 +103,8 @@ def save(traj, path, *, position_lower=None, position_upper=None, joint_names=No
     if position_lower is not None or position_upper is not None:
         traj.check_position_limits(position_lower, position_upper, joint_names=joint_names, **_hint(hint))
     path = Path(path)
+    if path.is_dir():
+        raise InputError(f"path: {str(path)!r} is a folder; give the name of the JSON file to write")
     path.write_text(json.dumps(traj.to_dict(), indent=1) + "\n")
     return path
 
