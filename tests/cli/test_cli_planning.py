@@ -142,7 +142,7 @@ def test_sizes_that_would_crash_are_user_errors(tmp_path, capsys, extra, match):
 
 def test_rectangle_refuses_a_spacing_that_would_exhaust_memory(tmp_path, capsys):
     code, _, err = run(capsys, "rectangle", "--spacing-cm", "1e-9", "--out", str(tmp_path / "r"))
-    assert code == 2 and "spacing_cm: 1e-09" in err and len(err.strip().splitlines()) == 1
+    assert code == 2 and "--spacing-cm: 1e-09" in err and len(err.strip().splitlines()) == 1
     assert not (tmp_path / "r").exists()
 
 

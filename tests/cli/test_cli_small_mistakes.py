@@ -49,3 +49,15 @@ def test_saving_a_trajectory_onto_a_folder_names_the_path(tmp_path):
     traj = plan([0.0, 1.0], np.array([[0.0], [1.0]]), "cubic")
     with pytest.raises(InputError, match=r"^path: .* is a folder"):
         traj.save(tmp_path)
+
+
+def test_library_keywords_are_named_as_the_options_the_user_gave(tmp_path, capsys):
+    wp = ROOT / "examples" / "planar2_waypoints.csv"
+    line = one_error(capsys, "plan", "--robot", "planar2", "--waypoints", wp, "--out", tmp_path / "o.csv",
+                     "--topic", "bad topic")
+    assert line.startswith("armtrack: error: --topic: ")
+    line = one_error(capsys, "rectangle", "--spacing-cm", "1e-6", "--out", tmp_path / "r")
+    assert line.startswith("armtrack: error: --spacing-cm: ")
+    one = ROOT / "tests" / "robots" / "fixtures" / "ur5" / "ur5_robot.urdf"
+    line = one_error(capsys, "robots", "--robot", one, "--joints", "no_such_joint")
+    assert line.startswith("armtrack: error: --joints")

@@ -251,14 +251,28 @@ def load_robot(name_or_path: str, tool_frame: str | None = None, joints: str | N
     if arguments and not robots.is_xacro(name_or_path):
         raise InputError(f"--xacro-arg: applies to a .xacro --robot only, got {xacro_args[0]!r} with {name_or_path!r}")
     try:
-        return robots.load_any(name_or_path, tool_frame=tool_frame, joints=names, limits_file=limits, name="--robot",
-                               package_paths=dict(packages) or None, xacro_args=arguments or None)
+        with option_names(limits_file="--limits", joints="--joints", tool_frame="--tool-frame"):
+            return robots.load_any(name_or_path, tool_frame=tool_frame, joints=names, limits_file=limits,
+                                   name="--robot", package_paths=dict(packages) or None, xacro_args=arguments or None)
     except InputError as exc:  # the option's name, not the function's argument
-        if str(exc).startswith("limits_file:"):
-            raise InputError("--limits:" + str(exc)[len("limits_file:"):]) from None
         words = cli_words(str(exc))
         if words != str(exc):
             raise InputError(words) from None
+        raise
+
+
+@contextlib.contextmanager
+def option_names(**options: str):
+    """The library's errors in the command line's words: an :class:`InputError` whose
+    message starts with keyword ``k`` (``k:`` or ``k[``) names the option ``options[k]``
+    instead (``option_names(spacing_cm="--spacing-cm")``)."""
+    try:
+        yield
+    except InputError as exc:
+        msg = str(exc)
+        for key, flag in options.items():
+            if msg.startswith((f"{key}:", f"{key}[")):
+                raise InputError(flag + msg[len(key):]) from None
         raise
 
 

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from armtrack.cli._output import StagedFiles, check_file_target, check_memory
-from armtrack.cli._shared import add_urdf_options, closest, float_list, robot_of
+from armtrack.cli._shared import add_urdf_options, closest, float_list, option_names, robot_of
 from armtrack.errors import ArmtrackError, InputError
 
 
@@ -67,7 +67,8 @@ def check_outputs(args) -> None:
     for value, name in ((args.ros_yaml, "--ros-yaml"), (args.save, "--save")):
         if value is not None:
             check_file_target(Path(value), name)
-    check_topic(args.topic)
+    with option_names(topic="--topic"):
+        check_topic(args.topic)
     if args.ros_bag is not None:
         bag = Path(args.ros_bag)
         if bag.exists():
@@ -204,7 +205,7 @@ def run(args) -> int:
         traj = plan(times, Q, args.method, max_velocity=vmax if times is None else None,
                     max_acceleration=amax)
     except InputError as exc:
-        if str(exc).startswith("times:"):  # the option's name, not the planner's argument
+        if str(exc).startswith(("times:", "times[")):  # the option's name, not the planner's argument
             raise InputError("--times" + str(exc)[len("times"):]) from None
         if not str(exc).startswith("max_velocity"):
             raise

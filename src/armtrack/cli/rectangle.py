@@ -7,7 +7,7 @@ import json
 import numpy as np
 
 from armtrack.cli._output import OutputDir
-from armtrack.cli._shared import add_force_option, add_urdf_options, float_list, robot_of
+from armtrack.cli._shared import add_force_option, add_urdf_options, float_list, option_names, robot_of
 from armtrack.errors import InputError
 
 
@@ -49,7 +49,8 @@ def run(args) -> int:
     from armtrack.report.figures import plot_rectangle_cartesian_error, plot_rectangle_joint1
     with OutputDir(args.out, "rectangle", force=args.force) as out:
         robot = robot_of(args)
-        res = rectangle.run(robot, spacing_cm=args.spacing_cm, base_offset=offset)
+        with option_names(spacing_cm="--spacing-cm", base_offset="--base-offset"):
+            res = rectangle.run(robot, spacing_cm=args.spacing_cm, base_offset=offset)
         text = json.dumps(res.as_dict(), indent=1, sort_keys=True)
         (out / "rectangle.json").write_text(text + "\n", encoding="utf-8")
         plot_rectangle_joint1(res, out / "fig4_joint1.png")

@@ -103,10 +103,11 @@ def run(args) -> int:
     print(f"  status                 {result.status.value}")
     print(f"  |e(0)| [rad]           {fmt_vec(metrics['initial_abs_error_rad'])}")
     print(f"  max |e| [rad] t >= {w['settled'][0]:g} s {fmt_vec(metrics['max_abs_error_rad'])}")
-    print(f"  band [rad] {str(w['band']):<12}{fmt_vec(metrics['band_rad'])}")
+    end = lambda win: f"[{win[0]:g}, {sc.options.duration_s if win[1] is None else win[1]:g}]"  # noqa: E731 (None: the run's end)
+    print(f"  band [rad] {end(w['band']):<12}{fmt_vec(metrics['band_rad'])}")
     for t, v in metrics["jump_error_rad"].items():
         print(f"  jump error at {t:>5} s  {fmt_vec(v)}")
-    print(f"  steady-state [rad]     {fmt_vec(metrics['steady_state_error_rad'])}  over {w['steady_state']}")
+    print(f"  steady-state [rad]     {fmt_vec(metrics['steady_state_error_rad'])}  over {end(w['steady_state'])}")
     print(f"  wrote {target / 'scenario.toml'}, timeseries.csv, metrics.json, tracking.png" + "".join(f", {p}" for p in pages))
     lines, code = status_lines(sc.controller.name, result, target)
     for line in lines:
