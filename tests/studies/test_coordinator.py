@@ -69,3 +69,21 @@ def test_a_worker_rebuilds_each_of_a_dozen_interleaved_studies_once():
         for text in texts:
             worker_sweep(text, None)
     assert worker_sweep.cache_info().misses == 12
+
+
+def test_a_warm_worker_imports_nothing_heavy_for_its_first_task():
+    """A warmed worker still spent about 1 s importing scipy.interpolate, scipy.stats and the
+    scenario schema when its first task (a tuner's or a sweep's) was unpickled: idle time
+    counted inside the study's clock, as if the pool could not keep its workers busy."""
+    import subprocess
+    import sys
+
+    code = ("import sys\n"
+            "from armtrack.studies.coordinator import warm_worker\n"
+            "warm_worker(('afnnc',))\n"
+            "before = set(sys.modules)\n"
+            "import armtrack.studies.execute, armtrack.studies.tuning\n"
+            "new = set(sys.modules) - before\n"
+            "print(sorted(m for m in new if m.split('.')[0] in ('scipy', 'pydantic', 'numba', 'pinocchio')))\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "[]", out

@@ -54,10 +54,13 @@ MAX_LOSSES = 3
 def warm_worker(controllers: Sequence[str] | None = ("afnnc",)) -> None:
     """Import and compile (or load from numba's cache) the simulation kernels once per
     worker process, before its first task: a 10 ms planar2 run of each controller
-    (``None``: every registered one with a kernel)."""
+    (``None``: every registered one with a kernel); and import what every study's task
+    imports (its sweep's run specs: the scenario schema, the planners, the Monte Carlo
+    draws), about 1 s that the first task of each worker spent importing otherwise."""
     from armtrack.sim import warm_up
 
     warm_up(None if controllers is None else list(controllers))
+    import armtrack.studies.sweep  # noqa: F401 - imported for the worker's first task
 
 
 # reproduce feeds its 12 studies (a tune's evaluation 5 per controller) to one pool at once:
