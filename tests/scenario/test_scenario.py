@@ -345,7 +345,7 @@ def test_resolved_scenario_keeps_other_controllers_params(tmp_path):
 
 @pytest.mark.parametrize("mutate, expected", [
     (_set(["duration_s"], 0.2005), ["duration_s", "whole number", "control_dt_s = 0.001", "0.2005"]),
-    (_set(["duration_s"], 0.0004), ["duration_s", "whole number", "0.0004"]),
+    (_set(["duration_s"], 0.0004), ["control_dt_s, duration_s", "at least 10 control periods", "0.0004"]),
     (_set(["reference"], {"method": "cubic", "times_s": [0.0, 2.0, 1.0], "waypoints": [[0, 0], [0.1, 0], [0.2, 0]]}),
      ["reference.times_s[2]", "1.0"]),
 ], ids=["duration-not-whole-periods", "duration-below-one-period", "times_s-key"])
@@ -466,7 +466,8 @@ def test_schema_takes_its_literals_and_defaults_from_the_domain():
 @pytest.mark.parametrize("key, value, message", [
     ("duration_s", math.inf, "duration_s: must be finite, got inf"),
     ("control_dt_s", 1e-300, "control_dt_s: 1e-300 s over duration_s = 0.2 s gives 2e+299 control steps"),
-    ("control_dt_s", 0.2, "control_dt_s: must be at most duration_s / 10 = 0.02 s"),
+    ("control_dt_s", 0.2, "control_dt_s, duration_s: a run needs at least 10 control periods, got control_dt_s = "
+                          "0.2 s for duration_s = 0.2 s (control_dt_s at most 0.02 s"),
 ])
 def test_timing_mistakes_in_a_scenario_are_one_line(tmp_path, key, value, message):
     d = short_dict(events=[])

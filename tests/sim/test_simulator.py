@@ -292,9 +292,12 @@ def test_saturation_is_logged_when_the_controller_itself_clips_at_the_effort_lim
 
 
 @pytest.mark.parametrize("kw, match", [
-    (dict(duration_s=0.2005), r"duration_s: must be a whole number \(>= 1\) of control periods \(control_dt_s = 0\.001\), got 0\.2005"),
-    (dict(duration_s=0.0004), r"duration_s: must be a whole number .* got 0\.0004"),
-    (dict(duration_s=0.1, control_dt_s=0.3), r"duration_s: .*control_dt_s = 0\.3\), got 0\.1"),
+    (dict(duration_s=0.2005), r"duration_s: must be a whole number of control periods \(control_dt_s = 0\.001\), got 0\.2005"),
+    # a period longer than the run is the period's mistake, not the duration's
+    (dict(duration_s=0.0004), r"control_dt_s, duration_s: .* got control_dt_s = 0\.001 s for duration_s = 0\.0004 s"),
+    (dict(duration_s=0.1, control_dt_s=0.3), r"control_dt_s, duration_s: .*control_dt_s = 0\.3 s for duration_s = 0\.1 s"),
+    (dict(duration_s=22.0, control_dt_s=30.0), r"control_dt_s, duration_s: .* \(control_dt_s at most 2\.2 s, or duration_s "
+                                                r"at least 300 s\)"),
 ])
 def test_duration_must_be_whole_control_periods(kw, match):
     # these used to run silently for round(duration / dt) periods: 0.2 s, 0 s, 0 s
@@ -410,8 +413,8 @@ def test_bad_new_events(planar2, paper_reference):
     (dict(duration_s=22.0, control_dt_s=1e-300), "control_dt_s: 1e-300 s over duration_s = 22.0 s gives 2.2e+301 "
      "control steps; must give at most 1e+09 (use a larger control_dt_s)"),
     # one control period as long as the run used to "diverge at t = 22 s" with 0 s simulated
-    (dict(duration_s=22.0, control_dt_s=22.0), "control_dt_s: must be at most duration_s / 10 = 2.2 s "
-     "(a run needs at least 10 control periods), got 22.0"),
+    (dict(duration_s=22.0, control_dt_s=22.0), "control_dt_s, duration_s: a run needs at least 10 control periods, "
+     "got control_dt_s = 22.0 s for duration_s = 22.0 s (control_dt_s at most 2.2 s, or duration_s at least 220 s)"),
     (dict(duration_s=True), "duration_s: must be a number, got True"),
 ])
 def test_timing_mistakes_are_one_clear_line(kw, message):

@@ -90,17 +90,19 @@ class SimOptions:
                 f"control_dt_s: {self.control_dt_s!r} s over duration_s = {self.duration_s!r} s gives "
                 f"{periods:.3g} control steps; must give at most {MAX_CONTROL_STEPS:.0e} (use a larger control_dt_s)"
             )
-        if periods < 1.0 - 1e-9 or abs(periods - round(periods)) > 1e-6:
+        if periods < MIN_CONTROL_STEPS - 1e-6:
+            # either key may be the mistake: both named, whatever the ratio (one 22 s period
+            # "diverged at t = 22 s" with 0 s logged before it)
             raise InputError(
-                f"duration_s: must be a whole number (>= 1) of control periods "
-                f"(control_dt_s = {self.control_dt_s!r}), got {self.duration_s!r}"
+                f"control_dt_s, duration_s: a run needs at least {MIN_CONTROL_STEPS} control periods, got "
+                f"control_dt_s = {self.control_dt_s!r} s for duration_s = {self.duration_s!r} s (control_dt_s "
+                f"at most {self.duration_s / MIN_CONTROL_STEPS:g} s, or duration_s at least "
+                f"{MIN_CONTROL_STEPS * self.control_dt_s:g} s)"
             )
-        if round(periods) < MIN_CONTROL_STEPS:
-            # one 22 s control period "diverged at t = 22 s" with 0 s logged before it
+        if abs(periods - round(periods)) > 1e-6:
             raise InputError(
-                f"control_dt_s: must be at most duration_s / {MIN_CONTROL_STEPS} = "
-                f"{self.duration_s / MIN_CONTROL_STEPS:g} s (a run needs at least {MIN_CONTROL_STEPS} "
-                f"control periods), got {self.control_dt_s!r}"
+                f"duration_s: must be a whole number of control periods "
+                f"(control_dt_s = {self.control_dt_s!r}), got {self.duration_s!r}"
             )
 
     @property
