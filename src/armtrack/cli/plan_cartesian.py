@@ -46,7 +46,8 @@ def check_line_options(args) -> None:
     """``--cartesian-line``'s own rules, which need no robot."""
     for given, flag, why in ((args.times, "--times", "it times the lines itself"),
                              (args.time_optimal, "--time-optimal", "it times the lines itself"),
-                             (args.cartesian, "--cartesian", "it reads the same tool waypoints as lines"),
+                             (args.cartesian, "--cartesian", "--cartesian maps each waypoint through IK, "
+                              "--cartesian-line follows the straight lines between them: choose one"),
                              (args.method, "--method", "its joints follow the lines, sampled, not a planner's curve")):
         if given:
             raise InputError(f"{flag}: must not be given with --cartesian-line ({why})")
