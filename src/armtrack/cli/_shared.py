@@ -334,9 +334,10 @@ def fmt_vec(v, fmt="{:.3g}") -> str:
     return "/".join("nan" if x is None else fmt.format(x) for x in v)
 
 
-def status_lines(name: str, result, out_dir) -> tuple[list[str], int]:
+def status_lines(name: str, result, out_dir, kept=None) -> tuple[list[str], int]:
     """stderr lines and exit status for one run's status (and a warning when its
-    reference itself left the robot's position limits, as the scenario allowed)."""
+    reference itself left the robot's position limits, as the scenario allowed); ``kept``:
+    the folder of an earlier complete run a diverged one did not replace."""
     from armtrack.sim.result import RunStatus  # after a run: armtrack.sim is loaded
 
     lines = []
@@ -344,7 +345,8 @@ def status_lines(name: str, result, out_dir) -> tuple[list[str], int]:
         lines.append(f"armtrack: warning: {name}: the reference leaves the robot's position limits "
                      "(allowed by allow_limit_violation = true in the scenario)")
     if result.status == RunStatus.DIVERGED:
-        return lines + [f"armtrack: error: {name}: {result.message} (partial run kept in {out_dir})"], 1
+        also = f"; the complete run in {kept} is kept" if kept is not None else ""
+        return lines + [f"armtrack: error: {name}: {result.message} (partial run kept in {out_dir}{also})"], 1
     if result.status == RunStatus.LIMITS_EXCEEDED:
         return lines + [f"armtrack: warning: {name}: {result.message}"], 0
     return lines, 0

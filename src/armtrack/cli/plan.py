@@ -202,11 +202,10 @@ def run(args) -> int:
     # without --times, planning.plan stretches the times until every joint's exact peak
     # speed is within vmax (planning.timing.plan_within_velocity)
     try:
-        traj = plan(times, Q, args.method, max_velocity=vmax if times is None else None,
-                    max_acceleration=amax)
+        with option_names(times="--times"):
+            traj = plan(times, Q, args.method, max_velocity=vmax if times is None else None,
+                        max_acceleration=amax)
     except InputError as exc:
-        if str(exc).startswith(("times:", "times[")):  # the option's name, not the planner's argument
-            raise InputError("--times" + str(exc)[len("times"):]) from None
         if not str(exc).startswith("max_velocity"):
             raise
         # name the option the cap came from, not the planner's argument

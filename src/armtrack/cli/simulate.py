@@ -109,17 +109,18 @@ def run(args) -> int:
         print(f"  jump error at {t:>5} s  {fmt_vec(v)}")
     print(f"  steady-state [rad]     {fmt_vec(metrics['steady_state_error_rad'])}  over {end(w['steady_state'])}")
     print(f"  wrote {target / 'scenario.toml'}, timeseries.csv, metrics.json, tracking.png" + "".join(f", {p}" for p in pages))
-    lines, code = status_lines(sc.controller.name, result, target)
+    lines, code = status_lines(sc.controller.name, result, target, kept)
     for line in lines:
-        print(line if kept is None or not line.startswith("armtrack: error: ") else
-              f"{line[:-1]}; the complete run in {kept} is kept)", file=sys.stderr)
+        print(line, file=sys.stderr)
     return code
 
 
 def _holds_complete_run(folder: Path) -> bool:
     """``folder`` holds a run of ``simulate`` that reached its end."""
+    from armtrack.sim.result import RunStatus  # after a run: armtrack.sim is loaded
+
     try:
-        status = json.loads((folder / "metrics.json").read_text(encoding="utf-8")).get("status")
+        status = RunStatus(json.loads((folder / "metrics.json").read_text(encoding="utf-8")).get("status"))
     except (OSError, ValueError, AttributeError):
         return False
-    return marker_command(folder) == "simulate" and status in ("ok", "limits_exceeded")
+    return marker_command(folder) == "simulate" and not status.is_failure
