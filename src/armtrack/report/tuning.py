@@ -35,9 +35,7 @@ def plot_convergence(summary: dict, path) -> Path:
     ax.set_ylabel(f"best {obj['aggregate']} of {obj['metric']}")
     if any(ln.get_ydata().size for ln in ax.get_lines()):
         ax.set_yscale("log")
-        ax.set_yticks(_log_ticks(*ax.get_ylim()))  # a few labels: the minor ones ran into the axis label
-        ax.yaxis.set_major_formatter(FuncFormatter(lambda y, _: f"{y:.3g}"))
-        ax.yaxis.set_minor_formatter(NullFormatter())
+        _round_log_ticks(ax.yaxis)  # a few labels: the minor ones ran into the axis label
         ax.legend(loc="best", fontsize=8)  # not over a line's last point
     ax.grid(True, which="both", alpha=0.3)
     unseen = [c for c, e in summary["controllers"].items() if all(v is None for _, _, v in e["convergence"])]
@@ -89,6 +87,13 @@ def _log_ticks(lo: float, hi: float, most: int = 4) -> list[float]:
     return ticks
 
 
+def _round_log_ticks(axis) -> None:
+    """A log ``axis`` labelled at a few round values (:func:`_log_ticks`), no minor labels."""
+    axis.set_ticks(_log_ticks(*sorted(axis.get_view_interval())))
+    axis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:.3g}"))
+    axis.set_minor_formatter(NullFormatter())
+
+
 def slice_figure(study, name: str, objective: str | None = None):
     """Optuna's slice plot of ``study`` (controller ``name``): the objective (its y label
     ``objective``) against each parameter, with readable log ticks, one colour scale of
@@ -121,9 +126,7 @@ def slice_figure(study, name: str, objective: str | None = None):
         axes[0].set_ylabel(objective)
     for a in axes:  # a few readable ticks (optuna's log axes label overlapping minor ticks)
         if a.get_xscale() == "log":
-            a.set_xticks(_log_ticks(*a.get_xlim()))
-            a.xaxis.set_major_formatter(FuncFormatter(lambda x, _: f"{x:.3g}"))
-            a.xaxis.set_minor_formatter(NullFormatter())
+            _round_log_ticks(a.xaxis)
         else:
             a.xaxis.set_major_locator(MaxNLocator(4))
     fig = axes[0].get_figure()
