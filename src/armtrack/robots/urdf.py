@@ -11,7 +11,7 @@ What :func:`from_urdf` does, in order:
    principal moments ``>= 0`` obeying the triangle inequality, to 0.1 % of the largest) and
    every revolute, continuous or prismatic joint's ``<axis xyz>`` a nonzero vector (it is
    normalized, as the URDF specification says); after locking, every chain joint must move
-   a mass > 0 (its link with the links fixed to it and the locked bodies below it).
+   a mass > 0 (anywhere in its subtree: a massless link between two joints is fine).
 2. **Pick the actuated chain.** With ``joints=`` the chain is exactly those joints, base to
    tip. Else, with ``tool_frame=``, it is the movable joints on the path from the base to
    that frame (no name pattern locks any of them); a name shared by a joint and a link
@@ -225,8 +225,8 @@ def _check_inertials(root: ET.Element, p: Path) -> None:
     """Refuse a link whose ``<inertial>`` is not physical, before Pinocchio reads it.
 
     A mass must be a finite number ``>= 0`` (0, like no ``<inertial>``, is a massless link:
-    a tool frame or ROS' ``world``; :func:`_check_moving_masses` then asks every moving
-    body for a mass > 0). The rotational inertia must be finite with principal moments
+    a tool frame or ROS' ``world``; :func:`_check_moving_masses` then asks every chain
+    joint to move some mass). The rotational inertia must be finite with principal moments
     ``>= 0`` and each at most the sum of the other two (triangle inequality), within
     :data:`_INERTIA_RTOL` of the largest moment; all six entries must be given. urdfdom
     only warns about a non-finite mass or a missing or non-finite moment and Pinocchio
